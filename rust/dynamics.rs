@@ -1,0 +1,648 @@
+//! Vehicle models: a kinematic bicycle and a dynamic bicycle with a simplified Pacejka tyre,
+//! behind one [`Dynamics`] trait, so that MPPI, the simulator and the benchmarks never care
+//! which one they drive.
+//!
+//! State `[x, y, yaw, roll, v_x, v_y, yaw_rate]` (m, m, rad, rad, m/s, m/s, rad/s); `(x, y)` is
+//! the centre of gravity in the world frame, `v_x, v_y` are body-frame velocities of the CG.
+//! Control `[throttle, steering]`, each clamped to [-1, 1].
+
+use crate::error::{check_non_negative, check_positive, Error, Result};
+
+pub type State = [f32; 7];
+pub type Control = [f32; 2];
+
+pub const X: usize = 0;
+pub const Y: usize = 1;
+pub const YAW: usize = 2;
+pub const ROLL: usize = 3;
+pub const VX: usize = 4;
+pub const VY: usize = 5;
+pub const YAW_RATE: usize = 6;
+pub const THROTTLE: usize = 0;
+pub const STEERING: usize = 1;
+
+const GRAVITY: f32 = 9.81;
+
+/// Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleParams {
+    /// Mass (kg).
+    pub mass: f32,
+    /// Yaw moment of inertia (kg m^2).
+    pub iz: f32,
+    /// CG to front axle (m).
+    pub lf: f32,
+    /// CG to rear axle (m).
+    pub lr: f32,
+    /// CG height above the ground (m); sets the roll moment.
+    pub cg_height: f32,
+    /// Wheel radius (m); used by the simulator for wheel speeds.
+    pub wheel_radius: f32,
+    /// Track width (m).
+    pub track_width: f32,
+    /// Front wheel angle at steering = 1 (rad). 0.38 rad = 21.8 degrees.
+    pub max_steer: f32,
+    /// Longitudinal force at throttle = 1 (N).
+    pub max_drive_force: f32,
+    /// Braking force at throttle = -1 (N); braking never drives the car backwards.
+    pub max_brake_force: f32,
+    /// Aerodynamic drag coefficient: force = drag * v_x |v_x| (N s^2 / m^2).
+    pub drag: f32,
+    /// Rolling resistance coefficient: force = c * m * g.
+    pub rolling_resistance: f32,
+    /// Magic-formula stiffness factor B (1/rad).
+    pub tyre_b: f32,
+    /// Magic-formula shape factor C.
+    pub tyre_c: f32,
+    /// Tyre-road friction coefficient mu; the peak lateral force is mu * F_z.
+    pub friction: f32,
+    /// Roll stiffness (N m / rad).
+    pub roll_stiffness: f32,
+    /// Roll damping (N m s / rad).
+    pub roll_damping: f32,
+    /// Below this forward speed (m/s) the dynamic model blends into the kinematic one, where
+    /// slip angles are ill-defined and the tyre equations are stiff.
+    pub low_speed: f32,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        Self {
+            mass: 21.8,
+            iz: 1.12,
+            lf: 0.34,
+            lr: 0.23,
+            cg_height: 0.12,
+            wheel_radius: 0.095,
+            track_width: 0.4,
+            max_steer: 0.38,
+            // 80 N gives 3.7 m/s^2 from rest; with the drag below the top speed is about 27 m/s.
+            max_drive_force: 80.0,
+            max_brake_force: 120.0,
+            drag: 0.104,
+            rolling_resistance: 0.02,
+            tyre_b: 7.0,
+            tyre_c: 1.5,
+            friction: 0.85,
+            // About 3.7 degrees of roll at 1 g, with a 0.1 s time constant.
+            roll_stiffness: 400.0,
+            roll_damping: 40.0,
+            low_speed: 1.0,
+        }
+    }
+}
+
+impl VehicleParams {
+    /// Wheelbase lf + lr (m).
+    pub fn wheelbase(&self) -> f32 {
+        self.lf + self.lr
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("mass", self.mass),
+            ("iz", self.iz),
+            ("lf", self.lf),
+            ("lr", self.lr),
+            ("wheel_radius", self.wheel_radius),
+            ("track_width", self.track_width),
+            ("tyre_b", self.tyre_b),
+            ("tyre_c", self.tyre_c),
+            ("friction", self.friction),
+            ("roll_stiffness", self.roll_stiffness),
+            ("roll_damping", self.roll_damping),
+            ("low_speed", self.low_speed),
+        ] {
+            check_positive(name, v)?;
+        }
+        for (name, v) in [
+            ("cg_height", self.cg_height),
+            ("max_drive_force", self.max_drive_force),
+            ("max_brake_force", self.max_brake_force),
+            ("drag", self.drag),
+            ("rolling_resistance", self.rolling_resistance),
+        ] {
+            check_non_negative(name, v)?;
+        }
+        if !(self.max_steer > 0.0 && self.max_steer < 1.5) {
+            return Err(Error::config("max_steer", format!("must be in (0, 1.5) rad, got {}", self.max_steer)));
+        }
+        Ok(())
+    }
+
+    /// Net longitudinal force (N): drive or brake from the throttle, minus drag and rolling
+    /// resistance. Negative throttle brakes and never reverses the car.
+    #[inline]
+    pub fn longitudinal_force(&self, throttle: f32, vx: f32) -> f32 {
+        // A smooth sign, so braking and rolling resistance fade to zero at standstill
+        // instead of chattering around it.
+        let sgn = vx / (vx * vx + 0.01).sqrt();
+        let actuation = if throttle >= 0.0 {
+            throttle * self.max_drive_force
+        } else {
+            throttle * self.max_brake_force * sgn
+        };
+        actuation - self.drag * vx * vx.abs() - self.rolling_resistance * self.mass * GRAVITY * sgn
+    }
+
+    /// Roll rate (rad/s) of a massless spring-damper driven by the lateral acceleration:
+    /// c * roll' + k * roll = m * h * a_y. Positive roll is right side down, as in a left turn.
+    #[inline]
+    pub fn roll_rate(&self, roll: f32, lateral_accel: f32) -> f32 {
+        (self.mass * self.cg_height * lateral_accel - self.roll_stiffness * roll) / self.roll_damping
+    }
+}
+
+/// How a model integrates its derivative over one fixed step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Velocities first (explicit Euler), then the pose with the mean of the old and new
+    /// velocities along the mid-step heading. One derivative evaluation per step; the default
+    /// (see the accuracy tests: under 1 cm over the 1.2 s horizon at dt = 0.02).
+    SemiImplicitEuler,
+    /// Classical fourth-order Runge-Kutta: four evaluations per step.
+    Rk4,
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "semi_implicit_euler" | "euler" => Ok(Integrator::SemiImplicitEuler),
+            "rk4" => Ok(Integrator::Rk4),
+            _ => Err(Error::config("integrator", format!("expected 'semi_implicit_euler' or 'rk4', got '{s}'"))),
+        }
+    }
+}
+
+/// A vehicle model. Implementors give the derivative; the trait integrates it.
+pub trait Dynamics: Send + Sync {
+    /// Time derivative of the state under a control.
+    fn derivative(&self, s: &State, u: &Control) -> State;
+
+    /// Re-imposes algebraic relations after a step (the kinematic model's v_y and yaw rate).
+    fn constrain(&self, _s: &mut State, _u: &Control) {}
+
+    fn integrator(&self) -> Integrator;
+
+    /// Internal substeps per `step`, for stiff models.
+    fn substeps(&self) -> u32 {
+        1
+    }
+
+    /// Advances the state by `dt` seconds.
+    #[inline]
+    fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+        let n = self.substeps().max(1);
+        let h = dt / n as f32;
+        let mut x = *s;
+        for _ in 0..n {
+            x = match self.integrator() {
+                Integrator::SemiImplicitEuler => semi_implicit_euler(self, &x, u, h),
+                Integrator::Rk4 => rk4(self, &x, u, h),
+            };
+            self.constrain(&mut x, u);
+        }
+        x
+    }
+
+    /// Rolls `controls` out from `s0`; `out[t]` is the state after `t + 1` steps.
+    fn rollout(&self, s0: &State, controls: &[Control], dt: f32, out: &mut [State]) {
+        let mut s = *s0;
+        for (u, o) in controls.iter().zip(out.iter_mut()) {
+            s = self.step(&s, u, dt);
+            *o = s;
+        }
+    }
+}
+
+#[inline]
+fn semi_implicit_euler<D: Dynamics + ?Sized>(m: &D, s: &State, u: &Control, h: f32) -> State {
+    // The kinematic yaw rate follows the steering at once: start from the values that this
+    // step's control implies.
+    let mut s = *s;
+    m.constrain(&mut s, u);
+    let d = m.derivative(&s, u);
+    let mut n = s;
+    n[ROLL] += h * d[ROLL];
+    n[VX] += h * d[VX];
+    n[VY] += h * d[VY];
+    n[YAW_RATE] += h * d[YAW_RATE];
+    // The kinematic model's v_y and yaw rate are algebraic in v_x: restore them before they
+    // move the pose.
+    m.constrain(&mut n, u);
+    // The pose moves with the mid-step velocities and heading: second order in the pose for
+    // constant accelerations and turn rates, at the cost of one sin_cos.
+    let r = 0.5 * (s[YAW_RATE] + n[YAW_RATE]);
+    let (vx, vy) = (0.5 * (s[VX] + n[VX]), 0.5 * (s[VY] + n[VY]));
+    let (sy, cy) = (s[YAW] + 0.5 * h * r).sin_cos();
+    n[X] += h * (vx * cy - vy * sy);
+    n[Y] += h * (vx * sy + vy * cy);
+    n[YAW] += h * r;
+    n
+}
+
+#[inline]
+fn rk4<D: Dynamics + ?Sized>(m: &D, s: &State, u: &Control, h: f32) -> State {
+    let add = |a: &State, k: &State, f: f32| -> State { std::array::from_fn(|i| a[i] + f * k[i]) };
+    let k1 = m.derivative(s, u);
+    let k2 = m.derivative(&add(s, &k1, 0.5 * h), u);
+    let k3 = m.derivative(&add(s, &k2, 0.5 * h), u);
+    let k4 = m.derivative(&add(s, &k3, h), u);
+    std::array::from_fn(|i| s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+}
+
+#[inline]
+fn clamp_control(u: &Control) -> (f32, f32) {
+    (u[THROTTLE].clamp(-1.0, 1.0), u[STEERING].clamp(-1.0, 1.0))
+}
+
+/// World-frame velocity of the CG from body-frame velocities.
+#[inline]
+fn pose_rates(s: &State) -> (f32, f32) {
+    let (sy, cy) = s[YAW].sin_cos();
+    (s[VX] * cy - s[VY] * sy, s[VX] * sy + s[VY] * cy)
+}
+
+/// Kinematic bicycle: no tyre slip. Yaw rate v_x tan(delta) / L and v_y = lr * yaw rate
+/// (the CG's velocity for a rear axle that rolls without side slip), so the rear axle follows
+/// a circle of radius L / tan(delta) at constant steering.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KinematicBicycle {
+    pub params: VehicleParams,
+    pub integrator: Integrator,
+}
+
+impl KinematicBicycle {
+    #[inline]
+    fn curvature(&self, steer: f32) -> f32 {
+        (steer * self.params.max_steer).tan() / self.params.wheelbase()
+    }
+}
+
+impl Dynamics for KinematicBicycle {
+    #[inline]
+    fn derivative(&self, s: &State, u: &Control) -> State {
+        let p = &self.params;
+        let (throttle, steer) = clamp_control(u);
+        let kappa = self.curvature(steer);
+        let ax = p.longitudinal_force(throttle, s[VX]) / p.mass;
+        let r = s[VX] * kappa;
+        let vy = p.lr * r;
+        let (sy, cy) = s[YAW].sin_cos();
+        [
+            s[VX] * cy - vy * sy,
+            s[VX] * sy + vy * cy,
+            r,
+            p.roll_rate(s[ROLL], s[VX] * r),
+            ax,
+            p.lr * kappa * ax,
+            kappa * ax,
+        ]
+    }
+
+    #[inline]
+    fn constrain(&self, s: &mut State, u: &Control) {
+        let kappa = self.curvature(u[STEERING].clamp(-1.0, 1.0));
+        s[YAW_RATE] = s[VX] * kappa;
+        s[VY] = self.params.lr * s[YAW_RATE];
+    }
+
+    fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+}
+
+/// Dynamic bicycle with a simplified magic-formula tyre, F_y = mu F_z sin(C atan(B alpha)),
+/// static axle loads, and the drive force at the CG. Below `low_speed` it blends into the
+/// kinematic model, so it starts from rest without the slip-angle singularity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DynamicBicycle {
+    pub params: VehicleParams,
+    pub integrator: Integrator,
+    /// Internal substeps per step, for semi-implicit Euler on the stiff tyre dynamics.
+    pub substeps: u32,
+}
+
+/// Relaxation time (s) of v_y and yaw rate towards their kinematic values at low speed.
+const KINEMATIC_RELAXATION: f32 = 0.05;
+
+impl Dynamics for DynamicBicycle {
+    #[inline]
+    fn derivative(&self, s: &State, u: &Control) -> State {
+        let p = &self.params;
+        let (throttle, steer) = clamp_control(u);
+        let delta = steer * p.max_steer;
+        let (sd, cd) = delta.sin_cos();
+        let fx = p.longitudinal_force(throttle, s[VX]);
+        let (vx, vy, r) = (s[VX], s[VY], s[YAW_RATE]);
+
+        let vx_safe = vx.max(p.low_speed);
+        let alpha_f = delta - ((vy + p.lf * r) / vx_safe).atan();
+        let alpha_r = -((vy - p.lr * r) / vx_safe).atan();
+        let l = p.wheelbase();
+        let fz_f = p.mass * GRAVITY * p.lr / l;
+        let fz_r = p.mass * GRAVITY * p.lf / l;
+        let tyre = |alpha: f32, fz: f32| p.friction * fz * (p.tyre_c * (p.tyre_b * alpha).atan()).sin();
+        let fy_f = tyre(alpha_f, fz_f);
+        let fy_r = tyre(alpha_r, fz_r);
+
+        let ay_dyn = (fy_r + fy_f * cd) / p.mass;
+        let dvx_dyn = (fx - fy_f * sd) / p.mass + vy * r;
+        let dvy_dyn = ay_dyn - vx * r;
+        let dr_dyn = (p.lf * fy_f * cd - p.lr * fy_r) / p.iz;
+
+        // Kinematic limit: v_y and yaw rate relax towards the no-slip values.
+        let kappa = delta.tan() / l;
+        let dvx_kin = fx / p.mass;
+        let dvy_kin = (p.lr * kappa * vx - vy) / KINEMATIC_RELAXATION;
+        let dr_kin = (kappa * vx - r) / KINEMATIC_RELAXATION;
+        let ay_kin = vx * vx * kappa;
+
+        let w = ((vx - 0.5 * p.low_speed) / (0.5 * p.low_speed)).clamp(0.0, 1.0);
+        let mix = |dyn_: f32, kin: f32| kin + w * (dyn_ - kin);
+        let (dx, dy) = pose_rates(s);
+        [
+            dx,
+            dy,
+            r,
+            p.roll_rate(s[ROLL], mix(ay_dyn, ay_kin)),
+            mix(dvx_dyn, dvx_kin),
+            mix(dvy_dyn, dvy_kin),
+            mix(dr_dyn, dr_kin),
+        ]
+    }
+
+    fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    fn substeps(&self) -> u32 {
+        self.substeps
+    }
+}
+
+/// Either model, by value: what MPPI and the Python layer hold. Enum dispatch keeps the
+/// rollout loop free of virtual calls.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BicycleModel {
+    Kinematic(KinematicBicycle),
+    Dynamic(DynamicBicycle),
+}
+
+impl BicycleModel {
+    pub fn kinematic(params: VehicleParams) -> Result<Self> {
+        params.validate()?;
+        Ok(BicycleModel::Kinematic(KinematicBicycle { params, integrator: Integrator::SemiImplicitEuler }))
+    }
+
+    pub fn dynamic(params: VehicleParams) -> Result<Self> {
+        params.validate()?;
+        // RK4 in one step: 0.2 mm over the horizon where semi-implicit Euler with two substeps
+        // (the same cost) is off by 4 cm, and stable at dt = 0.02 down to standstill.
+        Ok(BicycleModel::Dynamic(DynamicBicycle { params, integrator: Integrator::Rk4, substeps: 1 }))
+    }
+
+    pub fn with_integrator(mut self, integrator: Integrator) -> Self {
+        match &mut self {
+            BicycleModel::Kinematic(m) => m.integrator = integrator,
+            BicycleModel::Dynamic(m) => m.integrator = integrator,
+        }
+        self
+    }
+
+    pub fn with_substeps(mut self, substeps: u32) -> Result<Self> {
+        if substeps == 0 {
+            return Err(Error::config("substeps", "must be >= 1"));
+        }
+        match &mut self {
+            BicycleModel::Kinematic(_) if substeps != 1 => {
+                return Err(Error::config("substeps", "the kinematic model is not stiff; use 1"))
+            }
+            BicycleModel::Kinematic(_) => {}
+            BicycleModel::Dynamic(m) => m.substeps = substeps,
+        }
+        Ok(self)
+    }
+
+    pub fn params(&self) -> &VehicleParams {
+        match self {
+            BicycleModel::Kinematic(m) => &m.params,
+            BicycleModel::Dynamic(m) => &m.params,
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            BicycleModel::Kinematic(_) => "kinematic",
+            BicycleModel::Dynamic(_) => "dynamic",
+        }
+    }
+}
+
+impl Dynamics for BicycleModel {
+    #[inline]
+    fn derivative(&self, s: &State, u: &Control) -> State {
+        match self {
+            BicycleModel::Kinematic(m) => m.derivative(s, u),
+            BicycleModel::Dynamic(m) => m.derivative(s, u),
+        }
+    }
+    #[inline]
+    fn constrain(&self, s: &mut State, u: &Control) {
+        match self {
+            BicycleModel::Kinematic(m) => m.constrain(s, u),
+            BicycleModel::Dynamic(m) => m.constrain(s, u),
+        }
+    }
+    fn integrator(&self) -> Integrator {
+        match self {
+            BicycleModel::Kinematic(m) => m.integrator,
+            BicycleModel::Dynamic(m) => m.integrator,
+        }
+    }
+    fn substeps(&self) -> u32 {
+        match self {
+            BicycleModel::Kinematic(_) => 1,
+            BicycleModel::Dynamic(m) => m.substeps,
+        }
+    }
+    // Dispatch once per step rather than once per derivative evaluation.
+    #[inline]
+    fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+        match self {
+            BicycleModel::Kinematic(m) => m.step(s, u, dt),
+            BicycleModel::Dynamic(m) => m.step(s, u, dt),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frictionless() -> VehicleParams {
+        VehicleParams { drag: 0.0, rolling_resistance: 0.0, ..Default::default() }
+    }
+
+    fn drive(m: &impl Dynamics, s0: State, u: Control, dt: f32, steps: usize) -> Vec<State> {
+        let mut out = vec![[0.0; 7]; steps];
+        m.rollout(&s0, &vec![u; steps], dt, &mut out);
+        out
+    }
+
+    #[test]
+    fn kinematic_constant_steering_draws_circle_of_radius_l_over_tan_delta() {
+        for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+            for steer in [0.3f32, -0.7, 1.0] {
+                let m = BicycleModel::kinematic(frictionless()).unwrap().with_integrator(integrator);
+                let p = m.params().clone();
+                let delta = steer * p.max_steer;
+                let radius = p.wheelbase() / delta.tan();
+                let v = 3.0;
+                let mut s0 = [0.0; 7];
+                s0[VX] = v;
+                m.constrain(&mut s0, &[0.0, steer]);
+                // Two full circles of the rear axle.
+                let steps = (2.0 * 2.0 * std::f32::consts::PI * radius.abs() / v / 0.02) as usize;
+                let traj = drive(&m, s0, [0.0, steer], 0.02, steps);
+                // The circle's centre is `radius` to the left of the rear axle at the start.
+                let (cx, cy) = (-p.lr, radius);
+                for s in &traj {
+                    let rx = s[X] - p.lr * s[YAW].cos();
+                    let ry = s[Y] - p.lr * s[YAW].sin();
+                    let d = ((rx - cx).powi(2) + (ry - cy).powi(2)).sqrt();
+                    assert!((d - radius.abs()).abs() < 2e-3, "{integrator:?} steer {steer}: {d} vs {radius}");
+                    assert!((s[VX] - v).abs() < 1e-4);
+                }
+            }
+        }
+    }
+
+    /// Max position error of a rollout with `integrator` at dt = 0.02 against RK4 at dt/20,
+    /// over the MPPI horizon (60 steps, 1.2 s).
+    fn horizon_error(model: BicycleModel, s0: State, controls: &[Control]) -> f32 {
+        let coarse = model.clone();
+        let mut a = vec![[0.0; 7]; controls.len()];
+        coarse.rollout(&s0, controls, 0.02, &mut a);
+        let fine = model.with_integrator(Integrator::Rk4);
+        let mut s = s0;
+        let mut err: f32 = 0.0;
+        for (t, u) in controls.iter().enumerate() {
+            for _ in 0..20 {
+                s = fine.step(&s, u, 0.001);
+            }
+            err = err.max(((s[X] - a[t][X]).powi(2) + (s[Y] - a[t][Y]).powi(2)).sqrt());
+        }
+        err
+    }
+
+    fn weaving_controls() -> Vec<Control> {
+        (0..60).map(|t| [0.6, (t as f32 * 0.15).sin()]).collect()
+    }
+
+    #[test]
+    fn default_integrators_are_accurate_at_dt_0_02_over_the_horizon() {
+        let mut s0 = [0.0; 7];
+        s0[VX] = 5.0;
+        // Kinematic: semi-implicit Euler is within 1 cm over 6 m, far below a costmap pixel.
+        let kin = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+        assert_eq!(kin.integrator(), Integrator::SemiImplicitEuler);
+        let e = horizon_error(kin, s0, &weaving_controls());
+        assert!(e < 0.01, "kinematic horizon error {e} m");
+        // Dynamic: the tyre dynamics make semi-implicit Euler first order (4 cm even with two
+        // substeps), so the default is RK4, within a millimetre.
+        let dynm = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+        assert_eq!(dynm.integrator(), Integrator::Rk4);
+        let e = horizon_error(dynm.clone(), s0, &weaving_controls());
+        assert!(e < 1e-3, "dynamic horizon error {e} m");
+        let euler2 = dynm.with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap();
+        let e = horizon_error(euler2, s0, &weaving_controls());
+        assert!(e > 0.01 && e < 0.06, "dynamic semi-implicit Euler error {e} m");
+    }
+
+    #[test]
+    fn dynamic_model_is_stable_from_rest_to_speed_at_full_lock() {
+        let m = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+        for steer in [-1.0f32, 0.0, 0.5, 1.0] {
+            for throttle in [1.0f32, 0.3, -1.0] {
+                let traj = drive(&m, [0.0; 7], [throttle, steer], 0.02, 1500);
+                for s in &traj {
+                    assert!(s.iter().all(|v| v.is_finite()));
+                    assert!(s[VX] > -0.05 && s[VX] < 30.0, "vx {}", s[VX]);
+                    assert!(s[VY].abs() < 10.0 && s[YAW_RATE].abs() < 15.0, "{s:?}");
+                    assert!(s[ROLL].abs() < 0.3);
+                }
+            }
+        }
+        // At rest with the wheels turned nothing moves.
+        let traj = drive(&m, [0.0; 7], [0.0, 1.0], 0.02, 100);
+        assert!(traj.last().unwrap().iter().all(|v| v.abs() < 1e-6));
+    }
+
+    #[test]
+    fn dynamic_model_matches_kinematic_in_a_gentle_turn() {
+        // Large radius, low lateral acceleration: tyre slip is small, so both agree on the
+        // steady yaw rate to a few percent (the understeer of the tyre model).
+        let p = VehicleParams::default();
+        let m = BicycleModel::dynamic(p.clone()).unwrap();
+        let mut s0 = [0.0; 7];
+        s0[VX] = 3.0;
+        let steer = 0.1;
+        let traj = drive(&m, s0, [0.02, steer], 0.02, 200);
+        let s = traj.last().unwrap();
+        let kappa = (steer * p.max_steer).tan() / p.wheelbase();
+        let r_kin = s[VX] * kappa;
+        assert!((s[YAW_RATE] - r_kin).abs() / r_kin < 0.08, "dyn {} vs kin {}", s[YAW_RATE], r_kin);
+    }
+
+    #[test]
+    fn throttle_accelerates_brake_stops_and_never_reverses() {
+        for m in [BicycleModel::kinematic(VehicleParams::default()).unwrap(), BicycleModel::dynamic(VehicleParams::default()).unwrap()] {
+            let traj = drive(&m, [0.0; 7], [1.0, 0.0], 0.02, 100);
+            let v = traj.last().unwrap()[VX];
+            // 80 N on 21.8 kg is 3.7 m/s^2 less drag: about 6.8 m/s after 2 s.
+            assert!(v > 6.0 && v < 7.4, "{} after 2 s full throttle: {v}", m.name());
+            let mut s = *traj.last().unwrap();
+            for _ in 0..200 {
+                s = m.step(&s, &[-1.0, 0.0], 0.02);
+                assert!(s[VX] > -0.05);
+            }
+            assert!(s[VX].abs() < 0.05, "{} did not stop: {}", m.name(), s[VX]);
+        }
+    }
+
+    #[test]
+    fn top_speed_is_about_27_m_s() {
+        let p = VehicleParams::default();
+        // Force balance: the drive force equals drag plus rolling resistance at top speed.
+        let mut v = 20.0f32;
+        for _ in 0..50 {
+            v -= p.longitudinal_force(1.0, v) / (-2.0 * p.drag * v);
+        }
+        assert!((v - 27.0).abs() < 1.0, "top speed {v}");
+    }
+
+    #[test]
+    fn roll_follows_lateral_acceleration_outwards() {
+        let m = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+        let mut s0 = [0.0; 7];
+        s0[VX] = 4.0;
+        // A left turn (positive steering) rolls the body right side down: positive roll.
+        let traj = drive(&m, s0, [0.3, 0.5], 0.02, 100);
+        let s = traj.last().unwrap();
+        let p = m.params();
+        let ay = s[VX] * s[YAW_RATE];
+        let expected = p.mass * p.cg_height * ay / p.roll_stiffness;
+        assert!(s[ROLL] > 0.0 && (s[ROLL] - expected).abs() < 0.1 * expected, "{} vs {}", s[ROLL], expected);
+    }
+
+    #[test]
+    fn invalid_params_are_rejected() {
+        let bad = VehicleParams { mass: -1.0, ..Default::default() };
+        assert!(matches!(BicycleModel::kinematic(bad), Err(Error::Config { .. })));
+        let bad = VehicleParams { max_steer: f32::NAN, ..Default::default() };
+        assert!(BicycleModel::dynamic(bad).is_err());
+        assert!(BicycleModel::dynamic(VehicleParams::default()).unwrap().with_substeps(0).is_err());
+    }
+}

@@ -1,0 +1,29 @@
+//! airl: the control core of Approximate Inverse Reinforcement Learning (Lee et al., ICRA 2021).
+//!
+//! Pure Rust, with no knowledge of Python: the pyo3 layer lives in [`python`] behind the
+//! `python` cargo feature, so `cargo test` and `cargo bench` need no libpython.
+//!
+//! The pipeline's control half:
+//! - [`dynamics`]: the kinematic and dynamic bicycle behind one [`dynamics::Dynamics`] trait;
+//! - [`camera`]: pinhole or any 3x4 camera, world/vehicle points to pixels and pixels to ground;
+//! - [`costmap`]: the image-space costmap and the metric world map that MPPI reads;
+//! - [`mppi`]: the sampler, cost terms ("critics") and the controller.
+//!
+//! Conventions: SI units; vehicle frame x forward, y left, z up; yaw counter-clockwise;
+//! pixels (col, row) from the top-left. State `[x, y, yaw, roll, v_x, v_y, yaw_rate]`,
+//! control `[throttle, steering]`, both in f32.
+
+pub mod camera;
+pub mod costmap;
+pub mod dynamics;
+pub mod error;
+pub mod mppi;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use camera::Camera;
+pub use costmap::{ImageCostmap, WorldMap};
+pub use dynamics::{BicycleModel, Control, Dynamics, Integrator, State, VehicleParams};
+pub use error::{Error, Result};
+pub use mppi::{Mppi, MppiConfig};

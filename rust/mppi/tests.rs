@@ -1,0 +1,198 @@
+//! Closed-loop and property tests of the controller. The ring corridor here is a test
+//! fixture: the controller under test only ever sees the costmap or the world map.
+
+use super::*;
+use crate::dynamics::{VehicleParams, X, Y, YAW};
+
+pub(crate) const RING_RADIUS: f32 = 6.0;
+pub(crate) const HALF_WIDTH: f32 = 1.0;
+
+/// World map of a ring corridor: |r - R| / half width (0 centre, 1 border).
+fn ring_map() -> WorldMap {
+    let (res, size) = (0.1f32, 181usize);
+    let origin = -9.0f32;
+    let data = (0..size)
+        .flat_map(|j| {
+            (0..size).map(move |i| {
+                let (x, y) = (origin + i as f32 * res, origin + j as f32 * res);
+                ((x * x + y * y).sqrt() - RING_RADIUS).abs() / HALF_WIDTH
+            })
+        })
+        .collect();
+    WorldMap::new(data, size, size, [origin, origin], res).unwrap()
+}
+
+/// The ring corridor seen by the camera from `pose`: 1 where a pixel's ground point is off the
+/// corridor.
+fn ring_costmap(cam: &Camera, pose: &State) -> Vec<f32> {
+    let (w, h) = (cam.width() as usize, cam.height() as usize);
+    let pixels: Vec<[f64; 2]> = (0..h).flat_map(|r| (0..w).map(move |c| [c as f64 + 0.5, r as f64 + 0.5])).collect();
+    let (s, c) = (pose[YAW] as f64).sin_cos();
+    cam.ground_points(&pixels, pose[ROLL] as f64)
+        .iter()
+        .map(|(g, ok)| {
+            if !ok {
+                return 0.0;
+            }
+            let x = pose[X] as f64 + c * g[0] - s * g[1];
+            let y = pose[Y] as f64 + s * g[0] + c * g[1];
+            if ((x * x + y * y).sqrt() - RING_RADIUS as f64).abs() >= HALF_WIDTH as f64 {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+fn start_on_ring() -> State {
+    [RING_RADIUS, 0.0, std::f32::consts::FRAC_PI_2, 0.0, 2.0, 0.0, 0.0]
+}
+
+fn small_config() -> MppiConfig {
+    MppiConfig { num_samples: 512, ..Default::default() }
+}
+
+/// Drives the true (dynamic) vehicle with MPPI for `steps`; returns the worst radial error
+/// and the mean speed over the second half.
+fn drive_ring(mut mppi: Mppi, image_mode: bool, steps: usize) -> (f32, f32, f32) {
+    let truth = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+    let mut s = start_on_ring();
+    let mut worst: f32 = 0.0;
+    let (mut speed, mut n) = (0.0, 0);
+    let mut travelled = 0.0;
+    for i in 0..steps {
+        let u = if image_mode {
+            let map = ring_costmap(mppi.camera().unwrap(), &s);
+            let cam = mppi.camera().unwrap();
+            let (w, h) = (cam.width() as usize, cam.height() as usize);
+            mppi.command(&s, Some(ImageCostmap::new(&map, w, h).unwrap())).unwrap()
+        } else {
+            mppi.command(&s, None).unwrap()
+        };
+        let next = truth.step(&s, &u, 0.02);
+        travelled += ((next[X] - s[X]).powi(2) + (next[Y] - s[Y]).powi(2)).sqrt();
+        s = next;
+        worst = worst.max(((s[X] * s[X] + s[Y] * s[Y]).sqrt() - RING_RADIUS).abs());
+        if i >= steps / 2 {
+            speed += s[VX];
+            n += 1;
+        }
+    }
+    (worst, speed / n as f32, travelled)
+}
+
+#[test]
+fn world_mode_keeps_the_car_in_a_ring_corridor_at_about_the_desired_speed() {
+    let config = MppiConfig { desired_speed: 4.0, ..small_config() };
+    let mppi = Mppi::new(config, BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, Some(Arc::new(ring_map()))).unwrap();
+    let (worst, speed, travelled) = drive_ring(mppi, false, 500);
+    assert!(worst < HALF_WIDTH, "left the corridor: {worst} m off the centre line");
+    assert!((speed - 4.0).abs() < 1.0, "mean speed {speed}");
+    assert!(travelled > 30.0, "only {travelled} m");
+}
+
+#[test]
+fn image_mode_keeps_the_car_in_a_ring_corridor() {
+    let config = MppiConfig { desired_speed: 4.0, ..small_config() };
+    let cam = Camera::autorally(160, 128).unwrap();
+    let mppi = Mppi::new(config, BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam), None).unwrap();
+    let (worst, speed, travelled) = drive_ring(mppi, true, 500);
+    assert!(worst < HALF_WIDTH, "left the corridor: {worst} m off the centre line");
+    assert!(speed > 2.5, "mean speed {speed}");
+    assert!(travelled > 25.0, "only {travelled} m");
+}
+
+fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
+    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, ..Default::default() };
+    let model = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+    let cam = Camera::autorally(160, 128).unwrap();
+    let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
+    let mut mppi = Mppi::new(config, model.clone(), camera, map).unwrap();
+    let mut s = start_on_ring();
+    let mut out = Vec::new();
+    for _ in 0..5 {
+        let costmap = ring_costmap(&cam, &s);
+        let u = if image_mode {
+            mppi.command(&s, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap()
+        } else {
+            mppi.command(&s, None).unwrap()
+        };
+        out.push(u);
+        out.extend_from_slice(mppi.plan());
+        out.push([mppi.effective_sample_size(), mppi.sample_costs().iter().sum()]);
+        s = model.step(&s, &u, 0.02);
+    }
+    out
+}
+
+#[test]
+fn same_seed_gives_bit_identical_commands_with_1_or_2_threads() {
+    for image_mode in [false, true] {
+        let one = commands_with_threads(1, image_mode);
+        let two = commands_with_threads(2, image_mode);
+        let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
+        assert_eq!(bits(&one), bits(&two));
+        assert_eq!(bits(&one), bits(&commands_with_threads(1, image_mode)));
+    }
+}
+
+#[test]
+fn reset_restores_the_initial_behaviour() {
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let mut mppi = Mppi::new(small_config(), model, None, Some(Arc::new(ring_map()))).unwrap();
+    let s = start_on_ring();
+    let first = mppi.command(&s, None).unwrap();
+    mppi.command(&s, None).unwrap();
+    mppi.reset();
+    assert_eq!(mppi.command(&s, None).unwrap(), first);
+}
+
+#[test]
+fn diagnostics_have_the_right_sizes_and_ranges() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let mut mppi = Mppi::new(small_config(), model, Some(cam.clone()), None).unwrap();
+    let s = start_on_ring();
+    let map = ring_costmap(&cam, &s);
+    let u = mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+    assert!(u.iter().all(|v| (-1.0..=1.0).contains(v)));
+    assert_eq!(mppi.nominal_trajectory().len(), 60);
+    assert_eq!(mppi.nominal_pixels().len(), 60);
+    assert_eq!(mppi.sample_costs().len(), 512);
+    let ess = mppi.effective_sample_size();
+    assert!((1.0..=512.0).contains(&ess), "{ess}");
+    // The image-mode nominal starts at the camera pose, not at the world pose.
+    assert!(mppi.nominal_trajectory()[0][X].abs() < 0.2);
+}
+
+#[test]
+fn bad_inputs_are_errors_not_panics() {
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let cam = Camera::autorally(160, 128).unwrap();
+    assert!(Mppi::new(MppiConfig { num_samples: 0, ..Default::default() }, model.clone(), None, None).is_err());
+    assert!(Mppi::new(MppiConfig { horizon: 0, ..Default::default() }, model.clone(), None, None).is_err());
+    assert!(Mppi::new(MppiConfig { dt: -0.02, ..Default::default() }, model.clone(), None, None).is_err());
+    assert!(Mppi::new(MppiConfig::default(), model.clone(), Some(cam.clone()), Some(Arc::new(ring_map()))).is_err());
+    let mut mppi = Mppi::new(small_config(), model, Some(cam), None).unwrap();
+    let mut s = start_on_ring();
+    assert!(matches!(mppi.command(&s, None), Err(Error::Usage(_))));
+    let small = vec![0.0; 80 * 64];
+    assert!(matches!(mppi.command(&s, Some(ImageCostmap::new(&small, 80, 64).unwrap())), Err(Error::Shape { .. })));
+    s[VX] = f32::NAN;
+    let full = vec![0.0; 160 * 128];
+    assert!(matches!(mppi.command(&s, Some(ImageCostmap::new(&full, 160, 128).unwrap())), Err(Error::NonFinite { .. })));
+}
+
+#[test]
+fn smoothing_keeps_constants_and_uses_the_executed_controls() {
+    let plan = vec![[0.5, -0.2]; 10];
+    let mut out = vec![[0.0; 2]; 10];
+    smooth(&plan, &[[0.5, -0.2]; 2], &mut out);
+    for u in &out {
+        assert!((u[0] - 0.5).abs() < 1e-6 && (u[1] + 0.2).abs() < 1e-6);
+    }
+    smooth(&plan, &[[0.0, 0.0]; 2], &mut out);
+    // First element: (-3*0 + 12*0 + 17 + 12 - 3) * 0.5 / 35.
+    assert!((out[0][0] - 0.5 * 26.0 / 35.0).abs() < 1e-6);
+}
