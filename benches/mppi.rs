@@ -1,1 +1,55 @@
-fn main() {}
+//! One MPPI control step, the real path: K = 2048 samples, T = 60 steps, on a costmap of a
+//! 2 m corridor seen through the AutoRally camera. The figure to compare with the target is
+//! the time per `command` (1.5 ms in image mode on 2 cores) and ns per sample-step.
+
+use std::sync::Arc;
+
+use airl::{BicycleModel, Camera, ImageCostmap, Mppi, MppiConfig, VehicleParams, WorldMap};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+/// 1 where a pixel's ground point lies more than 1 m to either side of the car's path.
+fn corridor_costmap(cam: &Camera) -> Vec<f32> {
+    let (w, h) = (cam.width() as usize, cam.height() as usize);
+    let pixels: Vec<[f64; 2]> = (0..h).flat_map(|r| (0..w).map(move |c| [c as f64 + 0.5, r as f64 + 0.5])).collect();
+    cam.ground_points(&pixels, 0.0).iter().map(|(g, ok)| if *ok && g[1].abs() > 1.0 { 1.0 } else { 0.0 }).collect()
+}
+
+fn corridor_map() -> WorldMap {
+    let (rows, cols, res) = (41, 401, 0.1f32);
+    let data = (0..rows).flat_map(|j| (0..cols).map(move |_| ((j as f32 * res - 2.0).abs()))).collect();
+    WorldMap::new(data, rows, cols, [-5.0, -2.0], res).unwrap()
+}
+
+fn bench_command(c: &mut Criterion) {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let costmap = corridor_costmap(&cam);
+    let state = [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0];
+    let config = MppiConfig::default();
+    let mut group = c.benchmark_group("mppi_command");
+    group.throughput(Throughput::Elements((config.num_samples * config.horizon) as u64));
+    for (name, model) in [
+        ("kinematic", BicycleModel::kinematic(VehicleParams::default()).unwrap()),
+        ("dynamic", BicycleModel::dynamic(VehicleParams::default()).unwrap()),
+    ] {
+        let mut mppi = Mppi::new(config.clone(), model.clone(), Some(cam.clone()), None).unwrap();
+        group.bench_function(BenchmarkId::new("image_K2048_T60", name), |b| {
+            b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+        });
+        let mut mppi = Mppi::new(config.clone(), model, None, Some(Arc::new(corridor_map()))).unwrap();
+        group.bench_function(BenchmarkId::new("world_K2048_T60", name), |b| b.iter(|| mppi.command(&state, None).unwrap()));
+    }
+    // One thread: the per-core cost, comparable with Nav2's single-threaded figure.
+    let single = MppiConfig { num_threads: 1, ..config };
+    let mut mppi = Mppi::new(single, BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam), None).unwrap();
+    group.bench_function(BenchmarkId::new("image_K2048_T60_1thread", "kinematic"), |b| {
+        b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(50).measurement_time(std::time::Duration::from_secs(4));
+    targets = bench_command
+}
+criterion_main!(benches);

@@ -7,6 +7,7 @@
 //! Control `[throttle, steering]`, each clamped to [-1, 1].
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
+use crate::math;
 
 pub type State = [f32; 7];
 pub type Control = [f32; 2];
@@ -25,6 +26,7 @@ const GRAVITY: f32 = 9.81;
 
 /// Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "python", pyo3::pyclass(get_all, set_all, from_py_object, module = "airl._core"))]
 pub struct VehicleParams {
     /// Mass (kg).
     pub mass: f32,
@@ -235,7 +237,7 @@ fn semi_implicit_euler<D: Dynamics + ?Sized>(m: &D, s: &State, u: &Control, h: f
     // constant accelerations and turn rates, at the cost of one sin_cos.
     let r = 0.5 * (s[YAW_RATE] + n[YAW_RATE]);
     let (vx, vy) = (0.5 * (s[VX] + n[VX]), 0.5 * (s[VY] + n[VY]));
-    let (sy, cy) = (s[YAW] + 0.5 * h * r).sin_cos();
+    let (sy, cy) = math::sin_cos(s[YAW] + 0.5 * h * r);
     n[X] += h * (vx * cy - vy * sy);
     n[Y] += h * (vx * sy + vy * cy);
     n[YAW] += h * r;
@@ -260,7 +262,7 @@ fn clamp_control(u: &Control) -> (f32, f32) {
 /// World-frame velocity of the CG from body-frame velocities.
 #[inline]
 fn pose_rates(s: &State) -> (f32, f32) {
-    let (sy, cy) = s[YAW].sin_cos();
+    let (sy, cy) = math::sin_cos(s[YAW]);
     (s[VX] * cy - s[VY] * sy, s[VX] * sy + s[VY] * cy)
 }
 
@@ -276,7 +278,7 @@ pub struct KinematicBicycle {
 impl KinematicBicycle {
     #[inline]
     fn curvature(&self, steer: f32) -> f32 {
-        (steer * self.params.max_steer).tan() / self.params.wheelbase()
+        math::tan(steer * self.params.max_steer) / self.params.wheelbase()
     }
 }
 
@@ -289,7 +291,7 @@ impl Dynamics for KinematicBicycle {
         let ax = p.longitudinal_force(throttle, s[VX]) / p.mass;
         let r = s[VX] * kappa;
         let vy = p.lr * r;
-        let (sy, cy) = s[YAW].sin_cos();
+        let (sy, cy) = math::sin_cos(s[YAW]);
         [
             s[VX] * cy - vy * sy,
             s[VX] * sy + vy * cy,
@@ -310,6 +312,37 @@ impl Dynamics for KinematicBicycle {
 
     fn integrator(&self) -> Integrator {
         self.integrator
+    }
+
+    /// The semi-implicit Euler step written out, so that the hot loop computes the curvature
+    /// and the heading's sine and cosine once. Same arithmetic as the generic path.
+    #[inline]
+    fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+        if self.integrator == Integrator::Rk4 {
+            let mut n = rk4(self, s, u, dt);
+            self.constrain(&mut n, u);
+            return n;
+        }
+        let p = &self.params;
+        let (throttle, steer) = clamp_control(u);
+        let kappa = self.curvature(steer);
+        let vx0 = s[VX];
+        let r0 = vx0 * kappa;
+        let vx1 = vx0 + dt * p.longitudinal_force(throttle, vx0) / p.mass;
+        let r1 = vx1 * kappa;
+        let r = 0.5 * (r0 + r1);
+        let vx = 0.5 * (vx0 + vx1);
+        let vy = p.lr * r;
+        let (sy, cy) = math::sin_cos(s[YAW] + 0.5 * dt * r);
+        [
+            s[X] + dt * (vx * cy - vy * sy),
+            s[Y] + dt * (vx * sy + vy * cy),
+            s[YAW] + dt * r,
+            s[ROLL] + dt * p.roll_rate(s[ROLL], vx0 * r0),
+            vx1,
+            p.lr * r1,
+            r1,
+        ]
     }
 }
 
@@ -333,17 +366,17 @@ impl Dynamics for DynamicBicycle {
         let p = &self.params;
         let (throttle, steer) = clamp_control(u);
         let delta = steer * p.max_steer;
-        let (sd, cd) = delta.sin_cos();
+        let (sd, cd) = math::sin_cos(delta);
         let fx = p.longitudinal_force(throttle, s[VX]);
         let (vx, vy, r) = (s[VX], s[VY], s[YAW_RATE]);
 
         let vx_safe = vx.max(p.low_speed);
-        let alpha_f = delta - ((vy + p.lf * r) / vx_safe).atan();
-        let alpha_r = -((vy - p.lr * r) / vx_safe).atan();
+        let alpha_f = delta - math::atan((vy + p.lf * r) / vx_safe);
+        let alpha_r = -math::atan((vy - p.lr * r) / vx_safe);
         let l = p.wheelbase();
         let fz_f = p.mass * GRAVITY * p.lr / l;
         let fz_r = p.mass * GRAVITY * p.lf / l;
-        let tyre = |alpha: f32, fz: f32| p.friction * fz * (p.tyre_c * (p.tyre_b * alpha).atan()).sin();
+        let tyre = |alpha: f32, fz: f32| p.friction * fz * math::sin_cos(p.tyre_c * math::atan(p.tyre_b * alpha)).0;
         let fy_f = tyre(alpha_f, fz_f);
         let fy_r = tyre(alpha_r, fz_r);
 
@@ -353,7 +386,7 @@ impl Dynamics for DynamicBicycle {
         let dr_dyn = (p.lf * fy_f * cd - p.lr * fy_r) / p.iz;
 
         // Kinematic limit: v_y and yaw rate relax towards the no-slip values.
-        let kappa = delta.tan() / l;
+        let kappa = sd / cd / l;
         let dvx_kin = fx / p.mass;
         let dvy_kin = (p.lr * kappa * vx - vy) / KINEMATIC_RELAXATION;
         let dr_kin = (kappa * vx - r) / KINEMATIC_RELAXATION;

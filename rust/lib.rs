@@ -17,6 +17,7 @@ pub mod camera;
 pub mod costmap;
 pub mod dynamics;
 pub mod error;
+pub mod math;
 pub mod mppi;
 
 #[cfg(feature = "python")]

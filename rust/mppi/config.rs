@@ -3,6 +3,8 @@
 use crate::error::{check_non_negative, check_positive, Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
+// The bindings expose the fields as attributes; the struct stays plain Rust without the feature.
+#[cfg_attr(feature = "python", pyo3::pyclass(get_all, set_all, from_py_object, module = "airl._core"))]
 pub struct MppiConfig {
     /// Sampled control sequences per iteration (K).
     pub num_samples: usize,

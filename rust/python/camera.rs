@@ -1,0 +1,227 @@
+use std::sync::Arc;
+
+use numpy::{PyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+use super::convert::{floats, image_f32, rows, to_numpy, to_numpy_bool, to_numpy_f64, vector};
+use super::errors::value_error;
+use crate::camera::{Camera, Pinhole};
+use crate::costmap::WorldMap;
+
+/// A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
+/// projection matrix through `Camera.from_matrix`.
+#[pyclass(name = "Camera", module = "airl._core", frozen)]
+pub struct PyCamera {
+    pub inner: Camera,
+}
+
+type Pixels<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>);
+
+#[pymethods]
+impl PyCamera {
+    /// `None` intrinsics default to AutoRally's 1280x1024 camera scaled to width x height.
+    /// The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
+    /// ground, downward pitch, leftward yaw.
+    #[new]
+    #[pyo3(signature = (width = 160, height = 128, *, fx = None, fy = None, cx = None, cy = None,
+                        mount_x = 0.17, mount_y = 0.0, mount_height = 0.33, pitch = 0.0, yaw = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        width: i64,
+        height: i64,
+        fx: Option<f64>,
+        fy: Option<f64>,
+        cx: Option<f64>,
+        cy: Option<f64>,
+        mount_x: f64,
+        mount_y: f64,
+        mount_height: f64,
+        pitch: f64,
+        yaw: f64,
+    ) -> PyResult<Self> {
+        let (w, h) = image_size(width, height)?;
+        let d = Pinhole::autorally(w, h);
+        let pinhole = Pinhole {
+            fx: fx.unwrap_or(d.fx),
+            fy: fy.unwrap_or(d.fy),
+            cx: cx.unwrap_or(d.cx),
+            cy: cy.unwrap_or(d.cy),
+            x: mount_x,
+            y: mount_y,
+            height: mount_height,
+            pitch,
+            yaw,
+        };
+        Ok(Self { inner: Camera::pinhole(w, h, pinhole)? })
+    }
+
+    /// A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
+    /// pixels (col, row, 1): affine and top-down cameras included.
+    #[staticmethod]
+    fn from_matrix(matrix: &Bound<'_, PyAny>, width: i64, height: i64) -> PyResult<Self> {
+        let (v, shape) = floats(matrix, "matrix")?;
+        if shape != [3, 4] {
+            return Err(value_error("matrix", "shape (3, 4)", format!("shape {shape:?}")));
+        }
+        let (w, h) = image_size(width, height)?;
+        let m = std::array::from_fn(|r| std::array::from_fn(|c| v[r * 4 + c]));
+        Ok(Self { inner: Camera::from_matrix(w, h, m)? })
+    }
+
+    #[getter]
+    fn width(&self) -> u32 {
+        self.inner.width()
+    }
+    #[getter]
+    fn height(&self) -> u32 {
+        self.inner.height()
+    }
+
+    /// The 3x4 projection matrix at zero roll.
+    #[getter]
+    fn matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        self.matrix_with_roll(py, 0.0)
+    }
+
+    /// The 3x4 projection matrix with the body rolled by `roll` rad.
+    #[pyo3(signature = (roll = 0.0))]
+    fn matrix_with_roll<'py>(&self, py: Python<'py>, roll: f64) -> Bound<'py, PyArrayDyn<f64>> {
+        let m = self.inner.matrix_with_roll(roll);
+        to_numpy_f64(py, &[3, 4], (0..3).flat_map(|r| (0..4).map(move |c| m[(r, c)])).collect())
+    }
+
+    /// Pinhole cameras: the intrinsic matrix K (3x3); None for a matrix camera.
+    #[getter]
+    fn intrinsics<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArrayDyn<f64>>> {
+        let k = self.inner.pinhole_params()?.intrinsics();
+        Some(to_numpy_f64(py, &[3, 3], (0..3).flat_map(|r| (0..3).map(move |c| k[(r, c)])).collect()))
+    }
+
+    /// Pinhole cameras: the extrinsics (R 3x3, t 3) from the vehicle frame to OpenCV's camera
+    /// frame, as `cv2.projectPoints` takes them (after `cv2.Rodrigues(R)`).
+    #[getter]
+    fn extrinsics<'py>(&self, py: Python<'py>) -> Option<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+        let p = self.inner.pinhole_params()?;
+        let r = p.rotation();
+        let t = p.translation();
+        Some((
+            to_numpy_f64(py, &[3, 3], (0..3).flat_map(|i| (0..3).map(move |j| r[(i, j)])).collect()),
+            to_numpy_f64(py, &[3], t.iter().copied().collect()),
+        ))
+    }
+
+    /// Projects points (N, 3) to pixels. Points are in the vehicle frame, or in the world
+    /// frame when `pose = (x, y, yaw)` of the vehicle is given. Returns `(pixels (N, 2),
+    /// valid (N,))`: valid means in front of the camera and inside the image; points behind
+    /// the camera give NaN pixels.
+    #[pyo3(signature = (points, roll = 0.0, pose = None))]
+    fn project<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>, roll: f64, pose: Option<&Bound<'py, PyAny>>) -> PyResult<Pixels<'py>> {
+        let (pts, _) = rows::<3>(points, "points")?;
+        check_finite_f64("points", pts.as_flattened())?;
+        check_finite_f64("roll", &[roll])?;
+        let out = match pose {
+            None => self.inner.project(&pts, roll),
+            Some(p) => {
+                let p = vector::<3>(p, "pose")?;
+                check_finite_f64("pose", &p.map(|v| v as f64))?;
+                let (pts_ref, pose_arr) = (&pts, [p[0] as f64, p[1] as f64, p[2] as f64]);
+                self.inner.project_world(pts_ref, pose_arr, roll)
+            }
+        };
+        let n = out.len();
+        let px = out.iter().flat_map(|(u, v, _)| [*u, *v]).collect();
+        Ok((to_numpy_f64(py, &[n, 2], px), to_numpy_bool(py, out.iter().map(|o| o.2).collect())))
+    }
+
+    /// Casts pixels (N, 2) as (col, row) to the ground plane. Returns `(points (N, 3), valid
+    /// (N,))` in the vehicle frame; pixels above the horizon are not valid.
+    #[pyo3(signature = (pixels, roll = 0.0))]
+    fn ground_points<'py>(&self, py: Python<'py>, pixels: &Bound<'py, PyAny>, roll: f64) -> PyResult<Pixels<'py>> {
+        let (px, _) = rows::<2>(pixels, "pixels")?;
+        check_finite_f64("pixels", px.as_flattened())?;
+        check_finite_f64("roll", &[roll])?;
+        let out = self.inner.ground_points(&px, roll);
+        let n = out.len();
+        let pts = out.iter().flat_map(|(g, _)| *g).collect();
+        Ok((to_numpy_f64(py, &[n, 3], pts), to_numpy_bool(py, out.iter().map(|o| o.1).collect())))
+    }
+
+    fn __repr__(&self) -> String {
+        match self.inner.pinhole_params() {
+            Some(p) => format!(
+                "Camera({}x{}, fx={:.2}, fy={:.2}, cx={:.2}, cy={:.2}, mount=({}, {}, {}), pitch={}, yaw={})",
+                self.inner.width(), self.inner.height(), p.fx, p.fy, p.cx, p.cy, p.x, p.y, p.height, p.pitch, p.yaw
+            ),
+            None => format!("Camera.from_matrix({}x{})", self.inner.width(), self.inner.height()),
+        }
+    }
+}
+
+fn image_size(width: i64, height: i64) -> PyResult<(u32, u32)> {
+    if !(1..=16384).contains(&width) || !(1..=16384).contains(&height) {
+        return Err(value_error("image size", "width and height in 1..=16384", format!("{width}x{height}")));
+    }
+    Ok((width as u32, height as u32))
+}
+
+fn check_finite_f64(what: &str, v: &[f64]) -> PyResult<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(value_error(what, "finite values", format!("{} at index {i}", v[i]))),
+    }
+}
+
+/// A metric grid map for world mode: `data[j, i]` is the value at world point
+/// `(origin[0] + i * resolution, origin[1] + j * resolution)`, in the AutoRally convention
+/// (0 on the centre line, 1 on the border, above 1 off the track).
+#[pyclass(name = "WorldMap", module = "airl._core", frozen)]
+pub struct PyWorldMap {
+    pub inner: Arc<WorldMap>,
+}
+
+#[pymethods]
+impl PyWorldMap {
+    #[new]
+    #[pyo3(signature = (data, origin, resolution, outside_value = 2.0))]
+    fn new(data: &Bound<'_, PyAny>, origin: &Bound<'_, PyAny>, resolution: f32, outside_value: f32) -> PyResult<Self> {
+        let arr = image_f32(data, "world map data")?;
+        let shape = arr.shape().to_vec();
+        let values = arr.as_slice().map_err(|e| value_error("world map data", "a contiguous array", e))?.to_vec();
+        let origin = vector::<2>(origin, "origin")?;
+        if !outside_value.is_finite() {
+            return Err(value_error("outside_value", "a finite number", outside_value));
+        }
+        let mut map = WorldMap::new(values, shape[0], shape[1], origin, resolution)?;
+        map.outside_value = outside_value;
+        Ok(Self { inner: Arc::new(map) })
+    }
+
+    #[getter]
+    fn shape(&self) -> (usize, usize) {
+        (self.inner.rows(), self.inner.cols())
+    }
+    #[getter]
+    fn origin(&self) -> (f32, f32) {
+        let o = self.inner.origin();
+        (o[0], o[1])
+    }
+    #[getter]
+    fn resolution(&self) -> f32 {
+        self.inner.resolution()
+    }
+    #[getter]
+    fn outside_value(&self) -> f32 {
+        self.inner.outside_value
+    }
+
+    /// Bilinear values at world points (N, 2).
+    fn value<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let (pts, _) = rows::<2>(points, "points")?;
+        let v: Vec<f32> = pts.iter().map(|p| self.inner.value(p[0] as f32, p[1] as f32)).collect();
+        Ok(to_numpy(py, numpy::ndarray::Ix1(v.len()), v))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("WorldMap(shape={:?}, origin={:?}, resolution={})", self.shape(), self.origin(), self.inner.resolution())
+    }
+}
