@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from airl import BicycleModel, VehicleParams
+
+
+def test_kinematic_constant_steering_draws_circle_of_radius_l_over_tan_delta():
+    params = VehicleParams(drag=0.0, rolling_resistance=0.0)
+    model = BicycleModel("kinematic", params)
+    steer = 0.5
+    delta = steer * params.max_steer
+    radius = params.wheelbase / np.tan(delta)
+    state = np.array([0, 0, 0, 0, 3.0, 0, 0])
+    steps = int(2 * np.pi * radius / 3.0 / 0.02) + 1
+    traj = model.rollout(state, np.tile([0.0, steer], (steps, 1)))
+    # The rear axle, lr behind the CG, runs on a circle of radius L / tan(delta) about
+    # (-lr, R): the point R to the left of the rear axle at the start.
+    rear = traj[:, :2] - params.lr * np.stack([np.cos(traj[:, 2]), np.sin(traj[:, 2])], axis=1)
+    dist = np.hypot(rear[:, 0] + params.lr, rear[:, 1] - radius)
+    np.testing.assert_allclose(dist, radius, atol=2e-3)
+    # And it really went round: the heading covers a full turn.
+    assert traj[-1, 2] > 2 * np.pi - 0.1
+
+
+def test_step_matches_rollout_and_batches_match_single_rollouts():
+    model = BicycleModel("dynamic")
+    rng = np.random.default_rng(0)
+    states = np.zeros((5, 7))
+    states[:, 4] = rng.uniform(0, 6, 5)
+    controls = rng.uniform(-1, 1, (5, 30, 2))
+    batch = model.rollout(states, controls)
+    assert batch.shape == (5, 30, 7) and batch.dtype == np.float32
+    for i in range(5):
+        np.testing.assert_array_equal(batch[i], model.rollout(states[i], controls[i]))
+    s = states[0]
+    for t in range(3):
+        s = model.step(s, controls[0, t])
+    np.testing.assert_array_equal(s, batch[0, 2])
+
+
+def test_models_and_params_are_configurable():
+    assert BicycleModel().kind == "kinematic"
+    assert BicycleModel("kinematic").integrator == "semi_implicit_euler"
+    dyn = BicycleModel("dynamic")
+    assert dyn.integrator == "rk4" and dyn.substeps == 1
+    slow = BicycleModel("dynamic", VehicleParams(max_drive_force=20.0), integrator="semi_implicit_euler", substeps=4)
+    assert slow.params.max_drive_force == 20.0 and slow.substeps == 4
+    fast = BicycleModel("dynamic")
+    u = np.tile([1.0, 0.0], (100, 1))
+    assert slow.rollout(np.zeros(7), u)[-1, 4] < fast.rollout(np.zeros(7), u)[-1, 4]
+    p = VehicleParams()
+    assert (p.mass, p.iz, p.lf, p.lr) == pytest.approx((21.8, 1.12, 0.34, 0.23))
+
+
+@pytest.mark.parametrize(
+    "call, error",
+    [
+        (lambda m: m.step(np.zeros(6), [0, 0]), ValueError),
+        (lambda m: m.step(np.zeros(7), [0, 0, 0]), ValueError),
+        (lambda m: m.step(np.full(7, np.nan), [0, 0]), ValueError),
+        (lambda m: m.step(np.zeros(7), [0, np.inf]), ValueError),
+        (lambda m: m.step(np.zeros(7, dtype=np.int64), [0, 0]), TypeError),
+        (lambda m: m.step("state", [0, 0]), TypeError),
+        (lambda m: m.step(np.zeros(7), [0, 0], dt=-0.02), ValueError),
+        (lambda m: m.rollout(np.zeros((3, 7)), np.zeros((2, 10, 2))), ValueError),
+        (lambda m: m.rollout(np.zeros(7), np.zeros((10, 3))), ValueError),
+    ],
+)
+def test_bad_inputs_raise_clear_errors(call, error):
+    with pytest.raises(error):
+        call(BicycleModel("dynamic"))
+
+
+def test_bad_models_raise():
+    with pytest.raises(ValueError, match="kind"):
+        BicycleModel("unicycle")
+    with pytest.raises(ValueError, match="integrator"):
+        BicycleModel("kinematic", integrator="leapfrog")
+    with pytest.raises(ValueError, match="mass"):
+        VehicleParams(mass=-1.0)
+    with pytest.raises(TypeError, match="no field"):
+        VehicleParams(wheel_base=0.5)

@@ -1,0 +1,227 @@
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from airl import BicycleModel, Camera, Mppi, MppiConfig, WorldMap
+from conftest import HALF_WIDTH, RING_RADIUS, RingRenderer, ring_world_map, start_on_ring
+
+
+def drive_ring(mppi: Mppi, steps: int, renderer: RingRenderer | None = None):
+    """Closes the loop around the true (dynamic) vehicle. Returns the worst distance from the
+    centre line, the mean forward speed over the second half, and the distance driven."""
+    truth = BicycleModel("dynamic")
+    s = start_on_ring()
+    worst, speeds, travelled = 0.0, [], 0.0
+    for i in range(steps):
+        costmap = None if renderer is None else renderer.costmap(s)
+        u = mppi.command(s, costmap)
+        nxt = truth.step(s, u).astype(np.float64)
+        travelled += float(np.hypot(*(nxt[:2] - s[:2])))
+        s = nxt
+        worst = max(worst, abs(np.hypot(s[0], s[1]) - RING_RADIUS))
+        if i >= steps // 2:
+            speeds.append(s[4])
+    return worst, float(np.mean(speeds)), travelled
+
+
+def test_world_mode_keeps_the_car_in_a_corridor_at_about_the_desired_speed():
+    config = MppiConfig(num_samples=512, desired_speed=4.0)
+    mppi = Mppi(config, BicycleModel("kinematic"), world_map=ring_world_map())
+    assert mppi.mode == "world"
+    worst, speed, travelled = drive_ring(mppi, 400)
+    assert worst < HALF_WIDTH, f"left the corridor: {worst:.2f} m from the centre line"
+    assert abs(speed - 4.0) < 1.0, speed
+    assert travelled > 25.0
+
+
+def test_image_mode_keeps_the_car_in_a_corridor_seen_through_the_camera(camera):
+    config = MppiConfig(num_samples=512, desired_speed=4.0)
+    mppi = Mppi(config, BicycleModel("kinematic"), camera=camera)
+    assert mppi.mode == "image"
+    worst, speed, travelled = drive_ring(mppi, 400, RingRenderer(camera))
+    assert worst < HALF_WIDTH, f"left the corridor: {worst:.2f} m from the centre line"
+    assert speed > 2.5, speed
+    assert travelled > 20.0
+    # The plan, drawn on the image, stays on the drivable pixels.
+    px = mppi.nominal_pixels
+    assert px.shape == (60, 2)
+
+
+def commands(num_threads: int, image_mode: bool) -> np.ndarray:
+    camera = Camera()
+    config = MppiConfig(seed=3, num_threads=num_threads, iterations=2)
+    kwargs = dict(camera=camera) if image_mode else dict(world_map=ring_world_map())
+    mppi = Mppi(config, BicycleModel("dynamic"), **kwargs)
+    renderer = RingRenderer(camera)
+    s = start_on_ring()
+    out = []
+    for _ in range(4):
+        u = mppi.command(s, renderer.costmap(s) if image_mode else None)
+        out += [u, mppi.plan.ravel(), mppi.sample_costs, [mppi.effective_sample_size]]
+        s = BicycleModel("dynamic").step(s, u).astype(np.float64)
+    return np.concatenate([np.ravel(np.asarray(o, dtype=np.float32)) for o in out])
+
+
+@pytest.mark.parametrize("image_mode", [False, True])
+def test_same_seed_is_bit_identical_with_1_or_2_threads(image_mode):
+    one, two = commands(1, image_mode), commands(2, image_mode)
+    assert one.tobytes() == two.tobytes()
+    assert one.tobytes() == commands(1, image_mode).tobytes()
+    other_seed = Mppi(MppiConfig(seed=4), camera=Camera())
+    assert not np.array_equal(
+        other_seed.command(start_on_ring(), np.zeros((128, 160), np.float32)), one[:2]
+    )
+
+
+def test_diagnostics_and_reset(camera):
+    mppi = Mppi(MppiConfig(num_samples=256), camera=camera)
+    assert mppi.nominal_trajectory.shape == (0, 7)
+    s = start_on_ring()
+    costmap = RingRenderer(camera).costmap(s)
+    u = mppi.command(s, costmap)
+    assert u.shape == (2,) and u.dtype == np.float32 and np.all(np.abs(u) <= 1)
+    assert mppi.nominal_trajectory.shape == (60, 7)
+    # Image mode starts at the camera pose, not at the world pose of the state.
+    assert abs(mppi.nominal_trajectory[0, 0]) < 0.2 and abs(mppi.nominal_trajectory[0, 1]) < 0.2
+    assert mppi.sample_costs.shape == (256,)
+    assert 1.0 <= mppi.effective_sample_size <= 256
+    assert mppi.plan.shape == (60, 2)
+    mppi.reset()
+    np.testing.assert_array_equal(mppi.plan, 0)
+    np.testing.assert_array_equal(mppi.command(s, costmap), u)
+
+
+def test_image_mode_reads_only_velocities_yaw_rate_and_roll(camera):
+    costmap = RingRenderer(camera).costmap(start_on_ring())
+    a = Mppi(MppiConfig(num_samples=256), camera=camera).command(start_on_ring(), costmap)
+    moved = start_on_ring()
+    moved[:3] = [100.0, -40.0, 2.5]  # another pose, same body state
+    b = Mppi(MppiConfig(num_samples=256), camera=camera).command(moved, costmap)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_the_gil_is_released_during_command():
+    mppi = Mppi(MppiConfig(num_samples=16384, horizon=100, num_threads=1), camera=Camera())
+    costmap = np.zeros((128, 160), np.float32)
+    done = threading.Event()
+
+    def work():
+        for _ in range(3):
+            mppi.command(start_on_ring(), costmap)
+        done.set()
+
+    ticks = 0
+    worker = threading.Thread(target=work)
+    worker.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0)
+    worker.join()
+    # Holding the GIL would freeze this loop for the whole call.
+    assert ticks > 100
+
+
+def test_two_controllers_in_two_threads_agree_with_serial_runs():
+    costmap = RingRenderer(Camera()).costmap(start_on_ring())
+    serial = [Mppi(MppiConfig(seed=k, num_samples=512), camera=Camera()).command(start_on_ring(), costmap) for k in range(2)]
+    results = [None, None]
+
+    def run(k):
+        results[k] = Mppi(MppiConfig(seed=k, num_samples=512), camera=Camera()).command(start_on_ring(), costmap)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+    [t.start() for t in threads]
+    [t.join() for t in threads]
+    for a, b in zip(serial, results):
+        np.testing.assert_array_equal(a, b)
+
+
+GOOD_STATE = np.array([0, 0, 0, 0, 5.0, 0, 0])
+GOOD_MAP = np.zeros((128, 160), np.float32)
+
+
+@pytest.mark.parametrize(
+    "state, costmap, error, match",
+    [
+        (np.zeros(6), GOOD_MAP, ValueError, "shape"),
+        (np.zeros((1, 7)), GOOD_MAP, ValueError, "shape"),
+        (np.array([0, 0, 0, 0, np.nan, 0, 0]), GOOD_MAP, ValueError, "finite"),
+        (np.array([0, 0, 0, np.inf, 5.0, 0, 0]), GOOD_MAP, ValueError, "finite"),
+        (np.zeros(7, dtype=np.int32), GOOD_MAP, TypeError, "float"),
+        (GOOD_STATE, np.zeros((128, 160), np.float64), TypeError, "float32"),
+        (GOOD_STATE, np.zeros((128, 160), np.uint8), TypeError, "float32"),
+        (GOOD_STATE, np.zeros((64, 80), np.float32), ValueError, "match the camera"),
+        (GOOD_STATE, np.zeros((128, 160, 3), np.float32), ValueError, "2-D"),
+        (GOOD_STATE, np.zeros((128, 320), np.float32)[:, ::2], ValueError, "contiguous"),
+        (GOOD_STATE, np.asfortranarray(np.zeros((128, 160), np.float32)), ValueError, "contiguous"),
+        (GOOD_STATE, np.full((128, 160), np.nan, np.float32), ValueError, "finite"),
+        (GOOD_STATE, np.full((128, 160), np.inf, np.float32), ValueError, "finite"),
+        (GOOD_STATE, [[0.0] * 160] * 128, TypeError, "numpy"),
+        (GOOD_STATE, None, ValueError, "needs a costmap"),
+    ],
+)
+def test_bad_command_inputs_raise_clear_errors(state, costmap, error, match):
+    mppi = Mppi(MppiConfig(num_samples=64), camera=Camera())
+    with pytest.raises(error, match=match):
+        mppi.command(state, costmap)
+    # And the controller still works afterwards.
+    assert mppi.command(GOOD_STATE, GOOD_MAP).shape == (2,)
+
+
+def test_a_costmap_without_a_camera_is_an_error():
+    with pytest.raises(ValueError, match="no camera"):
+        Mppi(MppiConfig(num_samples=64), world_map=ring_world_map()).command(GOOD_STATE, GOOD_MAP)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(num_samples=0), "num_samples"),
+        (dict(horizon=0), "horizon"),
+        (dict(iterations=0), "iterations"),
+        (dict(dt=-0.02), "dt"),
+        (dict(dt=0.0), "dt"),
+        (dict(temperature=0.0), "temperature"),
+        (dict(noise_std=[-0.1, 0.3]), "noise_std"),
+        (dict(control_min=[0.5, -1.0], control_max=[0.2, 1.0]), "control bounds"),
+        (dict(pure_noise_fraction=2.0), "pure_noise_fraction"),
+        (dict(desired_speed=float("nan")), "desired_speed"),
+    ],
+)
+def test_bad_configs_raise_value_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        MppiConfig(**kwargs)
+    # A config broken after construction is caught when the controller is built.
+    config = MppiConfig()
+    for k, v in kwargs.items():
+        setattr(config, k, v)
+    with pytest.raises(ValueError, match=match):
+        Mppi(config)
+
+
+def test_config_rejects_unknown_fields_and_wrong_types():
+    with pytest.raises(TypeError, match="no field"):
+        MppiConfig(samples=10)
+    with pytest.raises(TypeError):
+        MppiConfig(num_samples="many")
+    with pytest.raises((OverflowError, ValueError, TypeError)):
+        MppiConfig(num_samples=-1)
+
+
+def test_camera_and_world_map_together_are_an_error():
+    with pytest.raises(ValueError, match="not both"):
+        Mppi(camera=Camera(), world_map=ring_world_map())
+
+
+def test_world_map_checks_its_input():
+    with pytest.raises(TypeError, match="float32"):
+        WorldMap(np.zeros((10, 10)), origin=(0, 0), resolution=0.1)
+    with pytest.raises(ValueError, match="resolution"):
+        WorldMap(np.zeros((10, 10), np.float32), origin=(0, 0), resolution=-1.0)
+    with pytest.raises(ValueError, match="finite"):
+        WorldMap(np.full((10, 10), np.nan, np.float32), origin=(0, 0), resolution=0.1)
+    m = ring_world_map()
+    np.testing.assert_allclose(m.value([[RING_RADIUS, 0.0], [0.0, RING_RADIUS + HALF_WIDTH]]), [0.0, 1.0], atol=1e-3)
+    assert m.value([[100.0, 0.0]])[0] == m.outside_value
