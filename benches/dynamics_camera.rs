@@ -1,1 +1,69 @@
-fn main() {}
+//! The pieces of one MPPI rollout, each measured alone on one group of LANES rollouts over
+//! the T = 60 horizon: noise, dynamics, the image-space crash cost. Throughput is in
+//! sample-steps, comparable with the whole `command` in benches/mppi.rs.
+
+use airl::camera::Camera;
+use airl::costmap::ImageCostmap;
+use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
+use airl::mppi::{CostTerm, ImageCrashCost, NoiseSampler};
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+
+const T: usize = 60;
+
+fn bench_pieces(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rollout_pieces");
+    group.throughput(Throughput::Elements((T * LANES) as u64));
+
+    let sampler = NoiseSampler::new(0, [0.35, 0.3]);
+    let mut noise = vec![[[0.0f32; LANES]; 2]; T];
+    group.bench_function("noise_fill", |b| b.iter(|| sampler.fill_lanes(1, 0, black_box(8), &mut noise)));
+
+    let controls: Vec<[Lanes; 2]> = (0..T).map(|t| [[0.5; LANES], [((t as f32) * 0.1).sin(); LANES]]).collect();
+    for (name, model) in [
+        ("kinematic_step", BicycleModel::kinematic(VehicleParams::default()).unwrap()),
+        ("dynamic_step", BicycleModel::dynamic(VehicleParams::default()).unwrap()),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = [[0.0f32; LANES]; 7];
+                s[VX] = [5.0; LANES];
+                for u in &controls {
+                    model.step_lanes(&mut s, u, 0.02);
+                }
+                black_box(s)
+            })
+        });
+    }
+
+    let cam = Camera::autorally(160, 128).unwrap();
+    let data: Vec<f32> = (0..128 * 160).map(|i| ((i % 160) < 40) as u8 as f32).collect();
+    let term = ImageCrashCost {
+        costmap: ImageCostmap::new(&data, 160, 128).unwrap(),
+        projection: cam.projection(0.0),
+        coeff: 0.9,
+        threshold: 0.5,
+        outside_cost: 0.0,
+        sticky: true,
+    };
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let mut s = [[0.0f32; LANES]; 7];
+    s[VX] = [5.0; LANES];
+    let states: Vec<[Lanes; 7]> = controls
+        .iter()
+        .map(|u| {
+            model.step_lanes(&mut s, u, 0.02);
+            s
+        })
+        .collect();
+    group.bench_function("image_crash_cost", |b| b.iter(|| black_box(term.rollout_cost_lanes(black_box(&states), &controls))));
+
+    group.bench_function("camera_project_point", |b| b.iter(|| black_box(cam.project(black_box(&[[3.0, 0.5, 0.0]]), 0.0))));
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(2)).warm_up_time(std::time::Duration::from_secs(1));
+    targets = bench_pieces
+}
+criterion_main!(benches);

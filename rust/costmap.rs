@@ -30,6 +30,9 @@ impl<'a> ImageCostmap<'a> {
     pub fn height(&self) -> usize {
         self.height
     }
+    pub fn data(&self) -> &'a [f32] {
+        self.data
+    }
 
     /// Value of the pixel containing `(col, row)`. The caller guarantees it is inside.
     #[inline(always)]

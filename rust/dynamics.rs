@@ -8,6 +8,7 @@
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::math;
+use crate::simd::{self, f32x8, Real};
 
 pub type State = [f32; 7];
 pub type Control = [f32; 2];
@@ -21,6 +22,11 @@ pub const VY: usize = 5;
 pub const YAW_RATE: usize = 6;
 pub const THROTTLE: usize = 0;
 pub const STEERING: usize = 1;
+
+/// Rollouts advance in groups of this many, one array per state component (structure of
+/// arrays), so that the per-step arithmetic runs on SIMD registers.
+pub const LANES: usize = 8;
+pub type Lanes = [f32; LANES];
 
 const GRAVITY: f32 = 9.81;
 
@@ -134,24 +140,32 @@ impl VehicleParams {
 
     /// Net longitudinal force (N): drive or brake from the throttle, minus drag and rolling
     /// resistance. Negative throttle brakes and never reverses the car.
-    #[inline]
     pub fn longitudinal_force(&self, throttle: f32, vx: f32) -> f32 {
+        self.longitudinal_force_t(throttle, vx)
+    }
+
+    #[inline(always)]
+    fn longitudinal_force_t<T: Real>(&self, throttle: T, vx: T) -> T {
+        let c = T::splat;
         // A smooth sign, so braking and rolling resistance fade to zero at standstill
         // instead of chattering around it.
-        let sgn = vx / (vx * vx + 0.01).sqrt();
-        let actuation = if throttle >= 0.0 {
-            throttle * self.max_drive_force
-        } else {
-            throttle * self.max_brake_force * sgn
-        };
-        actuation - self.drag * vx * vx.abs() - self.rolling_resistance * self.mass * GRAVITY * sgn
+        let sgn = vx / (vx * vx + c(0.01)).sqrt();
+        let drive = throttle * c(self.max_drive_force);
+        let brake = throttle * c(self.max_brake_force) * sgn;
+        let actuation = T::select(throttle.ge(c(0.0)), drive, brake);
+        actuation - c(self.drag) * vx * vx.abs() - c(self.rolling_resistance * self.mass * GRAVITY) * sgn
     }
 
     /// Roll rate (rad/s) of a massless spring-damper driven by the lateral acceleration:
     /// c * roll' + k * roll = m * h * a_y. Positive roll is right side down, as in a left turn.
-    #[inline]
     pub fn roll_rate(&self, roll: f32, lateral_accel: f32) -> f32 {
-        (self.mass * self.cg_height * lateral_accel - self.roll_stiffness * roll) / self.roll_damping
+        self.roll_rate_t(roll, lateral_accel)
+    }
+
+    #[inline(always)]
+    fn roll_rate_t<T: Real>(&self, roll: T, lateral_accel: T) -> T {
+        let c = T::splat;
+        (c(self.mass * self.cg_height) * lateral_accel - c(self.roll_stiffness) * roll) / c(self.roll_damping)
     }
 }
 
@@ -201,11 +215,25 @@ pub trait Dynamics: Send + Sync {
         for _ in 0..n {
             x = match self.integrator() {
                 Integrator::SemiImplicitEuler => semi_implicit_euler(self, &x, u, h),
-                Integrator::Rk4 => rk4(self, &x, u, h),
+                Integrator::Rk4 => rk4(|q: &State| self.derivative(q, u), &x, h),
             };
             self.constrain(&mut x, u);
         }
         x
+    }
+
+    /// Advances [`LANES`] states at once: `s[i][l]` is component i of rollout l. The same
+    /// arithmetic as [`Dynamics::step`] lane by lane (bit for bit), in a loop the compiler can
+    /// vectorise when `step` is branch-free.
+    #[inline]
+    fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+        for l in 0..LANES {
+            let st: State = std::array::from_fn(|i| s[i][l]);
+            let n = self.step(&st, &[u[0][l], u[1][l]], dt);
+            for i in 0..7 {
+                s[i][l] = n[i];
+            }
+        }
     }
 
     /// Rolls `controls` out from `s0`; `out[t]` is the state after `t + 1` steps.
@@ -218,50 +246,109 @@ pub trait Dynamics: Send + Sync {
     }
 }
 
+/// The built-in models, written once for one lane (`f32`) or eight (`f32x8`).
+trait GenericModel {
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7];
+    /// Re-imposes algebraic relations (the kinematic model's v_y and yaw rate).
+    fn constrain_t<T: Real>(&self, _s: &mut [T; 7], _u: &[T; 2]) {}
+    fn integrator_t(&self) -> Integrator;
+    fn substeps_t(&self) -> u32;
+
+    #[inline(always)]
+    fn step_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
+        let u = clamp_control(u);
+        let n = self.substeps_t().max(1);
+        let h = dt / n as f32;
+        let mut x = *s;
+        for _ in 0..n {
+            x = match self.integrator_t() {
+                Integrator::SemiImplicitEuler => self.euler_t(&x, &u, h),
+                Integrator::Rk4 => rk4(|q: &[T; 7]| self.derivative_t(q, &u), &x, h),
+            };
+            self.constrain_t(&mut x, &u);
+        }
+        x
+    }
+
+    /// Semi-implicit Euler: velocities first (explicit Euler), then the pose with the mean of
+    /// the old and new velocities along the mid-step heading.
+    #[inline(always)]
+    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], h: f32) -> [T; 7] {
+        // The kinematic yaw rate follows the steering at once: start from the values that
+        // this step's control implies.
+        let mut s = *s;
+        self.constrain_t(&mut s, u);
+        let d = self.derivative_t(&s, u);
+        let ht = T::splat(h);
+        let mut n = s;
+        n[ROLL] = s[ROLL] + ht * d[ROLL];
+        n[VX] = s[VX] + ht * d[VX];
+        n[VY] = s[VY] + ht * d[VY];
+        n[YAW_RATE] = s[YAW_RATE] + ht * d[YAW_RATE];
+        self.constrain_t(&mut n, u);
+        let half = T::splat(0.5);
+        let r = half * (s[YAW_RATE] + n[YAW_RATE]);
+        let (vx, vy) = (half * (s[VX] + n[VX]), half * (s[VY] + n[VY]));
+        let (sy, cy) = math::sin_cos(s[YAW] + half * ht * r);
+        n[X] = s[X] + ht * (vx * cy - vy * sy);
+        n[Y] = s[Y] + ht * (vx * sy + vy * cy);
+        n[YAW] = s[YAW] + ht * r;
+        n
+    }
+
+    /// Eight rollouts at once through the same generic step.
+    #[inline(always)]
+    fn step_lanes_t(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+        let sv: [f32x8; 7] = std::array::from_fn(|i| simd::load(&s[i]));
+        let uv = [simd::load(&u[0]), simd::load(&u[1])];
+        let n = self.step_t(&sv, &uv, dt);
+        for i in 0..7 {
+            s[i] = simd::store(n[i]);
+        }
+    }
+}
+
+/// Semi-implicit Euler for models given only by a scalar derivative (the trait's default).
 #[inline]
 fn semi_implicit_euler<D: Dynamics + ?Sized>(m: &D, s: &State, u: &Control, h: f32) -> State {
-    // The kinematic yaw rate follows the steering at once: start from the values that this
-    // step's control implies.
     let mut s = *s;
     m.constrain(&mut s, u);
     let d = m.derivative(&s, u);
     let mut n = s;
-    n[ROLL] += h * d[ROLL];
-    n[VX] += h * d[VX];
-    n[VY] += h * d[VY];
-    n[YAW_RATE] += h * d[YAW_RATE];
-    // The kinematic model's v_y and yaw rate are algebraic in v_x: restore them before they
-    // move the pose.
+    for i in [ROLL, VX, VY, YAW_RATE] {
+        n[i] = s[i] + h * d[i];
+    }
     m.constrain(&mut n, u);
-    // The pose moves with the mid-step velocities and heading: second order in the pose for
-    // constant accelerations and turn rates, at the cost of one sin_cos.
     let r = 0.5 * (s[YAW_RATE] + n[YAW_RATE]);
     let (vx, vy) = (0.5 * (s[VX] + n[VX]), 0.5 * (s[VY] + n[VY]));
     let (sy, cy) = math::sin_cos(s[YAW] + 0.5 * h * r);
-    n[X] += h * (vx * cy - vy * sy);
-    n[Y] += h * (vx * sy + vy * cy);
-    n[YAW] += h * r;
+    n[X] = s[X] + h * (vx * cy - vy * sy);
+    n[Y] = s[Y] + h * (vx * sy + vy * cy);
+    n[YAW] = s[YAW] + h * r;
     n
 }
 
-#[inline]
-fn rk4<D: Dynamics + ?Sized>(m: &D, s: &State, u: &Control, h: f32) -> State {
-    let add = |a: &State, k: &State, f: f32| -> State { std::array::from_fn(|i| a[i] + f * k[i]) };
-    let k1 = m.derivative(s, u);
-    let k2 = m.derivative(&add(s, &k1, 0.5 * h), u);
-    let k3 = m.derivative(&add(s, &k2, 0.5 * h), u);
-    let k4 = m.derivative(&add(s, &k3, h), u);
-    std::array::from_fn(|i| s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+/// Classical RK4 of `f` over one step `h`.
+#[inline(always)]
+fn rk4<T: Real, const N: usize>(f: impl Fn(&[T; N]) -> [T; N], s: &[T; N], h: f32) -> [T; N] {
+    let add = |a: &[T; N], k: &[T; N], c: f32| -> [T; N] { std::array::from_fn(|i| a[i] + T::splat(c) * k[i]) };
+    let k1 = f(s);
+    let k2 = f(&add(s, &k1, 0.5 * h));
+    let k3 = f(&add(s, &k2, 0.5 * h));
+    let k4 = f(&add(s, &k3, h));
+    let (two, sixth) = (T::splat(2.0), T::splat(h / 6.0));
+    std::array::from_fn(|i| s[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]))
 }
 
-#[inline]
-fn clamp_control(u: &Control) -> (f32, f32) {
-    (u[THROTTLE].clamp(-1.0, 1.0), u[STEERING].clamp(-1.0, 1.0))
+#[inline(always)]
+fn clamp_control<T: Real>(u: &[T; 2]) -> [T; 2] {
+    let (lo, hi) = (T::splat(-1.0), T::splat(1.0));
+    [u[THROTTLE].max(lo).min(hi), u[STEERING].max(lo).min(hi)]
 }
 
 /// World-frame velocity of the CG from body-frame velocities.
-#[inline]
-fn pose_rates(s: &State) -> (f32, f32) {
+#[inline(always)]
+fn pose_rates<T: Real>(s: &[T; 7]) -> (T, T) {
     let (sy, cy) = math::sin_cos(s[YAW]);
     (s[VX] * cy - s[VY] * sy, s[VX] * sy + s[VY] * cy)
 }
@@ -276,71 +363,68 @@ pub struct KinematicBicycle {
 }
 
 impl KinematicBicycle {
-    #[inline]
-    fn curvature(&self, steer: f32) -> f32 {
-        math::tan(steer * self.params.max_steer) / self.params.wheelbase()
+    #[inline(always)]
+    fn curvature<T: Real>(&self, steer: T) -> T {
+        math::tan(steer * T::splat(self.params.max_steer)) / T::splat(self.params.wheelbase())
     }
 }
 
-impl Dynamics for KinematicBicycle {
-    #[inline]
-    fn derivative(&self, s: &State, u: &Control) -> State {
+impl GenericModel for KinematicBicycle {
+    #[inline(always)]
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7] {
         let p = &self.params;
-        let (throttle, steer) = clamp_control(u);
-        let kappa = self.curvature(steer);
-        let ax = p.longitudinal_force(throttle, s[VX]) / p.mass;
+        let kappa = self.curvature(u[STEERING]);
+        let ax = p.longitudinal_force_t(u[THROTTLE], s[VX]) / T::splat(p.mass);
         let r = s[VX] * kappa;
-        let vy = p.lr * r;
+        let vy = T::splat(p.lr) * r;
         let (sy, cy) = math::sin_cos(s[YAW]);
         [
             s[VX] * cy - vy * sy,
             s[VX] * sy + vy * cy,
             r,
-            p.roll_rate(s[ROLL], s[VX] * r),
+            p.roll_rate_t(s[ROLL], s[VX] * r),
             ax,
-            p.lr * kappa * ax,
+            T::splat(p.lr) * kappa * ax,
             kappa * ax,
         ]
     }
 
-    #[inline]
-    fn constrain(&self, s: &mut State, u: &Control) {
-        let kappa = self.curvature(u[STEERING].clamp(-1.0, 1.0));
-        s[YAW_RATE] = s[VX] * kappa;
-        s[VY] = self.params.lr * s[YAW_RATE];
+    #[inline(always)]
+    fn constrain_t<T: Real>(&self, s: &mut [T; 7], u: &[T; 2]) {
+        s[YAW_RATE] = s[VX] * self.curvature(u[STEERING]);
+        s[VY] = T::splat(self.params.lr) * s[YAW_RATE];
     }
 
-    fn integrator(&self) -> Integrator {
+    fn integrator_t(&self) -> Integrator {
         self.integrator
     }
 
+    fn substeps_t(&self) -> u32 {
+        1
+    }
+
     /// The semi-implicit Euler step written out, so that the hot loop computes the curvature
-    /// and the heading's sine and cosine once. Same arithmetic as the generic path.
-    #[inline]
-    fn step(&self, s: &State, u: &Control, dt: f32) -> State {
-        if self.integrator == Integrator::Rk4 {
-            let mut n = rk4(self, s, u, dt);
-            self.constrain(&mut n, u);
-            return n;
-        }
+    /// and the heading's sine and cosine once: the same scheme as [`GenericModel::euler_t`].
+    #[inline(always)]
+    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
         let p = &self.params;
-        let (throttle, steer) = clamp_control(u);
-        let kappa = self.curvature(steer);
+        let (h, half) = (T::splat(dt), T::splat(0.5));
+        let kappa = self.curvature(u[STEERING]);
         let vx0 = s[VX];
         let r0 = vx0 * kappa;
-        let vx1 = vx0 + dt * p.longitudinal_force(throttle, vx0) / p.mass;
+        let vx1 = vx0 + h * (p.longitudinal_force_t(u[THROTTLE], vx0) / T::splat(p.mass));
         let r1 = vx1 * kappa;
-        let r = 0.5 * (r0 + r1);
-        let vx = 0.5 * (vx0 + vx1);
-        let vy = p.lr * r;
-        let (sy, cy) = math::sin_cos(s[YAW] + 0.5 * dt * r);
+        let r = half * (r0 + r1);
+        let vx = half * (vx0 + vx1);
+        let vy = T::splat(p.lr) * r;
+        let (sy, cy) = math::sin_cos(s[YAW] + half * h * r);
         [
-            s[X] + dt * (vx * cy - vy * sy),
-            s[Y] + dt * (vx * sy + vy * cy),
-            s[YAW] + dt * r,
-            s[ROLL] + dt * p.roll_rate(s[ROLL], vx0 * r0),
+            s[X] + h * (vx * cy - vy * sy),
+            s[Y] + h * (vx * sy + vy * cy),
+            s[YAW] + h * r,
+            s[ROLL] + h * p.roll_rate_t(s[ROLL], vx0 * r0),
             vx1,
-            p.lr * r1,
+            T::splat(p.lr) * r1,
             r1,
         ]
     }
@@ -360,60 +444,93 @@ pub struct DynamicBicycle {
 /// Relaxation time (s) of v_y and yaw rate towards their kinematic values at low speed.
 const KINEMATIC_RELAXATION: f32 = 0.05;
 
-impl Dynamics for DynamicBicycle {
-    #[inline]
-    fn derivative(&self, s: &State, u: &Control) -> State {
+impl GenericModel for DynamicBicycle {
+    #[inline(always)]
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7] {
         let p = &self.params;
-        let (throttle, steer) = clamp_control(u);
-        let delta = steer * p.max_steer;
+        let c = T::splat;
+        let delta = u[STEERING] * c(p.max_steer);
         let (sd, cd) = math::sin_cos(delta);
-        let fx = p.longitudinal_force(throttle, s[VX]);
+        let fx = p.longitudinal_force_t(u[THROTTLE], s[VX]);
         let (vx, vy, r) = (s[VX], s[VY], s[YAW_RATE]);
 
-        let vx_safe = vx.max(p.low_speed);
-        let alpha_f = delta - math::atan((vy + p.lf * r) / vx_safe);
-        let alpha_r = -math::atan((vy - p.lr * r) / vx_safe);
+        let vx_safe = vx.max(c(p.low_speed));
+        let alpha_f = delta - math::atan((vy + c(p.lf) * r) / vx_safe);
+        let alpha_r = -math::atan((vy - c(p.lr) * r) / vx_safe);
         let l = p.wheelbase();
-        let fz_f = p.mass * GRAVITY * p.lr / l;
-        let fz_r = p.mass * GRAVITY * p.lf / l;
-        let tyre = |alpha: f32, fz: f32| p.friction * fz * math::sin_cos(p.tyre_c * math::atan(p.tyre_b * alpha)).0;
-        let fy_f = tyre(alpha_f, fz_f);
-        let fy_r = tyre(alpha_r, fz_r);
+        let tyre = |alpha: T, fz: f32| c(p.friction * fz) * math::sin_cos(c(p.tyre_c) * math::atan(c(p.tyre_b) * alpha)).0;
+        let fy_f = tyre(alpha_f, p.mass * GRAVITY * p.lr / l);
+        let fy_r = tyre(alpha_r, p.mass * GRAVITY * p.lf / l);
 
-        let ay_dyn = (fy_r + fy_f * cd) / p.mass;
-        let dvx_dyn = (fx - fy_f * sd) / p.mass + vy * r;
+        let inv_m = c(1.0 / p.mass);
+        let ay_dyn = (fy_r + fy_f * cd) * inv_m;
+        let dvx_dyn = (fx - fy_f * sd) * inv_m + vy * r;
         let dvy_dyn = ay_dyn - vx * r;
-        let dr_dyn = (p.lf * fy_f * cd - p.lr * fy_r) / p.iz;
+        let dr_dyn = (c(p.lf) * fy_f * cd - c(p.lr) * fy_r) / c(p.iz);
 
         // Kinematic limit: v_y and yaw rate relax towards the no-slip values.
-        let kappa = sd / cd / l;
-        let dvx_kin = fx / p.mass;
-        let dvy_kin = (p.lr * kappa * vx - vy) / KINEMATIC_RELAXATION;
-        let dr_kin = (kappa * vx - r) / KINEMATIC_RELAXATION;
+        let kappa = sd / cd / c(l);
+        let dvx_kin = fx * inv_m;
+        let inv_tau = c(1.0 / KINEMATIC_RELAXATION);
+        let dvy_kin = (c(p.lr) * kappa * vx - vy) * inv_tau;
+        let dr_kin = (kappa * vx - r) * inv_tau;
         let ay_kin = vx * vx * kappa;
 
-        let w = ((vx - 0.5 * p.low_speed) / (0.5 * p.low_speed)).clamp(0.0, 1.0);
-        let mix = |dyn_: f32, kin: f32| kin + w * (dyn_ - kin);
+        let half_low = c(0.5 * p.low_speed);
+        let w = ((vx - half_low) / half_low).max(c(0.0)).min(c(1.0));
+        let mix = |dyn_: T, kin: T| kin + w * (dyn_ - kin);
         let (dx, dy) = pose_rates(s);
         [
             dx,
             dy,
             r,
-            p.roll_rate(s[ROLL], mix(ay_dyn, ay_kin)),
+            p.roll_rate_t(s[ROLL], mix(ay_dyn, ay_kin)),
             mix(dvx_dyn, dvx_kin),
             mix(dvy_dyn, dvy_kin),
             mix(dr_dyn, dr_kin),
         ]
     }
 
-    fn integrator(&self) -> Integrator {
+    fn integrator_t(&self) -> Integrator {
         self.integrator
     }
 
-    fn substeps(&self) -> u32 {
+    fn substeps_t(&self) -> u32 {
         self.substeps
     }
 }
+
+/// Implements the public trait for a built-in model through its generic code.
+macro_rules! dynamics_via_generic {
+    ($model:ty) => {
+        impl Dynamics for $model {
+            #[inline]
+            fn derivative(&self, s: &State, u: &Control) -> State {
+                self.derivative_t(s, &clamp_control(u))
+            }
+            #[inline]
+            fn constrain(&self, s: &mut State, u: &Control) {
+                self.constrain_t(s, &clamp_control(u))
+            }
+            fn integrator(&self) -> Integrator {
+                self.integrator_t()
+            }
+            fn substeps(&self) -> u32 {
+                self.substeps_t()
+            }
+            #[inline]
+            fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+                self.step_t(s, u, dt)
+            }
+            #[inline(always)]
+            fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+                self.step_lanes_t(s, u, dt)
+            }
+        }
+    };
+}
+dynamics_via_generic!(KinematicBicycle);
+dynamics_via_generic!(DynamicBicycle);
 
 /// Either model, by value: what MPPI and the Python layer hold. Enum dispatch keeps the
 /// rollout loop free of virtual calls.
@@ -506,6 +623,13 @@ impl Dynamics for BicycleModel {
         match self {
             BicycleModel::Kinematic(m) => m.step(s, u, dt),
             BicycleModel::Dynamic(m) => m.step(s, u, dt),
+        }
+    }
+    #[inline(always)]
+    fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+        match self {
+            BicycleModel::Kinematic(m) => m.step_lanes(s, u, dt),
+            BicycleModel::Dynamic(m) => m.step_lanes(s, u, dt),
         }
     }
 }
@@ -668,6 +792,36 @@ mod tests {
         let ay = s[VX] * s[YAW_RATE];
         let expected = p.mass * p.cg_height * ay / p.roll_stiffness;
         assert!(s[ROLL] > 0.0 && (s[ROLL] - expected).abs() < 0.1 * expected, "{} vs {}", s[ROLL], expected);
+    }
+
+    #[test]
+    fn lane_steps_equal_scalar_steps_bit_for_bit() {
+        let models = [
+            BicycleModel::kinematic(VehicleParams::default()).unwrap(),
+            BicycleModel::kinematic(VehicleParams::default()).unwrap().with_integrator(Integrator::Rk4),
+            BicycleModel::dynamic(VehicleParams::default()).unwrap(),
+            BicycleModel::dynamic(VehicleParams::default()).unwrap().with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap(),
+        ];
+        for m in models {
+            let mut lanes = [[0.0f32; LANES]; 7];
+            let mut u = [[0.0f32; LANES]; 2];
+            for l in 0..LANES {
+                lanes[VX][l] = 0.7 * l as f32;
+                lanes[YAW][l] = -3.0 + l as f32;
+                lanes[YAW_RATE][l] = 0.1 * l as f32;
+                u[0][l] = -1.0 + 0.3 * l as f32;
+                u[1][l] = 1.0 - 0.27 * l as f32;
+            }
+            let before = lanes;
+            m.step_lanes(&mut lanes, &u, 0.02);
+            for l in 0..LANES {
+                let s: State = std::array::from_fn(|i| before[i][l]);
+                let n = m.step(&s, &[u[0][l], u[1][l]], 0.02);
+                for i in 0..7 {
+                    assert_eq!(n[i].to_bits(), lanes[i][l].to_bits(), "{} lane {l} component {i}", m.name());
+                }
+            }
+        }
     }
 
     #[test]

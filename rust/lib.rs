@@ -19,6 +19,7 @@ pub mod dynamics;
 pub mod error;
 pub mod math;
 pub mod mppi;
+pub mod simd;
 
 #[cfg(feature = "python")]
 mod python;

@@ -1,71 +1,66 @@
-//! Fast, deterministic f32 trigonometry for the rollout loop. libm's sinf/tanf/atanf are
-//! correctly rounded but cost 10-20 ns each, and a rollout step needs several; these are
-//! within 1e-6 of them over the ranges the models use (see the tests) at a few ns, and give
-//! the same bits on every thread.
+//! Fast, deterministic trigonometry for the rollout loop, generic over one lane (`f32`) or
+//! eight (`f32x8`). libm's sinf/tanf/atanf are correctly rounded but scalar and cost 10-20 ns
+//! each, and a rollout step needs several; these are within 1e-6 of them over the ranges the
+//! models use (see the tests), branch-free, and give the same bits for one lane or eight.
 
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_6};
 
-/// Rounds to the nearest integer (ties to even) without a libm call: adding 1.5 * 2^23
-/// pushes the fraction out of an f32's mantissa. Exact for |x| < 2^22.
+use crate::simd::Real;
+
+/// Rounds to the nearest integer (ties to even) with two additions: adding 1.5 * 2^23 pushes
+/// the fraction out of an f32's mantissa. Exact for |x| < 2^22.
 #[inline(always)]
-fn round_nearest(x: f32) -> f32 {
-    const MAGIC: f32 = 12_582_912.0;
-    (x + MAGIC) - MAGIC
+fn round_nearest<T: Real>(x: T) -> T {
+    let magic = T::splat(12_582_912.0);
+    (x + magic) - magic
 }
 
 /// (sin x, cos x). Accurate to about 1e-6 for |x| < 1e4 rad.
 #[inline(always)]
-pub fn sin_cos(x: f32) -> (f32, f32) {
+pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     // Cody-Waite reduction to r in [-pi/4, pi/4]: x = k pi/2 + r, with pi/2 split in three
     // so that k * P1 and k * P2 are exact (Cephes' constants).
-    const P1: f32 = 1.570_312_5;
-    const P2: f32 = 4.837_512_969_970_703e-4;
-    const P3: f32 = 7.549_79e-8;
-    let k = round_nearest(x * std::f32::consts::FRAC_2_PI);
-    let r = ((x - k * P1) - k * P2) - k * P3;
+    let k = round_nearest(x * T::splat(std::f32::consts::FRAC_2_PI));
+    let r = ((x - k * T::splat(1.570_312_5)) - k * T::splat(4.837_512_969_970_703e-4)) - k * T::splat(7.549_79e-8);
     let r2 = r * r;
     // Taylor series to r^7 and r^8: truncation below 3e-7 on the reduced range.
-    let s = r + r * r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0)));
-    let c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40320.0))));
-    match (k as i32) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    let s = r + r * r2 * (T::splat(-1.0 / 6.0) + r2 * (T::splat(1.0 / 120.0) + r2 * T::splat(-1.0 / 5040.0)));
+    let c = T::splat(1.0)
+        + r2 * (T::splat(-0.5) + r2 * (T::splat(1.0 / 24.0) + r2 * (T::splat(-1.0 / 720.0) + r2 * T::splat(1.0 / 40320.0))));
+    // The quadrant q = k mod 4, in floating point so that it is the same code for one lane or
+    // eight: floor(k / 4) = round(k / 4 - 3/8) for integral k.
+    let q = k - T::splat(4.0) * round_nearest(k * T::splat(0.25) - T::splat(0.375));
+    let swap = q.eq(T::splat(1.0)) | q.eq(T::splat(3.0));
+    let (a, b) = (T::select(swap, c, s), T::select(swap, s, c));
+    let sin = T::select(q.gt(T::splat(1.5)), -a, a);
+    let cos = T::select(q.gt(T::splat(0.5)) & q.lt(T::splat(2.5)), -b, b);
+    (sin, cos)
 }
 
 /// tan x for |x| < pi/2.
 #[inline(always)]
-pub fn tan(x: f32) -> f32 {
+pub fn tan<T: Real>(x: T) -> T {
     let (s, c) = sin_cos(x);
     s / c
 }
 
 /// atan x, accurate to about 1e-7 everywhere.
 #[inline(always)]
-pub fn atan(x: f32) -> f32 {
-    const TAN_PI_12: f32 = 0.267_949_2;
-    const SQRT_3: f32 = 1.732_050_8;
-    let mut a = x.abs();
-    let invert = a > 1.0;
-    if invert {
-        a = 1.0 / a;
-    }
+pub fn atan<T: Real>(x: T) -> T {
+    let abs = x.abs();
+    let one = T::splat(1.0);
+    let invert = abs.gt(one);
+    let a = T::select(invert, one / abs.max(one), abs);
     // atan(a) = pi/6 + atan((a sqrt3 - 1) / (a + sqrt3)) brings a into [-tan(pi/12), tan(pi/12)].
-    let shift = a > TAN_PI_12;
-    if shift {
-        a = (a * SQRT_3 - 1.0) / (a + SQRT_3);
-    }
+    let sqrt3 = T::splat(1.732_050_8);
+    let shift = a.gt(T::splat(0.267_949_2));
+    let a = T::select(shift, (a * sqrt3 - one) / (a + sqrt3), a);
     let a2 = a * a;
-    let mut r = a * (1.0 + a2 * (-1.0 / 3.0 + a2 * (1.0 / 5.0 + a2 * (-1.0 / 7.0 + a2 * (1.0 / 9.0)))));
-    if shift {
-        r += FRAC_PI_6;
-    }
-    if invert {
-        r = FRAC_PI_2 - r;
-    }
-    r.copysign(x)
+    let r = a
+        * (one + a2 * (T::splat(-1.0 / 3.0) + a2 * (T::splat(1.0 / 5.0) + a2 * (T::splat(-1.0 / 7.0) + a2 * T::splat(1.0 / 9.0)))));
+    let r = T::select(shift, r + T::splat(FRAC_PI_6), r);
+    let r = T::select(invert, T::splat(FRAC_PI_2) - r, r);
+    T::select(x.lt(T::splat(0.0)), -r, r)
 }
 
 #[cfg(test)]
@@ -81,6 +76,21 @@ mod tests {
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
         }
         assert!(worst < 1e-6, "{worst}");
+    }
+
+    #[test]
+    fn lanes_give_the_scalar_bits() {
+        use crate::simd::f32x8;
+        for i in -2000..2000 {
+            let xs: [f32; 8] = std::array::from_fn(|l| (i * 8 + l as i32) as f32 * 0.013);
+            let (s8, c8) = sin_cos(f32x8::from(xs));
+            let t8 = atan(f32x8::from(xs));
+            for l in 0..8 {
+                let (s, c) = sin_cos(xs[l]);
+                assert_eq!((s.to_bits(), c.to_bits()), (s8.to_array()[l].to_bits(), c8.to_array()[l].to_bits()), "{}", xs[l]);
+                assert_eq!(atan(xs[l]).to_bits(), t8.to_array()[l].to_bits());
+            }
+        }
     }
 
     #[test]

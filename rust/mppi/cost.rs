@@ -5,11 +5,46 @@
 
 use crate::camera::Projection;
 use crate::costmap::{ImageCostmap, WorldMap};
-use crate::dynamics::{Control, State, VX, X, Y};
+use wide::f32x8;
+
+use crate::dynamics::{Control, Lanes, State, LANES, VX, X, Y};
 
 pub trait CostTerm: Send + Sync {
     /// The cost of one rollout; `states[t]` is the state after applying `controls[t]`.
     fn rollout_cost(&self, states: &[State], controls: &[Control]) -> f32;
+
+    /// The costs of [`LANES`] rollouts stored as structure of arrays: `states[t][i][l]` is
+    /// component i at step t of rollout l. The default calls [`CostTerm::rollout_cost`] per
+    /// lane; the built-in terms override it with vectorisable loops.
+    fn rollout_cost_lanes(&self, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+        let mut s = vec![[0.0f32; 7]; states.len()];
+        let mut u = vec![[0.0f32; 2]; controls.len()];
+        std::array::from_fn(|l| {
+            for (dst, src) in s.iter_mut().zip(states) {
+                *dst = std::array::from_fn(|i| src[i][l]);
+            }
+            for (dst, src) in u.iter_mut().zip(controls) {
+                *dst = [src[0][l], src[1][l]];
+            }
+            self.rollout_cost(&s, &u)
+        })
+    }
+}
+
+/// Per-lane running sums of C_crash over crashed steps, with AutoRally's sticky crash flag,
+/// plus any per-step extra cost. `step(t)` gives the lanes' (hit mask, extra cost) at step t.
+#[inline(always)]
+fn crash_sum_lanes(n: usize, coeff: f32, sticky: bool, mut step: impl FnMut(usize) -> (f32x8, f32x8)) -> Lanes {
+    let keep = if sticky { f32x8::splat(f32::from_bits(u32::MAX)) } else { f32x8::ZERO };
+    let mut crashed = f32x8::ZERO;
+    let mut total = f32x8::ZERO;
+    let coeff = f32x8::splat(coeff);
+    for t in 0..n {
+        let (hit, extra) = step(t);
+        crashed = hit | (keep & crashed);
+        total += extra + (crashed & coeff);
+    }
+    total.to_array()
 }
 
 /// C_speed (v_d - v_x)^2 at every step.
@@ -23,6 +58,17 @@ impl CostTerm for SpeedCost {
     #[inline]
     fn rollout_cost(&self, states: &[State], _: &[Control]) -> f32 {
         self.coeff * states.iter().map(|s| (self.desired - s[VX]).powi(2)).sum::<f32>()
+    }
+
+    #[inline]
+    fn rollout_cost_lanes(&self, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+        let desired = f32x8::splat(self.desired);
+        let mut sum = f32x8::ZERO;
+        for s in states {
+            let e = desired - f32x8::from(s[VX]);
+            sum += e * e;
+        }
+        (f32x8::splat(self.coeff) * sum).to_array()
     }
 }
 
@@ -64,6 +110,38 @@ impl CostTerm for ImageCrashCost<'_> {
             }
         })
     }
+
+    #[inline]
+    fn rollout_cost_lanes(&self, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+        let [a, b, c] = self.projection.rows.map(|r| r.map(f32x8::splat));
+        let (w, h) = (f32x8::splat(self.projection.width), f32x8::splat(self.projection.height));
+        let data = self.costmap.data();
+        let stride = self.costmap.width();
+        let (eps, one, zero) = (f32x8::splat(1e-6), f32x8::ONE, f32x8::ZERO);
+        let outside = f32x8::splat(self.outside_cost);
+        crash_sum_lanes(states.len(), self.coeff, self.sticky, |t| {
+            let (x, y) = (f32x8::from(states[t][X]), f32x8::from(states[t][Y]));
+            // `ground_pixel` for eight points: lanes out of view are masked, not branched on.
+            let z = c[0] * x + c[1] * y + c[3];
+            let front = z.simd_gt(eps);
+            let inv = one / front.select(z, one);
+            let u = (a[0] * x + a[1] * y + a[3]) * inv;
+            let v = (b[0] * x + b[1] * y + b[3]) * inv;
+            let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(w) & v.simd_lt(h);
+            let mask = inside.to_bitmask();
+            let (ua, va) = (u.to_array(), v.to_array());
+            // The gather itself is scalar: eight loads.
+            let values: [f32; LANES] = std::array::from_fn(|l| {
+                if mask & (1 << l) != 0 {
+                    data[va[l] as usize * stride + ua[l] as usize]
+                } else {
+                    0.0
+                }
+            });
+            let hit = inside & f32x8::from(values).simd_ge(f32x8::splat(self.threshold));
+            (hit, inside.select(zero, outside))
+        })
+    }
 }
 
 /// World mode: the track map value (0 centre, 1 border, above 1 off track) weighted by
@@ -85,6 +163,15 @@ impl CostTerm for WorldMapCost<'_> {
             (v >= self.threshold, self.track_coeff * v)
         })
     }
+
+    #[inline]
+    fn rollout_cost_lanes(&self, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+        crash_sum_lanes(states.len(), self.coeff, self.sticky, |t| {
+            // Bilinear lookups stay scalar; the sums are vectorised.
+            let v = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| self.map.value(states[t][X][l], states[t][Y][l])));
+            (v.simd_ge(f32x8::splat(self.threshold)), f32x8::splat(self.track_coeff) * v)
+        })
+    }
 }
 
 #[cfg(test)]
@@ -94,6 +181,50 @@ mod tests {
 
     fn at(x: f32, y: f32, vx: f32) -> State {
         [x, y, 0.0, 0.0, vx, 0.0, 0.0]
+    }
+
+    /// Random-ish rollouts in both layouts.
+    fn rollouts(t: usize) -> (Vec<[Lanes; 7]>, Vec<Vec<State>>) {
+        let mut lanes = vec![[[0.0f32; LANES]; 7]; t];
+        for (i, s) in lanes.iter_mut().enumerate() {
+            for l in 0..LANES {
+                let k = (i * LANES + l) as f32;
+                s[X][l] = -1.0 + 0.05 * i as f32 + 0.3 * l as f32;
+                s[Y][l] = (0.37 * k).sin() * 2.0;
+                s[VX][l] = 3.0 + (0.11 * k).cos();
+            }
+        }
+        let aos = (0..LANES).map(|l| lanes.iter().map(|s| std::array::from_fn(|c| s[c][l])).collect()).collect();
+        (lanes, aos)
+    }
+
+    #[test]
+    fn lane_costs_equal_scalar_costs() {
+        let cam = Camera::autorally(160, 128).unwrap();
+        let data: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 3 == 0) as u8 as f32).collect();
+        let map_data: Vec<f32> = (0..100).map(|i| (i % 7) as f32 * 0.3).collect();
+        let world = WorldMap::new(map_data, 10, 10, [-2.0, -3.0], 0.5).unwrap();
+        let terms: Vec<Box<dyn CostTerm + '_>> = vec![
+            Box::new(SpeedCost { coeff: 1.8, desired: 5.0 }),
+            Box::new(ImageCrashCost {
+                costmap: ImageCostmap::new(&data, 160, 128).unwrap(),
+                projection: cam.projection(0.03),
+                coeff: 0.9,
+                threshold: 0.5,
+                outside_cost: 0.25,
+                sticky: true,
+            }),
+            Box::new(WorldMapCost { map: &world, track_coeff: 0.5, coeff: 0.9, threshold: 1.0, sticky: false }),
+        ];
+        let (lanes, aos) = rollouts(60);
+        let controls = vec![[[0.0f32; LANES]; 2]; 60];
+        for term in &terms {
+            let got = term.rollout_cost_lanes(&lanes, &controls);
+            for l in 0..LANES {
+                let want = term.rollout_cost(&aos[l], &[[0.0; 2]; 60]);
+                assert!((got[l] - want).abs() <= 1e-5 * want.abs().max(1.0), "lane {l}: {} vs {want}", got[l]);
+            }
+        }
     }
 
     #[test]

@@ -15,10 +15,11 @@ pub mod sampler;
 use std::sync::Arc;
 
 use rayon::prelude::*;
+use wide::f32x8;
 
 use crate::camera::{Camera, Projection};
 use crate::costmap::{ImageCostmap, WorldMap};
-use crate::dynamics::{BicycleModel, Control, Dynamics, State, ROLL, VX, VY, YAW_RATE};
+use crate::dynamics::{BicycleModel, Control, Dynamics, Lanes, State, LANES, ROLL, VX, VY, YAW_RATE};
 use crate::error::{check_finite, Error, Result};
 pub use config::MppiConfig;
 pub use cost::{CostTerm, ImageCrashCost, SpeedCost, WorldMapCost};
@@ -26,9 +27,9 @@ pub use sampler::NoiseSampler;
 
 /// Savitzky-Golay smoothing window (AutoRally), applied to the updated plan.
 const SAVGOL: [f32; 5] = [-3.0 / 35.0, 12.0 / 35.0, 17.0 / 35.0, 12.0 / 35.0, -3.0 / 35.0];
-/// Samples per block of the weighted sum. Fixed, so the summation order, and hence every bit
-/// of the result, does not depend on the number of threads.
-const REDUCE_BLOCK: usize = 64;
+/// Groups of LANES samples per block of the weighted sum. Fixed, so the summation order, and
+/// hence every bit of the result, does not depend on the number of threads.
+const REDUCE_GROUPS: usize = 8;
 
 pub struct Mppi {
     config: MppiConfig,
@@ -51,10 +52,13 @@ pub struct Mppi {
 struct Work {
     /// The plan: T controls.
     plan: Vec<Control>,
-    /// Per sample, the applied perturbation of the plan (T controls each).
-    noise: Vec<Control>,
+    /// Per group of LANES samples, the applied perturbation of the plan: T entries of
+    /// [throttle lanes, steering lanes].
+    noise: Vec<[Lanes; 2]>,
     /// Per sample, the rollout cost S_k.
     costs: Vec<f32>,
+    /// The same costs per group, as the rollouts produce them (padding lanes included).
+    group_costs: Vec<Lanes>,
     ess: f32,
 }
 
@@ -79,7 +83,13 @@ impl Mppi {
             sampler: NoiseSampler::new(config.seed, config.noise_std),
             executed: [[0.0; 2]; 2],
             step: 0,
-            work: Work { plan: vec![[0.0; 2]; t], noise: vec![[0.0; 2]; k * t], costs: vec![0.0; k], ess: 0.0 },
+            work: Work {
+                plan: vec![[0.0; 2]; t],
+                noise: vec![[[0.0; LANES]; 2]; k.div_ceil(LANES) * t],
+                costs: vec![0.0; k],
+                group_costs: vec![[0.0; LANES]; k.div_ceil(LANES)],
+                ess: 0.0,
+            },
             nominal: Vec::new(),
             nominal_pixels: Vec::new(),
             config,
@@ -242,12 +252,13 @@ struct Context<'a> {
 }
 
 impl Context<'_> {
-    /// One MPPI iteration: sample, roll out, weigh, update, smooth, clamp.
+    /// One MPPI iteration: sample, roll out, weigh, update, smooth, clamp. Rollouts run in
+    /// groups of [`LANES`] samples, structure of arrays, one group per rayon task.
     fn optimise(&self, work: &mut Work, iteration: u64) {
         let (k, t) = (self.config.num_samples, self.config.horizon);
         let (lo, hi) = (self.config.control_min, self.config.control_max);
         let pure_from = k - ((k as f32 * self.config.pure_noise_fraction) as usize).min(k - 1);
-        let Work { plan, noise, costs, ess } = work;
+        let Work { plan, noise, costs, group_costs, ess } = work;
         let plan_now: &[Control] = plan;
         let (model, sampler, terms, start) = (self.model, self.sampler, self.terms, self.start);
         let dt = self.config.dt;
@@ -255,60 +266,74 @@ impl Context<'_> {
 
         noise
             .par_chunks_mut(t)
-            .zip(costs.par_iter_mut())
+            .zip(group_costs.par_iter_mut())
             .enumerate()
-            .with_min_len(16)
+            .with_min_len(2)
             .for_each_init(
-                || (vec![[0.0f32; 7]; t], vec![[0.0f32; 2]; t]),
-                |(states, controls), (sample, (noise, cost))| {
-                    if sample == 0 {
+                || (vec![[[0.0f32; LANES]; 7]; t], vec![[[0.0f32; LANES]; 2]; t]),
+                |(states, controls), (group, (noise, cost))| {
+                    let first = group * LANES;
+                    sampler.fill_lanes(step, iteration, first as u64, noise);
+                    if group == 0 {
                         // Rollout 0 follows the plan itself.
-                        noise.iter_mut().for_each(|e| *e = [0.0; 2]);
-                    } else {
-                        sampler.fill(step, iteration, sample as u64, noise);
+                        noise.iter_mut().for_each(|e| {
+                            e[0][0] = 0.0;
+                            e[1][0] = 0.0;
+                        });
                     }
-                    let centre_on_plan = sample < pure_from;
-                    let mut s = *start;
+                    // 1 for lanes sampled around the plan, 0 for pure-noise lanes.
+                    let on_plan = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| (first + l < pure_from) as u8 as f32));
+                    let mut s: [Lanes; 7] = std::array::from_fn(|i| [start[i]; LANES]);
                     for i in 0..t {
-                        let base = if centre_on_plan { plan_now[i] } else { [0.0; 2] };
-                        let v = [
-                            (base[0] + noise[i][0]).clamp(lo[0], hi[0]),
-                            (base[1] + noise[i][1]).clamp(lo[1], hi[1]),
-                        ];
-                        // The update moves the plan towards what was actually applied.
-                        noise[i] = [v[0] - plan_now[i][0], v[1] - plan_now[i][1]];
-                        controls[i] = v;
-                        s = model.step(&s, &v, dt);
+                        for c in 0..2 {
+                            let p = f32x8::splat(plan_now[i][c]);
+                            let eps = f32x8::from(noise[i][c]);
+                            let v = (on_plan * p + eps).max(f32x8::splat(lo[c])).min(f32x8::splat(hi[c]));
+                            // The update moves the plan towards what was actually applied.
+                            noise[i][c] = (v - p).to_array();
+                            controls[i][c] = v.to_array();
+                        }
+                        model.step_lanes(&mut s, &controls[i], dt);
                         states[i] = s;
                     }
-                    let total: f32 = terms.iter().map(|term| term.rollout_cost(states, controls)).sum();
+                    let mut total = [0.0f32; LANES];
+                    for term in terms {
+                        let c = term.rollout_cost_lanes(states, controls);
+                        for l in 0..LANES {
+                            total[l] += c[l];
+                        }
+                    }
                     // A NaN cost (a diverging rollout) must never win.
-                    *cost = if total.is_finite() { total } else { f32::MAX };
+                    *cost = total.map(|v| if v.is_finite() { v } else { f32::MAX });
                 },
             );
+        for (dst, src) in costs.iter_mut().zip(group_costs.iter().flatten()) {
+            *dst = *src;
+        }
 
-        // Weights exp(-(S - min S) / lambda), normalised.
+        // Weights exp(-(S - min S) / lambda), normalised; padding lanes weigh nothing.
         let min = costs.iter().copied().fold(f32::INFINITY, f32::min);
         let inv_lambda = 1.0 / self.config.temperature;
-        let weights: Vec<f32> = costs.iter().map(|c| (-(c - min) * inv_lambda).exp()).collect();
+        let mut weights = vec![0.0f32; group_costs.len() * LANES];
+        for (w, c) in weights.iter_mut().zip(costs.iter()) {
+            *w = (-(c - min) * inv_lambda).exp();
+        }
         let norm: f64 = weights.iter().map(|w| *w as f64).sum();
         let inv_norm = (1.0 / norm) as f32;
         *ess = (norm * norm / weights.iter().map(|w| (*w as f64).powi(2)).sum::<f64>()) as f32;
 
-        // Weighted noise sum over fixed blocks of samples, then the blocks in order.
-        let partials: Vec<Vec<Control>> = noise
-            .par_chunks(REDUCE_BLOCK * t)
-            .zip(weights.par_chunks(REDUCE_BLOCK))
+        // The weighted noise sum over fixed blocks of groups, lanes kept apart until the end:
+        // the summation order, and so every bit, does not depend on the thread count.
+        let partials: Vec<Vec<[f32x8; 2]>> = noise
+            .par_chunks(REDUCE_GROUPS * t)
+            .zip(weights.par_chunks(REDUCE_GROUPS * LANES))
             .map(|(noise, w)| {
-                let mut acc = vec![[0.0f32; 2]; t];
-                for (eps, wk) in noise.chunks_exact(t).zip(w) {
-                    let wk = wk * inv_norm;
-                    if wk == 0.0 {
-                        continue;
-                    }
+                let mut acc = vec![[f32x8::ZERO; 2]; t];
+                for (eps, wg) in noise.chunks_exact(t).zip(w.chunks_exact(LANES)) {
+                    let wg = f32x8::from(<Lanes>::try_from(wg).expect("LANES weights")) * f32x8::splat(inv_norm);
                     for (a, e) in acc.iter_mut().zip(eps) {
-                        a[0] += wk * e[0];
-                        a[1] += wk * e[1];
+                        a[0] += wg * f32x8::from(e[0]);
+                        a[1] += wg * f32x8::from(e[1]);
                     }
                 }
                 acc
@@ -317,8 +342,8 @@ impl Context<'_> {
         let mut updated = plan.clone();
         for part in &partials {
             for (u, d) in updated.iter_mut().zip(part) {
-                u[0] += d[0];
-                u[1] += d[1];
+                u[0] += d[0].to_array().iter().sum::<f32>();
+                u[1] += d[1].to_array().iter().sum::<f32>();
             }
         }
         smooth(&updated, self.executed, plan);
