@@ -6,7 +6,9 @@ use airl::camera::Camera;
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
 use airl::mppi::{CostTerm, ImageCrashCost, NoiseSampler};
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 const T: usize = 60;
 

@@ -16,7 +16,7 @@ fn corridor_costmap(cam: &Camera) -> Vec<f32> {
 
 fn corridor_map() -> WorldMap {
     let (rows, cols, res) = (41, 401, 0.1f32);
-    let data = (0..rows).flat_map(|j| (0..cols).map(move |_| ((j as f32 * res - 2.0).abs()))).collect();
+    let data = (0..rows).flat_map(|j| (0..cols).map(move |_| (j as f32 * res - 2.0).abs())).collect();
     WorldMap::new(data, rows, cols, [-5.0, -2.0], res).unwrap()
 }
 

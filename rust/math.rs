@@ -21,7 +21,7 @@ pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     // Cody-Waite reduction to r in [-pi/4, pi/4]: x = k pi/2 + r, with pi/2 split in three
     // so that k * P1 and k * P2 are exact (Cephes' constants).
     let k = round_nearest(x * T::splat(std::f32::consts::FRAC_2_PI));
-    let r = ((x - k * T::splat(1.570_312_5)) - k * T::splat(4.837_512_969_970_703e-4)) - k * T::splat(7.549_79e-8);
+    let r = ((x - k * T::splat(1.570_312_5)) - k * T::splat(4.837_513e-4)) - k * T::splat(7.549_79e-8);
     let r2 = r * r;
     // Taylor series to r^7 and r^8: truncation below 3e-7 on the reduced range.
     let s = r + r * r2 * (T::splat(-1.0 / 6.0) + r2 * (T::splat(1.0 / 120.0) + r2 * T::splat(-1.0 / 5040.0)));
@@ -79,6 +79,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn lanes_give_the_scalar_bits() {
         use crate::simd::f32x8;
         for i in -2000..2000 {

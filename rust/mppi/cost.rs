@@ -184,6 +184,7 @@ mod tests {
     }
 
     /// Random-ish rollouts in both layouts.
+    #[allow(clippy::needless_range_loop)]
     fn rollouts(t: usize) -> (Vec<[Lanes; 7]>, Vec<Vec<State>>) {
         let mut lanes = vec![[[0.0f32; LANES]; 7]; t];
         for (i, s) in lanes.iter_mut().enumerate() {
@@ -199,6 +200,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn lane_costs_equal_scalar_costs() {
         let cam = Camera::autorally(160, 128).unwrap();
         let data: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 3 == 0) as u8 as f32).collect();

@@ -16,6 +16,7 @@ pub struct PyCamera {
 }
 
 type Pixels<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>);
+type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
 
 #[pymethods]
 impl PyCamera {
@@ -100,7 +101,7 @@ impl PyCamera {
     /// Pinhole cameras: the extrinsics (R 3x3, t 3) from the vehicle frame to OpenCV's camera
     /// frame, as `cv2.projectPoints` takes them (after `cv2.Rodrigues(R)`).
     #[getter]
-    fn extrinsics<'py>(&self, py: Python<'py>) -> Option<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    fn extrinsics<'py>(&self, py: Python<'py>) -> Option<Pair<'py>> {
         let p = self.inner.pinhole_params()?;
         let r = p.rotation();
         let t = p.translation();

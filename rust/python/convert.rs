@@ -10,7 +10,7 @@ use super::errors::{type_error, value_error};
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     match obj.cast::<PyUntypedArray>() {
         Ok(a) => format!("an array of dtype {} and shape {:?}", a.dtype(), a.shape()),
-        Err(_) => format!("{}", obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())),
+        Err(_) => obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into()),
     }
 }
 

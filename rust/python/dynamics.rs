@@ -133,7 +133,7 @@ impl PyBicycleModel {
         });
         let arr = to_numpy(py, Ix2(n * t, 7), out);
         let shape: Vec<usize> = if single { vec![t, 7] } else { vec![n, t, 7] };
-        Ok(arr.reshape(shape)?)
+        arr.reshape(shape)
     }
 
     fn __repr__(&self) -> String {
