@@ -44,9 +44,29 @@ def test_image_mode_keeps_the_car_in_a_corridor_seen_through_the_camera(camera):
     assert worst < HALF_WIDTH, f"left the corridor: {worst:.2f} m from the centre line"
     assert speed > 2.5, speed
     assert travelled > 20.0
-    # The plan, drawn on the image, stays on the drivable pixels.
+    assert mppi.nominal_pixels.shape == (60, 2)
+
+
+def test_the_plan_avoids_the_cost_pixels(camera):
+    renderer = RingRenderer(camera)
+    s = start_on_ring(speed=4.0)
+    s[2] += 0.3  # heading out towards the outer border
+    costmap = renderer.costmap(s)
+    mppi = Mppi(MppiConfig(num_samples=1024, iterations=2), camera=camera)
+    for _ in range(10):  # the same view for a few steps: let the plan converge
+        mppi.command(s, costmap)
     px = mppi.nominal_pixels
-    assert px.shape == (60, 2)
+    seen = px[~np.isnan(px[:, 0])].astype(int)
+    assert len(seen) > 10
+    on_cost = costmap[seen[:, 1], seen[:, 0]]
+    assert on_cost.mean() < 0.05, f"{on_cost.mean():.0%} of the planned pixels are on cost"
+
+
+def test_absurd_but_finite_states_give_finite_commands(camera):
+    mppi = Mppi(MppiConfig(num_samples=64), camera=camera)
+    for vx in (1e20, -1e20, 1e-30):
+        u = mppi.command(np.array([0, 0, 0, 0.0, vx, 1e15, -1e15]), GOOD_MAP)
+        assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1)
 
 
 def commands(num_threads: int, image_mode: bool) -> np.ndarray:
