@@ -214,7 +214,9 @@ pub trait Dynamics: Send + Sync {
         let mut x = *s;
         for _ in 0..n {
             x = match self.integrator() {
-                Integrator::SemiImplicitEuler => semi_implicit_euler(self, &x, u, h),
+                Integrator::SemiImplicitEuler => {
+                    semi_implicit_euler(|q: &State| self.derivative(q, u), |q: &mut State| self.constrain(q, u), &x, h)
+                }
                 Integrator::Rk4 => rk4(|q: &State| self.derivative(q, u), &x, h),
             };
             self.constrain(&mut x, u);
@@ -270,30 +272,9 @@ trait GenericModel {
         x
     }
 
-    /// Semi-implicit Euler: velocities first (explicit Euler), then the pose with the mean of
-    /// the old and new velocities along the mid-step heading.
     #[inline(always)]
     fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], h: f32) -> [T; 7] {
-        // The kinematic yaw rate follows the steering at once: start from the values that
-        // this step's control implies.
-        let mut s = *s;
-        self.constrain_t(&mut s, u);
-        let d = self.derivative_t(&s, u);
-        let ht = T::splat(h);
-        let mut n = s;
-        n[ROLL] = s[ROLL] + ht * d[ROLL];
-        n[VX] = s[VX] + ht * d[VX];
-        n[VY] = s[VY] + ht * d[VY];
-        n[YAW_RATE] = s[YAW_RATE] + ht * d[YAW_RATE];
-        self.constrain_t(&mut n, u);
-        let half = T::splat(0.5);
-        let r = half * (s[YAW_RATE] + n[YAW_RATE]);
-        let (vx, vy) = (half * (s[VX] + n[VX]), half * (s[VY] + n[VY]));
-        let (sy, cy) = math::sin_cos(s[YAW] + half * ht * r);
-        n[X] = s[X] + ht * (vx * cy - vy * sy);
-        n[Y] = s[Y] + ht * (vx * sy + vy * cy);
-        n[YAW] = s[YAW] + ht * r;
-        n
+        semi_implicit_euler(|q: &[T; 7]| self.derivative_t(q, u), |q: &mut [T; 7]| self.constrain_t(q, u), s, h)
     }
 
     /// Eight rollouts at once through the same generic step.
@@ -308,23 +289,28 @@ trait GenericModel {
     }
 }
 
-/// Semi-implicit Euler for models given only by a scalar derivative (the trait's default).
-#[inline]
-fn semi_implicit_euler<D: Dynamics + ?Sized>(m: &D, s: &State, u: &Control, h: f32) -> State {
+/// Semi-implicit Euler: velocities first (explicit Euler), then the pose with the mean of the
+/// old and new velocities along the mid-step heading. `constrain` re-imposes algebraic
+/// relations (the kinematic yaw rate follows the steering at once, so it is applied to the
+/// start of the step too).
+#[inline(always)]
+fn semi_implicit_euler<T: Real>(f: impl Fn(&[T; 7]) -> [T; 7], constrain: impl Fn(&mut [T; 7]), s: &[T; 7], h: f32) -> [T; 7] {
     let mut s = *s;
-    m.constrain(&mut s, u);
-    let d = m.derivative(&s, u);
+    constrain(&mut s);
+    let d = f(&s);
+    let ht = T::splat(h);
     let mut n = s;
     for i in [ROLL, VX, VY, YAW_RATE] {
-        n[i] = s[i] + h * d[i];
+        n[i] = s[i] + ht * d[i];
     }
-    m.constrain(&mut n, u);
-    let r = 0.5 * (s[YAW_RATE] + n[YAW_RATE]);
-    let (vx, vy) = (0.5 * (s[VX] + n[VX]), 0.5 * (s[VY] + n[VY]));
-    let (sy, cy) = math::sin_cos(s[YAW] + 0.5 * h * r);
-    n[X] = s[X] + h * (vx * cy - vy * sy);
-    n[Y] = s[Y] + h * (vx * sy + vy * cy);
-    n[YAW] = s[YAW] + h * r;
+    constrain(&mut n);
+    let half = T::splat(0.5);
+    let r = half * (s[YAW_RATE] + n[YAW_RATE]);
+    let (vx, vy) = (half * (s[VX] + n[VX]), half * (s[VY] + n[VY]));
+    let (sy, cy) = math::sin_cos(s[YAW] + half * ht * r);
+    n[X] = s[X] + ht * (vx * cy - vy * sy);
+    n[Y] = s[Y] + ht * (vx * sy + vy * cy);
+    n[YAW] = s[YAW] + ht * r;
     n
 }
 
