@@ -20,6 +20,7 @@ pub mod error;
 pub mod math;
 pub mod mppi;
 pub mod simd;
+pub mod world;
 
 #[cfg(feature = "python")]
 mod python;

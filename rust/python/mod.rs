@@ -6,6 +6,7 @@ mod convert;
 mod dynamics;
 mod errors;
 mod mppi;
+mod world;
 
 use pyo3::prelude::*;
 
@@ -18,6 +19,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::PyWorldMap>()?;
     m.add_class::<crate::mppi::MppiConfig>()?;
     m.add_class::<mppi::PyMppi>()?;
+    m.add_class::<world::PyTrack>()?;
     Ok(())
 }
 

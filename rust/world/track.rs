@@ -1,0 +1,412 @@
+//! Track geometry: a smooth centre line (a centripetal Catmull-Rom spline through control
+//! points, resampled uniformly in arc length) with a width profile, closed or open.
+//!
+//! What the rest of the pipeline asks of it: the centre line with arc length, the borders,
+//! the signed distance to the border, progress along the centre line, and a metric costmap in
+//! the AutoRally convention (0 on the centre line, 1 on the border, above 1 off the track).
+
+use rayon::prelude::*;
+
+use crate::costmap::WorldMap;
+use crate::error::{Error, Result};
+
+/// Spacing of the resampled centre line (m).
+const DS: f32 = 0.05;
+/// Cell size of the spatial index (m).
+const CELL: f32 = 1.0;
+
+/// Where a point lies relative to the track.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackPoint {
+    /// Arc length of the nearest centre-line point (m), in [0, length).
+    pub s: f32,
+    /// Signed offset from the centre line (m), positive to the left of the driving direction.
+    pub lateral: f32,
+    /// Half the track width at `s` (m).
+    pub half_width: f32,
+    /// Heading of the centre line at `s` (rad).
+    pub heading: f32,
+}
+
+impl TrackPoint {
+    /// Distance to the nearer border (m): positive on the track, negative off it.
+    pub fn signed_distance(&self) -> f32 {
+        self.half_width - self.lateral.abs()
+    }
+    /// The AutoRally costmap value: 0 on the centre line, 1 on the border, above 1 off it.
+    pub fn cost(&self) -> f32 {
+        self.lateral.abs() / self.half_width
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Track {
+    name: String,
+    closed: bool,
+    length: f32,
+    centre: Vec<[f32; 2]>,
+    heading: Vec<f32>,
+    half_width: Vec<f32>,
+    index: Grid,
+}
+
+/// Centre-line samples bucketed by 1 m cells, for nearest-point queries.
+#[derive(Clone, Debug)]
+struct Grid {
+    origin: [f32; 2],
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<u32>>,
+}
+
+impl Grid {
+    fn new(points: &[[f32; 2]]) -> Self {
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        for p in points {
+            for i in 0..2 {
+                lo[i] = lo[i].min(p[i]);
+                hi[i] = hi[i].max(p[i]);
+            }
+        }
+        let cols = ((hi[0] - lo[0]) / CELL) as usize + 1;
+        let rows = ((hi[1] - lo[1]) / CELL) as usize + 1;
+        let mut cells = vec![Vec::new(); cols * rows];
+        for (i, p) in points.iter().enumerate() {
+            let c = ((p[0] - lo[0]) / CELL) as usize;
+            let r = ((p[1] - lo[1]) / CELL) as usize;
+            cells[r * cols + c].push(i as u32);
+        }
+        Grid { origin: lo, cols, rows, cells }
+    }
+
+    /// Index of the sample nearest to `p`, searching rings of cells outwards.
+    fn nearest(&self, points: &[[f32; 2]], p: [f32; 2]) -> usize {
+        let c0 = ((p[0] - self.origin[0]) / CELL).floor() as i64;
+        let r0 = ((p[1] - self.origin[1]) / CELL).floor() as i64;
+        let (mut best, mut best_d2) = (0usize, f32::INFINITY);
+        let max_ring = (self.cols.max(self.rows) as i64) + c0.abs().max(r0.abs()) + 1;
+        for ring in 0..=max_ring {
+            // Every point in ring k is at least (k - 1) cells away.
+            let reach = (ring - 1).max(0) as f32 * CELL;
+            if best_d2.is_finite() && reach * reach > best_d2 {
+                break;
+            }
+            for r in (r0 - ring)..=(r0 + ring) {
+                for c in (c0 - ring)..=(c0 + ring) {
+                    if (r - r0).abs() != ring && (c - c0).abs() != ring {
+                        continue; // inside the ring: already searched
+                    }
+                    if r < 0 || c < 0 || r >= self.rows as i64 || c >= self.cols as i64 {
+                        continue;
+                    }
+                    for &i in &self.cells[r as usize * self.cols + c as usize] {
+                        let q = points[i as usize];
+                        let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+                        if d2 < best_d2 {
+                            (best, best_d2) = (i as usize, d2);
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Centripetal Catmull-Rom point between p1 and p2 at u in [0, 1].
+fn catmull_rom(p: [[f64; 2]; 4], u: f64) -> [f64; 2] {
+    let d = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt().powf(0.5).max(1e-9);
+    let t0 = 0.0;
+    let t1 = t0 + d(p[0], p[1]);
+    let t2 = t1 + d(p[1], p[2]);
+    let t3 = t2 + d(p[2], p[3]);
+    let t = t1 + u * (t2 - t1);
+    let lerp = |a: [f64; 2], b: [f64; 2], ta: f64, tb: f64| -> [f64; 2] {
+        let w = (t - ta) / (tb - ta);
+        [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])]
+    };
+    let a1 = lerp(p[0], p[1], t0, t1);
+    let a2 = lerp(p[1], p[2], t1, t2);
+    let a3 = lerp(p[2], p[3], t2, t3);
+    let b1 = lerp(a1, a2, t0, t2);
+    let b2 = lerp(a2, a3, t1, t3);
+    lerp(b1, b2, t1, t2)
+}
+
+impl Track {
+    /// A track through `control` points (m), closed into a loop or open, with the half width
+    /// given as a function of the arc-length fraction in [0, 1).
+    pub fn from_control_points(name: &str, control: &[[f64; 2]], closed: bool, half_width: impl Fn(f32) -> f32) -> Result<Self> {
+        let n = control.len();
+        if n < if closed { 3 } else { 2 } {
+            return Err(Error::config("track", format!("needs at least {} control points, got {n}", if closed { 3 } else { 2 })));
+        }
+        if control.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::config("track", "control points must be finite"));
+        }
+        // Dense spline samples.
+        let at = |i: isize| -> [f64; 2] {
+            if closed {
+                control[i.rem_euclid(n as isize) as usize]
+            } else if i < 0 {
+                // Reflect the first and last points so the ends have a natural tangent.
+                let (a, b) = (control[0], control[1]);
+                [2.0 * a[0] - b[0], 2.0 * a[1] - b[1]]
+            } else if i as usize >= n {
+                let (a, b) = (control[n - 1], control[n - 2]);
+                [2.0 * a[0] - b[0], 2.0 * a[1] - b[1]]
+            } else {
+                control[i as usize]
+            }
+        };
+        let segments = if closed { n } else { n - 1 };
+        let per = 200;
+        let mut dense: Vec<[f64; 2]> = Vec::with_capacity(segments * per + 1);
+        for seg in 0..segments as isize {
+            let p = [at(seg - 1), at(seg), at(seg + 1), at(seg + 2)];
+            for k in 0..per {
+                dense.push(catmull_rom(p, k as f64 / per as f64));
+            }
+        }
+        dense.push(if closed { dense[0] } else { control[n - 1] });
+        // Resample uniformly in arc length.
+        let mut cum = vec![0.0f64; dense.len()];
+        for i in 1..dense.len() {
+            cum[i] = cum[i - 1] + ((dense[i][0] - dense[i - 1][0]).powi(2) + (dense[i][1] - dense[i - 1][1]).powi(2)).sqrt();
+        }
+        let length = *cum.last().unwrap();
+        if length < 1.0 {
+            return Err(Error::config("track", format!("is too short ({length:.2} m)")));
+        }
+        let count = (length / DS as f64).round() as usize;
+        let step = length / count as f64;
+        let samples = if closed { count } else { count + 1 };
+        let mut centre = Vec::with_capacity(samples);
+        let mut j = 0;
+        for k in 0..samples {
+            let s = k as f64 * step;
+            while j + 2 < cum.len() && cum[j + 1] < s {
+                j += 1;
+            }
+            let w = ((s - cum[j]) / (cum[j + 1] - cum[j]).max(1e-12)).clamp(0.0, 1.0);
+            centre.push([(dense[j][0] + w * (dense[j + 1][0] - dense[j][0])) as f32, (dense[j][1] + w * (dense[j + 1][1] - dense[j][1])) as f32]);
+        }
+        let m = centre.len();
+        let heading: Vec<f32> = (0..m)
+            .map(|i| {
+                let (a, b) = if closed {
+                    (centre[(i + m - 1) % m], centre[(i + 1) % m])
+                } else {
+                    (centre[i.saturating_sub(1)], centre[(i + 1).min(m - 1)])
+                };
+                (b[1] - a[1]).atan2(b[0] - a[0])
+            })
+            .collect();
+        let half: Vec<f32> = (0..m).map(|i| half_width(i as f32 / m as f32)).collect();
+        if half.iter().any(|h| !(h.is_finite() && *h > 0.05)) {
+            return Err(Error::config("track width", "the half width must be finite and above 5 cm everywhere"));
+        }
+        let index = Grid::new(&centre);
+        Ok(Track { name: name.to_string(), closed, length: length as f32, centre, heading, half_width: half, index })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn set_name(&mut self, name: &str) {
+        self.name = name.to_string();
+    }
+    pub fn closed(&self) -> bool {
+        self.closed
+    }
+    /// Centre-line length (m).
+    pub fn length(&self) -> f32 {
+        self.length
+    }
+    /// Centre-line samples, 5 cm apart in arc length.
+    pub fn centre(&self) -> &[[f32; 2]] {
+        &self.centre
+    }
+    pub fn headings(&self) -> &[f32] {
+        &self.heading
+    }
+    pub fn half_widths(&self) -> &[f32] {
+        &self.half_width
+    }
+    /// Arc length of sample i.
+    pub fn arc_length(&self, i: usize) -> f32 {
+        i as f32 * self.length / if self.closed { self.centre.len() } else { self.centre.len() - 1 } as f32
+    }
+
+    /// The left and right borders, one point per centre-line sample.
+    pub fn borders(&self) -> (Vec<[f32; 2]>, Vec<[f32; 2]>) {
+        let side = |sign: f32| {
+            self.centre
+                .iter()
+                .zip(&self.heading)
+                .zip(&self.half_width)
+                .map(|((c, h), w)| [c[0] - sign * w * h.sin(), c[1] + sign * w * h.cos()])
+                .collect()
+        };
+        (side(1.0), side(-1.0))
+    }
+
+    /// Where `p` lies relative to the track: the nearest centre-line point, refined onto the
+    /// segments beside it.
+    pub fn locate(&self, p: [f32; 2]) -> TrackPoint {
+        let m = self.centre.len();
+        let i = self.index.nearest(&self.centre, p);
+        // Project onto the segments before and after sample i; keep the closer foot.
+        let mut best = (f32::INFINITY, 0.0f32, 0.0f32, i, 0.0f32); // (d2, along, lateral, i, frac)
+        for (a, b) in [(i as isize - 1, i as isize), (i as isize, i as isize + 1)] {
+            let (a, b) = if self.closed {
+                (a.rem_euclid(m as isize) as usize, b.rem_euclid(m as isize) as usize)
+            } else if a < 0 || b as usize >= m {
+                continue;
+            } else {
+                (a as usize, b as usize)
+            };
+            let (pa, pb) = (self.centre[a], self.centre[b]);
+            let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
+            let len2 = (dx * dx + dy * dy).max(1e-12);
+            let mut w = ((p[0] - pa[0]) * dx + (p[1] - pa[1]) * dy) / len2;
+            // An open course continues straight past its ends.
+            let at_end = !self.closed && ((a == 0 && w < 0.0) || (b == m - 1 && w > 1.0));
+            if !at_end {
+                w = w.clamp(0.0, 1.0);
+            }
+            let (fx, fy) = (pa[0] + w * dx, pa[1] + w * dy);
+            let lateral = (dx * (p[1] - pa[1]) - dy * (p[0] - pa[0])) / len2.sqrt();
+            let d2 = (p[0] - fx).powi(2) + (p[1] - fy).powi(2);
+            let d2 = if at_end { lateral * lateral } else { d2 };
+            if d2 < best.0 {
+                best = (d2, w, lateral, a, w.clamp(0.0, 1.0));
+            }
+        }
+        let (_, _, lateral, a, frac) = best;
+        let b = if self.closed { (a + 1) % m } else { (a + 1).min(m - 1) };
+        let s = (self.arc_length(a) + frac * self.length / if self.closed { m } else { m - 1 } as f32) % self.length.max(f32::MIN_POSITIVE);
+        let half_width = self.half_width[a] + frac * (self.half_width[b] - self.half_width[a]);
+        TrackPoint { s, lateral, half_width, heading: self.heading[a] }
+    }
+
+    /// The AutoRally world costmap on a grid of `resolution` m covering the track with
+    /// `margin` m around it.
+    pub fn world_map(&self, resolution: f32, margin: f32) -> Result<WorldMap> {
+        crate::error::check_positive("resolution", resolution)?;
+        crate::error::check_non_negative("margin", margin)?;
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        for (c, w) in self.centre.iter().zip(&self.half_width) {
+            for i in 0..2 {
+                lo[i] = lo[i].min(c[i] - w);
+                hi[i] = hi[i].max(c[i] + w);
+            }
+        }
+        let origin = [lo[0] - margin, lo[1] - margin];
+        let cols = ((hi[0] + margin - origin[0]) / resolution).ceil() as usize + 1;
+        let rows = ((hi[1] + margin - origin[1]) / resolution).ceil() as usize + 1;
+        if cols.saturating_mul(rows) > 50_000_000 {
+            return Err(Error::config("world map", format!("{rows}x{cols} cells is too many; use a coarser resolution")));
+        }
+        let mut data = vec![0.0f32; rows * cols];
+        data.par_chunks_mut(cols).enumerate().for_each(|(j, row)| {
+            for (i, v) in row.iter_mut().enumerate() {
+                *v = self.locate([origin[0] + i as f32 * resolution, origin[1] + j as f32 * resolution]).cost();
+            }
+        });
+        WorldMap::new(data, rows, cols, origin, resolution)
+    }
+
+    /// The smallest distance (m) between two centre-line points that are more than
+    /// `min_gap` m apart along the track: twice that must exceed the track width, or the track
+    /// overlaps itself.
+    pub fn closest_approach(&self, min_gap: f32) -> f32 {
+        let m = self.centre.len();
+        let skip = (min_gap / (self.length / m as f32)) as usize;
+        (0..m)
+            .into_par_iter()
+            .map(|i| {
+                let p = self.centre[i];
+                let mut best = f32::INFINITY;
+                for (j, q) in self.centre.iter().enumerate() {
+                    let gap = if self.closed { i.abs_diff(j).min(m - i.abs_diff(j)) } else { i.abs_diff(j) };
+                    if gap > skip {
+                        best = best.min(((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt());
+                    }
+                }
+                best
+            })
+            .reduce(|| f32::INFINITY, f32::min)
+    }
+
+    /// Largest curvature (1/m) of the centre line.
+    pub fn max_curvature(&self) -> f32 {
+        let m = self.heading.len();
+        let ds = self.length / m as f32;
+        (1..m)
+            .chain(if self.closed { Some(0) } else { None })
+            .map(|i| {
+                let d = self.heading[i] - self.heading[(i + m - 1) % m];
+                let d = (d + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+                (d / ds).abs()
+            })
+            .fold(0.0, f32::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(r: f64, n: usize) -> Vec<[f64; 2]> {
+        (0..n).map(|i| {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            [r * a.cos(), r * a.sin()]
+        }).collect()
+    }
+
+    #[test]
+    fn a_circle_has_the_right_length_and_costs() {
+        let t = Track::from_control_points("ring", &circle(10.0, 16), true, |_| 1.5).unwrap();
+        assert!((t.length() - std::f32::consts::TAU * 10.0).abs() < 0.05, "{}", t.length());
+        // Counter-clockwise: the left is the inside.
+        let on = t.locate([10.0, 0.0]);
+        assert!(on.lateral.abs() < 0.01 && on.cost() < 0.01);
+        let inside = t.locate([9.0, 0.0]);
+        assert!((inside.lateral - 1.0).abs() < 0.02, "{inside:?}");
+        let border = t.locate([0.0, -11.5]);
+        assert!((border.cost() - 1.0).abs() < 0.02 && border.signed_distance().abs() < 0.03);
+        let off = t.locate([0.0, 14.0]);
+        assert!(off.cost() > 2.5 && off.signed_distance() < -2.0);
+        // Progress runs counter-clockwise from the first control point.
+        let quarter = t.locate([0.0, 10.0]).s;
+        assert!((quarter - t.length() / 4.0).abs() < 0.1, "{quarter}");
+    }
+
+    #[test]
+    fn the_world_map_follows_the_convention() {
+        let t = Track::from_control_points("ring", &circle(8.0, 12), true, |_| 1.0).unwrap();
+        let map = t.world_map(0.1, 1.0).unwrap();
+        let at = |x: f32, y: f32| map.value(x, y);
+        assert!(at(8.0, 0.0) < 0.05);
+        assert!((at(0.0, 9.0) - 1.0).abs() < 0.05);
+        assert!(at(0.0, 0.0) > 5.0);
+    }
+
+    #[test]
+    fn an_open_course_continues_straight_past_its_ends() {
+        let t = Track::from_control_points("line", &[[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]], false, |_| 0.8).unwrap();
+        assert!((t.length() - 20.0).abs() < 0.01);
+        let past = t.locate([25.0, 0.5]);
+        assert!((past.lateral - 0.5).abs() < 1e-3 && past.cost() < 1.0);
+        let before = t.locate([-3.0, -1.0]);
+        assert!((before.lateral + 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn bad_tracks_are_rejected() {
+        assert!(Track::from_control_points("x", &[[0.0, 0.0], [1.0, 0.0]], true, |_| 1.0).is_err());
+        assert!(Track::from_control_points("x", &circle(10.0, 8), true, |_| 0.0).is_err());
+        assert!(Track::from_control_points("x", &[[0.0, f64::NAN], [1.0, 0.0], [2.0, 0.0]], false, |_| 1.0).is_err());
+    }
+}
