@@ -11,10 +11,12 @@ The control core (bicycle models, camera projection, MPPI) is Rust, in ``airl._c
 """
 
 from airl._core import (
+    Appearance,
     BicycleModel,
     Camera,
     Mppi,
     MppiConfig,
+    Renderer,
     Track,
     VehicleParams,
     WorldMap,
@@ -22,11 +24,13 @@ from airl._core import (
 )
 
 __all__ = [
+    "Appearance",
     "BicycleModel",
     "Camera",
     "CostmapExtractor",
     "Mppi",
     "MppiConfig",
+    "Renderer",
     "Track",
     "VehicleParams",
     "WorldMap",

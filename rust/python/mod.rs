@@ -20,6 +20,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<crate::mppi::MppiConfig>()?;
     m.add_class::<mppi::PyMppi>()?;
     m.add_class::<world::PyTrack>()?;
+    m.add_class::<world::PyAppearance>()?;
+    m.add_class::<world::PyRenderer>()?;
     Ok(())
 }
 

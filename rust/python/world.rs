@@ -4,10 +4,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::camera::PyWorldMap;
-use super::convert::{rows, to_numpy};
+use super::camera::{PyCamera, PyWorldMap};
+use super::convert::{rows, to_numpy, vector};
 use super::errors::value_error;
-use crate::world::{self, Track, TrackPoint};
+use crate::world::{self, render, Appearance, Border, Renderer, Surface, Track, TrackPoint};
 
 /// A track: a smooth centre line with a width profile, closed or open. `Track.preset("A")`
 /// for the paper's tracks A-E, `Track.random(seed)` for unseen ones.
@@ -132,4 +132,182 @@ impl PyTrack {
     fn __repr__(&self) -> String {
         format!("Track('{}', {}, length={:.1} m)", self.inner.name(), if self.inner.closed() { "closed" } else { "open" }, self.inner.length())
     }
+}
+
+/// How a track looks: surface, border kind, lighting, camera noise. `Appearance.preset("C")`,
+/// then `.replace(border="none", ...)` for variants.
+#[pyclass(name = "Appearance", module = "airl._core", frozen, from_py_object)]
+#[derive(Clone)]
+pub struct PyAppearance {
+    pub inner: Appearance,
+}
+
+fn surface_name(s: Surface) -> &'static str {
+    match s {
+        Surface::Dirt => "dirt",
+        Surface::Tarmac => "tarmac",
+    }
+}
+
+fn border_name(b: Border) -> &'static str {
+    match b {
+        Border::Tubes => "tubes",
+        Border::Lines => "lines",
+        Border::None => "none",
+    }
+}
+
+#[pymethods]
+impl PyAppearance {
+    #[staticmethod]
+    fn preset(name: &str) -> PyResult<Self> {
+        Ok(Self { inner: Appearance::preset(name)? })
+    }
+
+    /// All fields as a dict.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let a = &self.inner;
+        let d = PyDict::new(py);
+        d.set_item("surface", surface_name(a.surface))?;
+        d.set_item("border", border_name(a.border))?;
+        d.set_item("track_colour", a.track_colour.to_vec())?;
+        d.set_item("ground_colour", a.ground_colour.to_vec())?;
+        d.set_item("sun_azimuth", a.sun_azimuth)?;
+        d.set_item("sun_elevation", a.sun_elevation)?;
+        d.set_item("brightness", a.brightness)?;
+        d.set_item("tint", a.tint.to_vec())?;
+        d.set_item("tree_shadows", a.tree_shadows)?;
+        d.set_item("flat", a.flat)?;
+        d.set_item("camera_noise", a.camera_noise)?;
+        d.set_item("border_size", a.border_size)?;
+        d.set_item("texture_seed", a.texture_seed)?;
+        Ok(d)
+    }
+
+    /// A copy with some fields changed, by keyword (the names of `to_dict`).
+    #[pyo3(signature = (**changes))]
+    fn replace(&self, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut a = self.inner.clone();
+        if let Some(ch) = changes {
+            for (k, v) in ch.iter() {
+                let key: String = k.extract()?;
+                match key.as_str() {
+                    "surface" => {
+                        a.surface = match v.extract::<String>()?.as_str() {
+                            "dirt" => Surface::Dirt,
+                            "tarmac" => Surface::Tarmac,
+                            other => return Err(value_error("surface", "'dirt' or 'tarmac'", format!("'{other}'"))),
+                        }
+                    }
+                    "border" => {
+                        a.border = match v.extract::<String>()?.as_str() {
+                            "tubes" => Border::Tubes,
+                            "lines" => Border::Lines,
+                            "none" => Border::None,
+                            other => return Err(value_error("border", "'tubes', 'lines' or 'none'", format!("'{other}'"))),
+                        }
+                    }
+                    "track_colour" => a.track_colour = v.extract()?,
+                    "ground_colour" => a.ground_colour = v.extract()?,
+                    "tint" => a.tint = v.extract()?,
+                    "sun_azimuth" => a.sun_azimuth = v.extract()?,
+                    "sun_elevation" => a.sun_elevation = v.extract()?,
+                    "brightness" => a.brightness = v.extract()?,
+                    "tree_shadows" => a.tree_shadows = v.extract()?,
+                    "flat" => a.flat = v.extract()?,
+                    "camera_noise" => a.camera_noise = v.extract()?,
+                    "border_size" => a.border_size = v.extract()?,
+                    "texture_seed" => a.texture_seed = v.extract()?,
+                    other => return Err(pyo3::exceptions::PyTypeError::new_err(format!("Appearance has no field '{other}'"))),
+                }
+            }
+        }
+        a.validate()?;
+        Ok(Self { inner: a })
+    }
+
+    fn __repr__(&self) -> String {
+        let a = &self.inner;
+        format!("Appearance(surface='{}', border='{}', flat={}, sun_elevation={:.2})", surface_name(a.surface), border_name(a.border), a.flat, a.sun_elevation)
+    }
+}
+
+/// Renders a track through a camera: first-person images with per-pixel labels, and
+/// top-down views.
+#[pyclass(name = "Renderer", module = "airl._core", frozen)]
+pub struct PyRenderer {
+    inner: Renderer,
+}
+
+type Image<'py> = Bound<'py, PyArrayDyn<u8>>;
+
+#[pymethods]
+impl PyRenderer {
+    #[classattr]
+    const DRIVABLE: u8 = render::LABEL_DRIVABLE;
+    #[classattr]
+    const BORDER: u8 = render::LABEL_BORDER;
+    #[classattr]
+    const OFF_TRACK: u8 = render::LABEL_OFF_TRACK;
+    #[classattr]
+    const SKY: u8 = render::LABEL_SKY;
+
+    /// `appearance` defaults to the preset of the track's name (A-E), else to A's.
+    #[new]
+    #[pyo3(signature = (track, appearance = None, camera = None))]
+    fn new(py: Python<'_>, track: PyRef<'_, PyTrack>, appearance: Option<PyAppearance>, camera: Option<PyRef<'_, PyCamera>>) -> PyResult<Self> {
+        let appearance = match appearance {
+            Some(a) => a.inner,
+            None => Appearance::preset(track.inner.name()).or_else(|_| Appearance::preset("A"))?,
+        };
+        let camera = match camera {
+            Some(c) => c.inner.clone(),
+            None => crate::camera::Camera::autorally(160, 128)?,
+        };
+        let t = &track.inner;
+        let inner = py.detach(|| Renderer::new(t, appearance, camera))?;
+        Ok(Self { inner })
+    }
+
+    #[getter]
+    fn appearance(&self) -> PyAppearance {
+        PyAppearance { inner: self.inner.appearance().clone() }
+    }
+
+    #[getter]
+    fn camera(&self) -> PyCamera {
+        PyCamera { inner: self.inner.camera().clone() }
+    }
+
+    /// The camera image (H, W, 3) uint8 and labels (H, W) uint8 seen from `pose = (x, y,
+    /// yaw)` with body `roll`; `frame` seeds the camera noise.
+    #[pyo3(signature = (pose, roll = 0.0, frame = 0))]
+    fn render<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, roll: f32, frame: u64) -> PyResult<(Image<'py>, Image<'py>)> {
+        let pose = vector::<3>(pose, "pose")?;
+        let (w, h) = (self.inner.camera().width() as usize, self.inner.camera().height() as usize);
+        let mut rgb = vec![0u8; w * h * 3];
+        let mut labels = vec![0u8; w * h];
+        let r = &self.inner;
+        py.detach(|| r.render(pose, roll, frame, &mut rgb, Some(&mut labels)))?;
+        Ok((to_numpy_u8(py, &[h, w, 3], rgb), to_numpy_u8(py, &[h, w], labels)))
+    }
+
+    /// A top-down view of `size = (width, height)` pixels of `resolution` m around `centre`.
+    #[pyo3(signature = (centre, resolution = 0.1, size = (480, 480)))]
+    fn top_down<'py>(&self, py: Python<'py>, centre: &Bound<'py, PyAny>, resolution: f32, size: (usize, usize)) -> PyResult<Image<'py>> {
+        let c = vector::<2>(centre, "centre")?;
+        let (w, h) = size;
+        if w == 0 || h == 0 || w * h > 16_000_000 {
+            return Err(value_error("size", "between 1x1 and 16 megapixels", format!("{w}x{h}")));
+        }
+        let mut rgb = vec![0u8; w * h * 3];
+        let r = &self.inner;
+        py.detach(|| r.top_down(c, resolution, w, h, &mut rgb))?;
+        Ok(to_numpy_u8(py, &[h, w, 3], rgb))
+    }
+}
+
+fn to_numpy_u8<'py>(py: Python<'py>, shape: &[usize], data: Vec<u8>) -> Image<'py> {
+    use numpy::IntoPyArray;
+    numpy::ndarray::Array::from_shape_vec(numpy::ndarray::IxDyn(shape), data).expect("shape matches data").into_pyarray(py)
 }

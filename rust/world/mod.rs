@@ -1,8 +1,12 @@
-//! The driving world: track geometry now; the renderer and the simulator's hot parts come
-//! next (issue 3).
+//! The driving world: track geometry, appearance and the first-person renderer. The
+//! gymnasium simulator and the expert that use them live in Python (`airl.sim`).
 
+pub mod appearance;
 pub mod presets;
+pub mod render;
 pub mod track;
 
+pub use appearance::{Appearance, Border, Surface};
 pub use presets::{preset, random, PRESETS};
+pub use render::Renderer;
 pub use track::{Track, TrackPoint};

@@ -1,0 +1,121 @@
+//! How a track looks: surface, border kind, lighting and camera noise. A track preset is a
+//! (geometry, appearance) pair; D and E reuse B's and A's geometry with flat,
+//! simulator-style shading.
+
+use crate::error::{check_non_negative, Error, Result};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Surface {
+    /// Packed dirt with ruts along the driving line and fallen leaves.
+    Dirt,
+    /// Grey tarmac with fine grain.
+    Tarmac,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Border {
+    /// Raised black plastic tubes lying just outside the border (AutoRally's track).
+    Tubes,
+    /// White tape or paint on the ground just inside the border.
+    Lines,
+    /// Nothing but the change of surface.
+    None,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Appearance {
+    pub surface: Surface,
+    pub border: Border,
+    /// Base colours (linear RGB in [0, 1]) of the track surface and of the ground off it.
+    pub track_colour: [f32; 3],
+    pub ground_colour: [f32; 3],
+    /// Sun direction: azimuth (rad, world frame, counter-clockwise from +x) and elevation.
+    pub sun_azimuth: f32,
+    pub sun_elevation: f32,
+    /// Overall light level and its colour (a late-afternoon light is orange).
+    pub brightness: f32,
+    pub tint: [f32; 3],
+    /// Share of the ground under dappled tree shadow, 0 to 1.
+    pub tree_shadows: f32,
+    /// Simulator-style flat shading: no texture, no shadows, no noise.
+    pub flat: bool,
+    /// Standard deviation of the per-pixel camera noise (0-255 units).
+    pub camera_noise: f32,
+    /// Radius of the border tubes (m) or width of the lines (m).
+    pub border_size: f32,
+    /// Seed of the texture pattern.
+    pub texture_seed: u64,
+}
+
+impl Appearance {
+    pub fn preset(name: &str) -> Result<Self> {
+        let dirt_a = Appearance {
+            surface: Surface::Dirt,
+            border: Border::Tubes,
+            track_colour: [0.47, 0.37, 0.27],
+            ground_colour: [0.24, 0.40, 0.15],
+            sun_azimuth: 0.8,
+            sun_elevation: 0.9,
+            brightness: 1.0,
+            tint: [1.0, 1.0, 1.0],
+            tree_shadows: 0.3,
+            flat: false,
+            camera_noise: 3.0,
+            border_size: 0.075,
+            texture_seed: 11,
+        };
+        Ok(match name {
+            "A" => dirt_a,
+            // Another dirt and grass, another sun, the same border kind.
+            "B" => Appearance {
+                track_colour: [0.55, 0.45, 0.33],
+                ground_colour: [0.33, 0.45, 0.20],
+                sun_azimuth: 2.6,
+                sun_elevation: 0.7,
+                brightness: 1.1,
+                tree_shadows: 0.12,
+                texture_seed: 23,
+                ..dirt_a.clone()
+            },
+            // Tarmac, white tape, low late-afternoon sun.
+            "C" => Appearance {
+                surface: Surface::Tarmac,
+                border: Border::Lines,
+                track_colour: [0.30, 0.30, 0.32],
+                ground_colour: [0.36, 0.34, 0.30],
+                sun_azimuth: -0.4,
+                sun_elevation: 0.22,
+                brightness: 0.85,
+                tint: [1.0, 0.8, 0.6],
+                tree_shadows: 0.2,
+                border_size: 0.05,
+                texture_seed: 37,
+                ..dirt_a.clone()
+            },
+            // Gazebo-style copies: flat colours.
+            "D" => Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..Appearance::preset("B")? },
+            "E" => Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..dirt_a },
+            _ => return Err(Error::config("appearance preset", format!("unknown preset '{name}'; expected one of A, B, C, D, E"))),
+        })
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (what, v) in [
+            ("brightness", self.brightness),
+            ("camera_noise", self.camera_noise),
+            ("tree_shadows", self.tree_shadows),
+            ("border_size", self.border_size),
+            ("sun_elevation", self.sun_elevation),
+        ] {
+            check_non_negative(what, v)?;
+        }
+        if self.tree_shadows > 1.0 || self.sun_elevation > std::f32::consts::FRAC_PI_2 || self.border_size > 1.0 {
+            return Err(Error::config("appearance", "tree_shadows <= 1, sun_elevation <= pi/2 and border_size <= 1 m"));
+        }
+        let colours = self.track_colour.iter().chain(&self.ground_colour).chain(&self.tint);
+        if colours.clone().any(|c| !(0.0..=2.0).contains(c)) || !self.sun_azimuth.is_finite() {
+            return Err(Error::config("appearance", "colours must be in [0, 2] and the sun azimuth finite"));
+        }
+        Ok(())
+    }
+}
