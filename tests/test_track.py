@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from airl import BicycleModel, Mppi, MppiConfig, Track
+from airl import Track
 
 
 @pytest.mark.parametrize("name", Track.presets())
@@ -75,32 +75,3 @@ def test_random_tracks_are_deterministic_and_distinct():
 def test_bad_track_input_raises(make, error):
     with pytest.raises(error):
         make()
-
-
-def drive_expert(name: str, desired_speed: float, laps: float = 1.0):
-    """World-mode MPPI on the track map (the paper's GPS-map expert) drives the true car."""
-    track = Track.preset(name)
-    config = MppiConfig(num_samples=512, desired_speed=desired_speed, track_coeff=1.0)
-    mppi = Mppi(config, BicycleModel("kinematic"), world_map=track.world_map())
-    truth = BicycleModel("dynamic")
-    c, h = track.centre, track.headings
-    s = np.array([c[0, 0], c[0, 1], h[0], 0.0, 0.0, 0.0, 0.0])
-    progress, last, worst = 0.0, 0.0, 0.0
-    for _ in range(int(laps * track.length / desired_speed / 0.02 * 1.3)):
-        s = truth.step(s, mppi.command(s)).astype(np.float64)
-        where = track.locate(s[None, :2])
-        worst = max(worst, float(where["cost"][0]))
-        ds = float(where["s"][0]) - last
-        progress += ds % track.length if track.closed and ds < -track.length / 2 else ds
-        last = float(where["s"][0])
-        if progress >= laps * track.length - (0.5 if not track.closed else 0.0) or worst >= 1.0:
-            break
-    return progress, worst
-
-
-@pytest.mark.parametrize("name, speed", [("A", 5.0), ("C", 2.5)])
-def test_the_map_expert_finishes_a_lap(name, speed):
-    track_length = Track.preset(name).length
-    progress, worst = drive_expert(name, speed)
-    assert worst < 1.0, f"left the track (cost {worst:.2f})"
-    assert progress >= track_length - 0.5

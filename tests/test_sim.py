@@ -1,0 +1,113 @@
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import airl.sim
+from airl import Track
+from airl.sim import MapExpert, TrackEnv, expert_config
+
+
+def test_check_env_passes():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no gymnasium warnings either
+        check_env(TrackEnv("B"), skip_render_check=True)
+
+
+def test_registered_id_and_spaces():
+    env = gym.make("airl/Track-v0", track="C")
+    obs, info = env.reset(seed=1)
+    assert set(obs) == {"image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll"}
+    assert obs["image"].shape == (128, 160, 3) and obs["image"].dtype == np.uint8
+    # What a vision controller must never see lives in info only.
+    for key in ("pose", "progress", "distance", "laps", "cross_track_error", "crashed"):
+        assert key in info and key not in obs
+    env.close()
+
+
+def rollout(seed: int, steps: int = 30):
+    env = TrackEnv("A")
+    obs, info = env.reset(seed=seed)
+    out = [obs["image"], info["pose"]]
+    for t in range(steps):
+        obs, reward, term, trunc, info = env.step([0.5, 0.3 * np.sin(t / 5)])
+        out += [obs["image"], obs["wheel_speeds"], info["pose"], np.array([reward])]
+    return out
+
+
+def test_deterministic_for_a_seed():
+    a, b, c = rollout(5), rollout(5), rollout(6)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c))
+
+
+def test_starts_directions_and_progress():
+    env = TrackEnv("B", direction="cw", start=10.0, process_noise=(0, 0, 0), start_speed=3.0)
+    _, info = env.reset(seed=0)
+    assert info["direction"] == "cw"
+    x, y = Track.preset("B").centre[int(round(10.0 / 70.0 * 1400)) % 1400]
+    np.testing.assert_allclose(info["pose"][:2], [x, y], atol=0.1)
+    total = 0.0
+    for _ in range(50):
+        _, reward, term, _, info = env.step([0.3, 0.0])
+        total += reward
+    assert total > 1.0 and info["progress"] == pytest.approx(total)
+    _, info = env.reset(seed=0, options={"direction": "ccw", "start": 0.0})
+    assert info["direction"] == "ccw"
+
+
+def test_a_crash_ends_the_episode():
+    env = TrackEnv("B", direction="ccw", start=20.0, start_speed=4.0)
+    env.reset(seed=0)
+    for _ in range(300):
+        _, _, terminated, truncated, info = env.step([1.0, -1.0])  # hard right: off the track
+        if terminated:
+            break
+    assert terminated and info["crashed"]
+
+
+def test_wheel_speeds_follow_the_speed():
+    env = TrackEnv("B", start=0.0, start_speed=5.0, process_noise=(0, 0, 0))
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs["wheel_speeds"], 5.0 / env.params.wheel_radius, rtol=1e-3)
+
+
+@pytest.mark.parametrize(
+    "kwargs, error",
+    [
+        (dict(track="Z"), ValueError),
+        (dict(track=3), TypeError),
+        (dict(direction="up"), ValueError),
+        (dict(start="middle"), ValueError),
+        (dict(process_noise=(0.1, -1.0, 0.0)), ValueError),
+        (dict(actuation_delay=-0.1), ValueError),
+        (dict(render_mode="human"), ValueError),
+    ],
+)
+def test_bad_env_arguments_raise(kwargs, error):
+    with pytest.raises(error):
+        TrackEnv(**kwargs)
+
+
+def test_bad_actions_raise():
+    env = TrackEnv("B")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step([0.0])
+    with pytest.raises(ValueError, match="action"):
+        env.step([np.nan, 0.0])
+
+
+@pytest.mark.parametrize("name, speed", [("A", 5.0), ("C", 2.5)])
+def test_the_map_expert_finishes_a_lap_without_crashing(name, speed):
+    env = TrackEnv(name, direction="ccw", start=0.0)
+    expert = MapExpert(env.track, expert_config(speed, num_samples=512))
+    _, info = env.reset(seed=0)
+    for _ in range(int(env.track.length / speed / 0.02 * 1.3)):
+        _, _, terminated, _, info = env.step(expert(info))
+        if terminated or info["laps"] >= 1:
+            break
+    assert not info["crashed"]
+    assert info["laps"] >= 1 or info["finished"]
