@@ -1,0 +1,191 @@
+"""The dataset format: numpy shards with a JSON manifest.
+
+A dataset is a folder::
+
+    manifest.json           {"format": "airl-dataset", "version": 1, "meta": {...},
+                             "shards": [{"name": "shard-000000", "frames": 500}, ...]}
+    shard-000000/
+        image.npy           uint8   (N, H, W, 3)  camera images
+        wheel_speeds.npy    float32 (N, 4)        rad/s, FL FR RL RR
+        state.npy           float32 (N, 7)        true state [x, y, yaw, roll, v_x, v_y, yaw_rate]
+        expert.npy          float32 (N, 2)        the expert's [throttle, steering]: the label
+        applied.npy         float32 (N, 2)        what was executed (noise, DAgger mixing)
+        episode.npy         int64   (N,)          episode number
+        step.npy            int64   (N,)          step within the episode
+        track.npy           <U16    (N,)          track name
+        seed.npy            int64   (N,)          episode seed
+
+Why this format: plain ``.npy`` files need nothing beyond numpy, memory-map for random
+access from a torch ``Dataset`` without loading everything, and are read by any tool. Each
+shard is written to a temporary folder and renamed into place, and the manifest is replaced
+atomically after it: an interrupted run loses at most the shard in flight and never leaves a
+half-written shard in the manifest. zarr or HDF5 would add a dependency for no gain here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FORMAT, VERSION = "airl-dataset", 1
+FIELDS = {
+    "image": np.uint8,
+    "wheel_speeds": np.float32,
+    "state": np.float32,
+    "expert": np.float32,
+    "applied": np.float32,
+    "episode": np.int64,
+    "step": np.int64,
+    "track": "<U16",
+    "seed": np.int64,
+}
+
+
+class DatasetError(ValueError):
+    """A dataset folder that is missing, foreign, inconsistent or truncated."""
+
+
+def _read_manifest(root: Path) -> dict[str, Any] | None:
+    path = root / "manifest.json"
+    if not path.exists():
+        return None
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise DatasetError(f"{path}: not a readable manifest ({e})") from e
+    if manifest.get("format") != FORMAT:
+        raise DatasetError(f"{path}: not an airl dataset (format {manifest.get('format')!r})")
+    if manifest.get("version") != VERSION:
+        raise DatasetError(f"{path}: format version {manifest.get('version')}, this airl reads {VERSION}")
+    return manifest
+
+
+def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=1)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class DatasetWriter:
+    """Appends frames to a dataset folder, shard by shard; resumes an existing one.
+
+    ``meta`` describes how the data is made (tracks, seeds, expert settings). Resuming a
+    dataset made with other ``meta`` is an error, as is writing into a folder that holds
+    anything but an airl dataset.
+    """
+
+    def __init__(self, root: str | os.PathLike, meta: dict[str, Any], shard_frames: int = 500):
+        self.root = Path(root)
+        if shard_frames < 1:
+            raise ValueError(f"shard_frames: expected >= 1, got {shard_frames}")
+        self.shard_frames = shard_frames
+        meta = json.loads(json.dumps(meta))  # normalise: what the manifest will hold
+        if self.root.exists() and not self.root.is_dir():
+            raise DatasetError(f"{self.root}: exists and is not a folder")
+        manifest = _read_manifest(self.root) if self.root.exists() else None
+        if manifest is None and self.root.exists():
+            others = [p.name for p in self.root.iterdir() if not p.name.startswith(".tmp-")]
+            if others:
+                raise DatasetError(f"{self.root}: exists and holds other content ({', '.join(sorted(others)[:3])}...), not an airl dataset")
+        if manifest is not None and manifest["meta"] != meta:
+            raise DatasetError(f"{self.root}: holds a dataset made with other settings; use another folder\n  theirs: {manifest['meta']}\n  ours:   {meta}")
+        self.root.mkdir(parents=True, exist_ok=True)
+        # Shards in flight when a run was interrupted are not in the manifest: drop them.
+        for p in self.root.glob(".tmp-*"):
+            shutil.rmtree(p, ignore_errors=True)
+        self.manifest = manifest or {"format": FORMAT, "version": VERSION, "meta": meta, "shards": [], "episodes": 0}
+        self._buffer: dict[str, list] = {k: [] for k in FIELDS}
+
+    @property
+    def frames(self) -> int:
+        """Frames safely on disk, plus those buffered."""
+        return sum(s["frames"] for s in self.manifest["shards"]) + len(self._buffer["step"])
+
+    @property
+    def episodes(self) -> int:
+        """Episodes started so far (a resumed run continues the numbering)."""
+        return int(self.manifest.get("episodes", 0))
+
+    def new_episode(self) -> int:
+        n = self.episodes
+        self.manifest["episodes"] = n + 1
+        return n
+
+    def append(self, **frame: Any) -> None:
+        missing = set(FIELDS) - set(frame)
+        if missing:
+            raise ValueError(f"frame: missing fields {sorted(missing)}")
+        for k in FIELDS:
+            self._buffer[k].append(frame[k])
+        if len(self._buffer["step"]) >= self.shard_frames:
+            self.flush()
+
+    def flush(self) -> None:
+        n = len(self._buffer["step"])
+        if n == 0:
+            _write_json_atomic(self.root / "manifest.json", self.manifest)
+            return
+        name = f"shard-{len(self.manifest['shards']):06d}"
+        tmp = self.root / f".tmp-{name}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        for k, dtype in FIELDS.items():
+            np.save(tmp / f"{k}.npy", np.asarray(self._buffer[k], dtype=dtype))
+        os.replace(tmp, self.root / name)
+        self.manifest["shards"].append({"name": name, "frames": n})
+        _write_json_atomic(self.root / "manifest.json", self.manifest)
+        self._buffer = {k: [] for k in FIELDS}
+
+    def close(self) -> None:
+        self.flush()
+
+
+class DatasetReader:
+    """Reads a dataset folder, memory-mapped. ``reader[i]`` is a dict of one frame's fields."""
+
+    def __init__(self, root: str | os.PathLike):
+        self.root = Path(root)
+        manifest = _read_manifest(self.root) if self.root.is_dir() else None
+        if manifest is None:
+            raise DatasetError(f"{self.root}: no airl dataset here (no manifest.json)")
+        self.manifest = manifest
+        self.meta = manifest["meta"]
+        self._shards = []
+        for shard in manifest["shards"]:
+            arrays = {}
+            for k, dtype in FIELDS.items():
+                path = self.root / shard["name"] / f"{k}.npy"
+                try:
+                    arr = np.load(path, mmap_mode="r")
+                except (OSError, ValueError, EOFError) as e:
+                    raise DatasetError(f"{path}: unreadable or truncated ({e})") from e
+                if len(arr) != shard["frames"] or arr.dtype != np.dtype(dtype):
+                    raise DatasetError(f"{path}: {len(arr)} frames of {arr.dtype}, the manifest says {shard['frames']} of {np.dtype(dtype)}")
+                arrays[k] = arr
+            self._shards.append(arrays)
+        self._starts = np.cumsum([0] + [s["frames"] for s in manifest["shards"]])
+
+    def __len__(self) -> int:
+        return int(self._starts[-1])
+
+    def __getitem__(self, i: int) -> dict[str, np.ndarray]:
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"frame {i} of {len(self)}")
+        i %= len(self)
+        k = int(np.searchsorted(self._starts, i, side="right") - 1)
+        j = i - int(self._starts[k])
+        return {name: np.asarray(arr[j]) for name, arr in self._shards[k].items()}
+
+    def field(self, name: str) -> np.ndarray:
+        """One field over the whole dataset, concatenated (loads it)."""
+        if name not in FIELDS:
+            raise KeyError(f"no field {name!r}; fields are {sorted(FIELDS)}")
+        return np.concatenate([s[name] for s in self._shards]) if self._shards else np.empty((0,), FIELDS[name])

@@ -1,0 +1,97 @@
+"""Pictures and videos of the world: a track figure and the expert's lap."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from airl import Renderer, Track
+
+
+def show_track(name: str, out: str | Path, frames: int = 6) -> Path:
+    """The track from above, with its borders and start, beside first-person frames at
+    evenly spaced points of the lap."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if frames < 1:
+        raise ValueError(f"frames: expected >= 1, got {frames}")
+    track = Track.preset(name)
+    renderer = Renderer(track)
+    left, right = track.borders()
+    fig = plt.figure(figsize=(4 + 2.2 * ((frames + 1) // 2), 5.5))
+    grid = fig.add_gridspec(2, 2 + (frames + 1) // 2)
+    top = fig.add_subplot(grid[:, :2])
+    c = track.centre
+    lo, hi = np.minimum(left.min(0), right.min(0)) - 2, np.maximum(left.max(0), right.max(0)) + 2
+    centre, size = 0.5 * (lo + hi), hi - lo
+    res = max(size) / 600
+    image = renderer.top_down(centre, resolution=res, size=(int(size[0] / res), int(size[1] / res)))
+    top.imshow(image, extent=(lo[0], hi[0], lo[1], hi[1]))
+    top.plot(c[0, 0], c[0, 1], "w^", ms=9, mec="k")
+    idx = np.linspace(0, len(c) - 1, frames, endpoint=False).astype(int)
+    for k, i in enumerate(idx):
+        top.annotate(str(k + 1), c[i], color="white", fontsize=11, weight="bold", ha="center", va="center")
+        ax = fig.add_subplot(grid[k % 2, 2 + k // 2])
+        img, _ = renderer.render([c[i, 0], c[i, 1], track.headings[i]])
+        ax.imshow(img)
+        ax.set_title(f"{k + 1}: s = {track.arc_length[i]:.0f} m", fontsize=9)
+        ax.axis("off")
+    top.set_title(f"track {name}: {track.length:.0f} m, {'closed' if track.closed else 'open'}, width {2 * track.half_widths.mean():.1f} m")
+    top.set_xlabel("x (m)")
+    top.set_ylabel("y (m)")
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 0, fps: int = 25) -> tuple[Path, str]:
+    """Drives the map expert around the track and writes the camera view beside a top-down
+    view that follows the car, every other frame (25 fps of a 50 Hz loop)."""
+    import cv2
+    import imageio.v2 as imageio
+
+    from airl.sim import MapExpert, TrackEnv, expert_config
+
+    env = TrackEnv(name, direction="ccw", start=0.0)
+    speed = 2.5 if name == "C" else 5.0
+    expert = MapExpert(env.track, expert_config(speed, seed=seed))
+    obs, info = env.reset(seed=seed)
+    renderer, track = env.renderer, env.track
+    out = Path(out)
+    writer = imageio.get_writer(out, fps=fps) if out.suffix.lower() == ".gif" else imageio.get_writer(out, fps=fps, macro_block_size=8)
+    path, worst = [], 0.0
+    scale = 2  # camera view shown at 320x256
+    steps = int(laps * track.length / speed / 0.02 * 1.3)
+    try:
+        for t in range(steps):
+            action = expert(info)
+            path.append(info["pose"][:2].copy())
+            if t % 2 == 0:
+                cam = cv2.resize(obs["image"], None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
+                h = cam.shape[0]
+                res = 0.05
+                top = renderer.top_down(info["pose"][:2], resolution=res, size=(h, h)).copy()
+                to_px = lambda p: (int(h / 2 + (p[0] - info["pose"][0]) / res), int(h / 2 - (p[1] - info["pose"][1]) / res))  # noqa: E731
+                pts = np.array([to_px(p) for p in path[-400:]], np.int32)
+                cv2.polylines(top, [pts], False, (0, 255, 0), 2)
+                x, y, yaw = info["pose"]
+                corners = [(x + dx * np.cos(yaw) - dy * np.sin(yaw), y + dx * np.sin(yaw) + dy * np.cos(yaw)) for dx, dy in ((0.6, 0.3), (0.6, -0.3), (-0.4, -0.3), (-0.4, 0.3))]
+                cv2.fillPoly(top, [np.array([to_px(c) for c in corners], np.int32)], (220, 30, 30))
+                writer.append_data(np.concatenate([cam, top], axis=1))
+            obs, _, terminated, _, info = env.step(action)
+            worst = max(worst, abs(info["cross_track_error"]))
+            if terminated or info["laps"] >= laps:
+                break
+    finally:
+        writer.close()
+    summary = (
+        f"track {name}: {info['progress']:.1f} m in {t * 0.02:.1f} s, laps {info['laps']}, "
+        f"crashed {info['crashed']}, max |cross-track error| {worst:.2f} m"
+    )
+    return out, summary
