@@ -111,3 +111,17 @@ def test_the_map_expert_finishes_a_lap_without_crashing(name, speed):
             break
     assert not info["crashed"]
     assert info["laps"] >= 1 or info["finished"]
+
+
+def test_the_open_course_runs_both_ways():
+    for direction in ("ccw", "cw"):
+        env = TrackEnv("C", direction=direction, start="random", process_noise=(0, 0, 0))
+        expert = MapExpert(env.track, expert_config(2.5, num_samples=256))
+        _, info = env.reset(seed=0)
+        assert info["progress"] == 0.0
+        for _ in range(1000):
+            _, _, terminated, _, info = env.step(expert(info))
+            if terminated:
+                break
+        assert info["finished"] and not info["crashed"], (direction, info)
+        assert info["progress"] > 0.95 * env.track.length

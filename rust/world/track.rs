@@ -285,7 +285,9 @@ impl Track {
         }
         let (_, _, lateral, a, frac) = best;
         let b = if self.closed { (a + 1) % m } else { (a + 1).min(m - 1) };
-        let s = (self.arc_length(a) + frac * self.length / if self.closed { m } else { m - 1 } as f32) % self.length.max(f32::MIN_POSITIVE);
+        let s = self.arc_length(a) + frac * self.length / if self.closed { m } else { m - 1 } as f32;
+        // A loop wraps at the start line; an open course runs from 0 to its length.
+        let s = if self.closed { s % self.length } else { s.min(self.length) };
         let half_width = self.half_width[a] + frac * (self.half_width[b] - self.half_width[a]);
         TrackPoint { s, lateral, half_width, heading: self.heading[a] }
     }
@@ -401,6 +403,9 @@ mod tests {
         assert!((past.lateral - 0.5).abs() < 1e-3 && past.cost() < 1.0);
         let before = t.locate([-3.0, -1.0]);
         assert!((before.lateral + 1.0).abs() < 1e-3);
+        // Progress runs from 0 to the full length, without wrapping at the end.
+        assert!(t.locate([0.0, 0.0]).s < 0.01);
+        assert!((t.locate([20.0, 0.1]).s - 20.0).abs() < 0.01);
     }
 
     #[test]
