@@ -32,10 +32,9 @@ struct SurfaceGrid {
     cols: usize,
     rows: usize,
     nearest: Vec<u32>,
-    centre: Vec<[f32; 2]>,
-    dir: Vec<[f32; 2]>,
-    s: Vec<f32>,
-    half_width: Vec<f32>,
+    /// Per centre-line sample, packed in one cache-friendly record:
+    /// [x, y, cos heading, sin heading, arc length, half width].
+    samples: Vec<[f32; 6]>,
 }
 
 /// What the ground is at a point.
@@ -91,9 +90,13 @@ impl SurfaceGrid {
                 }
             }
         });
-        let dir = track.headings().iter().map(|h| [h.cos(), h.sin()]).collect();
-        let s = (0..centre.len()).map(|i| track.arc_length(i)).collect();
-        SurfaceGrid { origin: lo, res, cols, rows, nearest, centre, dir, s, half_width: track.half_widths().to_vec() }
+        let samples = (0..centre.len())
+            .map(|i| {
+                let h = track.headings()[i];
+                [centre[i][0], centre[i][1], h.cos(), h.sin(), track.arc_length(i), track.half_widths()[i]]
+            })
+            .collect();
+        SurfaceGrid { origin: lo, res, cols, rows, nearest, samples }
     }
 
     #[inline]
@@ -109,14 +112,15 @@ impl SurfaceGrid {
             return None;
         }
         let i = i as usize;
-        let (p, t) = (self.centre[i], self.dir[i]);
+        let [px, py, tx, ty, s0, hw] = self.samples[i];
+        let (p, t) = ([px, py], [tx, ty]);
         let (dx, dy) = (x - p[0], y - p[1]);
         let lateral = -dx * t[1] + dy * t[0];
         let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
         Some(Spot {
-            d: self.half_width[i] - lateral.abs(),
+            d: hw - lateral.abs(),
             lateral,
-            s: self.s[i] + dx * t[0] + dy * t[1],
+            s: s0 + dx * t[0] + dy * t[1],
             outward: [-t[1] * side, t[0] * side],
         })
     }
@@ -551,10 +555,22 @@ impl Renderer {
             out.clear();
             out.extend((0..=w).map(|col| ground(col as f64 + 0.5, v).map(to_world)));
         };
-        let rows_out = rgb.par_chunks_mut(w * 3).zip(labels.par_chunks_mut(w)).enumerate();
-        rows_out.for_each_init(|| (Vec::with_capacity(w + 1), Vec::with_capacity(w + 1)), |(this, below), (row, (out, lab))| {
-            ground_row(row as f64 + 0.5, this);
-            ground_row(row as f64 + 1.5, below);
+        // Rows go in bands of ROWS per task, so each row's ground points serve as the footprint
+        // neighbours of the row above: about 1.1 homography evaluations per pixel.
+        const ROWS: usize = 8;
+        let bands = rgb.par_chunks_mut(w * 3 * ROWS).zip(labels.par_chunks_mut(w * ROWS)).enumerate();
+        bands.for_each(|(band, (out_band, lab_band))| {
+            let first = band * ROWS;
+            let n = out_band.len() / (w * 3);
+            let mut points: Vec<Vec<Option<[f32; 2]>>> = (0..=n).map(|_| Vec::with_capacity(w + 1)).collect();
+            for (k, p) in points.iter_mut().enumerate() {
+                ground_row((first + k) as f64 + 0.5, p);
+            }
+            for k in 0..n {
+            let row = first + k;
+            let (this, below) = (&points[k], &points[k + 1]);
+            let out = &mut out_band[k * w * 3..(k + 1) * w * 3];
+            let lab = &mut lab_band[k * w..(k + 1) * w];
             for col in 0..w {
                 let (mut colour, mut label) = (mix(sky_low, sky_top, 1.0 - row as f32 / h as f32), LABEL_SKY);
                 if let Some(g) = this[col] {
@@ -598,6 +614,7 @@ impl Renderer {
                     out[col * 3 + ch] = (lit[ch] * 255.0 + jitter + 0.5).clamp(0.0, 255.0) as u8;
                 }
                 lab[col] = label;
+            }
             }
         });
         Ok(())
