@@ -125,3 +125,26 @@ def test_top_down_view():
 def test_bad_render_input_raises(call, error):
     with pytest.raises(error):
         call()
+
+
+def test_frames_do_not_flicker_as_the_car_creeps_forward():
+    # With the camera noise off, moving 2 cm changes the image smoothly: mip-mapped textures
+    # and filtered edges, not sparkling texels.
+    track = Track.preset("A")
+    renderer = Renderer(track, Appearance.preset("A").replace(camera_noise=0.0))
+    c, h = track.centre, track.headings
+    a = renderer.render([c[500, 0], c[500, 1], h[500]])[0].astype(float)
+    step = 0.02 * np.array([np.cos(h[500]), np.sin(h[500])])
+    b = renderer.render([c[500, 0] + step[0], c[500, 1] + step[1], h[500]])[0].astype(float)
+    assert np.abs(a - b).mean() < 2.0
+    # The far field, where aliasing would show first, is as calm.
+    assert np.abs(a[66:80] - b[66:80]).mean() < 3.0
+
+
+def test_random_appearances_are_valid_and_varied():
+    looks = [Appearance.random(s).to_dict() for s in range(30)]
+    assert len({d["border"] for d in looks}) == 3 and len({d["surface"] for d in looks}) == 2
+    assert Appearance.random(4).to_dict() == Appearance.random(4).to_dict()
+    track = Track.random(9)
+    image, labels = Renderer(track, Appearance.random(9)).render(pose_at(track, 0))
+    assert image.std() > 5 and (labels == Renderer.DRIVABLE).any()

@@ -125,3 +125,10 @@ def test_the_open_course_runs_both_ways():
                 break
         assert info["finished"] and not info["crashed"], (direction, info)
         assert info["progress"] > 0.95 * env.track.length
+
+
+def test_random_tracks_get_their_own_look():
+    env = TrackEnv(Track.random(12))
+    assert env.renderer.appearance.to_dict() == airl.Appearance.random(12).to_dict()
+    obs, _ = env.reset(seed=0)
+    assert obs["image"].std() > 5

@@ -164,6 +164,12 @@ impl PyAppearance {
         Ok(Self { inner: Appearance::preset(name)? })
     }
 
+    /// A random look from a seed (an int >= 0), for unseen tracks.
+    #[staticmethod]
+    fn random(seed: u64) -> Self {
+        Self { inner: Appearance::random(seed) }
+    }
+
     /// All fields as a dict.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let a = &self.inner;

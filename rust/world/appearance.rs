@@ -99,6 +99,43 @@ impl Appearance {
         })
     }
 
+    /// A random look from a seed: surface, border kind, colours, sun and shadows, for tracks
+    /// the networks have never seen.
+    pub fn random(seed: u64) -> Self {
+        let mut state = seed ^ 0x6170_7065_6172_616e;
+        let mut u = || (crate::mppi::sampler::splitmix64(&mut state) >> 11) as f32 / (1u64 << 53) as f32;
+        let tarmac = u() < 0.35;
+        let border = match (u() * 3.0) as u32 {
+            0 => Border::Tubes,
+            1 => Border::Lines,
+            _ => Border::None,
+        };
+        // One brightness for the colour and a slight shift of hue, so dirt stays dirt-coloured.
+        let jitter = |base: [f32; 3], u: &mut dyn FnMut() -> f32| {
+            let k = 0.7 + 0.6 * u();
+            base.map(|c| (c * k * (1.0 + 0.16 * (u() - 0.5))).clamp(0.02, 1.0))
+        };
+        let track_colour = if tarmac { jitter([0.32, 0.32, 0.34], &mut u) } else { jitter([0.50, 0.40, 0.29], &mut u) };
+        let ground_colour = jitter([0.28, 0.42, 0.18], &mut u);
+        let sun_elevation = 0.2 + 1.0 * u();
+        let warm = (0.6 - sun_elevation).max(0.0);
+        Appearance {
+            surface: if tarmac { Surface::Tarmac } else { Surface::Dirt },
+            border,
+            track_colour,
+            ground_colour,
+            sun_azimuth: std::f32::consts::TAU * u(),
+            sun_elevation,
+            brightness: 0.75 + 0.45 * u(),
+            tint: [1.0, 1.0 - 0.4 * warm, 1.0 - 0.8 * warm],
+            tree_shadows: 0.4 * u(),
+            flat: false,
+            camera_noise: 1.0 + 3.0 * u(),
+            border_size: if border == Border::Lines { 0.04 + 0.06 * u() } else { 0.06 + 0.04 * u() },
+            texture_seed: seed,
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         for (what, v) in [
             ("brightness", self.brightness),

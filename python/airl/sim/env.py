@@ -32,7 +32,8 @@ class TrackEnv(gym.Env):
 
     Args:
         track: a preset name ("A"-"E") or a :class:`airl.Track`.
-        appearance: how it looks; by default the preset of the track's name.
+        appearance: how it looks; by default the preset of the track's name, and for a
+            ``Track.random(seed)`` the random look of the same seed.
         direction: "ccw" (the track's own direction), "cw", or "random" (drawn per episode).
         start: arc length (m) of the start point, or "random" (drawn per episode).
         start_speed: initial forward speed (m/s).
@@ -74,6 +75,8 @@ class TrackEnv(gym.Env):
         if not (np.isfinite(actuation_delay) and 0 <= actuation_delay <= 1.0):
             raise ValueError(f"actuation_delay: expected seconds in [0, 1], got {actuation_delay!r}")
         self.track = track
+        if appearance is None and track.name.startswith("random-"):
+            appearance = Appearance.random(int(track.name.split("-", 1)[1]))
         self.camera = camera or Camera()
         self.renderer = Renderer(track, appearance, self.camera)
         self.model = BicycleModel("dynamic", params)
