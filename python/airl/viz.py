@@ -55,6 +55,7 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
     view that follows the car, every other frame (25 fps of a 50 Hz loop)."""
     import cv2
     import imageio.v2 as imageio
+    from tqdm import tqdm
 
     from airl.sim import MapExpert, TrackEnv, expert_config
 
@@ -68,8 +69,12 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
     path, worst = [], 0.0
     scale = 2  # camera view shown at 320x256
     steps = int(laps * track.length / speed / 0.02 * 1.3)
+    bar = tqdm(total=round(laps * track.length), unit="m", desc=f"expert lap of {name}")
     try:
         for t in range(steps):
+            if t % 25 == 0:  # progress in metres along the lap
+                bar.n = min(bar.total, max(0, round(info["progress"])))
+                bar.refresh()
             action = expert(info)
             path.append(info["pose"][:2].copy())
             if t % 2 == 0:
@@ -90,6 +95,7 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
                 break
     finally:
         writer.close()
+        bar.close()
     summary = (
         f"track {name}: {info['progress']:.1f} m in {t * 0.02:.1f} s, laps {info['laps']}, "
         f"crashed {info['crashed']}, max |cross-track error| {worst:.2f} m"
