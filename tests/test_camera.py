@@ -90,3 +90,12 @@ def test_generic_matrix_camera_top_down():
 def test_bad_cameras_and_inputs_raise(make, error):
     with pytest.raises(error):
         make()
+
+
+def test_world_projection_keeps_f64_precision_far_from_the_origin():
+    cam = Camera()
+    pose = np.array([123456.789, -98765.4321, 0.3])
+    local = np.array([[4.0, 0.3, 0.0]])
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    world = np.array([[pose[0] + c * 4.0 - s * 0.3, pose[1] + s * 4.0 + c * 0.3, 0.0]])
+    np.testing.assert_allclose(cam.project(world, pose=pose)[0], cam.project(local)[0], atol=1e-3)

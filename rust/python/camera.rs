@@ -3,7 +3,7 @@ use std::sync::Arc;
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-use super::convert::{floats, image_f32, rows, to_numpy, to_numpy_bool, to_numpy_f64, vector};
+use super::convert::{floats, image_f32, rows, to_numpy, to_numpy_bool, to_numpy_f64, vector, vector_f64};
 use super::errors::value_error;
 use crate::camera::{Camera, Pinhole};
 use crate::costmap::WorldMap;
@@ -123,10 +123,9 @@ impl PyCamera {
         let out = match pose {
             None => self.inner.project(&pts, roll),
             Some(p) => {
-                let p = vector::<3>(p, "pose")?;
-                check_finite_f64("pose", &p.map(|v| v as f64))?;
-                let (pts_ref, pose_arr) = (&pts, [p[0] as f64, p[1] as f64, p[2] as f64]);
-                self.inner.project_world(pts_ref, pose_arr, roll)
+                let pose = vector_f64::<3>(p, "pose")?;
+                check_finite_f64("pose", &pose)?;
+                self.inner.project_world(&pts, pose, roll)
             }
         };
         let n = out.len();

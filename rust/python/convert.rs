@@ -54,13 +54,18 @@ pub fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<usi
     Err(type_error(what, "a float array or a sequence of numbers", describe(obj)))
 }
 
-/// A vector of exactly N floats.
-pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f32; N]> {
+/// A vector of exactly N floats, in f64 (world poses keep their precision).
+pub fn vector_f64<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; N]> {
     let (v, shape) = floats(obj, what)?;
     if shape != [N] {
         return Err(value_error(what, &format!("shape ({N},)"), format!("shape {shape:?}")));
     }
-    Ok(std::array::from_fn(|i| v[i] as f32))
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+/// A vector of exactly N floats, in the core's f32.
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f32; N]> {
+    Ok(vector_f64::<N>(obj, what)?.map(|v| v as f32))
 }
 
 /// Rows of N floats: shape (N,) gives one row, (M, N) gives M rows. Returns whether the input

@@ -21,6 +21,7 @@ from airl import Appearance, BicycleModel, Camera, Renderer, Track, VehicleParam
 DT = 0.02
 #: Body footprint (m): AutoRally's 1.0 x 0.6 m, centred between the axles.
 BODY_LENGTH, BODY_WIDTH = 1.0, 0.6
+_CORNERS = np.array([[sx * BODY_LENGTH / 2, sy * BODY_WIDTH / 2] for sx in (-1, 1) for sy in (-1, 1)])
 
 
 def _scalar_box(limit: float) -> spaces.Box:
@@ -148,7 +149,8 @@ class TrackEnv(gym.Env):
         self._state = state
         self._steps += 1
         self._distance += float(np.hypot(*(state[:2] - before[:2])))
-        where = self.track.locate(state[None, :2])
+        # One lookup for the CG (progress, cross-track error) and the footprint's corners.
+        where = self.track.locate(np.vstack([state[None, :2], self._corners(state)]))
         s = float(where["s"][0])
         ds = s - self._s_last
         if self.track.closed:  # unwrap across the start line
@@ -156,7 +158,7 @@ class TrackEnv(gym.Env):
         self._s_last = s
         gained = self._sign * ds
         self._progress += gained
-        self._crashed = self._footprint_off_track(state)
+        self._crashed = bool(np.any(where["signed_distance"][1:] < 0.0))
         finished = not self.track.closed and (s >= self.track.length - 0.05 if self._sign > 0 else s <= 0.05)
         obs = self._observe()
         info = self._info(cross_track_error=float(where["lateral"][0]))
@@ -169,14 +171,13 @@ class TrackEnv(gym.Env):
         return None
 
     # -- helpers ------------------------------------------------------------------------
-    def _footprint_off_track(self, state: np.ndarray) -> bool:
+    def _corners(self, state: np.ndarray) -> np.ndarray:
+        """World positions (4, 2) of the body footprint's corners."""
         x, y, yaw = state[:3]
         p = self.params
-        centre = np.array([x, y]) + 0.5 * (p.lf - p.lr) * np.array([np.cos(yaw), np.sin(yaw)])
         c, s = np.cos(yaw), np.sin(yaw)
-        corners = np.array([[sx * BODY_LENGTH / 2, sy * BODY_WIDTH / 2] for sx in (-1, 1) for sy in (-1, 1)])
-        world = centre + corners @ np.array([[c, s], [-s, c]])
-        return bool(np.any(self.track.locate(world)["signed_distance"] < 0.0))
+        centre = np.array([x, y]) + 0.5 * (p.lf - p.lr) * np.array([c, s])
+        return centre + _CORNERS @ np.array([[c, s], [-s, c]])
 
     def _wheel_speeds(self, state: np.ndarray) -> np.ndarray:
         """Angular speeds (rad/s) of front-left, front-right, rear-left, rear-right."""
