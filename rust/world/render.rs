@@ -7,8 +7,9 @@
 //! Alongside the image it writes a label per pixel (drivable, border, off-track, sky), the
 //! ground truth for tests and for the ACP baseline.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use rayon::prelude::*;
+use wide::f32x4;
 
 use super::appearance::{Appearance, Border, Surface};
 use super::track::Track;
@@ -126,6 +127,18 @@ impl SurfaceGrid {
     }
 }
 
+/// Unit-variance camera noise values, approximately Gaussian: the sum of four uniform
+/// bytes of one hash (Irwin-Hall), centred and scaled.
+fn noise_table(seed: u32) -> Vec<f32> {
+    (0..1 << 16)
+        .map(|i| {
+            let bits = (hash(i, 0, seed ^ 0x6e6f_6973) * 16_777_216.0) as u32;
+            let bytes = (bits & 63) + ((bits >> 6) & 63) + ((bits >> 12) & 63) + ((bits >> 18) & 63);
+            (bytes as f32 / 63.0 - 2.0) * 1.732
+        })
+        .collect()
+}
+
 /// Integer hash to [0, 1).
 #[inline]
 fn hash(ix: i32, iy: i32, seed: u32) -> f32 {
@@ -207,8 +220,10 @@ pub struct Renderer {
     sun_dir: [f32; 2],
     /// The ground's colour baked on the grid, with its mip chain (each level half the size).
     mips: Vec<Mip>,
-    /// The colour of ground beyond the grid.
-    far_ground: [f32; 3],
+    /// The colour of ground beyond the grid (0..255).
+    far_ground: f32x4,
+    /// Camera noise: unit-variance values, indexed per frame by a pixel permutation.
+    noise: Vec<f32>,
 }
 
 /// One level of the baked ground colour: texel (i, j) averages 2^k x 2^k grid cells.
@@ -216,7 +231,8 @@ pub struct Renderer {
 struct Mip {
     cols: usize,
     rows: usize,
-    data: Vec<[u8; 3]>,
+    /// RGB plus a pad byte, so one texel is one aligned 32-bit load.
+    data: Vec<[u8; 4]>,
     /// Texel coordinates of world (x, y): (x * scale - shift[0], y * scale - shift[1]).
     scale: f32,
     shift: [f32; 2],
@@ -227,14 +243,14 @@ struct Mip {
 impl Mip {
     fn downsample(&self) -> Mip {
         let (cols, rows) = (self.cols.div_ceil(2), self.rows.div_ceil(2));
-        let mut data = vec![[0u8; 3]; cols * rows];
+        let mut data = vec![[0u8; 4]; cols * rows];
         data.par_chunks_mut(cols).enumerate().for_each(|(j, row)| {
             for (i, texel) in row.iter_mut().enumerate() {
-                let mut acc = [0u32; 3];
+                let mut acc = [0u32; 4];
                 for (dj, di) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
                     let (ii, jj) = ((2 * i + di).min(self.cols - 1), (2 * j + dj).min(self.rows - 1));
                     let c = self.data[jj * self.cols + ii];
-                    for ch in 0..3 {
+                    for ch in 0..4 {
                         acc[ch] += c[ch] as u32;
                     }
                 }
@@ -247,7 +263,7 @@ impl Mip {
 
 impl Mip {
     /// Level `level` of a chain whose level 0 has cells of `res` m at `origin`.
-    fn with_geometry(cols: usize, rows: usize, data: Vec<[u8; 3]>, scale: f32, level: u32, origin_res: ([f32; 2], f32)) -> Mip {
+    fn with_geometry(cols: usize, rows: usize, data: Vec<[u8; 4]>, scale: f32, level: u32, origin_res: ([f32; 2], f32)) -> Mip {
         // Texel centres of level k sit at origin + (i 2^k + (2^k - 1) / 2) res.
         let size = (1u32 << level) as f32;
         let offset = 0.5 * (size - 1.0) / size;
@@ -255,27 +271,40 @@ impl Mip {
         Mip { cols, rows, data, scale, shift: [origin[0] * scale + offset, origin[1] * scale + offset], level, origin_res }
     }
 
-    /// Bilinear colour at world (x, y); None outside the level.
+    /// Bilinear colour (0..255 per channel) at world (x, y); None outside the level.
     #[inline(always)]
-    fn sample(&self, x: f32, y: f32) -> Option<[f32; 3]> {
+    fn sample(&self, x: f32, y: f32) -> Option<f32x4> {
         let u = x * self.scale - self.shift[0];
         let v = y * self.scale - self.shift[1];
         let (i, j) = (floor_i(u), floor_i(v));
-        if i < 0 || j < 0 || i + 1 >= self.cols as i32 || j + 1 >= self.rows as i32 {
+        // One unsigned compare per axis covers both ends.
+        if (i as u32) >= (self.cols as u32).wrapping_sub(1) || (j as u32) >= (self.rows as u32).wrapping_sub(1) {
             return None;
         }
-        let (tu, tv) = (u - i as f32, v - j as f32);
+        let (tu, tv) = (f32x4::splat(u - i as f32), f32x4::splat(v - j as f32));
         let base = j as usize * self.cols + i as usize;
-        let (c00, c10) = (self.data[base], self.data[base + 1]);
-        let (c01, c11) = (self.data[base + self.cols], self.data[base + self.cols + 1]);
-        let mut out = [0.0f32; 3];
-        for ch in 0..3 {
-            let top = c00[ch] as f32 + tu * (c10[ch] as f32 - c00[ch] as f32);
-            let bottom = c01[ch] as f32 + tu * (c11[ch] as f32 - c01[ch] as f32);
-            out[ch] = (top + tv * (bottom - top)) * (1.0 / 255.0);
-        }
-        Some(out)
+        let row0 = &self.data[base..base + 2];
+        let row1 = &self.data[base + self.cols..base + self.cols + 2];
+        let (c00, c10, c01, c11) = (texel(row0[0]), texel(row0[1]), texel(row1[0]), texel(row1[1]));
+        let top = tu.mul_add(c10 - c00, c00);
+        let bottom = tu.mul_add(c11 - c01, c01);
+        Some(tv.mul_add(bottom - top, top))
     }
+}
+
+#[inline(always)]
+fn texel(c: [u8; 4]) -> f32x4 {
+    f32x4::new([c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32])
+}
+
+#[inline(always)]
+fn col4(c: [f32; 3]) -> f32x4 {
+    f32x4::new([c[0], c[1], c[2], 0.0])
+}
+
+#[inline(always)]
+fn lerp4(a: f32x4, b: f32x4, t: f32) -> f32x4 {
+    f32x4::splat(t).mul_add(b - a, a)
 }
 
 const TUBE_COLOUR: [f32; 3] = [0.05, 0.05, 0.06];
@@ -290,8 +319,9 @@ impl Renderer {
         let sun = [ca * ce, sa * ce, se];
         let shadow_reach = appearance.border_size / appearance.sun_elevation.tan().max(0.05);
         let grid = SurfaceGrid::new(track, 3.0, 0.05);
-        let far_ground = appearance.ground_colour;
-        let mut renderer = Renderer { grid, appearance, camera, sun, shadow_reach, sun_dir: [ca, sa], mips: Vec::new(), far_ground };
+        let far_ground = col4(scale(appearance.ground_colour, 255.0));
+        let noise = noise_table(appearance.texture_seed as u32);
+        let mut renderer = Renderer { grid, appearance, camera, sun, shadow_reach, sun_dir: [ca, sa], mips: Vec::new(), far_ground, noise };
         renderer.bake();
         Ok(renderer)
     }
@@ -300,11 +330,12 @@ impl Renderer {
     /// mip chain for distant, coarse pixels.
     fn bake(&mut self) {
         let g = &self.grid;
-        let mut base = vec![[0u8; 3]; g.cols * g.rows];
+        let mut base = vec![[0u8; 4]; g.cols * g.rows];
         base.par_chunks_mut(g.cols).enumerate().for_each(|(j, row)| {
             for (i, texel) in row.iter_mut().enumerate() {
                 let c = self.albedo(g.origin[0] + i as f32 * g.res, g.origin[1] + j as f32 * g.res, g.res);
-                *texel = c.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
+                let c = c.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
+                *texel = [c[0], c[1], c[2], 0];
             }
         });
         let mut mips = vec![Mip::with_geometry(g.cols, g.rows, base, 1.0 / g.res, 0, (g.origin, g.res))];
@@ -415,29 +446,31 @@ impl Renderer {
         }
     }
 
-    /// The baked ground colour at (x, y) for a footprint of `fp` m: trilinear in the mip chain.
-    #[inline]
-    fn ground(&self, x: f32, y: f32, fp: f32) -> [f32; 3] {
+    /// The baked ground colour (0..255) at (x, y) for a footprint of `fp` m: trilinear in the mip chain.
+    #[inline(always)]
+    fn ground(&self, x: f32, y: f32, fp: f32) -> f32x4 {
         // log2 from the float's exponent and a linear mantissa: plenty for a level of detail.
-        let ratio = (fp / self.grid.res).max(1.0);
-        let bits = ratio.to_bits();
-        let approx_log2 = ((bits >> 23) as i32 - 127) as f32 + (f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000) - 1.0);
-        let lod = approx_log2.min((self.mips.len() - 1) as f32);
-        let k = lod as usize;
-        let t = lod - k as f32;
-        let a = self.mips[k].sample(x, y);
+        let bits = (fp * (1.0 / self.grid.res)).max(1.0).to_bits();
+        let exponent = ((bits >> 23) as usize).wrapping_sub(127); // >= 0: the ratio is >= 1
+        let (k, t) = if exponent + 1 < self.mips.len() {
+            (exponent, f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000) - 1.0)
+        } else {
+            (self.mips.len() - 1, 0.0)
+        };
         // Blend two levels only near the switch between them: trilinear where it shows,
-        // half the fetches elsewhere.
-        let t = ((t - 0.3) / 0.4).clamp(0.0, 1.0);
-        if t <= 0.0 || k + 1 >= self.mips.len() {
-            return a.unwrap_or(self.far_ground);
+        // one level's fetches elsewhere.
+        let t = ((t - 0.3) * 2.5).clamp(0.0, 1.0);
+        if t <= 0.0 {
+            return self.mips[k].sample(x, y).unwrap_or(self.far_ground);
         }
         let b = self.mips[k + 1].sample(x, y);
         if t >= 1.0 {
-            return b.or(a).unwrap_or(self.far_ground);
+            if let Some(b) = b {
+                return b;
+            }
         }
-        match (a, b) {
-            (Some(a), Some(b)) => mix(a, b, t),
+        match (self.mips[k].sample(x, y), b) {
+            (Some(a), Some(b)) => lerp4(a, b, t),
             (a, b) => a.or(b).unwrap_or(self.far_ground),
         }
     }
@@ -446,20 +479,21 @@ impl Renderer {
     /// tubes' top height) to the ground point `g`, in ground-plane steps bounded by the
     /// distance to the tubes. Returns the tube's shading factor if the ray hits one.
     #[inline]
-    fn tube_hit(&self, cam: [f32; 3], g: [f32; 2], d_g: f32) -> Option<f32> {
+    fn tube_hit(&self, cam: [f32; 3], g: [f32; 2], dist: f32, d_g: f32) -> Option<f32> {
         let r = self.appearance.border_size;
         let top = 2.0 * r;
         if cam[2] <= top {
             return None;
         }
-        let t_a = 1.0 - top / cam[2];
-        let seg = [(g[0] - cam[0]) * (1.0 - t_a), (g[1] - cam[1]) * (1.0 - t_a)];
-        let len = hypot(seg[0], seg[1]);
+        // The ray's ground-plane run below the tube tops is this fraction of the distance.
+        let below = top / cam[2];
+        let len = dist * below;
         // The distance to the border changes at most 1 m per metre along the ground, so a
         // ray ending farther than `len` from the tubes cannot touch them.
         if (d_g + r).abs() > r + len + 0.01 {
             return None;
         }
+        let seg = [(g[0] - cam[0]) * below, (g[1] - cam[1]) * below];
         let start = [g[0] - seg[0], g[1] - seg[1]];
         let mut along = 0.0f32; // metres from `start` towards g
         for _ in 0..32 {
@@ -522,25 +556,25 @@ impl Renderer {
             }
             None => [pose[0], pose[1], 0.0],
         };
-        let inv: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| inv[(r, c)]));
-        let depth_row = [p[(2, 0)], p[(2, 1)], p[(2, 3)]];
-        let ground = |u: f64, v: f64| -> Option<[f64; 2]> {
-            let g = Vector3::new(
-                inv[0][0] * u + inv[0][1] * v + inv[0][2],
-                inv[1][0] * u + inv[1][1] * v + inv[1][2],
-                inv[2][0] * u + inv[2][1] * v + inv[2][2],
-            );
-            if g.z.abs() < 1e-12 {
-                return None;
-            }
-            let (x, y) = (g.x / g.z, g.y / g.z);
-            (depth_row[0] * x + depth_row[1] * y + depth_row[2] > 1e-6).then_some([x, y])
-        };
+        // Pixel -> world ground point in one homography: the pose's rigid motion composed
+        // with the inverse camera homography. A row is then a linear sweep in u.
+        let pose_h = Matrix3::new(cy, -sy, pose[0] as f64, sy, cy, pose[1] as f64, 0.0, 0.0, 1.0);
+        let world = pose_h * inv;
+        // The depth of the ground point, times its homogeneous weight: in front iff the sign
+        // matches the weight's.
+        let depth = nalgebra::RowVector3::new(p[(2, 0)], p[(2, 1)], p[(2, 3)]) * inv;
         let a = &self.appearance;
-        let light = scale(a.tint, a.brightness);
-        let noise_seed = (a.texture_seed as u32) ^ (frame as u32).wrapping_mul(0x2c1b_3c6d) ^ ((frame >> 32) as u32);
+        let light = col4(scale(a.tint, a.brightness));
+        let sky_light = a.brightness.min(1.2) * 255.0;
         let sky_top = [0.45, 0.62, 0.85];
         let sky_low = [0.80, 0.86, 0.92];
+        let haze_colour = col4(scale(mix(sky_low, sky_top, 0.2), 255.0));
+        // The noise: one table, a new pixel permutation per frame (an odd stride is a
+        // bijection modulo the table's power-of-two size, so no value repeats in a frame).
+        let frame_hash = |k: u32| (hash(frame as i32, (frame >> 32) as i32 ^ k as i32, a.texture_seed as u32 ^ 0x2c1b_3c6d) * 16_777_216.0) as u32;
+        let (stride, offset) = (frame_hash(1) | 1, frame_hash(2));
+        let noise_mask = self.noise.len() - 1;
+        let noise_on = a.camera_noise > 0.0;
         let mut dummy = Vec::new();
         let labels: &mut [u8] = match labels {
             Some(l) => l,
@@ -549,11 +583,21 @@ impl Renderer {
                 &mut dummy
             }
         };
-        let haze_colour = mix(sky_low, sky_top, 0.2);
-        // Ground points of one pixel row and of the row below, for the footprints.
+        // Ground points of one pixel row, and of the row below for the footprints.
         let ground_row = |v: f64, out: &mut Vec<Option<[f32; 2]>>| {
             out.clear();
-            out.extend((0..=w).map(|col| ground(col as f64 + 0.5, v).map(to_world)));
+            let (base, step) = (world * nalgebra::Vector3::new(0.5, v, 1.0), world.column(0).into_owned());
+            let (d0, d_step) = (depth[0] * 0.5 + depth[1] * v + depth[2], depth[0]);
+            out.extend((0..=w).map(|col| {
+                let c = col as f64;
+                let g = base + step * c;
+                let d = d0 + d_step * c;
+                // In front of the camera (depth / weight > 0) and not at infinity.
+                (g.z.abs() > 1e-12 && d * g.z > 1e-6 * g.z * g.z).then(|| {
+                    let iz = 1.0 / g.z;
+                    [(g.x * iz) as f32, (g.y * iz) as f32]
+                })
+            }));
         };
         // Rows go in bands of ROWS per task, so each row's ground points serve as the footprint
         // neighbours of the row above: about 1.1 homography evaluations per pixel.
@@ -567,54 +611,49 @@ impl Renderer {
                 ground_row((first + k) as f64 + 0.5, p);
             }
             for k in 0..n {
-            let row = first + k;
-            let (this, below) = (&points[k], &points[k + 1]);
-            let out = &mut out_band[k * w * 3..(k + 1) * w * 3];
-            let lab = &mut lab_band[k * w..(k + 1) * w];
-            for col in 0..w {
-                let (mut colour, mut label) = (mix(sky_low, sky_top, 1.0 - row as f32 / h as f32), LABEL_SKY);
-                if let Some(g) = this[col] {
-                    let dist = hypot(g[0] - cam[0], g[1] - cam[1]);
-                    if dist < FAR {
-                        // The pixel's footprint on the ground: the larger step to a neighbour.
-                        let fp = match (this[col + 1], below[col]) {
-                            (Some(n1), Some(n2)) => {
-                                let d1 = (n1[0] - g[0]).powi(2) + (n1[1] - g[1]).powi(2);
-                                let d2 = (n2[0] - g[0]).powi(2) + (n2[1] - g[1]).powi(2);
-                                d1.max(d2).sqrt().min(2.0)
+                let row = first + k;
+                let (this, below) = (&points[k], &points[k + 1]);
+                let out = &mut out_band[k * w * 3..(k + 1) * w * 3];
+                let lab = &mut lab_band[k * w..(k + 1) * w];
+                let sky = col4(scale(mix(sky_low, sky_top, 1.0 - row as f32 / h as f32), sky_light));
+                for col in 0..w {
+                    let (mut lit, mut label) = (sky, LABEL_SKY);
+                    if let Some(g) = this[col] {
+                        let dist = hypot(g[0] - cam[0], g[1] - cam[1]);
+                        if dist < FAR {
+                            // The pixel's footprint on the ground: the larger step to a neighbour.
+                            let fp = match (this[col + 1], below[col]) {
+                                (Some(n1), Some(n2)) => {
+                                    let d1 = (n1[0] - g[0]).powi(2) + (n1[1] - g[1]).powi(2);
+                                    let d2 = (n2[0] - g[0]).powi(2) + (n2[1] - g[1]).powi(2);
+                                    d1.max(d2).sqrt().min(2.0)
+                                }
+                                _ => 2.0,
+                            };
+                            let d_g = self.grid.query(g[0], g[1]).map_or(-10.0, |s| s.d);
+                            let mut colour = self.ground(g[0], g[1], fp);
+                            label = self.label(d_g);
+                            if a.border == Border::Tubes {
+                                if let Some(shade) = self.tube_hit(cam, g, dist, d_g) {
+                                    colour = col4(scale(TUBE_COLOUR, 255.0 * if a.flat { 1.0 } else { shade }));
+                                    label = LABEL_BORDER;
+                                }
                             }
-                            _ => 2.0,
-                        };
-                        let d_g = self.grid.query(g[0], g[1]).map_or(-10.0, |s| s.d);
-                        (colour, label) = (self.ground(g[0], g[1], fp), self.label(d_g));
-                        if a.border == Border::Tubes {
-                            if let Some(shade) = self.tube_hit(cam, g, d_g) {
-                                colour = scale(TUBE_COLOUR, if a.flat { 1.0 } else { shade });
-                                label = LABEL_BORDER;
+                            // Haze towards the horizon hides the aliasing of the far field.
+                            if dist > 0.5 * FAR {
+                                colour = lerp4(colour, haze_colour, smoothstep(0.5 * FAR, FAR, dist));
                             }
-                        }
-                        // Haze towards the horizon hides the aliasing of the far field.
-                        if dist > 0.5 * FAR {
-                            colour = mix(colour, haze_colour, smoothstep(0.5 * FAR, FAR, dist));
+                            lit = colour * light;
                         }
                     }
+                    if noise_on {
+                        let i = ((row * w + col) as u32).wrapping_mul(stride).wrapping_add(offset) as usize & noise_mask;
+                        lit += f32x4::splat(self.noise[i] * a.camera_noise);
+                    }
+                    let px = (lit + f32x4::splat(0.5)).fast_max(f32x4::ZERO).fast_min(f32x4::splat(255.0)).fast_trunc_int().to_array();
+                    out[col * 3..col * 3 + 3].copy_from_slice(&[px[0] as u8, px[1] as u8, px[2] as u8]);
+                    lab[col] = label;
                 }
-                let lit = if label == LABEL_SKY { scale(colour, a.brightness.min(1.2)) } else { [colour[0] * light[0], colour[1] * light[1], colour[2] * light[2]] };
-                let idx = row * w + col;
-                let jitter = if a.camera_noise > 0.0 {
-                    // Approximately Gaussian: the sum of four uniform bytes of one hash
-                    // (Irwin-Hall), scaled to unit variance.
-                    let bits = (hash(idx as i32, 0, noise_seed) * 16_777_216.0) as u32;
-                    let bytes = (bits & 63) + ((bits >> 6) & 63) + ((bits >> 12) & 63) + ((bits >> 18) & 63);
-                    (bytes as f32 / 63.0 - 2.0) * 1.732 * a.camera_noise
-                } else {
-                    0.0
-                };
-                for ch in 0..3 {
-                    out[col * 3 + ch] = (lit[ch] * 255.0 + jitter + 0.5).clamp(0.0, 255.0) as u8;
-                }
-                lab[col] = label;
-            }
             }
         });
         Ok(())
@@ -627,7 +666,8 @@ impl Renderer {
         if rgb.len() != width * height * 3 {
             return Err(Error::shape("image buffer", format!("({height}, {width}, 3)"), format!("{} bytes", rgb.len())));
         }
-        let light = scale(self.appearance.tint, self.appearance.brightness);
+        let light = col4(scale(self.appearance.tint, self.appearance.brightness));
+        let tube = col4(scale(TUBE_COLOUR, 255.0));
         rgb.par_chunks_mut(width * 3).enumerate().for_each(|(row, out)| {
             for col in 0..width {
                 let x = centre[0] + (col as f32 + 0.5 - 0.5 * width as f32) * resolution;
@@ -637,12 +677,11 @@ impl Renderer {
                     if let Some(s) = self.grid.query(x, y) {
                         let r = self.appearance.border_size;
                         let cover = 1.0 - smoothstep(r - 0.5 * resolution, r + 0.5 * resolution, (s.d + r).abs());
-                        c = mix(c, TUBE_COLOUR, cover);
+                        c = lerp4(c, tube, cover);
                     }
                 }
-                for ch in 0..3 {
-                    out[col * 3 + ch] = (c[ch] * light[ch] * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
-                }
+                let px = (c * light + f32x4::splat(0.5)).fast_max(f32x4::ZERO).fast_min(f32x4::splat(255.0)).fast_trunc_int().to_array();
+                out[col * 3..col * 3 + 3].copy_from_slice(&[px[0] as u8, px[1] as u8, px[2] as u8]);
             }
         });
         Ok(())
