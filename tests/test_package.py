@@ -11,7 +11,7 @@ from airl import _core
 
 
 def test_public_api_imports():
-    from airl import BicycleModel, Camera, CostmapExtractor, Mppi, MppiConfig  # noqa: F401
+    from airl import BicycleModel, Camera, Mppi, MppiConfig  # noqa: F401
 
 
 def test_import_airl_does_not_import_torch():
@@ -20,9 +20,13 @@ def test_import_airl_does_not_import_torch():
     assert out.stdout.strip() == "False"
 
 
-def test_costmap_extractor_is_an_honest_placeholder():
-    with pytest.raises(NotImplementedError, match="learning issue"):
-        airl.CostmapExtractor("model.safetensors")
+def test_learning_names_load_lazily_with_torch():
+    pytest.importorskip("torch")
+    from airl.learning.costmap import CostmapExtractor
+
+    assert airl.CostmapExtractor is CostmapExtractor
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        airl.nothing  # noqa: B018
 
 
 def _stub_signatures():

@@ -8,6 +8,12 @@ The control core (bicycle models, camera projection, MPPI) is Rust, in ``airl._c
 >>> mppi = Mppi(MppiConfig(), BicycleModel("kinematic"), camera=Camera())
 >>> costmap = np.zeros((128, 160), np.float32)          # 1 = cost, 0 = drivable
 >>> throttle, steering = mppi.command(np.array([0, 0, 0, 0, 5.0, 0, 0]), costmap)
+
+With torch installed (``pip install airl[torch]``), the costmap comes from a camera image:
+
+>>> from airl import CostmapExtractor
+>>> extractor = CostmapExtractor("pretrained")       # the bundled CPU network, layer conv6
+>>> costmap = extractor(image)                      # uint8 (128, 160, 3) -> float32 0/1 (128, 160)
 """
 
 from airl._core import (
@@ -35,19 +41,18 @@ __all__ = [
     "VehicleParams",
     "WorldMap",
     "__version__",
+    "pretrained",
 ]
 
 
-class CostmapExtractor:
-    """The AIRL costmap: a forward heatmap from a middle layer of the imitation network.
+def __getattr__(name: str):
+    # The learning parts import torch: load them on first use, so `import airl` stays fast.
+    if name == "CostmapExtractor":
+        from airl.learning.costmap import CostmapExtractor
 
-    Not built yet: it arrives with the learning issue (the E2E network, forward heatmaps and
-    bundled weights). Constructing one raises NotImplementedError rather than pretending.
-    """
+        return CostmapExtractor
+    if name == "pretrained":
+        from airl.learning.pretrained import pretrained
 
-    def __init__(self, *args: object, **kwargs: object) -> None:
-        raise NotImplementedError(
-            "CostmapExtractor is not implemented yet: it comes with the learning issue "
-            "(E2E imitation network and forward heatmaps). Until then, give Mppi.command a "
-            "float32 (height, width) costmap of your own."
-        )
+        return pretrained
+    raise AttributeError(f"module 'airl' has no attribute {name!r}")

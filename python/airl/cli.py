@@ -45,6 +45,32 @@ def _cmd_expert_lap(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from airl.learning.train import TrainConfig, train
+
+    config = TrainConfig(
+        data=[str(d) for d in args.data],
+        preset=args.preset,
+        width=args.width,
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        seed=args.seed,
+        val_episodes=args.val_episodes,
+        dagger_rounds=args.dagger_rounds,
+        dagger_epochs=args.dagger_epochs,
+        dagger_frames=args.dagger_frames,
+        dagger_tracks=args.dagger_tracks,
+        mixing=args.mixing,
+    )
+    result = train(config, args.out, progress=not args.quiet, threads=args.threads)
+    if result["history"]:
+        last = result["history"][-1]
+        print(f"trained {last['epoch']} epochs: train L1 {last['train_loss']:.4f}, val L1 {last['val_loss']:.4f}")
+    print(f"checkpoints in {result['out']} (best: {result['best']}.safetensors)")
+    return 0
+
+
 def _track_name(value: str) -> str:
     from airl import Track
 
@@ -81,6 +107,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--laps", type=float, default=1.0)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_cmd_expert_lap)
+
+    p = sub.add_parser("train", help="train the E2E imitation network on datasets (resumable)")
+    p.add_argument("--data", nargs="+", required=True, help="dataset folders written by airl collect")
+    p.add_argument("--out", required=True, help="run folder (created, or resumed if it holds this run)")
+    p.add_argument("--preset", choices=["cpu", "paper"], default="cpu", help="network width preset (default cpu)")
+    p.add_argument("--width", type=float, default=None, help="width multiplier instead of a preset (1.0 = paper)")
+    p.add_argument("--epochs", type=int, default=20, help="epochs before any DAgger round (default 20)")
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--val-episodes", type=int, default=1, help="last episodes of each dataset held out (default 1)")
+    p.add_argument("--dagger-rounds", type=int, default=0, help="DAgger rounds after the first epochs (Pan: 5)")
+    p.add_argument("--dagger-epochs", type=int, default=20, help="epochs per DAgger round (default 20)")
+    p.add_argument("--dagger-frames", type=int, default=5000, help="frames collected per DAgger round (default 5000)")
+    p.add_argument("--dagger-tracks", nargs="+", type=_track_name, default=["A"])
+    p.add_argument("--mixing", type=float, default=0.6, help="DAgger: the expert's share of steps (default 0.6)")
+    p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_train)
     return parser
 
 

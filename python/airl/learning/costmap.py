@@ -1,0 +1,193 @@
+"""The AIRL costmap: the forward heatmap of a middle layer of the imitation network.
+
+The image runs through the network only up to ``layer``; the activations are averaged over
+the kernels, resized to the costmap size and binarised: 1 = cost (white), 0 = drivable
+(black). No costmap label is ever used.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import cv2
+import numpy as np
+import torch
+from torch import nn
+
+from airl.learning.checkpoint import load_model
+from airl.learning.network import DEPTHS, LAYERS, PanNet
+
+#: The binarisation rules (``binarize=``). Which is the default is settled by closed-loop
+#: driving (the closed-loop issue); until then it is the paper's text.
+BINARIZE = ("positive", "adaptive", "otsu", "fixed")
+
+
+class _Stop(Exception):
+    """Raised by a hook to cut a generic module's forward pass at the chosen layer."""
+
+    def __init__(self, output: torch.Tensor):
+        self.output = output
+
+
+class CostmapExtractor:
+    """``CostmapExtractor(model_or_checkpoint, layer="conv6", ...)(image)`` -> binary costmap.
+
+    - ``model_or_checkpoint``: a ``PanNet``, a checkpoint path, ``"pretrained"`` (the bundled
+      weights), or any ``torch.nn.Module`` with ``layer`` naming one of its submodules (give
+      ``normalize`` then; the default scales uint8 to [0, 1]).
+    - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
+      paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``.
+    - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``.
+    - ``binarize``:
+      - ``"positive"``: 1 where the standardised heatmap is > 0, the paper's "activation > 0"
+        (see the README: on the raw post-ReLU mean nearly every pixel is > 0);
+      - ``"adaptive"``: OpenCV's adaptive Gaussian threshold (``block_size``, ``offset``);
+      - ``"otsu"``: Otsu's threshold;
+      - ``"fixed"``: the [0, 1] heatmap > ``threshold``;
+      - ``None``: no binarisation; the call returns the [0, 1] heatmap.
+    - ``out_size``: (width, height) of the costmap, (160, 128) for ``Mppi``.
+    """
+
+    def __init__(
+        self,
+        model_or_checkpoint: Any = "pretrained",
+        layer: str = "conv6",
+        reduce: str = "mean",
+        binarize: str | None = "positive",
+        out_size: tuple[int, int] = (160, 128),
+        threshold: float = 0.5,
+        block_size: int = 31,
+        offset: float = 8.0,
+        normalize: Callable[[torch.Tensor], torch.Tensor] | None = None,
+        threads: int | None = None,
+    ):
+        self.model = load_model(model_or_checkpoint)
+        self.layer = DEPTHS.get(layer, layer)
+        self._generic = not isinstance(self.model, PanNet)
+        if self._generic:
+            modules = dict(self.model.named_modules())
+            if self.layer not in modules or not self.layer:
+                raise ValueError(f"layer {layer!r}: the model has no such submodule; it has {', '.join(n for n in modules if n)}")
+            self._module = modules[self.layer]
+            self._normalize = normalize or (lambda x: x.float() * (1.0 / 255.0))
+            self.image_shape = None
+        else:
+            if self.layer not in LAYERS:
+                raise ValueError(f"layer {layer!r}: unknown; choose from {', '.join(LAYERS)} or the depths {', '.join(DEPTHS)}")
+            self._normalize = normalize or self.model.normalize
+            self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
+        if reduce not in ("mean", "max"):
+            raise ValueError(f"reduce: expected 'mean' or 'max', got {reduce!r}")
+        if binarize is not None and binarize not in BINARIZE:
+            raise ValueError(f"binarize: expected one of {', '.join(BINARIZE)} or None, got {binarize!r}")
+        if len(out_size) != 2 or min(out_size) < 1:
+            raise ValueError(f"out_size: expected (width, height) > 0, got {out_size!r}")
+        if block_size < 3 or block_size % 2 == 0:
+            raise ValueError(f"block_size: expected an odd size >= 3, got {block_size}")
+        if not 0.0 <= threshold <= 1.0:
+            raise ValueError(f"threshold: expected a value in [0, 1], got {threshold}")
+        self.reduce, self.binarize, self.out_size = reduce, binarize, (int(out_size[0]), int(out_size[1]))
+        self.threshold, self.block_size, self.offset = float(threshold), int(block_size), float(offset)
+        if threads:
+            torch.set_num_threads(threads)
+        self.model.eval()
+        if not self._generic:  # channels-last convs are faster on CPU; a foreign model is left as given
+            self.model.to(memory_format=torch.channels_last)
+
+    # -- input ---------------------------------------------------------------------------
+    def _batch(self, image: Any) -> tuple[torch.Tensor, bool]:
+        if isinstance(image, torch.Tensor):
+            arr = image
+        else:
+            arr = np.asarray(image)
+            if arr.dtype != np.uint8:
+                raise TypeError(f"image: expected uint8 pixels (H, W, 3), got dtype {arr.dtype}")
+            arr = torch.from_numpy(np.ascontiguousarray(arr))
+        if arr.dtype != torch.uint8:
+            raise TypeError(f"image: expected uint8 pixels (H, W, 3), got dtype {arr.dtype}")
+        single = arr.ndim == 3
+        if single:
+            arr = arr[None]
+        if arr.ndim != 4 or arr.shape[-1] != 3:
+            raise ValueError(f"image: expected (H, W, 3) or (N, H, W, 3) uint8, got shape {tuple(image.shape)}")
+        if self.image_shape is not None and tuple(arr.shape[1:]) != self.image_shape:
+            h, w, _ = self.image_shape
+            raise ValueError(f"image: the network takes {w}x{h} images, shape ({h}, {w}, 3); got {tuple(arr.shape[1:])}")
+        if len(arr) == 0:
+            raise ValueError("image: an empty batch")
+        return arr, single
+
+    # -- the forward heatmap ---------------------------------------------------------------
+    def activations(self, images: torch.Tensor) -> torch.Tensor:
+        """The chosen layer's activations (N, C, h, w); the layers after it never run."""
+        x = self._normalize(images.permute(0, 3, 1, 2)).contiguous(memory_format=torch.channels_last)
+        with torch.inference_mode():
+            if not self._generic:
+                return self.model.features(x, self.layer)
+
+            def hook(_m: nn.Module, _i: Any, out: torch.Tensor) -> None:
+                raise _Stop(out)
+
+            handle = self._module.register_forward_hook(hook)
+            try:
+                self.model(x)
+            except _Stop as stop:
+                return stop.output
+            finally:
+                handle.remove()
+            raise ValueError(f"layer {self.layer!r} was never called by the model's forward pass")
+
+    def _raw(self, image: Any) -> tuple[np.ndarray, bool]:
+        """Kernel-reduced heatmaps at the layer's resolution, (N, h, w) float32."""
+        batch, single = self._batch(image)
+        act = self.activations(batch)
+        if act.ndim != 4:
+            raise ValueError(f"layer {self.layer!r} gives shape {tuple(act.shape)}; a heatmap needs (N, C, h, w)")
+        red = act.mean(dim=1) if self.reduce == "mean" else act.amax(dim=1)
+        return red.float().numpy(), single
+
+    def _resize(self, m: np.ndarray) -> np.ndarray:
+        if m.shape[::-1] == self.out_size:
+            return np.ascontiguousarray(m, dtype=np.float32)
+        return cv2.resize(m, self.out_size, interpolation=cv2.INTER_LINEAR)
+
+    @staticmethod
+    def _unit(m: np.ndarray) -> np.ndarray:
+        lo, hi = float(m.min()), float(m.max())
+        return (m - lo) / (hi - lo) if hi > lo else np.zeros_like(m)
+
+    def heatmap(self, image: Any) -> np.ndarray:
+        """The continuous forward heatmap, min-max normalised to [0, 1] per image, at
+        ``out_size``: float32 (height, width), or (N, height, width) for a batch."""
+        raw, single = self._raw(image)
+        out = np.stack([self._unit(self._resize(m)) for m in raw]).astype(np.float32)
+        return out[0] if single else out
+
+    def _binary(self, m: np.ndarray) -> np.ndarray:
+        rule = self.binarize
+        if rule == "positive":
+            std = float(m.std())
+            return (m > m.mean()).astype(np.float32) if std > 0 else np.zeros_like(m, np.float32)
+        unit = self._unit(m)
+        if rule == "fixed":
+            return (unit > self.threshold).astype(np.float32)
+        u8 = np.round(unit * 255.0).astype(np.uint8)
+        if rule == "otsu":
+            _, out = cv2.threshold(u8, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+        else:  # adaptive: 1 where above the local Gaussian-weighted mean by `offset` levels
+            out = cv2.adaptiveThreshold(u8, 1, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY, self.block_size, -self.offset)
+        return out.astype(np.float32)
+
+    def __call__(self, image: Any) -> np.ndarray:
+        """The costmap for ``Mppi.command``: float32 (height, width) of exactly 0 and 1 (or the
+        [0, 1] heatmap with ``binarize=None``); a batch gives (N, height, width)."""
+        raw, single = self._raw(image)
+        maps = []
+        for m in raw:
+            m = self._resize(m)
+            maps.append(self._unit(m) if self.binarize is None else self._binary(m))
+        out = np.stack(maps).astype(np.float32, copy=False)
+        return out[0] if single else out
+
+    def __repr__(self) -> str:
+        return f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size})"

@@ -1,0 +1,135 @@
+"""The end-to-end imitation network of Pan et al. (RSS 2018), as in ACDSLab's public Keras
+code (``imitation_learning_autorally/scripts/nn.py``), with a width multiplier.
+
+Image branch: six 3x3 'same' convs with ReLU in three blocks, each block ending in a 2x2
+max-pool; then FC 512 (dropout 0.5) and FC 256 (dropout 0.25). Wheel-speed branch: FC 64.
+Head: the two branches concatenated, FC 128 (dropout 0.25), FC 2, linear. No batch norm.
+
+Outputs are ``[throttle, steering]`` (the order of ``Mppi.command`` and the datasets; Pan's
+code emits ``[steering, throttle]``). The head is linear, as in Pan; ``predict`` clips to
+[-1, 1] for driving.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+#: The image layers in order; any can end a truncated forward pass.
+LAYERS = ("conv1", "conv2", "pool1", "conv3", "conv4", "pool2", "conv5", "conv6", "pool3")
+#: The paper's three heatmap depths (one per max-pool block) and the layer giving each.
+#: 40x32 is conv6, the paper's "128 kernels at 40x32".
+DEPTHS = {"80x64": "conv4", "40x32": "conv6", "20x16": "pool3"}
+#: Width presets: ``paper`` is Pan's network; ``cpu`` fits the 50 Hz loop on a laptop CPU.
+PRESETS = {"paper": 1.0, "cpu": 0.25}
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Everything that fixes the network's tensors and its input normalisation."""
+
+    width: float = 1.0
+    height: int = 128
+    image_width: int = 160
+    #: Image normalisation: (pixel / 255 - mean) / std, per channel.
+    mean: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    std: tuple[float, float, float] = (0.25, 0.25, 0.25)
+    #: Wheel speeds (rad/s) are multiplied by this: about 1 at 5 m/s.
+    speed_scale: float = 0.02
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.width, (int, float)) and 0.0 < self.width <= 4.0):
+            raise ValueError(f"width: expected a multiplier in (0, 4], got {self.width!r}")
+        if self.height % 8 or self.image_width % 8 or self.height < 8 or self.image_width < 8:
+            raise ValueError(f"image size: expected multiples of 8 (three 2x2 pools), got {self.image_width}x{self.height}")
+
+    def channels(self, n: int) -> int:
+        return max(1, round(n * self.width))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "NetConfig":
+        known = set(cls.__dataclass_fields__)
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"network config: unknown keys {sorted(unknown)}")
+        d = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(**d)
+
+    @classmethod
+    def preset(cls, name: str) -> "NetConfig":
+        if name not in PRESETS:
+            raise ValueError(f"unknown preset {name!r}; choose from {', '.join(PRESETS)}")
+        return cls(width=PRESETS[name])
+
+
+class PanNet(nn.Module):
+    """Image (uint8 or normalised float, NCHW) plus 4 wheel speeds -> [throttle, steering]."""
+
+    def __init__(self, config: NetConfig | None = None):
+        super().__init__()
+        self.config = config = config or NetConfig()
+        c = config.channels
+        self.conv1 = nn.Conv2d(3, c(32), 3, padding=1)
+        self.conv2 = nn.Conv2d(c(32), c(32), 3, padding=1)
+        self.pool1 = nn.MaxPool2d(2)
+        self.conv3 = nn.Conv2d(c(32), c(64), 3, padding=1)
+        self.conv4 = nn.Conv2d(c(64), c(64), 3, padding=1)
+        self.pool2 = nn.MaxPool2d(2)
+        self.conv5 = nn.Conv2d(c(64), c(128), 3, padding=1)
+        self.conv6 = nn.Conv2d(c(128), c(128), 3, padding=1)
+        self.pool3 = nn.MaxPool2d(2)
+        flat = c(128) * (config.height // 8) * (config.image_width // 8)
+        self.fc1 = nn.Linear(flat, c(512))
+        self.drop1 = nn.Dropout(0.5)
+        self.fc2 = nn.Linear(c(512), c(256))
+        self.drop2 = nn.Dropout(0.25)
+        self.speed_fc = nn.Linear(4, c(64))
+        self.fc3 = nn.Linear(c(256) + c(64), c(128))
+        self.drop3 = nn.Dropout(0.25)
+        self.out = nn.Linear(c(128), 2)
+        self.register_buffer("mean", torch.tensor(config.mean).view(1, 3, 1, 1), persistent=False)
+        self.register_buffer("std", torch.tensor(config.std).view(1, 3, 1, 1), persistent=False)
+
+    def normalize(self, images: torch.Tensor) -> torch.Tensor:
+        """uint8 NCHW (or NHWC) pixels -> the float input of conv1; float input passes as is."""
+        if images.dtype == torch.uint8:
+            if images.shape[-1] == 3 and images.shape[1] != 3:
+                images = images.permute(0, 3, 1, 2)
+            images = (images.float() * (1.0 / 255.0) - self.mean) / self.std
+        return images
+
+    def features(self, images: torch.Tensor, until: str = "conv6") -> torch.Tensor:
+        """The image branch up to and including layer ``until`` (post-ReLU for convs); the
+        layers after it are never run."""
+        if until not in LAYERS:
+            raise ValueError(f"unknown layer {until!r}; layers are {', '.join(LAYERS)}")
+        x = self.normalize(images)
+        for name in LAYERS:
+            layer = getattr(self, name)
+            x = layer(x) if name.startswith("pool") else torch.relu(layer(x))
+            if name == until:
+                return x
+        raise AssertionError("unreachable")
+
+    def forward(self, images: torch.Tensor, wheel_speeds: torch.Tensor) -> torch.Tensor:
+        x = self.features(images, "pool3").flatten(1)
+        x = self.drop1(torch.relu(self.fc1(x)))
+        x = self.drop2(torch.relu(self.fc2(x)))
+        s = torch.relu(self.speed_fc(wheel_speeds * self.config.speed_scale))
+        x = self.drop3(torch.relu(self.fc3(torch.cat([x, s], dim=1))))
+        return self.out(x)
+
+    @torch.inference_mode()
+    def predict(self, images: torch.Tensor, wheel_speeds: torch.Tensor) -> torch.Tensor:
+        """Eval-mode output clipped to the control bounds."""
+        was_training = self.training
+        self.eval()
+        try:
+            return self(images, wheel_speeds).clamp(-1.0, 1.0)
+        finally:
+            self.train(was_training)

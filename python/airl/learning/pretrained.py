@@ -1,0 +1,25 @@
+"""The bundled weights: the CPU preset trained on Track A data only (see README, "Bundled
+weights", for the command, seed and data that rebuild them)."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from airl.learning.checkpoint import CheckpointError, load_checkpoint
+from airl.learning.network import PanNet
+
+NAME = "pan-cpu-A"
+
+
+def weights_path() -> Path:
+    """The stem of the bundled checkpoint (``.safetensors`` plus ``.json``)."""
+    return Path(str(resources.files("airl") / "weights" / NAME))
+
+
+def pretrained() -> PanNet:
+    """The bundled E2E network, in eval mode."""
+    stem = weights_path()
+    if not stem.with_suffix(".safetensors").exists():
+        raise CheckpointError(f"{stem}.safetensors: the bundled weights are missing from this install; reinstall airl")
+    return load_checkpoint(stem)

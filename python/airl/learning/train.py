@@ -1,0 +1,241 @@
+"""Imitation training of the E2E network (``airl train``): L1 loss, Adam 1e-3, batch 64,
+as in Pan's code; optional DAgger rounds through the simulator's learner hook.
+
+A run folder holds one checkpoint per epoch (``epoch-NNN``), ``last`` and ``best`` (lowest
+validation loss), ``history.json`` and ``loss.png``. ``train_state`` (optimizer moments and
+the epoch reached) is replaced atomically after every epoch, so an interrupted run resumes
+from the last finished epoch. Each epoch's shuffle and dropout are seeded from
+``(seed, epoch)``, so a resumed run is the run that was not interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from airl.data.format import DatasetReader
+from airl.learning.checkpoint import _write_atomic, load_checkpoint, load_tensors, save_checkpoint, save_tensors
+from airl.learning.network import NetConfig, PanNet
+
+
+@dataclass
+class TrainConfig:
+    data: list[str]
+    preset: str = "cpu"
+    width: float | None = None
+    epochs: int = 20
+    batch_size: int = 64
+    lr: float = 1e-3
+    seed: int = 0
+    #: The last episodes of each dataset are held out for validation.
+    val_episodes: int = 1
+    #: DAgger: rounds after the first ``epochs``, each collecting ``dagger_frames`` frames
+    #: with the learner driving a (1 - mixing) share of steps, then ``dagger_epochs`` epochs
+    #: on all data. Pan: 5 rounds of 20 epochs after 30, mixing 0.6.
+    dagger_rounds: int = 0
+    dagger_epochs: int = 20
+    dagger_frames: int = 5000
+    dagger_tracks: list[str] = field(default_factory=lambda: ["A"])
+    mixing: float = 0.6
+
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size", "dagger_epochs", "dagger_frames"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
+        if not self.lr > 0:
+            raise ValueError(f"lr: expected > 0, got {self.lr}")
+        if self.val_episodes < 0 or self.dagger_rounds < 0:
+            raise ValueError("val_episodes and dagger_rounds must be >= 0")
+        if not 0.0 <= self.mixing <= 1.0:
+            raise ValueError(f"mixing: expected the expert's share in [0, 1], got {self.mixing}")
+        if not self.data:
+            raise ValueError("data: expected at least one dataset folder")
+
+    def net_config(self) -> NetConfig:
+        return NetConfig(width=self.width) if self.width is not None else NetConfig.preset(self.preset)
+
+    def total_epochs(self) -> int:
+        return self.epochs + self.dagger_rounds * self.dagger_epochs
+
+
+class Frames:
+    """Datasets loaded into memory as tensors, split by episode into train and validation."""
+
+    def __init__(self, roots: Sequence[str | os.PathLike], val_episodes: int, progress: bool = True):
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in ("image", "wheel_speeds", "expert", "val")}
+        for root in tqdm(list(roots), desc="load data", unit="dataset", disable=not progress or len(roots) < 2):
+            reader = DatasetReader(root)
+            episode = reader.field("episode")
+            held = np.unique(episode)[-val_episodes:] if val_episodes > 0 else np.array([], episode.dtype)
+            for k in ("image", "wheel_speeds", "expert"):
+                parts[k].append(reader.field(k))
+            parts["val"].append(np.isin(episode, held))
+        if not parts["image"] or sum(len(a) for a in parts["image"]) == 0:
+            raise ValueError(f"no frames in {list(roots)}")
+        self.images = torch.from_numpy(np.concatenate(parts["image"]))  # N, H, W, 3 uint8
+        self.speeds = torch.from_numpy(np.concatenate(parts["wheel_speeds"]))
+        self.labels = torch.from_numpy(np.concatenate(parts["expert"]))
+        val = np.concatenate(parts["val"])
+        self.train_idx = torch.from_numpy(np.flatnonzero(~val))
+        self.val_idx = torch.from_numpy(np.flatnonzero(val))
+        if len(self.train_idx) == 0:
+            raise ValueError("every frame is held out for validation: lower val_episodes or add data")
+
+
+def _optimizer_tensors(opt: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+    sd = opt.state_dict()
+    tensors, scalars = {}, {}
+    for pid, state in sd["state"].items():
+        for k, v in state.items():
+            if torch.is_tensor(v):
+                tensors[f"{pid}.{k}"] = v
+            else:
+                scalars[f"{pid}.{k}"] = v
+    return tensors, scalars
+
+
+def _load_optimizer(opt: torch.optim.Optimizer, tensors: dict[str, torch.Tensor]) -> None:
+    sd = opt.state_dict()
+    state: dict[int, dict[str, torch.Tensor]] = {}
+    for key, v in tensors.items():
+        pid, name = key.split(".", 1)
+        state.setdefault(int(pid), {})[name] = v
+    sd["state"] = state
+    opt.load_state_dict(sd)
+
+
+def evaluate(model: PanNet, frames: Frames, idx: torch.Tensor, batch: int = 256) -> float:
+    """Mean L1 loss over the frames ``idx``, in eval mode."""
+    if len(idx) == 0:
+        return float("nan")
+    model.eval()
+    total = 0.0
+    with torch.inference_mode():
+        for i in range(0, len(idx), batch):
+            b = idx[i : i + batch]
+            pred = model(frames.images[b], frames.speeds[b])
+            total += float((pred - frames.labels[b]).abs().mean(dim=1).sum())
+    return total / len(idx)
+
+
+class E2EPolicy:
+    """A network as a driver: observation dict in, clipped [throttle, steering] out. Reads
+    only the image and the wheel speeds."""
+
+    def __init__(self, model: PanNet):
+        self.model = model.eval()
+
+    def __call__(self, obs: dict) -> np.ndarray:
+        image = torch.from_numpy(np.ascontiguousarray(obs["image"]))[None]
+        speeds = torch.from_numpy(np.asarray(obs["wheel_speeds"], np.float32))[None]
+        return self.model.predict(image, speeds)[0].numpy()
+
+
+def _plot_history(history: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ep = [h["epoch"] for h in history]
+    ax.plot(ep, [h["train_loss"] for h in history], label="train")
+    ax.plot(ep, [h["val_loss"] for h in history], label="validation")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("L1 loss")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, threads: int | None = None) -> dict:
+    """Trains (or resumes) into the run folder ``out``; returns the history and paths."""
+    out = Path(out)
+    state_json = out / "train_state.json"
+    if out.exists() and any(out.iterdir()) and not state_json.exists():
+        raise FileExistsError(f"{out}: exists with other content and holds no airl training run; choose a new folder")
+    out.mkdir(parents=True, exist_ok=True)
+    if threads:
+        torch.set_num_threads(threads)
+    start_epoch, history, best = 0, [], math.inf
+    torch.manual_seed(config.seed)  # the initial weights
+    model = PanNet(config.net_config())
+    opt = torch.optim.Adam(model.parameters(), lr=config.lr)
+    if state_json.exists():
+        state = json.loads(state_json.read_text())
+        # Without DAgger, more epochs extend a finished run; anything else must match.
+        extendable = {"epochs"} if config.dagger_rounds == 0 else set()
+        diff = {k: (state["config"].get(k), v) for k, v in asdict(config).items() if state["config"].get(k) != v and k not in extendable}
+        if diff:
+            raise ValueError(f"{out}: holds a run with other settings {diff} (was, now); use a new folder")
+        start_epoch, history, best = state["epoch"], state["history"], state["best"]
+        if start_epoch > 0:
+            model = load_checkpoint(out / "last")
+            opt = torch.optim.Adam(model.parameters(), lr=config.lr)
+            _load_optimizer(opt, load_tensors(out / "optimizer.safetensors"))
+    _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": start_epoch, "history": history, "best": best}, indent=1).encode())
+    history = history[: start_epoch]
+    total = config.total_epochs()
+    frames = None
+    data_at = None
+    for epoch in range(start_epoch, total):
+        # DAgger: before each round's first epoch, its dataset (collect resumes if cut).
+        rounds_done = 0 if epoch < config.epochs else 1 + (epoch - config.epochs) // config.dagger_epochs
+        roots = list(config.data) + [str(out / f"dagger-{r}") for r in range(rounds_done)]
+        if rounds_done and epoch >= config.epochs and (epoch - config.epochs) % config.dagger_epochs == 0:
+            from airl.data.collect import collect
+
+            r = rounds_done - 1
+            collect(str(out / f"dagger-{r}"), tracks=config.dagger_tracks, frames=config.dagger_frames,
+                    seed=config.seed * 1000 + r, learner=E2EPolicy(model), learner_share=1.0 - config.mixing, progress=progress)
+        if data_at != roots:
+            frames, data_at = Frames(roots, config.val_episodes, progress), roots
+        assert frames is not None
+        gen = torch.Generator().manual_seed(config.seed * 100_003 + epoch)
+        torch.manual_seed(config.seed * 100_003 + epoch)
+        perm = frames.train_idx[torch.randperm(len(frames.train_idx), generator=gen)]
+        model.train()
+        losses = []
+        steps = math.ceil(len(perm) / config.batch_size)
+        t0 = time.perf_counter()
+        bar = tqdm(range(steps), desc=f"epoch {epoch + 1}/{total}", unit="batch", disable=not progress, leave=False)
+        for s in bar:
+            b = perm[s * config.batch_size : (s + 1) * config.batch_size]
+            loss = (model(frames.images[b], frames.speeds[b]) - frames.labels[b]).abs().mean()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            losses.append(float(loss.detach()))
+            if s % 10 == 0:
+                bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}")
+        bar.close()
+        val = evaluate(model, frames, frames.val_idx)
+        rec = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_loss": val, "seconds": time.perf_counter() - t0, "frames": len(frames.images)}
+        history.append(rec)
+        info = {"epoch": epoch + 1, "train_loss": rec["train_loss"], "val_loss": val, "data": roots, "seed": config.seed}
+        save_checkpoint(out / f"epoch-{epoch + 1:03d}", model, info)
+        save_checkpoint(out / "last", model, info)
+        if val < best or not math.isfinite(best):
+            best = val if math.isfinite(val) else best
+            save_checkpoint(out / "best", model, info)
+        opt_t, _ = _optimizer_tensors(opt)
+        save_tensors(out / "optimizer.safetensors", opt_t)
+        _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": epoch + 1, "history": history, "best": best}, indent=1).encode())
+        _write_atomic(out / "history.json", json.dumps(history, indent=1).encode())
+        if progress:
+            print(f"epoch {epoch + 1}/{total}: train L1 {rec['train_loss']:.4f}  val L1 {val:.4f}  ({rec['seconds']:.0f} s)", flush=True)
+    if history:
+        _plot_history(history, out / "loss.png")
+    return {"history": history, "best": str(out / "best"), "last": str(out / "last"), "out": str(out)}

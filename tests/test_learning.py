@@ -1,0 +1,223 @@
+"""The learning parts: the Pan network, checkpoints, CostmapExtractor, LRP and training."""
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("safetensors")
+
+from airl.learning import DEPTHS, LAYERS, CheckpointError, NetConfig, PanNet, load_checkpoint, save_checkpoint  # noqa: E402
+from airl.learning.costmap import BINARIZE, CostmapExtractor  # noqa: E402
+from airl.learning.lrp import backward_heatmap, lrp  # noqa: E402
+
+SHAPES = {  # (channels at width 1, height, width) after each layer at 160x128
+    "conv1": (32, 128, 160), "conv2": (32, 128, 160), "pool1": (32, 64, 80),
+    "conv3": (64, 64, 80), "conv4": (64, 64, 80), "pool2": (64, 32, 40),
+    "conv5": (128, 32, 40), "conv6": (128, 32, 40), "pool3": (128, 16, 20),
+}
+
+
+def small_net(seed=0, width=0.125):
+    torch.manual_seed(seed)
+    return PanNet(NetConfig(width=width)).eval()
+
+
+def images(n=2, seed=0):
+    return np.random.default_rng(seed).integers(0, 256, (n, 128, 160, 3), dtype=np.uint8)
+
+
+@pytest.mark.parametrize("preset", ["paper", "cpu"])
+def test_shapes_at_every_layer_and_preset(preset):
+    net = PanNet(NetConfig.preset(preset)).eval()
+    x = torch.from_numpy(images(1))
+    for layer in LAYERS:
+        c, h, w = SHAPES[layer]
+        assert tuple(net.features(x, layer).shape) == (1, net.config.channels(c), h, w), layer
+    out = net(x, torch.zeros(1, 4))
+    assert out.shape == (1, 2)
+    assert DEPTHS == {"80x64": "conv4", "40x32": "conv6", "20x16": "pool3"}
+    assert tuple(net.features(x, DEPTHS["40x32"]).shape[2:]) == (32, 40)
+
+
+def test_the_paper_preset_is_pans_network():
+    net = PanNet(NetConfig.preset("paper"))
+    assert [net.conv1.out_channels, net.conv3.out_channels, net.conv6.out_channels] == [32, 64, 128]
+    assert [net.fc1.out_features, net.fc2.out_features, net.speed_fc.out_features, net.fc3.out_features] == [512, 256, 64, 128]
+    assert net.fc1.in_features == 128 * 16 * 20
+    assert [net.drop1.p, net.drop2.p, net.drop3.p] == [0.5, 0.25, 0.25]
+
+
+class CallLog:
+    def __init__(self, model, names):
+        self.called = []
+        for name in names:
+            getattr(model, name).register_forward_hook(lambda m, i, o, name=name: self.called.append(name))
+
+
+@pytest.mark.parametrize("layer", ["pool1", "conv4", "conv6", "pool3"])
+def test_extractor_runs_only_the_truncated_network(layer):
+    net = small_net()
+    later = ["fc1", "fc2", "speed_fc", "fc3", "out"] + list(LAYERS[LAYERS.index(layer) + 1 :])
+    log = CallLog(net, later + [layer])
+    CostmapExtractor(net, layer=layer)(images(1)[0])
+    assert log.called == [layer]
+
+
+def test_extractor_cuts_a_generic_module_at_the_named_layer():
+    model = torch.nn.Sequential(
+        torch.nn.Conv2d(3, 4, 3, padding=1), torch.nn.ReLU(), torch.nn.MaxPool2d(2),
+        torch.nn.Conv2d(4, 4, 3, padding=1), torch.nn.ReLU(), torch.nn.Flatten(), torch.nn.Linear(4 * 64 * 80, 2),
+    )
+    log = CallLog(model, ["3", "6"])
+    costmap = CostmapExtractor(model, layer="2")(images(1)[0])
+    assert costmap.shape == (128, 160) and log.called == []
+    with pytest.raises(ValueError, match="no such submodule"):
+        CostmapExtractor(model, layer="conv6")
+
+
+@pytest.mark.parametrize("rule", BINARIZE)
+def test_binary_costmaps_are_exactly_zero_or_one(rule):
+    extractor = CostmapExtractor(small_net(), binarize=rule)
+    costmap = extractor(images(1)[0])
+    assert costmap.dtype == np.float32 and costmap.shape == (128, 160)
+    assert set(np.unique(costmap)) <= {0.0, 1.0}
+    assert 0.0 < costmap.mean() < 1.0
+    batch = extractor(images(3))
+    assert batch.shape == (3, 128, 160)
+    np.testing.assert_array_equal(batch[0], extractor(images(3)[0]))
+
+
+def test_heatmap_is_the_normalised_mean_activation():
+    net = small_net()
+    extractor = CostmapExtractor(net, layer="conv6", out_size=(40, 32))
+    img = images(1)[0]
+    heat = extractor.heatmap(img)
+    act = net.features(torch.from_numpy(img)[None], "conv6")[0].mean(0).detach().numpy()
+    expected = (act - act.min()) / (act.max() - act.min())
+    np.testing.assert_allclose(heat, expected, atol=1e-5)
+    full = CostmapExtractor(net).heatmap(img)
+    assert full.shape == (128, 160) and full.min() == 0.0 and full.max() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("depth,shape", [("80x64", (64, 80)), ("40x32", (32, 40)), ("20x16", (16, 20))])
+def test_the_three_depths(depth, shape):
+    extractor = CostmapExtractor(small_net(), layer=depth, binarize=None, out_size=shape[::-1])
+    assert extractor(images(1)[0]).shape == shape
+
+
+def test_extractor_bad_input_names_the_problem():
+    extractor = CostmapExtractor(small_net())
+    with pytest.raises(ValueError, match=r"160x128.*\(128, 160, 3\)"):
+        extractor(np.zeros((120, 160, 3), np.uint8))
+    with pytest.raises(TypeError, match="uint8"):
+        extractor(np.zeros((128, 160, 3), np.float64))
+    with pytest.raises(ValueError, match=r"\(H, W, 3\)"):
+        extractor(np.zeros((128, 160), np.uint8))
+    with pytest.raises(ValueError, match="unknown"):
+        CostmapExtractor(small_net(), layer="conv9")
+    with pytest.raises(ValueError, match="binarize"):
+        CostmapExtractor(small_net(), binarize="median")
+    with pytest.raises(TypeError, match="checkpoint path"):
+        CostmapExtractor(42)
+
+
+def test_checkpoint_round_trip(tmp_path):
+    net = small_net(seed=3)
+    stem = save_checkpoint(tmp_path / "net", net, {"epoch": 7})
+    loaded = load_checkpoint(str(stem) + ".safetensors")
+    assert loaded.info == {"epoch": 7}
+    x, s = torch.from_numpy(images(2)), torch.rand(2, 4) * 50
+    torch.testing.assert_close(loaded(x, s), net(x, s), rtol=0, atol=0)
+    half = load_checkpoint(save_checkpoint(tmp_path / "half", net, half=True))
+    torch.testing.assert_close(half(x, s), net(x, s), rtol=2e-2, atol=2e-2)
+    assert (tmp_path / "half.safetensors").stat().st_size < 0.6 * (tmp_path / "net.safetensors").stat().st_size
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_bad_checkpoints_give_clear_errors(tmp_path):
+    stem = save_checkpoint(tmp_path / "net", small_net())
+    meta = json.loads((tmp_path / "net.json").read_text())
+    meta["config"]["width"] = 0.25
+    (tmp_path / "wide.json").write_text(json.dumps(meta))
+    (tmp_path / "wide.safetensors").write_bytes((tmp_path / "net.safetensors").read_bytes())
+    with pytest.raises(CheckpointError, match="do not match the config.*conv1.weight: shape"):
+        load_checkpoint(tmp_path / "wide")
+    data = (tmp_path / "net.safetensors").read_bytes()
+    (tmp_path / "cut.safetensors").write_bytes(data[: len(data) // 2])
+    (tmp_path / "cut.json").write_text((tmp_path / "net.json").read_text())
+    with pytest.raises(CheckpointError, match="truncated or corrupt"):
+        load_checkpoint(tmp_path / "cut")
+    with pytest.raises(CheckpointError, match="missing"):
+        load_checkpoint(tmp_path / "nothing")
+    (tmp_path / "foreign.json").write_text('{"format": "keras"}')
+    with pytest.raises(CheckpointError, match="not an airl checkpoint"):
+        load_checkpoint(tmp_path / "foreign")
+    assert stem.exists() is False and (tmp_path / "net.safetensors").exists()
+
+
+def test_lrp_conserves_relevance_layer_by_layer():
+    net = small_net(seed=1, width=0.25)
+    with torch.no_grad():
+        for m in net.modules():
+            if getattr(m, "bias", None) is not None:
+                m.bias.zero_()
+    x = torch.from_numpy(images(2))
+    r, sums = lrp(net, x, torch.zeros(2, 4), layer="conv4", output="steering", return_sums=True)
+    assert list(sums)[-1] == "conv4" and r.shape == (2, net.config.channels(64), 64, 80)
+    out = sums["output"]
+    assert torch.all(out.abs() > 0)
+    for stage, total in sums.items():
+        torch.testing.assert_close(total, out, rtol=1e-2, atol=1e-7, msg=f"relevance not conserved at {stage}")
+    heat = backward_heatmap(net, x, torch.zeros(2, 4), "conv6")
+    assert heat.shape == (2, 32, 40) and float(heat.min()) == 0.0 and float(heat.max()) == pytest.approx(1.0)
+
+
+# -- training -----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory):
+    from airl.data.collect import collect
+
+    root = tmp_path_factory.mktemp("data") / "tiny"
+    collect(str(root), frames=240, episode_seconds=1.2, num_samples=256, progress=False, shard_frames=100)
+    return str(root)
+
+
+def test_training_reduces_the_loss_and_resumes_exactly(tiny_dataset, tmp_path):
+    from airl.learning.train import Frames, TrainConfig, evaluate, train
+
+    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=6, batch_size=16, seed=5)
+    frames = Frames([tiny_dataset], val_episodes=1, progress=False)
+    torch.manual_seed(0)
+    before = evaluate(PanNet(config.net_config()), frames, frames.train_idx)
+    result = train(config, tmp_path / "run", progress=False)
+    after = evaluate(load_checkpoint(tmp_path / "run" / "last"), frames, frames.train_idx)
+    assert len(result["history"]) == 6 and after < 0.7 * before, (before, after)
+    assert (tmp_path / "run" / "loss.png").stat().st_size > 0
+    # Cut after 2 epochs, then resumed: the same weights as the run that was not cut.
+    short = TrainConfig(data=[tiny_dataset], width=0.125, epochs=2, batch_size=16, seed=5)
+    train(short, tmp_path / "cut", progress=False)
+    train(config, tmp_path / "cut", progress=False)
+    a, b = load_checkpoint(tmp_path / "run" / "last"), load_checkpoint(tmp_path / "cut" / "last")
+    for (k, va), vb in zip(a.state_dict().items(), b.state_dict().values()):
+        torch.testing.assert_close(va, vb, rtol=0, atol=0, msg=k)
+    with pytest.raises(ValueError, match="other settings"):
+        train(TrainConfig(data=[tiny_dataset], width=0.25, epochs=6, batch_size=16, seed=5), tmp_path / "cut", progress=False)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    with pytest.raises(FileExistsError, match="other content"):
+        train(config, tmp_path / "other", progress=False)
+
+
+def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):
+    from airl.data.format import DatasetReader
+    from airl.learning.train import TrainConfig, train
+
+    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32, dagger_rounds=1, dagger_epochs=1, dagger_frames=60)
+    result = train(config, tmp_path / "run", progress=False)
+    dagger = DatasetReader(tmp_path / "run" / "dagger-0")
+    assert len(dagger) == 60 and dagger.meta["learner_share"] == pytest.approx(0.4)
+    assert result["history"][-1]["frames"] == 240 + 60
