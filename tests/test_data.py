@@ -142,7 +142,7 @@ def run_cli(*args):
 
 def test_cli_help_and_errors(tmp_path):
     assert run_cli("--help").returncode == 0
-    for cmd in ("collect", "show-track", "expert-lap"):
+    for cmd in ("collect", "show-track", "expert-lap", "train", "heatmaps", "export"):
         assert run_cli(cmd, "--help").returncode == 0
     assert run_cli().returncode != 0
     bad = run_cli("show-track", "Z")

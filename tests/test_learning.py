@@ -221,3 +221,33 @@ def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):
     dagger = DatasetReader(tmp_path / "run" / "dagger-0")
     assert len(dagger) == 60 and dagger.meta["learner_share"] == pytest.approx(0.4)
     assert result["history"][-1]["frames"] == 240 + 60
+
+
+def test_heatmaps_cli_scores_a_run(tiny_dataset, tmp_path):
+    import subprocess
+    import sys
+
+    from airl.learning.train import TrainConfig, train
+
+    train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=2, batch_size=32), tmp_path / "run", progress=False)
+    done = subprocess.run([sys.executable, "-m", "airl.cli", "heatmaps", "--run", str(tmp_path / "run"), "--data", tiny_dataset,
+                           "--out", str(tmp_path / "hm"), "--frames", "6", "--quiet"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    rows = (tmp_path / "hm" / "assumption1.csv").read_text().splitlines()
+    assert rows[0].startswith("epoch,border_mass") and [r.split(",")[0] for r in rows[1:]] == ["0", "1", "2"]
+    assert (tmp_path / "hm" / "heatmap_grid.png").stat().st_size > 0
+    assert "backward (LRP)" in done.stdout
+    bad = subprocess.run([sys.executable, "-m", "airl.cli", "export", str(tmp_path / "nothing")], capture_output=True, text=True)
+    assert bad.returncode == 2 and "missing" in bad.stderr
+
+
+def test_export_halves_a_checkpoint(tmp_path):
+    from airl.learning.pretrained import export
+
+    net = small_net(seed=2)
+    save_checkpoint(tmp_path / "full", net, {"epoch": 3})
+    stem = export(tmp_path / "full", tmp_path / "half", {"command": "airl train ..."})
+    loaded = load_checkpoint(stem)
+    assert loaded.info == {"epoch": 3, "command": "airl train ..."}
+    x = torch.from_numpy(images(1))
+    torch.testing.assert_close(loaded(x, torch.zeros(1, 4)), net(x, torch.zeros(1, 4)), rtol=2e-2, atol=2e-2)

@@ -23,3 +23,15 @@ def pretrained() -> PanNet:
     if not stem.with_suffix(".safetensors").exists():
         raise CheckpointError(f"{stem}.safetensors: the bundled weights are missing from this install; reinstall airl")
     return load_checkpoint(stem)
+
+
+def export(checkpoint: str | Path, out: str | Path | None = None, note: dict | None = None) -> Path:
+    """Writes a checkpoint as float16 weights plus its JSON (half the size; ``pretrained()``
+    loads them back as float32). ``out`` defaults to the bundled weights' place in the source
+    tree."""
+    from airl.learning.checkpoint import read_meta, save_checkpoint
+
+    model = load_checkpoint(checkpoint)
+    info = dict(read_meta(checkpoint).get("info", {}))
+    info.update(note or {})
+    return save_checkpoint(out or weights_path(), model, info, half=True)
