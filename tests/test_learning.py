@@ -251,3 +251,27 @@ def test_export_halves_a_checkpoint(tmp_path):
     assert loaded.info == {"epoch": 3, "command": "airl train ..."}
     x = torch.from_numpy(images(1))
     torch.testing.assert_close(loaded(x, torch.zeros(1, 4)), net(x, torch.zeros(1, 4)), rtol=2e-2, atol=2e-2)
+
+
+def test_the_bundled_weights_load_and_see_the_borders():
+    import airl
+    from airl import Appearance, Renderer, Track
+    from airl.learning.analysis import heatmap_scores
+    from airl.learning.pretrained import weights_path
+
+    net = airl.pretrained()
+    assert net.config.width == 0.25 and not net.training
+    assert weights_path().with_suffix(".safetensors").stat().st_size < 5_000_000
+    assert "command" in net.info and net.info["seed"] == 0
+    track = Track.preset("A")
+    renderer = Renderer(track, Appearance.preset("A"))
+    centre, headings = track.centre, track.headings
+    shots = [renderer.render((float(centre[i][0]), float(centre[i][1]), float(headings[i])), 0.0, i) for i in range(0, len(centre), len(centre) // 6)]
+    images = np.stack([s[0] for s in shots])
+    labels = np.stack([s[1] for s in shots])
+    extractor = airl.CostmapExtractor("pretrained")
+    costmaps = extractor(images)
+    assert costmaps.shape == (len(images), 128, 160) and set(np.unique(costmaps)) <= {0.0, 1.0}
+    # Assumption 1 on frames of the training track: the heatmap's mass sits on the borders
+    # far more than a uniform heatmap's would.
+    assert heatmap_scores(extractor.heatmap(images), labels)["lift"] > 2.0

@@ -117,7 +117,9 @@ def assumption1(run: str | Path, data: str | Path, out: str | Path, every: int =
         w.writeheader()
         w.writerows(rows)
     _plot_scores(rows, out / "assumption1.png")
-    _plot_grid(frames["image"][np.linspace(0, len(heat) - 1, 4).astype(int)], grid, [r["epoch"] for r in rows], out / "heatmap_grid.png")
+    # The grid shows at most 7 checkpoints, evenly spread, as the paper's figure does.
+    cols = sorted(set(np.linspace(0, len(rows) - 1, min(7, len(rows))).round().astype(int)))
+    _plot_grid(frames["image"][np.linspace(0, len(heat) - 1, 4).astype(int)], [grid[c] for c in cols], [rows[c]["epoch"] for c in cols], out / "heatmap_grid.png")
     return rows
 
 
