@@ -101,6 +101,27 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_drive(args: argparse.Namespace) -> int:
+    from airl.control import drive, make_controller
+    from airl.sim import TrackEnv
+
+    env = TrackEnv(args.track, direction=args.direction)
+    speed = args.speed or (2.5 if args.track == "C" else 5.0)
+    controller = make_controller(args.method, track=env.track, desired_speed=speed, seed=args.seed)
+    video = None if args.no_video else (args.video or f"drive_{args.method}_{args.track}.mp4")
+    r = drive(env, controller, laps=args.laps, max_seconds=args.seconds, seed=args.seed, video=video, progress=not args.quiet)
+    print(
+        f"{r['method']} on {r['track']} ({r['direction']}): {r['distance']:.1f} m in {r['seconds']:.1f} s, "
+        f"laps {r['laps']}, {'crashed' if r['crashed'] else 'no crash'}, "
+        f"cross-track error mean {r['mean_cross_track']:.2f} m, max {r['max_cross_track']:.2f} m"
+    )
+    lat = "  ".join(f"{k} p50 {v['p50']:.2f} / p99 {v['p99']:.2f} ms" for k, v in r["latency_ms"].items())
+    print(f"latency: {lat}")
+    if video:
+        print(f"wrote {video}")
+    return 0
+
+
 def _track_name(value: str) -> str:
     from airl import Track
 
@@ -112,6 +133,19 @@ def _track_name(value: str) -> str:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="airl", description="Approximate Inverse Reinforcement Learning: tools for the driving world.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("drive", help="drive a lap with a controller and write a video (the main job)")
+    p.add_argument("--track", type=_track_name, default="B", help="track preset (default B)")
+    p.add_argument("--method", choices=["airl", "e2e", "expert"], default="airl", help="controller (default airl, bundled weights)")
+    p.add_argument("--laps", type=float, default=1.0)
+    p.add_argument("--seconds", type=float, default=120.0, help="time cap (default 120 s)")
+    p.add_argument("--direction", choices=["ccw", "cw", "random"], default="ccw")
+    p.add_argument("--speed", type=float, default=None, help="desired speed, m/s (default 5, 2.5 on C)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--video", default=None, help="MP4 or GIF path (default drive_<method>_<track>.mp4)")
+    p.add_argument("--no-video", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_drive)
 
     p = sub.add_parser("collect", help="drive the map expert and record a dataset (resumable)")
     p.add_argument("--out", required=True, help="dataset folder (created, or resumed if it holds a dataset)")

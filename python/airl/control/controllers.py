@@ -1,0 +1,202 @@
+"""Controllers with one interface: an observation in, ``[throttle, steering]`` out.
+
+Vision controllers (AIRL, E2E IL) are called with the observation alone and check it: an
+observation that carries the pose, the map or anything from the simulator's ``info`` is
+refused, so that the experiment cannot be voided by accident. The map expert is the one
+privileged controller (``privileged = True``): the drive loop gives it ``info``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Mapping
+
+import numpy as np
+
+#: What a vision controller may read: the camera image and the car's own sensors.
+OBSERVATION_KEYS = ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")
+#: Commanded when the costmap has been missing too long: brake, wheels straight.
+SAFE_STOP = np.array([-1.0, 0.0], np.float32)
+
+
+class ObservationError(ValueError):
+    """An observation that is incomplete, malformed, or carries what a vision controller
+    must not see."""
+
+
+def check_observation(obs: Any, image_shape: tuple[int, int, int] = (128, 160, 3)) -> None:
+    if not isinstance(obs, Mapping):
+        raise ObservationError(f"observation: expected a dict of {', '.join(OBSERVATION_KEYS)}, got {type(obs).__name__}")
+    extra = sorted(set(obs) - set(OBSERVATION_KEYS))
+    if extra:
+        raise ObservationError(f"observation: holds {extra}; a vision controller sees only {', '.join(OBSERVATION_KEYS)} (never the pose, the map or the simulator's info)")
+    missing = [k for k in OBSERVATION_KEYS if k not in obs]
+    if missing:
+        raise ObservationError(f"observation: missing {missing}")
+    image = np.asarray(obs["image"])
+    if image.dtype != np.uint8 or image.shape != image_shape:
+        raise ObservationError(f"observation['image']: expected uint8 {image_shape}, got {image.dtype} {image.shape}")
+    speeds = np.asarray(obs["wheel_speeds"], dtype=np.float64)
+    if speeds.shape != (4,):
+        raise ObservationError(f"observation['wheel_speeds']: expected 4 values, got shape {speeds.shape}")
+    for k in ("v_x", "v_y", "yaw_rate", "roll"):
+        v = np.asarray(obs[k], dtype=np.float64)
+        if v.size != 1 or not np.isfinite(v).all():
+            raise ObservationError(f"observation[{k!r}]: expected one finite number, got {obs[k]!r}")
+    if not np.isfinite(speeds).all():
+        raise ObservationError(f"observation['wheel_speeds']: not finite: {speeds}")
+
+
+def body_state(obs: Mapping) -> np.ndarray:
+    """The state vector MPPI gets in image mode: the pose is zero (the image's own frame);
+    only roll, v_x, v_y and yaw rate are measured."""
+    return np.array([0.0, 0.0, 0.0, float(obs["roll"]), float(obs["v_x"]), float(obs["v_y"]), float(obs["yaw_rate"])])
+
+
+class AirlController:
+    """The paper's method: camera image -> ``CostmapExtractor`` -> binary costmap -> image-space
+    MPPI. From the state it reads only v_x, v_y, yaw rate and roll.
+
+    If the costmap stage raises or takes longer than ``costmap_budget_ms`` (default: one
+    50 Hz period), MPPI keeps the last good costmap for up to ``hold_seconds``; after that
+    it commands ``SAFE_STOP`` until a costmap arrives in time again.
+
+    The costmap network runs on ``torch_threads`` threads (default 1). With 2, torch's
+    OpenMP workers keep spinning after each call and slow MPPI's own threads: on 2 cores
+    the loop's p99 was 16 ms with 2 torch threads and 7 ms with 1.
+    """
+
+    privileged = False
+    name = "airl"
+
+    def __init__(self, extractor: Any = None, mppi_config: Any = None, model: Any = None, camera: Any = None,
+                 costmap_budget_ms: float = 20.0, hold_seconds: float = 0.2, desired_speed: float | None = None,
+                 torch_threads: int | None = 1):
+        import airl
+
+        if torch_threads:
+            import torch
+
+            torch.set_num_threads(torch_threads)
+        if extractor is None:
+            from airl.learning.costmap import CostmapExtractor
+
+            extractor = CostmapExtractor("pretrained")
+        self.extractor = extractor
+        config = mppi_config or airl.MppiConfig()
+        if desired_speed is not None:
+            config.desired_speed = float(desired_speed)
+        self.camera = camera or airl.Camera()
+        self.mppi = airl.Mppi(config, model or airl.BicycleModel("kinematic"), camera=self.camera)
+        if costmap_budget_ms <= 0 or hold_seconds < 0:
+            raise ValueError("costmap_budget_ms must be > 0 and hold_seconds >= 0")
+        self.costmap_budget_ms, self.hold_seconds = float(costmap_budget_ms), float(hold_seconds)
+        self.dt = config.dt
+        self.reset()
+
+    def reset(self) -> None:
+        self.mppi.reset()
+        self.costmap: np.ndarray | None = None
+        self._age = 0.0  # seconds since the last good costmap
+        self.faults = 0
+        self.safe_stops = 0
+        self.stage_ms: dict[str, float] = {}
+
+    def __call__(self, obs: Mapping) -> np.ndarray:
+        check_observation(obs, (self.camera.height, self.camera.width, 3))
+        t0 = time.perf_counter()
+        fresh = None
+        try:
+            fresh = self.extractor(obs["image"])
+        except Exception:  # a failed costmap stage must not stop the car's loop
+            fresh = None
+        t1 = time.perf_counter()
+        if fresh is not None and (t1 - t0) * 1e3 <= self.costmap_budget_ms:
+            self.costmap, self._age = fresh, 0.0
+        else:
+            self.faults += 1
+            self._age += self.dt
+        self.stage_ms = {"costmap": (t1 - t0) * 1e3}
+        if self.costmap is None or self._age > self.hold_seconds:
+            self.safe_stops += 1
+            self.stage_ms["mppi"] = 0.0
+            return SAFE_STOP.copy()
+        control = self.mppi.command(body_state(obs), self.costmap)
+        self.stage_ms["mppi"] = (time.perf_counter() - t1) * 1e3
+        return control
+
+    @property
+    def plan_pixels(self) -> np.ndarray:
+        return self.mppi.nominal_pixels
+
+
+class E2EController:
+    """The E2E IL baseline: the same trained network's own output."""
+
+    privileged = False
+    name = "e2e"
+
+    def __init__(self, model: Any = "pretrained"):
+        import torch
+
+        from airl.learning.checkpoint import load_model
+
+        self.model = load_model(model).eval()
+        self._torch = torch
+        self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
+        self.stage_ms: dict[str, float] = {}
+
+    def reset(self) -> None:
+        self.stage_ms = {}
+
+    def __call__(self, obs: Mapping) -> np.ndarray:
+        check_observation(obs, self.image_shape)
+        t0 = time.perf_counter()
+        torch = self._torch
+        image = torch.from_numpy(np.ascontiguousarray(obs["image"]))[None]
+        speeds = torch.from_numpy(np.asarray(obs["wheel_speeds"], np.float32))[None]
+        out = self.model.predict(image, speeds)[0].numpy()
+        self.stage_ms = {"network": (time.perf_counter() - t0) * 1e3}
+        return out
+
+
+class ExpertController:
+    """The map expert (world-mode MPPI on the track costmap with the true state), for
+    reference. Privileged: it is called with the simulator's ``info``."""
+
+    privileged = True
+    name = "expert"
+
+    def __init__(self, track: Any, desired_speed: float = 5.0, num_samples: int = 2048, seed: int = 0):
+        from airl.sim import MapExpert, expert_config
+
+        self.expert = MapExpert(track, expert_config(desired_speed, num_samples=num_samples, seed=seed))
+        self.stage_ms: dict[str, float] = {}
+
+    def reset(self) -> None:
+        self.expert.reset()
+
+    def __call__(self, obs: Mapping, info: Mapping) -> np.ndarray:
+        t0 = time.perf_counter()
+        out = np.asarray(self.expert(info), np.float32)
+        self.stage_ms = {"mppi": (time.perf_counter() - t0) * 1e3}
+        return out
+
+
+METHODS = ("airl", "e2e", "expert")
+
+
+def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
+    """A controller by name: ``airl``, ``e2e`` or ``expert`` (``acp`` comes with its training)."""
+    import airl
+
+    if method == "airl":
+        config = airl.MppiConfig(desired_speed=desired_speed, seed=seed)
+        return AirlController(mppi_config=config, **kwargs)
+    if method == "e2e":
+        return E2EController(**kwargs)
+    if method == "expert":
+        if track is None:
+            raise ValueError("the expert needs the track (it drives on the map)")
+        return ExpertController(track, desired_speed=desired_speed, seed=seed, **kwargs)
+    raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")

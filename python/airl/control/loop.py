@@ -1,0 +1,150 @@
+"""The 50 Hz drive loop: the simulator, a controller, per-stage latency, and a video.
+
+Latency stages: ``render`` (the simulator's camera image), ``costmap`` and ``mppi`` (AIRL),
+``network`` (E2E), and ``total`` (the controller call, from observation to command).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from airl.control.controllers import OBSERVATION_KEYS
+
+
+class _TimedRenderer:
+    """Wraps the simulator's renderer to time each camera frame."""
+
+    def __init__(self, renderer: Any):
+        self._renderer = renderer
+        self.ms: list[float] = []
+
+    def render(self, *args: Any, **kwargs: Any):
+        t = time.perf_counter()
+        out = self._renderer.render(*args, **kwargs)
+        self.ms.append((time.perf_counter() - t) * 1e3)
+        return out
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._renderer, name)
+
+
+def percentiles(ms: list[float]) -> dict[str, float]:
+    if not ms:
+        return {"p50": float("nan"), "p99": float("nan")}
+    return {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99))}
+
+
+class DriveVideo:
+    """Camera image and costmap with MPPI's plan drawn on both, beside a top-down view that
+    follows the car: one frame every ``every`` steps."""
+
+    def __init__(self, path: str | Path, renderer: Any, fps: int = 25, every: int = 2, scale: int = 2):
+        import imageio.v2 as imageio
+
+        self.path = Path(path)
+        self.renderer, self.every, self.scale = renderer, every, scale
+        kw = {} if self.path.suffix.lower() == ".gif" else {"macro_block_size": 8}
+        self.writer = imageio.get_writer(self.path, fps=fps, **kw)
+        self.trail: list[np.ndarray] = []
+
+    def add(self, step: int, obs: dict, info: dict, controller: Any) -> None:
+        import cv2
+
+        self.trail.append(np.asarray(info["pose"][:2], np.float64).copy())
+        if step % self.every:
+            return
+        s = self.scale
+        cam = cv2.resize(obs["image"], None, fx=s, fy=s, interpolation=cv2.INTER_NEAREST)
+        tiles = [cam]
+        costmap = getattr(controller, "costmap", None)
+        if costmap is not None:
+            tiles.append(cv2.resize(np.repeat((costmap * 255).astype(np.uint8)[..., None], 3, 2), None, fx=s, fy=s, interpolation=cv2.INTER_NEAREST))
+        pixels = getattr(controller, "plan_pixels", None)
+        if pixels is not None:
+            pts = np.asarray(pixels, np.float64)
+            pts = (pts[np.isfinite(pts).all(1)] * s).astype(np.int32)
+            for t in tiles:
+                cv2.polylines(t, [pts], False, (0, 220, 0), 2)
+        h = cam.shape[0]
+        res = 0.05
+        pose = info["pose"]
+        top = self.renderer.top_down(pose[:2], resolution=res, size=(h, h)).copy()
+
+        def to_px(p):
+            return (int(h / 2 + (p[0] - pose[0]) / res), int(h / 2 - (p[1] - pose[1]) / res))
+
+        trail = np.array([to_px(p) for p in self.trail[-400:]], np.int32)
+        cv2.polylines(top, [trail], False, (0, 255, 0), 2)
+        x, y, yaw = pose
+        corners = [(x + dx * np.cos(yaw) - dy * np.sin(yaw), y + dx * np.sin(yaw) + dy * np.cos(yaw)) for dx, dy in ((0.6, 0.3), (0.6, -0.3), (-0.4, -0.3), (-0.4, 0.3))]
+        cv2.fillPoly(top, [np.array([to_px(c) for c in corners], np.int32)], (220, 30, 30))
+        tiles.append(top)
+        self.writer.append_data(np.concatenate(tiles, axis=1))
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120.0, seed: int | None = 0,
+          video: str | Path | None = None, progress: bool = False, options: dict | None = None) -> dict:
+    """Runs one episode until a crash, ``laps`` laps (or the end of an open course), or
+    ``max_seconds``. Returns distance, laps, crash, cross-track errors and latencies."""
+    from tqdm import tqdm
+
+    base = env.unwrapped
+    timed = _TimedRenderer(base.renderer)
+    base.renderer = timed
+    obs, info = env.reset(seed=seed, options=options)
+    controller.reset()
+    recorder = DriveVideo(video, timed._renderer) if video else None
+    stages: dict[str, list[float]] = {"total": []}
+    errors = []
+    steps = int(max_seconds / 0.02)
+    target = laps * base.track.length
+    bar = tqdm(total=round(target), unit="m", desc=f"{getattr(controller, 'name', 'drive')} on {base.track.name}", disable=not progress)
+    try:
+        for step in range(steps):
+            # A vision controller is handed the observation alone, never info.
+            view = {k: obs[k] for k in OBSERVATION_KEYS}
+            t0 = time.perf_counter()
+            action = controller(view, info) if getattr(controller, "privileged", False) else controller(view)
+            stages["total"].append((time.perf_counter() - t0) * 1e3)
+            for k, v in getattr(controller, "stage_ms", {}).items():
+                stages.setdefault(k, []).append(v)
+            if recorder:
+                recorder.add(step, obs, info, controller)
+            obs, _, terminated, truncated, info = env.step(action)
+            errors.append(abs(info["cross_track_error"]))
+            if step % 25 == 0:
+                bar.n = min(bar.total, max(0, round(info["progress"])))
+                bar.set_postfix(laps=info["laps"], refresh=False)
+                bar.refresh()
+            if terminated or truncated or info["progress"] >= target:
+                break
+    finally:
+        bar.close()
+        if recorder:
+            recorder.close()
+        base.renderer = timed._renderer
+    latency = {k: percentiles(v) for k, v in stages.items()}
+    latency["render"] = percentiles(timed.ms)
+    return {
+        "track": base.track.name,
+        "method": getattr(controller, "name", type(controller).__name__),
+        "direction": info["direction"],
+        "distance": float(info["distance"]),
+        "progress": float(info["progress"]),
+        "laps": int(info["laps"]),
+        "crashed": bool(info["crashed"]),
+        "seconds": (step + 1) * 0.02,
+        "mean_cross_track": float(np.mean(errors)) if errors else 0.0,
+        "max_cross_track": float(np.max(errors)) if errors else 0.0,
+        "latency_ms": latency,
+        "faults": int(getattr(controller, "faults", 0)),
+        "safe_stops": int(getattr(controller, "safe_stops", 0)),
+        "video": str(video) if video else None,
+    }
