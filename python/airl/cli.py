@@ -122,6 +122,20 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from airl.evaluation.experiment import evaluate, plan, write_config
+
+    specs = plan(args.methods, args.tracks, args.directions, args.attempts, args.laps, seed=args.seed,
+                 threads=1 if (args.workers or 2) > 1 or args.ray else 2)
+    out = Path(args.out)
+    write_config(out, {"methods": args.methods, "tracks": args.tracks, "directions": args.directions,
+                       "attempts": args.attempts, "laps": args.laps, "seed": args.seed})
+    rows = evaluate(specs, out, workers=args.workers, ray_address=args.ray, progress=not args.quiet)
+    print((out / "table.md").read_text())
+    print(f"{len(rows)} runs; wrote {out}/runs.csv, table.md, travel_distance.png, costmaps.png")
+    return 0
+
+
 def _track_name(value: str) -> str:
     from airl import Track
 
@@ -146,6 +160,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-video", action="store_true")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_drive)
+
+    p = sub.add_parser("eval", help="the paper's experiment: methods x tracks x directions x attempts (resumable)")
+    p.add_argument("--out", required=True, help="results folder (created, or resumed)")
+    p.add_argument("--methods", nargs="+", default=["airl", "e2e", "expert"], help="airl, airl:LAYER:RULE, e2e, expert")
+    p.add_argument("--tracks", nargs="+", default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
+    p.add_argument("--directions", nargs="+", default=["ccw", "cw"], choices=["ccw", "cw"])
+    p.add_argument("--attempts", type=int, default=20, help="attempts per track and direction (default 20, as in the paper)")
+    p.add_argument("--laps", type=float, default=1.0, help="lap cap per run (default 1)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
+    p.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("collect", help="drive the map expert and record a dataset (resumable)")
     p.add_argument("--out", required=True, help="dataset folder (created, or resumed if it holds a dataset)")

@@ -1,0 +1,110 @@
+"""The evaluation's outputs: a Markdown table of means with their spread, the bar chart of
+average travel distance per track and method (the paper's "total_results"), and the
+costmap comparison figure (the paper's "costmap_comparison")."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+
+def _groups(rows: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
+    g: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for r in rows:
+        g[(r["track"], r["method"])].append(r)
+    return g
+
+
+def table(rows: Sequence[dict]) -> str:
+    lines = [
+        "| track | method | runs | travel distance (m), mean ± std | laps, mean | crashed | mean / max cross-track (m) | controller p50 / p99 (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for (track, method), rs in sorted(_groups(rows).items()):
+        d = np.array([r["distance"] for r in rs])
+        lines.append(
+            f"| {track} | {method} | {len(rs)} | {d.mean():.1f} ± {d.std():.1f} | {np.mean([r['laps'] for r in rs]):.2f} | "
+            f"{sum(r['crashed'] for r in rs)}/{len(rs)} | {np.mean([r['mean_cross_track'] for r in rs]):.2f} / {np.max([r['max_cross_track'] for r in rs]):.2f} | "
+            f"{np.median([r['latency_p50_ms'] for r in rs]):.2f} / {np.max([r['latency_p99_ms'] for r in rs]):.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def bar_chart(rows: Sequence[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = _groups(rows)
+    tracks = sorted({t for t, _ in groups})
+    methods = sorted({m for _, m in groups})
+    width = 0.8 / max(1, len(methods))
+    fig, ax = plt.subplots(figsize=(max(6, 1.4 * len(tracks) * max(1, len(methods)) / 2), 4))
+    for k, m in enumerate(methods):
+        means = [np.mean([r["distance"] for r in groups.get((t, m), [])]) if groups.get((t, m)) else 0 for t in tracks]
+        stds = [np.std([r["distance"] for r in groups.get((t, m), [])]) if groups.get((t, m)) else 0 for t in tracks]
+        ax.bar(np.arange(len(tracks)) + (k - (len(methods) - 1) / 2) * width, means, width, yerr=stds, capsize=3, label=m)
+    ax.set_xticks(np.arange(len(tracks)), tracks)
+    ax.set_ylabel("average travel distance (m)")
+    ax.set_xlabel("track")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str] = ("airl",)) -> None:
+    """Per track: the camera image and the costmap of each costmap method, from the same
+    pose a quarter of the way along the centre line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from airl import Appearance, Renderer
+    from airl.evaluation.experiment import make_track, parse_method
+    from airl.learning.costmap import CostmapExtractor
+
+    extractors = {}
+    for m in methods:
+        kind, opts = parse_method(m)
+        if kind == "airl":
+            extractors[m] = CostmapExtractor("pretrained", **opts)
+    cols = 1 + len(extractors)
+    fig, ax = plt.subplots(len(tracks), cols, figsize=(2.4 * cols, 1.9 * len(tracks)), squeeze=False)
+    for i, name in enumerate(tracks):
+        track = make_track(name)
+        appearance = Appearance.preset(name) if name in ("A", "B", "C", "D", "E") else None
+        renderer = Renderer(track, appearance) if appearance is not None else Renderer(track, Appearance.random(int(name.split(":")[1])))
+        k = len(track.centre) // 4
+        c, h = track.centre[k], track.headings[k]
+        image, _ = renderer.render((float(c[0]), float(c[1]), float(h)))
+        ax[i, 0].imshow(image)
+        ax[i, 0].set_ylabel(name)
+        for j, (m, ex) in enumerate(extractors.items()):
+            ax[i, j + 1].imshow(ex(image), cmap="gray", vmin=0, vmax=1)
+            if i == 0:
+                ax[i, j + 1].set_title(f"{m} costmap", fontsize=8)
+        if i == 0:
+            ax[i, 0].set_title("input", fontsize=8)
+    for a in ax.flat:
+        a.set_xticks([])
+        a.set_yticks([])
+    fig.tight_layout(pad=0.3)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_report(rows: Sequence[dict], out: Path) -> None:
+    if not rows:
+        return
+    (out / "table.md").write_text(table(rows))
+    bar_chart(rows, out / "travel_distance.png")
+    tracks = sorted({r["track"] for r in rows})
+    costmap_methods = sorted({r["method"] for r in rows if r["method"].startswith("airl")}) or ["airl"]
+    costmap_comparison(tracks, out / "costmaps.png", costmap_methods)

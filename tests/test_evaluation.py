@@ -1,0 +1,57 @@
+"""`airl eval`: the grid, the outputs, resume, and bad input."""
+
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("torch")
+
+from airl.evaluation import FIELDS, evaluate, plan, read_rows  # noqa: E402
+
+
+def test_eval_smoke_writes_csv_table_and_figures_and_resumes(tmp_path):
+    specs = plan(["airl", "e2e", "expert"], ["B", "random:3"], ["ccw"], attempts=1, laps=0.05)
+    rows = evaluate(specs, tmp_path, workers=1, progress=False)
+    assert len(rows) == 6 and set(rows[0]) == set(FIELDS)
+    table = (tmp_path / "table.md").read_text()
+    assert "| B | airl | 1 |" in table and "| random:3 | expert | 1 |" in table
+    for fig in ("travel_distance.png", "costmaps.png"):
+        assert (tmp_path / fig).stat().st_size > 5000
+    # Interrupted after two runs: the rest is redone, and redone runs equal the first ones.
+    lines = (tmp_path / "runs.csv").read_text().splitlines(keepends=True)
+    (tmp_path / "runs.csv").write_text("".join(lines[:3]))
+    again = evaluate(specs, tmp_path, workers=1, progress=False)
+    key = lambda r: (r["method"], r["track"], r["attempt"])  # noqa: E731
+    strip = lambda r: {k: v for k, v in r.items() if not k.startswith("latency")}  # noqa: E731
+    assert sorted(map(strip, again), key=key) == sorted(map(strip, rows), key=key)
+    assert len(read_rows(tmp_path / "runs.csv")) == 6
+
+
+def test_the_grid_is_methods_tracks_directions_attempts():
+    specs = plan(["airl:conv4:adaptive", "e2e"], ["A", "C"], ["ccw", "cw"], attempts=3, laps=1)
+    assert len(specs) == 2 * 2 * 2 * 3
+    # Every method meets the same starts.
+    seeds = {(s.track, s.direction, s.attempt): set() for s in specs}
+    for s in specs:
+        seeds[(s.track, s.direction, s.attempt)].add(s.seed)
+    assert all(len(v) == 1 for v in seeds.values())
+
+
+@pytest.mark.parametrize("args,match", [
+    (["--methods", "acp2"], "unknown method"),
+    (["--tracks", "Z"], "unknown track"),
+    (["--tracks", "random:x"], "integer seed"),
+    (["--attempts", "0"], "attempts"),
+])
+def test_eval_bad_input(tmp_path, args, match):
+    done = subprocess.run([sys.executable, "-m", "airl.cli", "eval", "--out", str(tmp_path / "e"), *args, "--quiet"], capture_output=True, text=True)
+    assert done.returncode == 2 and match in done.stderr
+
+
+def test_eval_refuses_to_resume_other_settings(tmp_path):
+    base = [sys.executable, "-m", "airl.cli", "eval", "--out", str(tmp_path), "--methods", "expert", "--tracks", "B",
+            "--directions", "ccw", "--attempts", "1", "--laps", "0.02", "--workers", "1", "--quiet"]
+    assert subprocess.run(base, capture_output=True, text=True).returncode == 0
+    other = subprocess.run(base[:-1] + ["--seed", "9", "--quiet"], capture_output=True, text=True)
+    assert other.returncode == 2 and "other settings" in other.stderr
