@@ -55,3 +55,15 @@ def test_eval_refuses_to_resume_other_settings(tmp_path):
     assert subprocess.run(base, capture_output=True, text=True).returncode == 0
     other = subprocess.run(base[:-1] + ["--seed", "9", "--quiet"], capture_output=True, text=True)
     assert other.returncode == 2 and "other settings" in other.stderr
+
+
+def test_the_same_sweep_runs_on_a_local_ray_instance(tmp_path):
+    ray = pytest.importorskip("ray")
+    specs = plan(["expert", "e2e"], ["B"], ["ccw"], attempts=1, laps=0.03)
+    try:
+        rows = evaluate(specs, tmp_path / "ray", ray_address="local", progress=False)
+    finally:
+        ray.shutdown()
+    local = evaluate(specs, tmp_path / "pool", workers=1, progress=False)
+    strip = lambda r: {k: v for k, v in r.items() if not k.startswith("latency")}  # noqa: E731
+    assert sorted(map(strip, rows), key=lambda r: r["method"]) == sorted(map(strip, local), key=lambda r: r["method"])

@@ -275,3 +275,23 @@ def test_the_bundled_weights_load_and_see_the_borders():
     # Assumption 1 on frames of the training track: the heatmap's mass sits on the borders
     # far more than a uniform heatmap's would.
     assert heatmap_scores(extractor.heatmap(images), labels)["lift"] > 2.0
+
+
+def test_acp_trains_on_ground_truth_costmaps_and_resumes(tiny_dataset, tmp_path):
+    from airl.learning.acp import AcpNet, ground_truth_costmaps, load_acp, train_acp
+
+    net = AcpNet(4)
+    seq = torch.from_numpy(images(2))[:, None].repeat(1, 3, 1, 1, 1)
+    assert net(seq).shape == (2, 3, 128, 160)
+    labels = ground_truth_costmaps(tiny_dataset, progress=False)
+    assert labels.shape == (240, 128, 160) and set(np.unique(labels)) == {0, 1}
+    state = train_acp(tiny_dataset, tmp_path / "acp", epochs=1, width=4, batch_size=8, progress=False)
+    state = train_acp(tiny_dataset, tmp_path / "acp", epochs=2, width=4, batch_size=8, progress=False)
+    assert [h["epoch"] for h in state["history"]] == [1, 2]
+    loaded = load_acp(tmp_path / "acp" / "acp")
+    assert loaded.width == 4
+    with pytest.raises(ValueError, match="other settings"):
+        train_acp(tiny_dataset, tmp_path / "acp", epochs=2, width=8, progress=False)
+    (tmp_path / "x.json").write_text('{"format": "airl-checkpoint"}')
+    with pytest.raises(CheckpointError, match="not an ACP checkpoint"):
+        load_acp(tmp_path / "x")

@@ -9,7 +9,7 @@ The control core (bicycle models, camera projection, MPPI) is Rust, in ``airl._c
 >>> costmap = np.zeros((128, 160), np.float32)          # 1 = cost, 0 = drivable
 >>> throttle, steering = mppi.command(np.array([0, 0, 0, 0, 5.0, 0, 0]), costmap)
 
-With torch installed (``pip install airl[torch]``), the costmap comes from a camera image:
+The costmap comes from a camera image through the bundled network (this loads torch):
 
 >>> from airl import CostmapExtractor
 >>> extractor = CostmapExtractor("pretrained")       # the bundled CPU network, layer conv6

@@ -136,6 +136,17 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train_acp(args: argparse.Namespace) -> int:
+    from airl.learning.acp import train_acp
+
+    state = train_acp(args.data, args.out, epochs=args.epochs, width=args.width, seed=args.seed, progress=not args.quiet)
+    last = state["history"][-1] if state["history"] else None
+    if last:
+        print(f"ACP: {last['epoch']} epochs, train BCE {last['train_bce']:.4f}, val BCE {last['val_bce']:.4f}")
+    print(f"checkpoint: {args.out}/acp.safetensors")
+    return 0
+
+
 def _track_name(value: str) -> str:
     from airl import Track
 
@@ -150,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("drive", help="drive a lap with a controller and write a video (the main job)")
     p.add_argument("--track", type=_track_name, default="B", help="track preset (default B)")
-    p.add_argument("--method", choices=["airl", "e2e", "expert"], default="airl", help="controller (default airl, bundled weights)")
+    p.add_argument("--method", choices=["airl", "acp", "e2e", "expert"], default="airl", help="controller (default airl, bundled weights)")
     p.add_argument("--laps", type=float, default=1.0)
     p.add_argument("--seconds", type=float, default=120.0, help="time cap (default 120 s)")
     p.add_argument("--direction", choices=["ccw", "cw", "random"], default="ccw")
@@ -163,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="the paper's experiment: methods x tracks x directions x attempts (resumable)")
     p.add_argument("--out", required=True, help="results folder (created, or resumed)")
-    p.add_argument("--methods", nargs="+", default=["airl", "e2e", "expert"], help="airl, airl:LAYER:RULE, e2e, expert")
+    p.add_argument("--methods", nargs="+", default=["airl", "acp", "e2e", "expert"], help="airl, airl:LAYER:RULE, acp, e2e, expert")
     p.add_argument("--tracks", nargs="+", default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
     p.add_argument("--directions", nargs="+", default=["ccw", "cw"], choices=["ccw", "cw"])
     p.add_argument("--attempts", type=int, default=20, help="attempts per track and direction (default 20, as in the paper)")
@@ -217,6 +228,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("train-acp", help="train the ACP baseline (costmap from image, ground-truth labels; resumable)")
+    p.add_argument("--data", required=True, help="a dataset (Track A for the paper's comparison)")
+    p.add_argument("--out", required=True, help="run folder")
+    p.add_argument("--epochs", type=int, default=3)
+    p.add_argument("--width", type=int, default=8, help="encoder channels (default 8)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_train_acp)
 
     p = sub.add_parser("heatmaps", help="Assumption 1 over a run's epochs, and forward vs LRP heatmaps")
     p.add_argument("--run", required=True, help="a run folder written by airl train")

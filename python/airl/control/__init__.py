@@ -5,6 +5,7 @@ from airl.control.controllers import (
     METHODS,
     OBSERVATION_KEYS,
     SAFE_STOP,
+    AcpController,
     AirlController,
     E2EController,
     ExpertController,
@@ -16,6 +17,6 @@ from airl.control.controllers import (
 from airl.control.loop import drive
 
 __all__ = [
-    "METHODS", "OBSERVATION_KEYS", "SAFE_STOP", "AirlController", "E2EController", "ExpertController",
+    "METHODS", "OBSERVATION_KEYS", "SAFE_STOP", "AcpController", "AirlController", "E2EController", "ExpertController",
     "ObservationError", "body_state", "check_observation", "drive", "make_controller",
 ]

@@ -15,6 +15,20 @@ import numpy as np
 
 #: What a vision controller may read: the camera image and the car's own sensors.
 OBSERVATION_KEYS = ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")
+#: The AIRL costmap's layer and binarisation, chosen by closed-loop travel distance on
+#: Track A (``airl eval`` ablation, README "Closed loop") and then frozen for every track.
+AIRL_LAYER, AIRL_BINARIZE = "pool3", "positive"
+#: The per-step cost of a predicted point outside the image, for the image-space methods
+#: (AIRL, ACP). With 0, plans that leave the 76-degree view sideways cost nothing; 1.0 was
+#: chosen on Track A (AIRL 131 -> 159 m, ACP 10 -> 39 m mean travel over 6 starts).
+OUTSIDE_IMAGE_COST = 1.0
+
+
+def image_mppi_config(desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
+    """MPPI settings of the image-space methods: the paper's, plus OUTSIDE_IMAGE_COST."""
+    import airl
+
+    return airl.MppiConfig(desired_speed=desired_speed, seed=seed, outside_image_cost=OUTSIDE_IMAGE_COST, **kwargs)
 #: Commanded when the costmap has been missing too long: brake, wheels straight.
 SAFE_STOP = np.array([-1.0, 0.0], np.float32)
 
@@ -81,9 +95,9 @@ class AirlController:
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
-            extractor = CostmapExtractor("pretrained")
+            extractor = CostmapExtractor("pretrained", layer=AIRL_LAYER, binarize=AIRL_BINARIZE)
         self.extractor = extractor
-        config = mppi_config or airl.MppiConfig()
+        config = mppi_config or image_mppi_config()
         if desired_speed is not None:
             config.desired_speed = float(desired_speed)
         self.camera = camera or airl.Camera()
@@ -123,6 +137,54 @@ class AirlController:
             return SAFE_STOP.copy()
         control = self.mppi.command(body_state(obs), self.costmap)
         self.stage_ms["mppi"] = (time.perf_counter() - t1) * 1e3
+        return control
+
+    @property
+    def plan_pixels(self) -> np.ndarray:
+        return self.mppi.nominal_pixels
+
+
+class AcpController:
+    """The ACP baseline: a costmap predicted directly from the image (ConvLSTM state carried
+    from frame to frame), thresholded at 0.5, and image-space MPPI on it. ``acp`` is an ACP
+    checkpoint or ``"pretrained"`` (the bundled one, trained on Track A)."""
+
+    privileged = False
+    name = "acp"
+
+    def __init__(self, acp: Any = "pretrained", mppi_config: Any = None, camera: Any = None, torch_threads: int | None = 1):
+        import torch
+
+        import airl
+        from airl.learning.acp import load_acp
+
+        if torch_threads:
+            torch.set_num_threads(torch_threads)
+        if acp == "pretrained":
+            from airl.learning.pretrained import weights_path
+
+            acp = weights_path().with_name("acp-A")
+        self.net = load_acp(acp)
+        self._torch = torch
+        self.camera = camera or airl.Camera()
+        self.mppi = airl.Mppi(mppi_config or image_mppi_config(), airl.BicycleModel("kinematic"), camera=self.camera)
+        self.reset()
+
+    def reset(self) -> None:
+        self.mppi.reset()
+        self._state = None
+        self.costmap: np.ndarray | None = None
+        self.stage_ms: dict[str, float] = {}
+
+    def __call__(self, obs: Mapping) -> np.ndarray:
+        check_observation(obs, (self.camera.height, self.camera.width, 3))
+        t0 = time.perf_counter()
+        with self._torch.inference_mode():
+            logits, self._state = self.net.step(self._torch.from_numpy(np.ascontiguousarray(obs["image"]))[None], self._state)
+        self.costmap = (logits[0] > 0).float().numpy()  # sigmoid > 0.5
+        t1 = time.perf_counter()
+        control = self.mppi.command(body_state(obs), self.costmap)
+        self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": (time.perf_counter() - t1) * 1e3}
         return control
 
     @property
@@ -183,18 +245,17 @@ class ExpertController:
         return out
 
 
-METHODS = ("airl", "e2e", "expert")
+METHODS = ("airl", "acp", "e2e", "expert")
 
 
 def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
-    """A controller by name: ``airl``, ``e2e`` or ``expert`` (``acp`` comes with its training)."""
-    import airl
-
+    """A controller by name: ``airl``, ``acp``, ``e2e`` or ``expert``."""
     if method == "airl":
-        config = airl.MppiConfig(desired_speed=desired_speed, seed=seed)
-        return AirlController(mppi_config=config, **kwargs)
+        return AirlController(mppi_config=image_mppi_config(desired_speed, seed), **kwargs)
     if method == "e2e":
         return E2EController(**kwargs)
+    if method == "acp":
+        return AcpController(mppi_config=image_mppi_config(desired_speed, seed), **kwargs)
     if method == "expert":
         if track is None:
             raise ValueError("the expert needs the track (it drives on the map)")

@@ -45,9 +45,9 @@ def parse_method(method: str) -> tuple[str, dict[str, str]]:
     parts = method.split(":")
     if parts[0] == "airl" and len(parts) in (1, 3):
         return "airl", ({"layer": parts[1], "binarize": parts[2]} if len(parts) == 3 else {})
-    if parts[0] in ("e2e", "expert") and len(parts) == 1:
+    if parts[0] in ("acp", "e2e", "expert") and len(parts) == 1:
         return parts[0], {}
-    raise ValueError(f"unknown method {method!r}; use airl, airl:LAYER:RULE, e2e or expert")
+    raise ValueError(f"unknown method {method!r}; use airl, airl:LAYER:RULE, acp, e2e or expert")
 
 
 def make_track(name: str):
@@ -69,7 +69,8 @@ _CACHE: dict[Any, Any] = {}
 def _controller(spec: RunSpec, track: Any, speed: float):
     """Controllers are built once per worker process and method (the network loads once)."""
     import airl
-    from airl.control import AirlController, E2EController, ExpertController
+    from airl.control import AcpController, AirlController, E2EController, ExpertController
+    from airl.control.controllers import image_mppi_config
 
     kind, opts = parse_method(spec.method)
     if kind == "expert":  # the map expert depends on the track
@@ -78,17 +79,21 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     if key not in _CACHE:
         if kind == "e2e":
             _CACHE[key] = E2EController()
+        elif kind == "acp":
+            _CACHE[key] = AcpController()
         else:
             from airl.learning.costmap import CostmapExtractor
 
-            extractor = CostmapExtractor("pretrained", **opts)
-            config = airl.MppiConfig(desired_speed=speed, num_threads=spec.threads)
+            from airl.control.controllers import AIRL_BINARIZE, AIRL_LAYER
+
+            extractor = CostmapExtractor("pretrained", **(opts or {"layer": AIRL_LAYER, "binarize": AIRL_BINARIZE}))
+            config = image_mppi_config(speed, num_threads=spec.threads)
             # Simulated time does not wait for the costmap: no budget, so results do not
             # depend on the machine's load. The latency is measured and reported apart.
             _CACHE[key] = AirlController(extractor, config, costmap_budget_ms=1e9)
     controller = _CACHE[key]
-    if kind == "airl":  # MPPI's noise follows the run's seed
-        config = airl.MppiConfig(desired_speed=speed, num_threads=spec.threads, seed=spec.seed)
+    if kind in ("airl", "acp"):  # MPPI's noise follows the run's seed
+        config = image_mppi_config(speed, spec.seed, num_threads=spec.threads)
         controller.mppi = airl.Mppi(config, airl.BicycleModel("kinematic"), camera=controller.camera)
     return controller
 
@@ -216,9 +221,11 @@ def write_config(out: Path, config: dict) -> None:
     path = out / "eval.json"
     if path.exists():
         old = json.loads(path.read_text())
-        if old != config:
-            diff = {k: (old.get(k), v) for k, v in config.items() if old.get(k) != v}
+        # More attempts extend an evaluation; anything else must match.
+        diff = {k: (old.get(k), v) for k, v in config.items() if old.get(k) != v and not (k == "attempts" and v >= old.get(k, 0))}
+        if diff:
             raise ValueError(f"{out}: holds an evaluation with other settings {diff} (was, now); use a new --out folder")
+        path.write_text(json.dumps(config, indent=1))
     else:
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(config, indent=1))

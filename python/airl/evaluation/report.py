@@ -74,7 +74,24 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
     for m in methods:
         kind, opts = parse_method(m)
         if kind == "airl":
-            extractors[m] = CostmapExtractor("pretrained", **opts)
+            from airl.control.controllers import AIRL_BINARIZE, AIRL_LAYER
+
+            extractors[m] = CostmapExtractor("pretrained", **(opts or {"layer": AIRL_LAYER, "binarize": AIRL_BINARIZE}))
+        elif kind == "acp":
+            from airl.control import AcpController
+
+            acp = AcpController()
+
+            def predict(image, acp=acp):
+                acp.reset()
+                import torch
+
+                with torch.inference_mode():
+                    for _ in range(4):  # a few frames for the recurrent state to settle
+                        logits, acp._state = acp.net.step(torch.from_numpy(image)[None], acp._state)
+                return (logits[0] > 0).float().numpy()
+
+            extractors[m] = predict
     cols = 1 + len(extractors)
     fig, ax = plt.subplots(len(tracks), cols, figsize=(2.4 * cols, 1.9 * len(tracks)), squeeze=False)
     for i, name in enumerate(tracks):
@@ -106,5 +123,5 @@ def write_report(rows: Sequence[dict], out: Path) -> None:
     (out / "table.md").write_text(table(rows))
     bar_chart(rows, out / "travel_distance.png")
     tracks = sorted({r["track"] for r in rows})
-    costmap_methods = sorted({r["method"] for r in rows if r["method"].startswith("airl")}) or ["airl"]
+    costmap_methods = sorted({r["method"] for r in rows if r["method"].startswith(("airl", "acp"))}) or ["airl"]
     costmap_comparison(tracks, out / "costmaps.png", costmap_methods)
