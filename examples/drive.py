@@ -1,7 +1,7 @@
 """The 50 Hz drive loop, written out: the simulator renders the camera image, AIRL turns it
 into a costmap with the bundled network, and image-space MPPI plans on it.
 
-    python examples/drive.py [--track B] [--method airl|e2e|expert] [--video drive.mp4]
+    python examples/drive.py [--track B] [--method airl|acp|e2e|expert] [--video drive.mp4]
 
 The controller is handed the observation alone (image, wheel speeds, v_x, v_y, yaw rate,
 roll); only the map expert gets the simulator's info.
@@ -20,7 +20,7 @@ from airl.sim import TrackEnv
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--track", default="B")
-    ap.add_argument("--method", default="airl", choices=["airl", "e2e", "expert"])
+    ap.add_argument("--method", default="airl", choices=["airl", "acp", "e2e", "expert"])
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--video", default="drive.mp4", help="MP4 or GIF; '' for none")
     ap.add_argument("--seed", type=int, default=0)
