@@ -10,8 +10,7 @@ import argparse
 
 import numpy as np
 
-from airl.learning.checkpoint import load_model
-from airl.learning.train import E2EPolicy
+from airl.control import OBSERVATION_KEYS, E2EController
 from airl.sim import TrackEnv
 
 
@@ -22,7 +21,7 @@ def main():
     ap.add_argument("--attempts", type=int, default=4)
     ap.add_argument("--seconds", type=float, default=40.0)
     args = ap.parse_args()
-    policy = E2EPolicy(load_model(args.checkpoint))
+    policy = E2EController(args.checkpoint)
     print("| track | attempt | direction | distance (m) | laps | crashed | mean v_x (m/s) |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for name in args.tracks:
@@ -32,7 +31,7 @@ def main():
             obs, info = env.reset(seed=1000 + k)
             speeds = []
             for _ in range(int(args.seconds / 0.02)):
-                obs, _, terminated, truncated, info = env.step(policy(obs))
+                obs, _, terminated, truncated, info = env.step(policy({k: obs[k] for k in OBSERVATION_KEYS}))
                 speeds.append(obs["v_x"])
                 if terminated or truncated:
                     break

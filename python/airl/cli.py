@@ -72,6 +72,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_heatmaps(args: argparse.Namespace) -> int:
+    import json
+
     from airl.learning.analysis import assumption1, forward_vs_backward
     from airl.learning.checkpoint import load_checkpoint
 
@@ -84,7 +86,7 @@ def _cmd_heatmaps(args: argparse.Namespace) -> int:
     print(f"heatmap at {args.layer}, last epoch: ms per image, border mass, lift")
     for name, r in fb.items():
         print(f"  {name:15s} {r['ms_per_image']:7.2f} ms  {r['border_mass']:.3f}  {r['lift']:.2f}")
-    (out / "forward_vs_backward.json").write_text(__import__("json").dumps(fb, indent=1))
+    (out / "forward_vs_backward.json").write_text(json.dumps(fb, indent=1))
     print(f"wrote {out}/assumption1.csv, assumption1.png, heatmap_grid.png, forward_vs_backward.json")
     return 0
 

@@ -50,6 +50,25 @@ def show_track(name: str, out: str | Path, frames: int = 6) -> Path:
     return out
 
 
+def follow_view(renderer: Renderer, pose, trail, size: int, resolution: float = 0.05) -> np.ndarray:
+    """A size x size top-down view centred on the car: the track, the car's ``trail`` (world
+    points, green) and its 1.0 x 0.6 m body (red)."""
+    import cv2
+
+    x, y, yaw = (float(v) for v in pose[:3])
+    top = renderer.top_down((x, y), resolution=resolution, size=(size, size)).copy()
+
+    def to_px(p):
+        return (int(size / 2 + (p[0] - x) / resolution), int(size / 2 - (p[1] - y) / resolution))
+
+    if len(trail):
+        cv2.polylines(top, [np.array([to_px(p) for p in trail], np.int32)], False, (0, 255, 0), 2)
+    c, s = np.cos(yaw), np.sin(yaw)
+    corners = [(x + dx * c - dy * s, y + dx * s + dy * c) for dx, dy in ((0.6, 0.3), (0.6, -0.3), (-0.4, -0.3), (-0.4, 0.3))]
+    cv2.fillPoly(top, [np.array([to_px(q) for q in corners], np.int32)], (220, 30, 30))
+    return top
+
+
 def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 0, fps: int = 25) -> tuple[Path, str]:
     """Drives the map expert around the track and writes the camera view beside a top-down
     view that follows the car, every other frame (25 fps of a 50 Hz loop)."""
@@ -79,15 +98,7 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
             path.append(info["pose"][:2].copy())
             if t % 2 == 0:
                 cam = cv2.resize(obs["image"], None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-                h = cam.shape[0]
-                res = 0.05
-                top = renderer.top_down(info["pose"][:2], resolution=res, size=(h, h)).copy()
-                to_px = lambda p: (int(h / 2 + (p[0] - info["pose"][0]) / res), int(h / 2 - (p[1] - info["pose"][1]) / res))  # noqa: E731
-                pts = np.array([to_px(p) for p in path[-400:]], np.int32)
-                cv2.polylines(top, [pts], False, (0, 255, 0), 2)
-                x, y, yaw = info["pose"]
-                corners = [(x + dx * np.cos(yaw) - dy * np.sin(yaw), y + dx * np.sin(yaw) + dy * np.cos(yaw)) for dx, dy in ((0.6, 0.3), (0.6, -0.3), (-0.4, -0.3), (-0.4, 0.3))]
-                cv2.fillPoly(top, [np.array([to_px(c) for c in corners], np.int32)], (220, 30, 30))
+                top = follow_view(renderer, info["pose"], path[-400:], cam.shape[0])
                 writer.append_data(np.concatenate([cam, top], axis=1))
             obs, _, terminated, _, info = env.step(action)
             worst = max(worst, abs(info["cross_track_error"]))

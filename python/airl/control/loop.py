@@ -54,6 +54,8 @@ class DriveVideo:
     def add(self, step: int, obs: dict, info: dict, controller: Any) -> None:
         import cv2
 
+        from airl.viz import follow_view
+
         self.trail.append(np.asarray(info["pose"][:2], np.float64).copy())
         if step % self.every:
             return
@@ -69,19 +71,7 @@ class DriveVideo:
             pts = (pts[np.isfinite(pts).all(1)] * s).astype(np.int32)
             for t in tiles:
                 cv2.polylines(t, [pts], False, (0, 220, 0), 2)
-        h = cam.shape[0]
-        res = 0.05
-        pose = info["pose"]
-        top = self.renderer.top_down(pose[:2], resolution=res, size=(h, h)).copy()
-
-        def to_px(p):
-            return (int(h / 2 + (p[0] - pose[0]) / res), int(h / 2 - (p[1] - pose[1]) / res))
-
-        trail = np.array([to_px(p) for p in self.trail[-400:]], np.int32)
-        cv2.polylines(top, [trail], False, (0, 255, 0), 2)
-        x, y, yaw = pose
-        corners = [(x + dx * np.cos(yaw) - dy * np.sin(yaw), y + dx * np.sin(yaw) + dy * np.cos(yaw)) for dx, dy in ((0.6, 0.3), (0.6, -0.3), (-0.4, -0.3), (-0.4, 0.3))]
-        cv2.fillPoly(top, [np.array([to_px(c) for c in corners], np.int32)], (220, 30, 30))
+        top = follow_view(self.renderer, info["pose"], self.trail[-400:], cam.shape[0])
         tiles.append(top)
         self.writer.append_data(np.concatenate(tiles, axis=1))
 

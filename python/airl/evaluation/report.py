@@ -78,17 +78,17 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
 
             extractors[m] = CostmapExtractor("pretrained", **(opts or {"layer": AIRL_LAYER, "binarize": AIRL_BINARIZE}))
         elif kind == "acp":
+            import torch
+
             from airl.control import AcpController
 
-            acp = AcpController()
+            net = AcpController().net
 
-            def predict(image, acp=acp):
-                acp.reset()
-                import torch
-
+            def predict(image, net=net):
+                state = None
                 with torch.inference_mode():
                     for _ in range(4):  # a few frames for the recurrent state to settle
-                        logits, acp._state = acp.net.step(torch.from_numpy(image)[None], acp._state)
+                        logits, state = net.step(torch.from_numpy(image)[None], state)
                 return (logits[0] > 0).float().numpy()
 
             extractors[m] = predict

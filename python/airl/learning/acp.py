@@ -80,21 +80,12 @@ class AcpNet(nn.Module):
 
 def ground_truth_costmaps(root: str | Path, progress: bool = True) -> np.ndarray:
     """The labels: per frame, 1 where the renderer says border or off-track."""
-    from airl import Appearance, Renderer, Track
     from airl.data.format import DatasetReader
+    from airl.learning.analysis import BORDER, OFF_TRACK, logged_labels
 
     reader = DatasetReader(root)
-    states, tracks = reader.field("state"), reader.field("track")
-    renderers: dict[str, Renderer] = {}
-    out = np.zeros((len(states), 128, 160), np.uint8)
-    for i in tqdm(range(len(states)), desc="ground-truth costmaps", unit="frame", disable=not progress):
-        name = str(tracks[i])
-        if name not in renderers:
-            renderers[name] = Renderer(Track.preset(name), Appearance.preset(name))
-        st = states[i].astype(np.float64)
-        labels = renderers[name].render(st[:3], roll=float(st[3]))[1]
-        out[i] = (labels == 1) | (labels == 2)
-    return out
+    labels = logged_labels(reader.field("state"), reader.field("track"), progress)
+    return ((labels == BORDER) | (labels == OFF_TRACK)).astype(np.uint8)
 
 
 def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int = 4, batch_size: int = 16, lr: float = 1e-3,
@@ -160,7 +151,7 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
         save_tensors(out / "acp.safetensors", net.state_dict(), {"format": FORMAT})
         from airl.learning.train import _optimizer_tensors
 
-        save_tensors(out / "acp_optimizer.safetensors", _optimizer_tensors(opt)[0])
+        save_tensors(out / "acp_optimizer.safetensors", _optimizer_tensors(opt))
         _write_atomic(out / "acp.json", json.dumps({"format": FORMAT, "width": width, "info": {**config, **rec}}, indent=1).encode())
         _write_atomic(state_path, json.dumps(state, indent=1).encode())
         if progress:

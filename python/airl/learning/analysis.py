@@ -31,27 +31,33 @@ from airl.learning.lrp import backward_heatmap
 BORDER, DRIVABLE, OFF_TRACK, SKY = 1, 0, 2, 3
 
 
-def held_out_frames(root: str | Path, count: int = 64, val_episodes: int = 1) -> dict[str, np.ndarray]:
-    """``count`` frames spread over the last ``val_episodes`` episodes, with their labels."""
+def logged_labels(states: np.ndarray, tracks: Sequence[str], progress: bool = False) -> np.ndarray:
+    """The renderer's labels (N, 128, 160) re-rendered from logged states [x, y, yaw, roll, ...]
+    on their tracks' presets."""
     from airl import Appearance, Renderer, Track
 
+    renderers: dict[str, Renderer] = {}
+    out = np.zeros((len(states), 128, 160), np.uint8)
+    for i in tqdm(range(len(states)), desc="labels", unit="frame", disable=not progress):
+        name = str(tracks[i])
+        if name not in renderers:
+            renderers[name] = Renderer(Track.preset(name), Appearance.preset(name))
+        st = np.asarray(states[i], np.float64)
+        out[i] = renderers[name].render(st[:3], roll=float(st[3]))[1]
+    return out
+
+
+def held_out_frames(root: str | Path, count: int = 64, val_episodes: int = 1) -> dict[str, np.ndarray]:
+    """``count`` frames spread over the last ``val_episodes`` episodes, with their labels."""
     reader = DatasetReader(root)
     episode = reader.field("episode")
     held = np.flatnonzero(np.isin(episode, np.unique(episode)[-val_episodes:]))
     pick = held[np.linspace(0, len(held) - 1, min(count, len(held))).astype(int)]
     frames = [reader[int(i)] for i in pick]
-    renderers: dict[str, Renderer] = {}
-    labels = []
-    for f in frames:
-        name = str(f["track"])
-        if name not in renderers:
-            renderers[name] = Renderer(Track.preset(name), Appearance.preset(name))
-        st = f["state"].astype(np.float64)
-        labels.append(renderers[name].render(st[:3], roll=float(st[3]))[1])
     return {
         "image": np.stack([f["image"] for f in frames]),
         "wheel_speeds": np.stack([f["wheel_speeds"] for f in frames]),
-        "label": np.stack(labels),
+        "label": logged_labels([f["state"] for f in frames], [f["track"] for f in frames]),
         "index": pick,
     }
 
@@ -97,14 +103,15 @@ def assumption1(run: str | Path, data: str | Path, out: str | Path, every: int =
     frames = held_out_frames(data, count)
     rows, grid = [], []
     # Epoch 0: the untrained network of the same run's seed, as the baseline.
-    meta = json.loads((run / "train_state.json").read_text())["config"] if (run / "train_state.json").exists() else {}
+    from airl.learning.train import TrainConfig
+
+    config = TrainConfig(**json.loads((run / "train_state.json").read_text())["config"])
     for epoch in tqdm([0] + chosen, desc="assumption 1", unit="checkpoint", disable=not progress):
         if epoch == 0:
-            from airl.learning.network import NetConfig, PanNet
+            from airl.learning.network import PanNet
 
-            torch.manual_seed(meta.get("seed", 0))
-            width = meta.get("width") or {"cpu": 0.25, "paper": 1.0}.get(meta.get("preset", "cpu"), 0.25)
-            model = PanNet(NetConfig(width=width)).eval()
+            torch.manual_seed(config.seed)  # as train() seeds the initial weights
+            model = PanNet(config.net_config()).eval()
         else:
             model = load_checkpoint(run / f"epoch-{epoch:03d}")
         ex = CostmapExtractor(model, layer=layer, binarize=binarize)

@@ -65,14 +65,12 @@ def lrp(
     sums = {"output": r.sum(1)}
     r = _eps_step(model.out, h3, r, eps)
     sums["fc3"] = r.sum(1)
-    n_img = h2.shape[1]
     r = _eps_step(lambda a: model.fc3(torch.cat([a, s], dim=1)), h2, r, eps)
     sums["fc2"] = r.sum(1)
     r = _eps_step(model.fc2, h1, r, eps)
     sums["fc1"] = r.sum(1)
     r = _eps_step(model.fc1, flat, r, eps).view_as(acts["pool3"])
     sums["pool3"] = r.sum((1, 2, 3))
-    del n_img
     # Back through the image branch: each step maps relevance at layer i to layer i-1.
     for i in range(len(LAYERS) - 1, start, -1):
         name, below = LAYERS[i], LAYERS[i - 1]

@@ -16,7 +16,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 import torch
@@ -91,16 +91,9 @@ class Frames:
             raise ValueError("every frame is held out for validation: lower val_episodes or add data")
 
 
-def _optimizer_tensors(opt: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
-    sd = opt.state_dict()
-    tensors, scalars = {}, {}
-    for pid, state in sd["state"].items():
-        for k, v in state.items():
-            if torch.is_tensor(v):
-                tensors[f"{pid}.{k}"] = v
-            else:
-                scalars[f"{pid}.{k}"] = v
-    return tensors, scalars
+def _optimizer_tensors(opt: torch.optim.Optimizer) -> dict[str, torch.Tensor]:
+    """Adam's per-parameter state (moments and step count, all tensors) by "index.name"."""
+    return {f"{pid}.{k}": v for pid, state in opt.state_dict()["state"].items() for k, v in state.items()}
 
 
 def _load_optimizer(opt: torch.optim.Optimizer, tensors: dict[str, torch.Tensor]) -> None:
@@ -125,19 +118,6 @@ def evaluate(model: PanNet, frames: Frames, idx: torch.Tensor, batch: int = 256)
             pred = model(frames.images[b], frames.speeds[b])
             total += float((pred - frames.labels[b]).abs().mean(dim=1).sum())
     return total / len(idx)
-
-
-class E2EPolicy:
-    """A network as a driver: observation dict in, clipped [throttle, steering] out. Reads
-    only the image and the wheel speeds."""
-
-    def __init__(self, model: PanNet):
-        self.model = model.eval()
-
-    def __call__(self, obs: dict) -> np.ndarray:
-        image = torch.from_numpy(np.ascontiguousarray(obs["image"]))[None]
-        speeds = torch.from_numpy(np.asarray(obs["wheel_speeds"], np.float32))[None]
-        return self.model.predict(image, speeds)[0].numpy()
 
 
 def _plot_history(history: list[dict], path: Path) -> None:
@@ -195,11 +175,12 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         rounds_done = 0 if epoch < config.epochs else 1 + (epoch - config.epochs) // config.dagger_epochs
         roots = list(config.data) + [str(out / f"dagger-{r}") for r in range(rounds_done)]
         if rounds_done and epoch >= config.epochs and (epoch - config.epochs) % config.dagger_epochs == 0:
+            from airl.control import E2EController
             from airl.data.collect import collect
 
             r = rounds_done - 1
             collect(str(out / f"dagger-{r}"), tracks=config.dagger_tracks, frames=config.dagger_frames,
-                    seed=config.seed * 1000 + r, learner=E2EPolicy(model), learner_share=1.0 - config.mixing, progress=progress)
+                    seed=config.seed * 1000 + r, learner=E2EController(model), learner_share=1.0 - config.mixing, progress=progress)
         if data_at != roots:
             frames, data_at = Frames(roots, config.val_episodes, progress), roots
         assert frames is not None
@@ -230,8 +211,7 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         if val < best or not math.isfinite(best):
             best = val if math.isfinite(val) else best
             save_checkpoint(out / "best", model, info)
-        opt_t, _ = _optimizer_tensors(opt)
-        save_tensors(out / "optimizer.safetensors", opt_t)
+        save_tensors(out / "optimizer.safetensors", _optimizer_tensors(opt))
         _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": epoch + 1, "history": history, "best": best}, indent=1).encode())
         _write_atomic(out / "history.json", json.dumps(history, indent=1).encode())
         if progress:
