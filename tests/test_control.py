@@ -146,3 +146,20 @@ def test_acp_controller_plans_on_its_own_costmap():
     assert list(inspect.signature(AcpController.__call__).parameters) == ["self", "obs"]
     with pytest.raises(ObservationError, match="never the pose"):
         c({**obs, "pose": np.zeros(3)})
+
+
+def test_the_oracle_plans_on_the_true_costmap_and_is_marked_privileged():
+    from airl.control import OracleController
+    from airl.learning.analysis import BORDER, OFF_TRACK
+
+    env = TrackEnv("B")
+    c = make_controller("oracle", track=env.track)
+    assert isinstance(c, OracleController) and c.privileged is True
+    obs, info = env.reset(seed=0)
+    u = c(observation(obs), info)
+    assert u.shape == (2,) and np.all(np.abs(u) <= 1.0)
+    labels = env.unwrapped.renderer.render(info["state"][:3], roll=float(info["state"][3]))[1]
+    assert np.array_equal(c.costmap, ((labels == BORDER) | (labels == OFF_TRACK)).astype(np.float32))
+    # The loop hands it info; how far it drives is the experiment's business (README).
+    result = drive(env, c, max_seconds=0.5, seed=0)
+    assert result["method"] == "oracle" and set(result["latency_ms"]) >= {"costmap", "mppi"}

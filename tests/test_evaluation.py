@@ -57,6 +57,21 @@ def test_eval_refuses_to_resume_other_settings(tmp_path):
     assert other.returncode == 2 and "other settings" in other.stderr
 
 
+def test_eval_extends_with_more_attempts_and_methods(tmp_path):
+    """The runs already written stay; only the new cells run."""
+    base = [sys.executable, "-m", "airl.cli", "eval", "--out", str(tmp_path), "--tracks", "B", "--directions", "ccw",
+            "--laps", "0.02", "--workers", "1", "--quiet"]
+    assert subprocess.run(base + ["--methods", "expert", "--attempts", "1"], capture_output=True, text=True).returncode == 0
+    first = read_rows(tmp_path / "runs.csv")
+    more = subprocess.run(base + ["--methods", "expert", "oracle", "--attempts", "2"], capture_output=True, text=True)
+    assert more.returncode == 0, more.stderr
+    rows = read_rows(tmp_path / "runs.csv")
+    assert rows[0] == first[0] and len(rows) == 4
+    assert sorted((r["method"], r["attempt"]) for r in rows) == [("expert", 0), ("expert", 1), ("oracle", 0), ("oracle", 1)]
+    fewer = subprocess.run(base + ["--methods", "oracle", "--attempts", "2"], capture_output=True, text=True)
+    assert fewer.returncode == 2 and "other settings" in fewer.stderr
+
+
 def test_the_same_sweep_runs_on_a_local_ray_instance(tmp_path):
     ray = pytest.importorskip("ray")
     specs = plan(["expert", "e2e"], ["B"], ["ccw"], attempts=1, laps=0.03)

@@ -163,7 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("drive", help="drive a lap with a controller and write a video (the main job)")
     p.add_argument("--track", type=_track_name, default="B", help="track preset (default B)")
-    p.add_argument("--method", choices=["airl", "acp", "e2e", "expert"], default="airl", help="controller (default airl, bundled weights)")
+    p.add_argument("--method", choices=["airl", "acp", "e2e", "expert", "oracle"], default="airl",
+                   help="controller (default airl, bundled weights; expert and oracle are privileged references)")
     p.add_argument("--laps", type=float, default=1.0)
     p.add_argument("--seconds", type=float, default=120.0, help="time cap (default 120 s)")
     p.add_argument("--direction", choices=["ccw", "cw", "random"], default="ccw")
@@ -176,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="the paper's experiment: methods x tracks x directions x attempts (resumable)")
     p.add_argument("--out", required=True, help="results folder (created, or resumed)")
-    p.add_argument("--methods", nargs="+", default=["airl", "acp", "e2e", "expert"], help="airl, airl:LAYER:RULE, acp, e2e, expert")
+    p.add_argument("--methods", nargs="+", default=["airl", "acp", "e2e", "expert"], help="airl, airl:LAYER:RULE, acp, e2e, expert, oracle (an evaluation may be extended with more)")
     p.add_argument("--tracks", nargs="+", default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
     p.add_argument("--directions", nargs="+", default=["ccw", "cw"], choices=["ccw", "cw"])
     p.add_argument("--attempts", type=int, default=20, help="attempts per track and direction (default 20, as in the paper)")

@@ -10,6 +10,7 @@ from airl.control.controllers import (
     E2EController,
     ExpertController,
     ObservationError,
+    OracleController,
     body_state,
     check_observation,
     make_controller,
@@ -18,5 +19,5 @@ from airl.control.loop import drive
 
 __all__ = [
     "METHODS", "OBSERVATION_KEYS", "SAFE_STOP", "AcpController", "AirlController", "E2EController", "ExpertController",
-    "ObservationError", "body_state", "check_observation", "drive", "make_controller",
+    "ObservationError", "OracleController", "body_state", "check_observation", "drive", "make_controller",
 ]

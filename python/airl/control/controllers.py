@@ -144,7 +144,25 @@ class AirlController:
         return self.mppi.nominal_pixels
 
 
-class AcpController:
+class _CostmapPlanner:
+    """The tail shared by the costmap methods: image-space MPPI on ``self.costmap``, with
+    the costmap stage (begun at ``t0``) and MPPI timed apart."""
+
+    mppi: Any
+    costmap: np.ndarray | None
+
+    def _plan(self, obs: Mapping, t0: float) -> np.ndarray:
+        t1 = time.perf_counter()
+        control = self.mppi.command(body_state(obs), self.costmap)
+        self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": (time.perf_counter() - t1) * 1e3}
+        return control
+
+    @property
+    def plan_pixels(self) -> np.ndarray:
+        return self.mppi.nominal_pixels
+
+
+class AcpController(_CostmapPlanner):
     """The ACP baseline: a costmap predicted directly from the image (ConvLSTM state carried
     from frame to frame), thresholded at 0.5, and image-space MPPI on it. ``acp`` is an ACP
     checkpoint or ``"pretrained"`` (the bundled one, trained on Track A)."""
@@ -182,14 +200,7 @@ class AcpController:
         with self._torch.inference_mode():
             logits, self._state = self.net.step(self._torch.from_numpy(np.ascontiguousarray(obs["image"]))[None], self._state)
         self.costmap = (logits[0] > 0).float().numpy()  # sigmoid > 0.5
-        t1 = time.perf_counter()
-        control = self.mppi.command(body_state(obs), self.costmap)
-        self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": (time.perf_counter() - t1) * 1e3}
-        return control
-
-    @property
-    def plan_pixels(self) -> np.ndarray:
-        return self.mppi.nominal_pixels
+        return self._plan(obs, t0)
 
 
 class E2EController:
@@ -222,6 +233,38 @@ class E2EController:
         return out
 
 
+class OracleController(_CostmapPlanner):
+    """Image-space MPPI on the simulator's true costmap (border or off-track, as ACP's labels),
+    rendered at the true pose: what any costmap predictor could at best give this planner and
+    camera. Privileged, like the expert; a reference, not a method of the paper."""
+
+    privileged = True
+    name = "oracle"
+
+    def __init__(self, track: Any, mppi_config: Any = None, camera: Any = None):
+        import airl
+
+        self.camera = camera or airl.Camera()
+        appearance = airl.Appearance.random(int(track.name.split("-", 1)[1])) if track.name.startswith("random-") else None
+        self.renderer = airl.Renderer(track, appearance, self.camera)
+        self.mppi = airl.Mppi(mppi_config or image_mppi_config(), airl.BicycleModel("kinematic"), camera=self.camera)
+        self.reset()
+
+    def reset(self) -> None:
+        self.mppi.reset()
+        self.costmap: np.ndarray | None = None
+        self.stage_ms: dict[str, float] = {}
+
+    def __call__(self, obs: Mapping, info: Mapping) -> np.ndarray:
+        from airl.learning.analysis import BORDER, OFF_TRACK
+
+        t0 = time.perf_counter()
+        state = np.asarray(info["state"], np.float64)
+        labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
+        self.costmap = ((labels == BORDER) | (labels == OFF_TRACK)).astype(np.float32)
+        return self._plan(obs, t0)
+
+
 class ExpertController:
     """The map expert (world-mode MPPI on the track costmap with the true state), for
     reference. Privileged: it is called with the simulator's ``info``."""
@@ -245,7 +288,7 @@ class ExpertController:
         return out
 
 
-METHODS = ("airl", "acp", "e2e", "expert")
+METHODS = ("airl", "acp", "e2e", "expert", "oracle")
 
 
 def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
@@ -260,4 +303,8 @@ def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, 
         if track is None:
             raise ValueError("the expert needs the track (it drives on the map)")
         return ExpertController(track, desired_speed=desired_speed, seed=seed, **kwargs)
+    if method == "oracle":
+        if track is None:
+            raise ValueError("the oracle needs the track (it renders the true costmap)")
+        return OracleController(track, mppi_config=image_mppi_config(desired_speed, seed), **kwargs)
     raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")

@@ -5,7 +5,8 @@ and becomes one CSV row, appended (and flushed) as soon as it ends: an interrupt
 evaluation loses only the runs in flight, and the same command resumes with the rest. Runs
 are independent, so they go to a process pool, or to a Ray cluster with ``ray_address``.
 
-Methods are ``airl``, ``e2e``, ``expert``, and AIRL variants ``airl:LAYER:RULE`` for the
+Methods are ``airl``, ``acp``, ``e2e``, ``expert``, ``oracle`` (image-space MPPI on the
+true costmap, privileged: the ceiling of any costmap predictor with this planner), and AIRL variants ``airl:LAYER:RULE`` for the
 ablation (for example ``airl:conv4:adaptive``). Tracks are presets ``A``-``E`` or
 ``random:SEED``.
 
@@ -45,9 +46,9 @@ def parse_method(method: str) -> tuple[str, dict[str, str]]:
     parts = method.split(":")
     if parts[0] == "airl" and len(parts) in (1, 3):
         return "airl", ({"layer": parts[1], "binarize": parts[2]} if len(parts) == 3 else {})
-    if parts[0] in ("acp", "e2e", "expert") and len(parts) == 1:
+    if parts[0] in ("acp", "e2e", "expert", "oracle") and len(parts) == 1:
         return parts[0], {}
-    raise ValueError(f"unknown method {method!r}; use airl, airl:LAYER:RULE, acp, e2e or expert")
+    raise ValueError(f"unknown method {method!r}; use airl, airl:LAYER:RULE, acp, e2e, expert or oracle")
 
 
 def make_track(name: str):
@@ -69,12 +70,14 @@ _CACHE: dict[Any, Any] = {}
 def _controller(spec: RunSpec, track: Any, speed: float):
     """Controllers are built once per worker process and method (the network loads once)."""
     import airl
-    from airl.control import AcpController, AirlController, E2EController, ExpertController
+    from airl.control import AcpController, AirlController, E2EController, ExpertController, OracleController
     from airl.control.controllers import image_mppi_config
 
     kind, opts = parse_method(spec.method)
     if kind == "expert":  # the map expert depends on the track
         return ExpertController(track, desired_speed=speed, seed=spec.seed)
+    if kind == "oracle":  # renders the true costmap of this track
+        return OracleController(track, image_mppi_config(speed, spec.seed, num_threads=spec.threads))
     key = (spec.method, speed, spec.threads)
     if key not in _CACHE:
         if kind == "e2e":
@@ -131,8 +134,9 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
             raise ValueError(f"direction {d!r}: expected ccw or cw")
     if attempts < 1 or laps <= 0:
         raise ValueError("attempts must be >= 1 and laps > 0")
-    # The same start seeds for every method: the methods meet the same starts.
-    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads) for t in tracks for d in directions for a in range(attempts) for m in methods]
+    # The same start seeds for every method: the methods meet the same starts. Attempts are
+    # the outer loop, so a sweep stopped early leaves every cell with about as many runs.
+    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads) for a in range(attempts) for t in tracks for d in directions for m in methods]
 
 
 def read_rows(path: Path) -> list[dict]:
@@ -221,8 +225,14 @@ def write_config(out: Path, config: dict) -> None:
     path = out / "eval.json"
     if path.exists():
         old = json.loads(path.read_text())
-        # More attempts extend an evaluation; anything else must match.
-        diff = {k: (old.get(k), v) for k, v in config.items() if old.get(k) != v and not (k == "attempts" and v >= old.get(k, 0))}
+        # More attempts, methods or tracks extend an evaluation (the runs already written
+        # stay valid); anything else must match.
+        def extends(k: str, v: Any) -> bool:
+            if k == "attempts":
+                return v >= old.get(k, 0)
+            return k in ("methods", "tracks") and set(old.get(k, [])) <= set(v)
+
+        diff = {k: (old.get(k), v) for k, v in config.items() if old.get(k) != v and not extends(k, v)}
         if diff:
             raise ValueError(f"{out}: holds an evaluation with other settings {diff} (was, now); use a new --out folder")
         path.write_text(json.dumps(config, indent=1))

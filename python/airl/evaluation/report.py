@@ -59,8 +59,9 @@ def bar_chart(rows: Sequence[dict], path: Path) -> None:
 
 
 def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str] = ("airl",)) -> None:
-    """Per track: the camera image and the costmap of each costmap method, from the same
-    pose a quarter of the way along the centre line."""
+    """Per track: the camera image, the costmap of each costmap method, and the true costmap
+    (border or off-track, ACP's labels), from the same pose a quarter of the way along the
+    centre line."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,7 +93,9 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
                 return (logits[0] > 0).float().numpy()
 
             extractors[m] = predict
-    cols = 1 + len(extractors)
+    from airl.learning.analysis import BORDER, OFF_TRACK
+
+    cols = 2 + len(extractors)
     fig, ax = plt.subplots(len(tracks), cols, figsize=(2.4 * cols, 1.9 * len(tracks)), squeeze=False)
     for i, name in enumerate(tracks):
         track = make_track(name)
@@ -100,15 +103,17 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
         renderer = Renderer(track, appearance) if appearance is not None else Renderer(track, Appearance.random(int(name.split(":")[1])))
         k = len(track.centre) // 4
         c, h = track.centre[k], track.headings[k]
-        image, _ = renderer.render((float(c[0]), float(c[1]), float(h)))
+        image, labels = renderer.render((float(c[0]), float(c[1]), float(h)))
         ax[i, 0].imshow(image)
         ax[i, 0].set_ylabel(name)
         for j, (m, ex) in enumerate(extractors.items()):
             ax[i, j + 1].imshow(ex(image), cmap="gray", vmin=0, vmax=1)
             if i == 0:
                 ax[i, j + 1].set_title(f"{m} costmap", fontsize=8)
+        ax[i, -1].imshow((labels == BORDER) | (labels == OFF_TRACK), cmap="gray", vmin=0, vmax=1)
         if i == 0:
             ax[i, 0].set_title("input", fontsize=8)
+            ax[i, -1].set_title("true costmap", fontsize=8)
     for a in ax.flat:
         a.set_xticks([])
         a.set_yticks([])
