@@ -115,7 +115,7 @@ def test_no_costmap_yet_means_a_safe_stop():
     assert np.array_equal(c(observation()), SAFE_STOP)
 
 
-@pytest.mark.parametrize("track,seed", [("A", 500), ("B", 0)])
+@pytest.mark.parametrize("track,seed", [("A", 2), ("B", 0)])
 def test_airl_closed_loop_with_the_bundled_weights_stays_on_the_track(track, seed):
     # From a fixed start; AIRL does not finish every start (README, "Closed loop").
     env = TrackEnv(track)

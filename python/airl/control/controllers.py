@@ -22,13 +22,21 @@ AIRL_LAYER, AIRL_BINARIZE = "pool3", "positive"
 #: (AIRL, ACP). With 0, plans that leave the 76-degree view sideways cost nothing; 1.0 was
 #: chosen on Track A (AIRL 131 -> 159 m, ACP 10 -> 39 m mean travel over 6 starts).
 OUTSIDE_IMAGE_COST = 1.0
+#: MPPI's temperature lambda for the image-space methods (the paper gives none). With 1.0,
+#: while the car speeds up from rest the speed term's spread makes one rollout take all
+#: the weight, so that rollout's random steering is what the car does: most crashes came
+#: in the first 10 m. 10.0 was chosen on Track A over 8 starts not used in the experiment
+#: (AIRL mean travel 92 m at 1, 109 at 3, 143 at 10, 63 at 30).
+IMAGE_TEMPERATURE = 10.0
 
 
 def image_mppi_config(desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
-    """MPPI settings of the image-space methods: the paper's, plus OUTSIDE_IMAGE_COST."""
+    """MPPI settings of the image-space methods: the paper's, plus OUTSIDE_IMAGE_COST and
+    IMAGE_TEMPERATURE."""
     import airl
 
-    return airl.MppiConfig(desired_speed=desired_speed, seed=seed, outside_image_cost=OUTSIDE_IMAGE_COST, **kwargs)
+    kwargs = {"outside_image_cost": OUTSIDE_IMAGE_COST, "temperature": IMAGE_TEMPERATURE, **kwargs}
+    return airl.MppiConfig(desired_speed=desired_speed, seed=seed, **kwargs)
 #: Commanded when the costmap has been missing too long: brake, wheels straight.
 SAFE_STOP = np.array([-1.0, 0.0], np.float32)
 
@@ -102,6 +110,12 @@ class AirlController:
             config.desired_speed = float(desired_speed)
         self.camera = camera or airl.Camera()
         self.mppi = airl.Mppi(config, model or airl.BicycleModel("kinematic"), camera=self.camera)
+        from airl.learning.costmap import CostmapExtractor
+
+        if isinstance(extractor, CostmapExtractor):
+            # torch's first pass is several times slower (allocations, kernel choice): run it
+            # now, or the first frame overruns the budget and the car starts on a safe stop.
+            extractor(np.zeros((self.camera.height, self.camera.width, 3), np.uint8))
         if costmap_budget_ms <= 0 or hold_seconds < 0:
             raise ValueError("costmap_budget_ms must be > 0 and hold_seconds >= 0")
         self.costmap_budget_ms, self.hold_seconds = float(costmap_budget_ms), float(hold_seconds)
