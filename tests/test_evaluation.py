@@ -82,3 +82,44 @@ def test_the_same_sweep_runs_on_a_local_ray_instance(tmp_path):
     local = evaluate(specs, tmp_path / "pool", workers=1, progress=False)
     strip = lambda r: {k: v for k, v in r.items() if not k.startswith("latency")}  # noqa: E731
     assert sorted(map(strip, rows), key=lambda r: r["method"]) == sorted(map(strip, local), key=lambda r: r["method"])
+
+
+def _processes_with(marker: str) -> list[int]:
+    import os
+    from pathlib import Path
+
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if marker.encode() in (proc / "environ").read_bytes():
+                found.append(int(proc.name))
+        except OSError:
+            pass
+    return [p for p in found if p != os.getpid()]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigterm_stops_the_sweep_and_its_workers_and_keeps_the_runs(tmp_path):
+    import os
+    import signal
+    import time
+    import uuid
+
+    marker = f"AIRL_TEST_{uuid.uuid4().hex}"
+    cmd = [sys.executable, "-m", "airl.cli", "eval", "--out", str(tmp_path), "--methods", "expert", "--tracks", "B",
+           "--directions", "ccw", "cw", "--attempts", "20", "--laps", "0.05", "--workers", "2", "--quiet"]
+    proc = subprocess.Popen(cmd, env={**os.environ, marker: "1"}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    csv_path = tmp_path / "runs.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not csv_path.exists() or len(csv_path.read_text().splitlines()) < 3):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    t0 = time.time()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "resume" in err
+    # The queued runs are dropped, not run to the end (that took 30 s and more).
+    assert time.time() - t0 < 15
+    time.sleep(1.0)
+    assert _processes_with(marker) == []
+    kept = read_rows(csv_path)
+    assert 2 <= len(kept) < 40

@@ -18,7 +18,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -212,12 +211,10 @@ def _execute(todo: Sequence[RunSpec], workers: int, ray_address: str | None) -> 
         return
     import multiprocessing
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        pending = {pool.submit(run_one, s) for s in todo}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                yield fut.result()
+    # Leaving the block (an error, Ctrl-C, SIGTERM through the CLI) terminates the workers,
+    # so no run goes on computing after the sweep has stopped.
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        yield from pool.imap_unordered(run_one, todo)
 
 
 def write_config(out: Path, config: dict) -> None:
