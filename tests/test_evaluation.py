@@ -123,3 +123,14 @@ def test_sigterm_stops_the_sweep_and_its_workers_and_keeps_the_runs(tmp_path):
     assert _processes_with(marker) == []
     kept = read_rows(csv_path)
     assert 2 <= len(kept) < 40
+
+
+def test_the_table_counts_a_finished_open_course_as_a_lap():
+    from airl import Track
+    from airl.evaluation.report import table
+
+    length = Track.preset("C").length
+    row = dict(method="expert", track="C", direction="ccw", attempt=0, seed=0, distance=length, progress=length, laps=0, crashed=0,
+               seconds=13.0, mean_cross_track=0.01, max_cross_track=0.04, latency_p50_ms=3.0, latency_p99_ms=9.0, faults=0, safe_stops=0)
+    half = {**row, "attempt": 1, "distance": length / 2, "progress": length / 2, "crashed": 1}
+    assert "| C | expert | 2 | " in table([row, half]) and " | 0.50 | 1/2 | " in table([row, half])

@@ -18,15 +18,25 @@ def _groups(rows: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
     return g
 
 
+def _laps(track: str, rs: Sequence[dict]) -> float:
+    """Mean laps; on an open course (C) a run that reached the end counts as one."""
+    from airl.evaluation.experiment import make_track
+
+    t = make_track(track)
+    if t.closed:
+        return float(np.mean([r["laps"] for r in rs]))
+    return float(np.mean([r["progress"] >= t.length - 0.1 for r in rs]))
+
+
 def table(rows: Sequence[dict]) -> str:
     lines = [
-        "| track | method | runs | travel distance (m), mean ± std | laps, mean | crashed | mean / max cross-track (m) | controller p50 / p99 (ms) |",
+        "| track | method | runs | travel distance (m), mean ± std | laps, mean (C: finished) | crashed | mean / max cross-track (m) | controller p50 / p99 (ms) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (track, method), rs in sorted(_groups(rows).items()):
         d = np.array([r["distance"] for r in rs])
         lines.append(
-            f"| {track} | {method} | {len(rs)} | {d.mean():.1f} ± {d.std():.1f} | {np.mean([r['laps'] for r in rs]):.2f} | "
+            f"| {track} | {method} | {len(rs)} | {d.mean():.1f} ± {d.std():.1f} | {_laps(track, rs):.2f} | "
             f"{sum(r['crashed'] for r in rs)}/{len(rs)} | {np.mean([r['mean_cross_track'] for r in rs]):.2f} / {np.max([r['max_cross_track'] for r in rs]):.2f} | "
             f"{np.median([r['latency_p50_ms'] for r in rs]):.2f} / {np.max([r['latency_p99_ms'] for r in rs]):.2f} |"
         )
