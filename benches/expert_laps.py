@@ -13,12 +13,12 @@ import time
 
 import numpy as np
 
-from airl.sim import MapExpert, TrackEnv, expert_config
+from airl.sim import MapExpert, TrackEnv, desired_speed, expert_config
 
 
 def run(name: str, direction: str, laps: int, samples: int, seed: int) -> dict:
     env = TrackEnv(name, direction=direction, start=0.0 if direction == "ccw" else "random")
-    speed = 2.5 if name == "C" else 5.0
+    speed = desired_speed(name)
     expert = MapExpert(env.track, expert_config(speed, num_samples=samples, seed=seed))
     done, crashed, sim_time, worst, speeds = 0, False, 0.0, 0.0, []
     t0 = time.perf_counter()

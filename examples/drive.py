@@ -14,7 +14,7 @@ import numpy as np
 
 from airl.control import OBSERVATION_KEYS, make_controller
 from airl.control.loop import DriveVideo
-from airl.sim import TrackEnv
+from airl.sim import TrackEnv, desired_speed
 
 
 def main():
@@ -27,7 +27,7 @@ def main():
     args = ap.parse_args()
 
     env = TrackEnv(args.track, direction="ccw")
-    controller = make_controller(args.method, track=env.track, desired_speed=2.5 if args.track == "C" else 5.0)
+    controller = make_controller(args.method, track=env.track, desired_speed=desired_speed(args.track))
     video = DriveVideo(args.video, env.renderer) if args.video else None
     obs, info = env.reset(seed=args.seed)
     latency = {"render": [], "total": []}

@@ -150,7 +150,7 @@ def test_acp_controller_plans_on_its_own_costmap():
 
 def test_the_oracle_plans_on_the_true_costmap_and_is_marked_privileged():
     from airl.control import OracleController
-    from airl.learning.analysis import BORDER, OFF_TRACK
+    from airl.sim.labels import BORDER, OFF_TRACK
 
     env = TrackEnv("B")
     c = make_controller("oracle", track=env.track)

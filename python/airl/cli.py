@@ -106,10 +106,10 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_drive(args: argparse.Namespace) -> int:
     from airl.control import drive, make_controller
-    from airl.sim import TrackEnv
+    from airl.sim import TrackEnv, desired_speed
 
     env = TrackEnv(args.track, direction=args.direction)
-    speed = args.speed or (2.5 if args.track == "C" else 5.0)
+    speed = args.speed or desired_speed(args.track)
     controller = make_controller(args.method, track=env.track, desired_speed=speed, seed=args.seed)
     video = None if args.no_video else (args.video or f"drive_{args.method}_{args.track}.mp4")
     r = drive(env, controller, laps=args.laps, max_seconds=args.seconds, seed=args.seed, video=video, progress=not args.quiet)

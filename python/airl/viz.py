@@ -76,10 +76,10 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
     import imageio.v2 as imageio
     from tqdm import tqdm
 
-    from airl.sim import MapExpert, TrackEnv, expert_config
+    from airl.sim import MapExpert, TrackEnv, desired_speed, expert_config
 
     env = TrackEnv(name, direction="ccw", start=0.0)
-    speed = 2.5 if name == "C" else 5.0
+    speed = desired_speed(name)
     expert = MapExpert(env.track, expert_config(speed, seed=seed))
     obs, info = env.reset(seed=seed)
     renderer, track = env.renderer, env.track

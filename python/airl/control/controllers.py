@@ -30,6 +30,13 @@ OUTSIDE_IMAGE_COST = 1.0
 IMAGE_TEMPERATURE = 10.0
 
 
+def airl_extractor(layer: str = AIRL_LAYER, binarize: str = AIRL_BINARIZE):
+    """The bundled network's ``CostmapExtractor`` at AIRL's layer and rule (or a variant's)."""
+    from airl.learning.costmap import CostmapExtractor
+
+    return CostmapExtractor("pretrained", layer=layer, binarize=binarize)
+
+
 def image_mppi_config(desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
     """MPPI settings of the image-space methods: the paper's, plus OUTSIDE_IMAGE_COST and
     IMAGE_TEMPERATURE."""
@@ -75,7 +82,25 @@ def body_state(obs: Mapping) -> np.ndarray:
     return np.array([0.0, 0.0, 0.0, float(obs["roll"]), float(obs["v_x"]), float(obs["v_y"]), float(obs["yaw_rate"])])
 
 
-class AirlController:
+class _CostmapPlanner:
+    """The tail shared by the costmap methods: image-space MPPI on ``self.costmap``, with
+    the costmap stage (begun at ``t0``) and MPPI timed apart."""
+
+    mppi: Any
+    costmap: np.ndarray | None
+
+    def _plan(self, obs: Mapping, t0: float) -> np.ndarray:
+        t1 = time.perf_counter()
+        control = self.mppi.command(body_state(obs), self.costmap)
+        self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": (time.perf_counter() - t1) * 1e3}
+        return control
+
+    @property
+    def plan_pixels(self) -> np.ndarray:
+        return self.mppi.nominal_pixels
+
+
+class AirlController(_CostmapPlanner):
     """The paper's method: camera image -> ``CostmapExtractor`` -> binary costmap -> image-space
     MPPI. From the state it reads only v_x, v_y, yaw rate and roll.
 
@@ -95,30 +120,25 @@ class AirlController:
                  costmap_budget_ms: float = 20.0, hold_seconds: float = 0.2, desired_speed: float | None = None,
                  torch_threads: int | None = 1):
         import airl
+        from airl.learning.costmap import CostmapExtractor
 
+        if costmap_budget_ms <= 0 or hold_seconds < 0:
+            raise ValueError("costmap_budget_ms must be > 0 and hold_seconds >= 0")
+        self.costmap_budget_ms, self.hold_seconds = float(costmap_budget_ms), float(hold_seconds)
         if torch_threads:
             import torch
 
             torch.set_num_threads(torch_threads)
-        if extractor is None:
-            from airl.learning.costmap import CostmapExtractor
-
-            extractor = CostmapExtractor("pretrained", layer=AIRL_LAYER, binarize=AIRL_BINARIZE)
-        self.extractor = extractor
+        self.extractor = extractor = extractor if extractor is not None else airl_extractor()
         config = mppi_config or image_mppi_config()
         if desired_speed is not None:
             config.desired_speed = float(desired_speed)
         self.camera = camera or airl.Camera()
         self.mppi = airl.Mppi(config, model or airl.BicycleModel("kinematic"), camera=self.camera)
-        from airl.learning.costmap import CostmapExtractor
-
         if isinstance(extractor, CostmapExtractor):
             # torch's first pass is several times slower (allocations, kernel choice): run it
             # now, or the first frame overruns the budget and the car starts on a safe stop.
             extractor(np.zeros((self.camera.height, self.camera.width, 3), np.uint8))
-        if costmap_budget_ms <= 0 or hold_seconds < 0:
-            raise ValueError("costmap_budget_ms must be > 0 and hold_seconds >= 0")
-        self.costmap_budget_ms, self.hold_seconds = float(costmap_budget_ms), float(hold_seconds)
         self.dt = config.dt
         self.reset()
 
@@ -133,7 +153,6 @@ class AirlController:
     def __call__(self, obs: Mapping) -> np.ndarray:
         check_observation(obs, (self.camera.height, self.camera.width, 3))
         t0 = time.perf_counter()
-        fresh = None
         try:
             fresh = self.extractor(obs["image"])
         except Exception:  # a failed costmap stage must not stop the car's loop
@@ -144,36 +163,11 @@ class AirlController:
         else:
             self.faults += 1
             self._age += self.dt
-        self.stage_ms = {"costmap": (t1 - t0) * 1e3}
         if self.costmap is None or self._age > self.hold_seconds:
             self.safe_stops += 1
-            self.stage_ms["mppi"] = 0.0
+            self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": 0.0}
             return SAFE_STOP.copy()
-        control = self.mppi.command(body_state(obs), self.costmap)
-        self.stage_ms["mppi"] = (time.perf_counter() - t1) * 1e3
-        return control
-
-    @property
-    def plan_pixels(self) -> np.ndarray:
-        return self.mppi.nominal_pixels
-
-
-class _CostmapPlanner:
-    """The tail shared by the costmap methods: image-space MPPI on ``self.costmap``, with
-    the costmap stage (begun at ``t0``) and MPPI timed apart."""
-
-    mppi: Any
-    costmap: np.ndarray | None
-
-    def _plan(self, obs: Mapping, t0: float) -> np.ndarray:
-        t1 = time.perf_counter()
-        control = self.mppi.command(body_state(obs), self.costmap)
-        self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": (time.perf_counter() - t1) * 1e3}
-        return control
-
-    @property
-    def plan_pixels(self) -> np.ndarray:
-        return self.mppi.nominal_pixels
+        return self._plan(obs, t0)
 
 
 class AcpController(_CostmapPlanner):
@@ -211,10 +205,14 @@ class AcpController(_CostmapPlanner):
     def __call__(self, obs: Mapping) -> np.ndarray:
         check_observation(obs, (self.camera.height, self.camera.width, 3))
         t0 = time.perf_counter()
-        with self._torch.inference_mode():
-            logits, self._state = self.net.step(self._torch.from_numpy(np.ascontiguousarray(obs["image"]))[None], self._state)
-        self.costmap = (logits[0] > 0).float().numpy()  # sigmoid > 0.5
+        self.costmap = self.costmap_of(obs["image"])
         return self._plan(obs, t0)
+
+    def costmap_of(self, image: np.ndarray) -> np.ndarray:
+        """The next frame's binary costmap (sigmoid > 0.5); the recurrent state moves on."""
+        with self._torch.inference_mode():
+            logits, self._state = self.net.step(self._torch.from_numpy(np.ascontiguousarray(image))[None], self._state)
+        return (logits[0] > 0).float().numpy()
 
 
 class E2EController:
@@ -257,10 +255,12 @@ class OracleController(_CostmapPlanner):
 
     def __init__(self, track: Any, mppi_config: Any = None, camera: Any = None):
         import airl
+        from airl.sim import default_appearance
+        from airl.sim.labels import true_costmap
 
+        self._true_costmap = true_costmap
         self.camera = camera or airl.Camera()
-        appearance = airl.Appearance.random(int(track.name.split("-", 1)[1])) if track.name.startswith("random-") else None
-        self.renderer = airl.Renderer(track, appearance, self.camera)
+        self.renderer = airl.Renderer(track, default_appearance(track), self.camera)
         self.mppi = airl.Mppi(mppi_config or image_mppi_config(), airl.BicycleModel("kinematic"), camera=self.camera)
         self.reset()
 
@@ -270,12 +270,10 @@ class OracleController(_CostmapPlanner):
         self.stage_ms: dict[str, float] = {}
 
     def __call__(self, obs: Mapping, info: Mapping) -> np.ndarray:
-        from airl.learning.analysis import BORDER, OFF_TRACK
-
         t0 = time.perf_counter()
         state = np.asarray(info["state"], np.float64)
         labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
-        self.costmap = ((labels == BORDER) | (labels == OFF_TRACK)).astype(np.float32)
+        self.costmap = self._true_costmap(labels).astype(np.float32)
         return self._plan(obs, t0)
 
 

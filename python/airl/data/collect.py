@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from airl.data.format import DatasetWriter
 from airl.sim import MapExpert, TrackEnv, expert_config
+from airl.sim import desired_speed as track_speed  # `desired_speed` is a parameter here
 
 #: A learner for DAgger: observation in, [throttle, steering] out.
 Driver = Callable[[dict], np.ndarray]
@@ -70,7 +71,7 @@ def collect(
             episode = writer.new_episode()
             name = tracks[episode % len(tracks)]
             env = envs[name]
-            speed = desired_speed or (2.5 if name == "C" else 5.0)
+            speed = desired_speed or track_speed(name)
             if name not in experts:
                 experts[name] = MapExpert(env.track, expert_config(speed, num_samples=num_samples, seed=seed))
             expert = experts[name]

@@ -70,7 +70,7 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     """Controllers are built once per worker process and method (the network loads once)."""
     import airl
     from airl.control import AcpController, AirlController, E2EController, ExpertController, OracleController
-    from airl.control.controllers import image_mppi_config
+    from airl.control.controllers import airl_extractor, image_mppi_config
 
     kind, opts = parse_method(spec.method)
     if kind == "expert":  # the map expert depends on the track
@@ -84,15 +84,10 @@ def _controller(spec: RunSpec, track: Any, speed: float):
         elif kind == "acp":
             _CACHE[key] = AcpController()
         else:
-            from airl.learning.costmap import CostmapExtractor
-
-            from airl.control.controllers import AIRL_BINARIZE, AIRL_LAYER
-
-            extractor = CostmapExtractor("pretrained", **(opts or {"layer": AIRL_LAYER, "binarize": AIRL_BINARIZE}))
             config = image_mppi_config(speed, num_threads=spec.threads)
             # Simulated time does not wait for the costmap: no budget, so results do not
             # depend on the machine's load. The latency is measured and reported apart.
-            _CACHE[key] = AirlController(extractor, config, costmap_budget_ms=1e9)
+            _CACHE[key] = AirlController(airl_extractor(**opts), config, costmap_budget_ms=1e9)
     controller = _CACHE[key]
     if kind in ("airl", "acp"):  # MPPI's noise follows the run's seed
         config = image_mppi_config(speed, spec.seed, num_threads=spec.threads)
@@ -105,11 +100,11 @@ def run_one(spec: RunSpec) -> dict:
     import torch
 
     from airl.control import drive
-    from airl.sim import TrackEnv
+    from airl.sim import TrackEnv, desired_speed
 
     torch.set_num_threads(1)
     track = make_track(spec.track)
-    speed = 2.5 if spec.track == "C" else 5.0
+    speed = desired_speed(spec.track)
     env = TrackEnv(track, direction=spec.direction)
     controller = _controller(spec, track, speed)
     max_seconds = spec.laps * track.length / speed * 1.6 + 10.0

@@ -77,40 +77,33 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from airl import Appearance, Renderer
+    from airl import Renderer
+    from airl.control import AcpController
+    from airl.control.controllers import airl_extractor
     from airl.evaluation.experiment import make_track, parse_method
-    from airl.learning.costmap import CostmapExtractor
+    from airl.sim import default_appearance
+    from airl.sim.labels import true_costmap
 
     extractors = {}
     for m in methods:
         kind, opts = parse_method(m)
         if kind == "airl":
-            from airl.control.controllers import AIRL_BINARIZE, AIRL_LAYER
-
-            extractors[m] = CostmapExtractor("pretrained", **(opts or {"layer": AIRL_LAYER, "binarize": AIRL_BINARIZE}))
+            extractors[m] = airl_extractor(**opts)
         elif kind == "acp":
-            import torch
+            acp = AcpController()
 
-            from airl.control import AcpController
-
-            net = AcpController().net
-
-            def predict(image, net=net):
-                state = None
-                with torch.inference_mode():
-                    for _ in range(4):  # a few frames for the recurrent state to settle
-                        logits, state = net.step(torch.from_numpy(image)[None], state)
-                return (logits[0] > 0).float().numpy()
+            def predict(image, acp=acp):
+                acp.reset()
+                for _ in range(3):  # a few frames for the recurrent state to settle
+                    acp.costmap_of(image)
+                return acp.costmap_of(image)
 
             extractors[m] = predict
-    from airl.learning.analysis import BORDER, OFF_TRACK
-
     cols = 2 + len(extractors)
     fig, ax = plt.subplots(len(tracks), cols, figsize=(2.4 * cols, 1.9 * len(tracks)), squeeze=False)
     for i, name in enumerate(tracks):
         track = make_track(name)
-        appearance = Appearance.preset(name) if name in ("A", "B", "C", "D", "E") else None
-        renderer = Renderer(track, appearance) if appearance is not None else Renderer(track, Appearance.random(int(name.split(":")[1])))
+        renderer = Renderer(track, default_appearance(track))
         k = len(track.centre) // 4
         c, h = track.centre[k], track.headings[k]
         image, labels = renderer.render((float(c[0]), float(c[1]), float(h)))
@@ -120,7 +113,7 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
             ax[i, j + 1].imshow(ex(image), cmap="gray", vmin=0, vmax=1)
             if i == 0:
                 ax[i, j + 1].set_title(f"{m} costmap", fontsize=8)
-        ax[i, -1].imshow((labels == BORDER) | (labels == OFF_TRACK), cmap="gray", vmin=0, vmax=1)
+        ax[i, -1].imshow(true_costmap(labels), cmap="gray", vmin=0, vmax=1)
         if i == 0:
             ax[i, 0].set_title("input", fontsize=8)
             ax[i, -1].set_title("true costmap", fontsize=8)

@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch import nn
-from tqdm import tqdm
 
 from airl.learning.checkpoint import CheckpointError, _write_atomic, load_tensors, save_tensors
+from airl.learning.train import _load_optimizer, _optimizer_tensors, fit_epoch
 
 FORMAT = "airl-acp"
 
@@ -81,11 +81,11 @@ class AcpNet(nn.Module):
 def ground_truth_costmaps(root: str | Path, progress: bool = True) -> np.ndarray:
     """The labels: per frame, 1 where the renderer says border or off-track."""
     from airl.data.format import DatasetReader
-    from airl.learning.analysis import BORDER, OFF_TRACK, logged_labels
+    from airl.learning.analysis import logged_labels
+    from airl.sim.labels import true_costmap
 
     reader = DatasetReader(root)
-    labels = logged_labels(reader.field("state"), reader.field("track"), progress)
-    return ((labels == BORDER) | (labels == OFF_TRACK)).astype(np.uint8)
+    return true_costmap(logged_labels(reader.field("state"), reader.field("track"), progress)).astype(np.uint8)
 
 
 def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int = 4, batch_size: int = 16, lr: float = 1e-3,
@@ -114,10 +114,7 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     if state["epoch"] > 0:
         net.load_state_dict(load_tensors(out / "acp.safetensors"))
-        opt_state = load_tensors(out / "acp_optimizer.safetensors")
-        from airl.learning.train import _load_optimizer
-
-        _load_optimizer(opt, opt_state)
+        _load_optimizer(opt, load_tensors(out / "acp_optimizer.safetensors"))
     idx = torch.arange(seq_len)
 
     def batch(s):
@@ -130,18 +127,13 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
         torch.manual_seed(seed * 1000 + epoch)
         perm = starts[torch.randperm(len(starts), generator=g).numpy()]
         net.train()
-        losses, t0 = [], time.perf_counter()
-        bar = tqdm(range(math.ceil(len(perm) / batch_size)), desc=f"acp epoch {epoch + 1}/{epochs}", disable=not progress, leave=False)
-        for b in bar:
+        t0 = time.perf_counter()
+
+        def bce(b: int, perm: np.ndarray = perm) -> torch.Tensor:
             x, y = batch(perm[b * batch_size : (b + 1) * batch_size])
-            loss = loss_fn(net(x), y)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            losses.append(float(loss.detach()))
-            if b % 10 == 0:
-                bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}")
-        bar.close()
+            return loss_fn(net(x), y)
+
+        losses = fit_epoch(opt, bce, math.ceil(len(perm) / batch_size), f"acp epoch {epoch + 1}/{epochs}", progress)
         net.eval()
         with torch.inference_mode():
             vl = [float(loss_fn(net(x), y)) for x, y in (batch(val_starts[k : k + 32]) for k in range(0, len(val_starts), 32))]
@@ -149,8 +141,6 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
         state["history"].append(rec)
         state["epoch"] = epoch + 1
         save_tensors(out / "acp.safetensors", net.state_dict(), {"format": FORMAT})
-        from airl.learning.train import _optimizer_tensors
-
         save_tensors(out / "acp_optimizer.safetensors", _optimizer_tensors(opt))
         _write_atomic(out / "acp.json", json.dumps({"format": FORMAT, "width": width, "info": {**config, **rec}}, indent=1).encode())
         _write_atomic(state_path, json.dumps(state, indent=1).encode())

@@ -27,8 +27,7 @@ from airl.data.format import DatasetReader
 from airl.learning.checkpoint import load_checkpoint
 from airl.learning.costmap import CostmapExtractor
 from airl.learning.lrp import backward_heatmap
-
-BORDER, DRIVABLE, OFF_TRACK, SKY = 1, 0, 2, 3
+from airl.sim.labels import BORDER, DRIVABLE, SKY
 
 
 def logged_labels(states: np.ndarray, tracks: Sequence[str], progress: bool = False) -> np.ndarray:

@@ -17,8 +17,9 @@ from torch import nn
 from airl.learning.checkpoint import load_model
 from airl.learning.network import DEPTHS, LAYERS, PanNet
 
-#: The binarisation rules (``binarize=``). Which is the default is settled by closed-loop
-#: driving (the closed-loop issue); until then it is the paper's text.
+#: The binarisation rules (``binarize=``). The extractor's defaults (conv6, positive) are
+#: the paper's text; the AIRL controller's (pool3, positive) came from closed-loop driving
+#: on Track A (``airl.control.controllers.AIRL_LAYER``, ``AIRL_BINARIZE``).
 BINARIZE = ("positive", "adaptive", "otsu", "fixed")
 
 

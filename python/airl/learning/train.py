@@ -16,7 +16,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
@@ -106,6 +106,24 @@ def _load_optimizer(opt: torch.optim.Optimizer, tensors: dict[str, torch.Tensor]
     opt.load_state_dict(sd)
 
 
+def fit_epoch(opt: torch.optim.Optimizer, loss_of: Callable[[int], torch.Tensor], steps: int, desc: str,
+              progress: bool = True) -> list[float]:
+    """One epoch of ``steps`` optimiser steps on the losses ``loss_of(step)``, with a tqdm bar
+    of the running loss; returns the per-step losses."""
+    losses: list[float] = []
+    bar = tqdm(range(steps), desc=desc, unit="batch", disable=not progress, leave=False)
+    for s in bar:
+        loss = loss_of(s)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        losses.append(float(loss.detach()))
+        if s % 10 == 0:
+            bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}")
+    bar.close()
+    return losses
+
+
 def evaluate(model: PanNet, frames: Frames, idx: torch.Tensor, batch: int = 256) -> float:
     """Mean L1 loss over the frames ``idx``, in eval mode."""
     if len(idx) == 0:
@@ -188,20 +206,13 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         torch.manual_seed(config.seed * 100_003 + epoch)
         perm = frames.train_idx[torch.randperm(len(frames.train_idx), generator=gen)]
         model.train()
-        losses = []
-        steps = math.ceil(len(perm) / config.batch_size)
         t0 = time.perf_counter()
-        bar = tqdm(range(steps), desc=f"epoch {epoch + 1}/{total}", unit="batch", disable=not progress, leave=False)
-        for s in bar:
+
+        def l1(s: int, perm: torch.Tensor = perm, frames: Frames = frames) -> torch.Tensor:
             b = perm[s * config.batch_size : (s + 1) * config.batch_size]
-            loss = (model(frames.images[b], frames.speeds[b]) - frames.labels[b]).abs().mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            losses.append(float(loss.detach()))
-            if s % 10 == 0:
-                bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}")
-        bar.close()
+            return (model(frames.images[b], frames.speeds[b]) - frames.labels[b]).abs().mean()
+
+        losses = fit_epoch(opt, l1, math.ceil(len(perm) / config.batch_size), f"epoch {epoch + 1}/{total}", progress)
         val = evaluate(model, frames, frames.val_idx)
         rec = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_loss": val, "seconds": time.perf_counter() - t0, "frames": len(frames.images)}
         history.append(rec)

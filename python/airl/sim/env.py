@@ -28,6 +28,14 @@ def _scalar_box(limit: float) -> spaces.Box:
     return spaces.Box(-limit, limit, shape=(), dtype=np.float32)
 
 
+
+def default_appearance(track: Track) -> Appearance | None:
+    """A random track's own look (``Appearance.random`` of its seed); None for a preset,
+    whose renderer then uses the preset's look."""
+    if track.name.startswith("random-"):
+        return Appearance.random(int(track.name.split("-", 1)[1]))
+    return None
+
 class TrackEnv(gym.Env):
     """Drive a track from the camera. Actions are ``[throttle, steering]`` in [-1, 1].
 
@@ -76,8 +84,8 @@ class TrackEnv(gym.Env):
         if not (np.isfinite(actuation_delay) and 0 <= actuation_delay <= 1.0):
             raise ValueError(f"actuation_delay: expected seconds in [0, 1], got {actuation_delay!r}")
         self.track = track
-        if appearance is None and track.name.startswith("random-"):
-            appearance = Appearance.random(int(track.name.split("-", 1)[1]))
+        if appearance is None:
+            appearance = default_appearance(track)
         self.camera = camera or Camera()
         self.renderer = Renderer(track, appearance, self.camera)
         self.model = BicycleModel("dynamic", params)

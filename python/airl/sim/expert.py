@@ -8,6 +8,11 @@ import numpy as np
 from airl import BicycleModel, Mppi, MppiConfig, Track
 
 
+def desired_speed(track: str) -> float:
+    """The paper's v_d for a track: 2.5 m/s on-road (Track C, tarmac), 5.0 off-road."""
+    return 2.5 if track == "C" else 5.0
+
+
 def expert_config(desired_speed: float = 5.0, **changes) -> MppiConfig:
     """The expert's MPPI settings: the paper's, plus AutoRally's track term.
 
