@@ -24,6 +24,8 @@ import time
 import numpy as np
 
 import airl
+from airl.costs import ImageCrashCost, SpeedCost
+from airl.sim.env import body_footprint
 
 K, T, DT = 2048, 60, 0.02
 
@@ -65,6 +67,7 @@ def pytorch_mppi_controller(camera: airl.Camera, costmap: np.ndarray, config: ai
     from pytorch_mppi import MPPI
 
     p = airl.VehicleParams()
+    speed, crash = SpeedCost(), ImageCrashCost()  # the paper's cost, as airl's defaults
     P = torch.tensor(camera.matrix, dtype=torch.float32)
     cmap = torch.from_numpy(costmap)
     h, w = costmap.shape
@@ -100,12 +103,12 @@ def pytorch_mppi_controller(camera: airl.Camera, costmap: np.ndarray, config: ai
         inside = front & (col >= 0) & (row >= 0) & (col < w) & (row < h)
         ci = torch.where(inside, col, torch.zeros_like(col)).long()
         ri = torch.where(inside, row, torch.zeros_like(row)).long()
-        hit = inside & (cmap[ri, ci] >= config.costmap_threshold)
+        hit = inside & (cmap[ri, ci] >= crash.threshold)
         crashed = torch.maximum(s[:, 7], hit.float())
         return torch.stack([x, y, s[:, 2] + DT * r, s[:, 3] + DT * roll_rate, vx1, p.lr * r1, r1, crashed], dim=1)
 
     def running_cost(s, u):
-        return config.speed_coeff * (config.desired_speed - s[:, 4]) ** 2 + config.crash_coeff * s[:, 7]
+        return speed.coeff * (speed.desired_speed - s[:, 4]) ** 2 + crash.coeff * s[:, 7]
 
     sigma = torch.diag(torch.tensor([config.noise_std[0] ** 2, config.noise_std[1] ** 2]))
     ctrl = MPPI(
@@ -136,6 +139,11 @@ def main() -> None:
         mppi = airl.Mppi(config, airl.BicycleModel(kind), camera=camera)
         med, lo, hi = timed(lambda: mppi.command(state, costmap), args.repeats)
         rows.append((f"airl: command, {kind}, K={K}, T={T}", med, lo, hi, med / (K * T)))
+    # The image-space methods' cost: the body's outline (8 points) instead of the CG.
+    body = airl.Mppi(config, airl.BicycleModel("kinematic"), camera=camera,
+                     costs=[SpeedCost(), ImageCrashCost(**body_footprint())])
+    med, lo, hi = timed(lambda: body.command(state, costmap), args.repeats)
+    rows.append((f"airl: command, kinematic, footprint 1.0 x 0.6 m, K={K}, T={T}", med, lo, hi, med / (K * T)))
 
     try:
         import torch
@@ -159,9 +167,9 @@ def main() -> None:
     for name, med, lo, hi, per in rows:
         per_s = f"{per * 1e9:.1f}" if per is not None else "-"
         lines.append(f"| {name} | {med * 1e3:.3f} ms | {lo * 1e3:.3f}-{hi * 1e3:.3f} ms | {per_s} |")
-    if len(rows) == 4:
+    if len(rows) == 5:
         lines.append("")
-        lines.append(f"pytorch-mppi / airl (kinematic): {rows[3][1] / rows[1][1]:.0f}x")
+        lines.append(f"pytorch-mppi / airl (kinematic, the same point cost): {rows[4][1] / rows[1][1]:.0f}x")
     text = "\n".join(lines)
     print(text)
     if args.markdown:

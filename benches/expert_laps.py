@@ -19,7 +19,7 @@ from airl.sim import MapExpert, TrackEnv, desired_speed, expert_config
 def run(name: str, direction: str, laps: int, samples: int, seed: int) -> dict:
     env = TrackEnv(name, direction=direction, start=0.0 if direction == "ccw" else "random")
     speed = desired_speed(name)
-    expert = MapExpert(env.track, expert_config(speed, num_samples=samples, seed=seed))
+    expert = MapExpert(env.track, expert_config(num_samples=samples, seed=seed), desired_speed=speed)
     done, crashed, sim_time, worst, speeds = 0, False, 0.0, 0.0, []
     t0 = time.perf_counter()
     _, info = env.reset(seed=seed)

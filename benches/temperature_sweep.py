@@ -35,8 +35,8 @@ def main() -> int:
         for direction in ("ccw", "cw"):
             for a in range(args.first_attempt, args.first_attempt + args.attempts):
                 seed = a * 10 + (direction == "cw")  # as `airl eval` seeds attempt a
-                config = image_mppi_config(speed, seed, num_threads=1, temperature=lam)
-                controller = AirlController(extractor, config, costmap_budget_ms=1e9)
+                config = image_mppi_config(seed, num_threads=1, temperature=lam)
+                controller = AirlController(extractor, config, costmap_budget_ms=1e9, desired_speed=speed)
                 r = drive(TrackEnv(track, direction=direction), controller, laps=1, max_seconds=track.length / speed * 1.6 + 10, seed=seed)
                 distances.append(r["distance"])
         print(f"lambda {lam:g}: mean travel {np.mean(distances):.0f} m over {len(distances)} runs  {np.round(distances).astype(int).tolist()}", flush=True)

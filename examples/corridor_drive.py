@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 import airl
+from airl.costs import ImageCrashCost, SpeedCost
 
 RADIUS, HALF_WIDTH = 6.0, 1.0
 
@@ -54,8 +55,9 @@ def main() -> int:
     args = ap.parse_args()
 
     camera = airl.Camera()
-    config = airl.MppiConfig(num_samples=args.samples, desired_speed=args.speed, seed=args.seed)
-    mppi = airl.Mppi(config, airl.BicycleModel("kinematic"), camera=camera)
+    config = airl.MppiConfig(num_samples=args.samples, seed=args.seed)
+    costs = [SpeedCost(desired_speed=args.speed), ImageCrashCost()]  # the paper's cost (the defaults)
+    mppi = airl.Mppi(config, airl.BicycleModel("kinematic"), camera=camera, costs=costs)
     truth = airl.BicycleModel("dynamic")
     render = RingCostmap(camera)
 

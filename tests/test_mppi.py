@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from airl import BicycleModel, Camera, Mppi, MppiConfig, WorldMap
+from airl.costs import ImageCrashCost, SpeedCost, WorldMapCost
 from conftest import HALF_WIDTH, RING_RADIUS, RingRenderer, ring_world_map, start_on_ring
 
 
@@ -27,8 +28,8 @@ def drive_ring(mppi: Mppi, steps: int, renderer: RingRenderer | None = None):
 
 
 def test_world_mode_keeps_the_car_in_a_corridor_at_about_the_desired_speed():
-    config = MppiConfig(num_samples=512, desired_speed=4.0)
-    mppi = Mppi(config, BicycleModel("kinematic"), world_map=ring_world_map())
+    config = MppiConfig(num_samples=512)
+    mppi = Mppi(config, BicycleModel("kinematic"), world_map=ring_world_map(), costs=[SpeedCost(desired_speed=4.0), WorldMapCost()])
     assert mppi.mode == "world"
     worst, speed, travelled = drive_ring(mppi, 400)
     assert worst < HALF_WIDTH, f"left the corridor: {worst:.2f} m from the centre line"
@@ -37,8 +38,8 @@ def test_world_mode_keeps_the_car_in_a_corridor_at_about_the_desired_speed():
 
 
 def test_image_mode_keeps_the_car_in_a_corridor_seen_through_the_camera(camera):
-    config = MppiConfig(num_samples=512, desired_speed=4.0)
-    mppi = Mppi(config, BicycleModel("kinematic"), camera=camera)
+    config = MppiConfig(num_samples=512)
+    mppi = Mppi(config, BicycleModel("kinematic"), camera=camera, costs=[SpeedCost(desired_speed=4.0), ImageCrashCost()])
     assert mppi.mode == "image"
     worst, speed, travelled = drive_ring(mppi, 400, RingRenderer(camera))
     assert worst < HALF_WIDTH, f"left the corridor: {worst:.2f} m from the centre line"
@@ -207,7 +208,10 @@ def test_a_costmap_without_a_camera_is_an_error():
         (dict(noise_std=[-0.1, 0.3]), "noise_std"),
         (dict(control_min=[0.5, -1.0], control_max=[0.2, 1.0]), "control bounds"),
         (dict(pure_noise_fraction=2.0), "pure_noise_fraction"),
-        (dict(desired_speed=float("nan")), "desired_speed"),
+        (dict(target_ess=-1.0), "target_ess"),
+        (dict(target_ess=5000.0), "target_ess"),
+        (dict(target_ess=float("nan")), "target_ess"),
+        (dict(delay_steps=61), "delay_steps"),
     ],
 )
 def test_bad_configs_raise_value_error(kwargs, match):
@@ -245,3 +249,103 @@ def test_world_map_checks_its_input():
     m = ring_world_map()
     np.testing.assert_allclose(m.value([[RING_RADIUS, 0.0], [0.0, RING_RADIUS + HALF_WIDTH]]), [0.0, 1.0], atol=1e-3)
     assert m.value([[100.0, 0.0]])[0] == m.outside_value
+
+
+# -- cost terms (airl.costs) --------------------------------------------------------------
+
+def _commands(mppi: Mppi, costmap, steps: int = 4):
+    s = np.array([0.0, 0.0, 0.0, 0.01, 1.0, 0.05, 0.1])
+    out = []
+    for _ in range(steps):
+        out.append(mppi.command(s, costmap).tobytes())
+        out.append(mppi.plan.tobytes())
+        s[4] += 0.3
+    return out
+
+
+def test_the_default_terms_written_out_give_bit_identical_commands(camera):
+    renderer = RingRenderer(camera)
+    costmap = renderer.costmap(start_on_ring(speed=2.0))
+    config = MppiConfig(num_samples=256, seed=5, temperature=3.0)
+    default = _commands(Mppi(config, camera=camera), costmap)
+    explicit = _commands(Mppi(config, camera=camera, costs=[SpeedCost(), ImageCrashCost()]), costmap)
+    assert default == explicit
+    world = _commands(Mppi(config, world_map=ring_world_map()), None)
+    assert world == _commands(Mppi(config, world_map=ring_world_map(), costs=[SpeedCost(), WorldMapCost()]), None)
+    # A changed term changes the commands.
+    assert default != _commands(Mppi(config, camera=camera, costs=[SpeedCost(desired_speed=3.0), ImageCrashCost()]), costmap)
+
+
+def test_terms_keep_their_settings_and_defaults():
+    assert SpeedCost() == SpeedCost(desired_speed=5.0, coeff=1.8)
+    t = ImageCrashCost(footprint=(1.0, 0.6), footprint_offset=0.055, memory=3, outside_cost=1.0)
+    assert t.footprint == pytest.approx((1.0, 0.6)) and t.footprint_offset == pytest.approx(0.055)
+    assert (t.memory, t.outside_cost, t.coeff, t.threshold, t.sticky) == (3, 1.0, pytest.approx(0.9), 0.5, True)
+    assert ImageCrashCost().footprint is None and WorldMapCost().track_coeff == 0.0
+    assert "footprint=(1, 0.6)" in repr(t)
+    assert Mppi(camera=Camera()).cost_names == ["SpeedCost", "ImageCrashCost"]
+    assert Mppi(world_map=ring_world_map()).cost_names == ["SpeedCost", "WorldMapCost"]
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: ImageCrashCost(footprint=(1.0,)), "footprint"),
+        (lambda: ImageCrashCost(footprint=(1.0, -0.6)), "footprint width"),
+        (lambda: ImageCrashCost(footprint=(float("nan"), 0.6)), "footprint"),
+        (lambda: WorldMapCost(footprint=(1.0, float("inf"))), "footprint"),
+        (lambda: ImageCrashCost(footprint=(1.0, 0.6), footprint_offset=float("nan")), "footprint offset"),
+        (lambda: ImageCrashCost(memory=51), "memory"),
+        (lambda: ImageCrashCost(outside_cost=-1.0), "outside_cost"),
+        (lambda: SpeedCost(desired_speed=float("nan")), "desired_speed"),
+        (lambda: Mppi(world_map=ring_world_map(), costs=[ImageCrashCost()]), "ImageCrashCost.*camera"),
+        (lambda: Mppi(camera=Camera(), costs=[WorldMapCost()]), "WorldMapCost.*world_map"),
+    ],
+)
+def test_bad_terms_raise_value_error_naming_the_argument(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_costs_must_be_a_list_of_terms():
+    with pytest.raises(TypeError, match=r"costs\[1\]"):
+        Mppi(camera=Camera(), costs=[SpeedCost(), "crash"])
+    with pytest.raises(TypeError, match="costs"):
+        Mppi(camera=Camera(), costs=3)
+    with pytest.raises((TypeError, OverflowError)):
+        ImageCrashCost(memory=-1)
+    with pytest.raises(TypeError):
+        ImageCrashCost(footprint="big")
+
+
+def test_point_cost_drives_on_beside_a_wall_the_footprint_moves_away(camera):
+    """A straight corridor whose left wall lies 0.2 m beside the centre path: the CG alone never
+    touches it, the 0.6 m wide body does."""
+    from airl.sim.env import body_footprint
+
+    px = np.stack(np.meshgrid(np.arange(160) + 0.5, np.arange(128) + 0.5), -1).reshape(-1, 2)
+    ground, ok = camera.ground_points(px)
+
+    def wall_costmap(state: np.ndarray) -> np.ndarray:
+        # The path is the world x axis; from 2 m on, a wall lies 0.2 m to its left (inside the
+        # body's half width of 0.3 m), with open ground to the right.
+        c, s = np.cos(state[2]), np.sin(state[2])
+        x = state[0] + c * ground[:, 0] - s * ground[:, 1]
+        y = state[1] + s * ground[:, 0] + c * ground[:, 1]
+        return (ok & (((y > 0.2) & (x > 2.0)) | (y < -3.0))).astype(np.float32).reshape(128, 160)
+
+    def drive(costs) -> float:
+        mppi = Mppi(MppiConfig(num_samples=1024, temperature=10.0, seed=1), camera=camera, costs=costs)
+        truth = BicycleModel("kinematic")
+        s = np.array([0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0])
+        worst = -np.inf  # the leftmost CG position beside the wall
+        for _ in range(150):  # about 6 m at 2 m/s
+            s = truth.step(s, mppi.command(s, wall_costmap(s))).astype(np.float64)
+            if s[0] > 2.0:
+                worst = max(worst, s[1])
+        return worst
+
+    point = drive([SpeedCost(desired_speed=2.0), ImageCrashCost()])
+    body = drive([SpeedCost(desired_speed=2.0), ImageCrashCost(**body_footprint())])
+    assert abs(point) < 0.15, f"the point cost has no reason to move: {point:.2f} m"
+    assert body < -0.1 and body < point - 0.1, f"the footprint should take the body clear of the wall: {body:.2f} m (point: {point:.2f} m)"

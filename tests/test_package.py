@@ -67,7 +67,7 @@ def test_stub_matches_the_extension(cls, name, is_property, names):
 
 def test_every_public_class_and_method_has_a_stub():
     stubbed = {(c, n) for c, n, _, _ in _stub_signatures()}
-    for cls in ("Appearance", "BicycleModel", "Camera", "Mppi", "MppiConfig", "Renderer", "Track", "VehicleParams", "WorldMap"):
+    for cls in ("Appearance", "BicycleModel", "Camera", "ImageCrashCost", "Mppi", "MppiConfig", "Renderer", "SpeedCost", "Track", "VehicleParams", "WorldMap", "WorldMapCost"):
         for name, member in vars(getattr(_core, cls)).items():
             if name.startswith("_"):
                 continue

@@ -103,7 +103,7 @@ def test_bad_actions_raise():
 @pytest.mark.parametrize("name, speed", [("A", 5.0), ("C", 2.5)])
 def test_the_map_expert_finishes_a_lap_without_crashing(name, speed):
     env = TrackEnv(name, direction="ccw", start=0.0)
-    expert = MapExpert(env.track, expert_config(speed, num_samples=512))
+    expert = MapExpert(env.track, expert_config(num_samples=512), desired_speed=speed)
     _, info = env.reset(seed=0)
     for _ in range(int(env.track.length / speed / 0.02 * 1.3)):
         _, _, terminated, _, info = env.step(expert(info))
@@ -116,7 +116,7 @@ def test_the_map_expert_finishes_a_lap_without_crashing(name, speed):
 def test_the_open_course_runs_both_ways():
     for direction in ("ccw", "cw"):
         env = TrackEnv("C", direction=direction, start="random", process_noise=(0, 0, 0))
-        expert = MapExpert(env.track, expert_config(2.5, num_samples=256))
+        expert = MapExpert(env.track, expert_config(num_samples=256), desired_speed=2.5)
         _, info = env.reset(seed=0)
         assert info["progress"] == 0.0
         for _ in range(1000):

@@ -125,14 +125,8 @@ class MppiConfig:
     noise_std: list[float]
     temperature: float
     iterations: int
-    desired_speed: float
-    speed_coeff: float
-    crash_coeff: float
-    costmap_threshold: float
-    outside_image_cost: float
-    track_coeff: float
-    track_threshold: float
-    crash_sticky: bool
+    target_ess: float
+    delay_steps: int
     pure_noise_fraction: float
     control_min: list[float]
     control_max: list[float]
@@ -150,6 +144,7 @@ class Mppi:
         model: Optional[BicycleModel] = None,
         camera: Optional[Camera] = None,
         world_map: Optional[WorldMap] = None,
+        costs: Optional[Sequence[SpeedCost | ImageCrashCost | WorldMapCost]] = None,
     ) -> None: ...
     def command(
         self, state: ArrayLike, costmap: Optional[npt.NDArray[np.float32]] = None
@@ -171,6 +166,77 @@ class Mppi:
     def sample_costs(self) -> npt.NDArray[np.float32]: ...
     @property
     def effective_sample_size(self) -> float: ...
+    @property
+    def temperature(self) -> float: ...
+    @property
+    def cost_names(self) -> list[str]: ...
+
+class SpeedCost:
+    """C_speed (v_d - v_x)^2 per step."""
+
+    def __init__(self, *, desired_speed: Optional[float] = None, coeff: Optional[float] = None) -> None: ...
+    @property
+    def desired_speed(self) -> float: ...
+    @property
+    def coeff(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+
+class ImageCrashCost:
+    """Image mode: C_crash where a checked point (the CG, or the outline) lands on cost."""
+
+    def __init__(
+        self,
+        *,
+        coeff: Optional[float] = None,
+        threshold: Optional[float] = None,
+        outside_cost: Optional[float] = None,
+        sticky: Optional[bool] = None,
+        footprint: Optional[Tuple[float, float]] = None,
+        footprint_offset: Optional[float] = None,
+        memory: Optional[int] = None,
+    ) -> None: ...
+    @property
+    def coeff(self) -> float: ...
+    @property
+    def threshold(self) -> float: ...
+    @property
+    def outside_cost(self) -> float: ...
+    @property
+    def sticky(self) -> bool: ...
+    @property
+    def footprint(self) -> Optional[Tuple[float, float]]: ...
+    @property
+    def footprint_offset(self) -> float: ...
+    @property
+    def memory(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+
+class WorldMapCost:
+    """World mode: track_coeff times the map value, and C_crash at the threshold."""
+
+    def __init__(
+        self,
+        *,
+        track_coeff: Optional[float] = None,
+        coeff: Optional[float] = None,
+        threshold: Optional[float] = None,
+        sticky: Optional[bool] = None,
+        footprint: Optional[Tuple[float, float]] = None,
+        footprint_offset: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def track_coeff(self) -> float: ...
+    @property
+    def coeff(self) -> float: ...
+    @property
+    def threshold(self) -> float: ...
+    @property
+    def sticky(self) -> bool: ...
+    @property
+    def footprint(self) -> Optional[Tuple[float, float]]: ...
+    @property
+    def footprint_offset(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
 
 class Track:
     """A smooth centre line with a width profile, closed or open: the paper's A-E or random."""

@@ -126,13 +126,17 @@ def _cmd_drive(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from airl.evaluation.experiment import evaluate, plan, write_config
+    from airl.evaluation.experiment import evaluate, parse_planner, plan, write_config
 
+    planner = parse_planner(args.planner)
     specs = plan(args.methods, args.tracks, args.directions, args.attempts, args.laps, seed=args.seed,
-                 threads=1 if (args.workers or 2) > 1 or args.ray else 2)
+                 threads=1 if (args.workers or 2) > 1 or args.ray else 2, planner=planner)
     out = Path(args.out)
-    write_config(out, {"methods": args.methods, "tracks": args.tracks, "directions": args.directions,
-                       "attempts": args.attempts, "laps": args.laps, "seed": args.seed})
+    config = {"methods": args.methods, "tracks": args.tracks, "directions": args.directions,
+              "attempts": args.attempts, "laps": args.laps, "seed": args.seed}
+    if planner:  # recorded only when given, so evaluations made before the option resume
+        config["planner"] = planner
+    write_config(out, config)
     rows = evaluate(specs, out, workers=args.workers, ray_address=args.ray, progress=not args.quiet)
     print((out / "table.md").read_text())
     print(f"{len(rows)} runs; wrote {out}/runs.csv, table.md, travel_distance.png, costmaps.png")
@@ -183,7 +187,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--directions", nargs="+", default=["ccw", "cw"], choices=["ccw", "cw"])
     p.add_argument("--attempts", type=int, default=20, help="attempts per track and direction (default 20, as in the paper)")
     p.add_argument("--laps", type=float, default=1.0, help="lap cap per run (default 1)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="base seed of the starts (default 0, the experiment's; 1 is kept for tuning)")
+    p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="override the image-space planner's frozen settings for this evaluation (tuning): "
+                        "footprint=0|1, target_ess=N, iterations=N, delay_steps=N, memory=N, model=kinematic|dynamic")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
     p.add_argument("--quiet", action="store_true")

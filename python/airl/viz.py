@@ -80,7 +80,7 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
 
     env = TrackEnv(name, direction="ccw", start=0.0)
     speed = desired_speed(name)
-    expert = MapExpert(env.track, expert_config(speed, seed=seed))
+    expert = MapExpert(env.track, expert_config(seed=seed), desired_speed=speed)
     obs, info = env.reset(seed=seed)
     renderer, track = env.renderer, env.track
     out = Path(out)

@@ -20,24 +20,14 @@ pub struct MppiConfig {
     /// Optimisation iterations per control step (AutoRally's `num_iters`; the paper's "K=2"
     /// most likely means 2).
     pub iterations: usize,
-    /// Desired forward speed v_d (m/s): 5.0 off-road, 2.5 on-road.
-    pub desired_speed: f32,
-    /// C_speed in C_speed (v_d - v_x)^2.
-    pub speed_coeff: f32,
-    /// C_crash: the cost of a step on a high-cost pixel or past the track border.
-    pub crash_coeff: f32,
-    /// Image mode: a pixel at or above this value is high cost (binary costmaps are 0 or 1).
-    pub costmap_threshold: f32,
-    /// Image mode: the cost of a predicted position outside the image or behind the camera
-    /// (0 in the paper: what the camera cannot see is not penalised).
-    pub outside_image_cost: f32,
-    /// World mode: weight of the map value itself (0 centre line, 1 border) per step.
-    pub track_coeff: f32,
-    /// World mode: a map value at or above this is a crash (AutoRally's boundary threshold).
-    pub track_threshold: f32,
-    /// Once a rollout crashes, every later step pays C_crash too (AutoRally's crash flag), so
-    /// an early crash costs more than a late one.
-    pub crash_sticky: bool,
+    /// Adapt the temperature at every iteration so that the effective sample size
+    /// 1 / sum(w^2) is this many rollouts (0: keep `temperature` fixed). At rest the speed
+    /// term's spread makes a fixed lambda put all the weight on a few rollouts; a target
+    /// sample size keeps the average over many.
+    pub target_ess: f32,
+    /// Plan from the state this many steps of `dt` ahead, predicted with the controls already
+    /// sent and not yet applied (the actuation delay; the simulator's is one step).
+    pub delay_steps: usize,
     /// Share of rollouts that are pure noise around zero instead of around the current plan.
     pub pure_noise_fraction: f32,
     /// Lower and upper bounds of `[throttle, steering]`.
@@ -58,14 +48,8 @@ impl Default for MppiConfig {
             noise_std: [0.35, 0.3],
             temperature: 1.0,
             iterations: 1,
-            desired_speed: 5.0,
-            speed_coeff: 1.8,
-            crash_coeff: 0.9,
-            costmap_threshold: 0.5,
-            outside_image_cost: 0.0,
-            track_coeff: 0.0,
-            track_threshold: 1.0,
-            crash_sticky: true,
+            target_ess: 0.0,
+            delay_steps: 0,
             pure_noise_fraction: 0.01,
             control_min: [-1.0, -1.0],
             control_max: [1.0, 1.0],
@@ -91,21 +75,15 @@ impl MppiConfig {
         }
         check_positive("dt", self.dt)?;
         check_positive("temperature", self.temperature)?;
-        for (name, v) in [
-            ("noise_std[0]", self.noise_std[0]),
-            ("noise_std[1]", self.noise_std[1]),
-            ("speed_coeff", self.speed_coeff),
-            ("crash_coeff", self.crash_coeff),
-            ("outside_image_cost", self.outside_image_cost),
-            ("track_coeff", self.track_coeff),
-            ("track_threshold", self.track_threshold),
-        ] {
+        for (name, v) in [("noise_std[0]", self.noise_std[0]), ("noise_std[1]", self.noise_std[1])] {
             check_non_negative(name, v)?;
         }
-        for (name, v) in [("desired_speed", self.desired_speed), ("costmap_threshold", self.costmap_threshold)] {
-            if !v.is_finite() {
-                return Err(Error::config(name, format!("must be finite, got {v}")));
-            }
+        let k = self.num_samples as f32;
+        if !(self.target_ess == 0.0 || (self.target_ess > 0.0 && self.target_ess <= k)) {
+            return Err(Error::config("target_ess", format!("must be 0 (fixed temperature) or in (0, num_samples = {k}], got {}", self.target_ess)));
+        }
+        if self.delay_steps > self.horizon {
+            return Err(Error::config("delay_steps", format!("must be in 0..=horizon ({}), got {}", self.horizon, self.delay_steps)));
         }
         if !(0.0..=1.0).contains(&self.pure_noise_fraction) {
             return Err(Error::config("pure_noise_fraction", format!("must be in [0, 1], got {}", self.pure_noise_fraction)));

@@ -17,12 +17,13 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use wide::f32x8;
 
-use crate::camera::{Camera, Projection};
+use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
 use crate::dynamics::{BicycleModel, Control, Dynamics, Lanes, State, LANES, ROLL, VX, VY, YAW_RATE};
+use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
 pub use config::MppiConfig;
-pub use cost::{CostTerm, ImageCrashCost, SpeedCost, WorldMapCost};
+pub use cost::{CostContext, CostTerm, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
 pub use sampler::NoiseSampler;
 
 /// Savitzky-Golay smoothing window (AutoRally), applied to the updated plan.
@@ -36,11 +37,11 @@ pub struct Mppi {
     model: BicycleModel,
     camera: Option<Camera>,
     world_map: Option<Arc<WorldMap>>,
-    extra_costs: Vec<Box<dyn CostTerm>>,
+    costs: Vec<Box<dyn CostTerm>>,
     sampler: NoiseSampler,
     pool: Option<rayon::ThreadPool>,
-    /// The last two executed controls, oldest first.
-    executed: [Control; 2],
+    /// The last max(2, delay_steps) executed controls, oldest first.
+    executed: VecDeque<Control>,
     step: u64,
     work: Work,
     // Diagnostics of the last call.
@@ -60,14 +61,35 @@ struct Work {
     /// The same costs per group, as the rollouts produce them (padding lanes included).
     group_costs: Vec<Lanes>,
     ess: f32,
+    /// The temperature the last iteration used (the fixed one, or the adapted one).
+    temperature: f32,
 }
 
 impl Mppi {
+    /// A controller with the default cost terms of its mode ([`cost::default_costs`]).
     pub fn new(config: MppiConfig, model: BicycleModel, camera: Option<Camera>, world_map: Option<Arc<WorldMap>>) -> Result<Self> {
+        let costs = cost::default_costs(camera.is_some(), world_map.is_some());
+        Self::with_costs(config, model, camera, world_map, costs)
+    }
+
+    /// A controller that sums the given cost terms. A term of the other mode (an image term
+    /// without a camera, a world-map term without a map) is an error.
+    pub fn with_costs(config: MppiConfig, model: BicycleModel, camera: Option<Camera>, world_map: Option<Arc<WorldMap>>, costs: Vec<Box<dyn CostTerm>>) -> Result<Self> {
         config.validate()?;
         model.params().validate()?;
         if camera.is_some() && world_map.is_some() {
             return Err(Error::Usage("give either a camera (image mode) or a world map (world mode), not both".into()));
+        }
+        for term in &costs {
+            match term.mode() {
+                Mode::Image if camera.is_none() => {
+                    return Err(Error::config("costs", format!("{} reads the image costmap and needs camera=...", term.name())))
+                }
+                Mode::World if world_map.is_none() => {
+                    return Err(Error::config("costs", format!("{} reads the world map and needs world_map=...", term.name())))
+                }
+                _ => {}
+            }
         }
         let pool = match config.num_threads {
             0 => None,
@@ -81,7 +103,7 @@ impl Mppi {
         let (k, t) = (config.num_samples, config.horizon);
         Ok(Self {
             sampler: NoiseSampler::new(config.seed, config.noise_std),
-            executed: [[0.0; 2]; 2],
+            executed: VecDeque::from(vec![[0.0; 2]; config.delay_steps.max(2)]),
             step: 0,
             work: Work {
                 plan: vec![[0.0; 2]; t],
@@ -89,6 +111,7 @@ impl Mppi {
                 costs: vec![0.0; k],
                 group_costs: vec![[0.0; LANES]; k.div_ceil(LANES)],
                 ess: 0.0,
+                temperature: config.temperature,
             },
             nominal: Vec::new(),
             nominal_pixels: Vec::new(),
@@ -96,7 +119,7 @@ impl Mppi {
             model,
             camera,
             world_map,
-            extra_costs: Vec::new(),
+            costs,
             pool,
         })
     }
@@ -114,9 +137,23 @@ impl Mppi {
         self.world_map.as_deref()
     }
 
-    /// Adds a cost term to every rollout, beside the speed and crash terms.
-    pub fn add_cost(&mut self, term: Box<dyn CostTerm>) {
-        self.extra_costs.push(term);
+    /// The cost terms, in the order they are summed.
+    pub fn costs(&self) -> &[Box<dyn CostTerm>] {
+        &self.costs
+    }
+
+    /// Adds a cost term to every rollout, beside the others.
+    pub fn add_cost(&mut self, term: Box<dyn CostTerm>) -> Result<()> {
+        let needs = match term.mode() {
+            Mode::Image => self.camera.is_some(),
+            Mode::World => self.world_map.is_some(),
+            Mode::Any => true,
+        };
+        if !needs {
+            return Err(Error::config("costs", format!("{} does not fit this controller's mode", term.name())));
+        }
+        self.costs.push(term);
+        Ok(())
     }
 
     /// Forgets the plan, the executed controls and the step counter.
@@ -124,7 +161,9 @@ impl Mppi {
         self.work.plan.iter_mut().for_each(|u| *u = [0.0; 2]);
         self.work.costs.iter_mut().for_each(|c| *c = 0.0);
         self.work.ess = 0.0;
-        self.executed = [[0.0; 2]; 2];
+        self.work.temperature = self.config.temperature;
+        self.executed.iter_mut().for_each(|u| *u = [0.0; 2]);
+        self.costs.iter_mut().for_each(|c| c.reset());
         self.step = 0;
         self.nominal.clear();
         self.nominal_pixels.clear();
@@ -151,15 +190,18 @@ impl Mppi {
     pub fn effective_sample_size(&self) -> f32 {
         self.work.ess
     }
+    /// The temperature lambda of the last iteration: `config.temperature`, or the one chosen
+    /// for `target_ess`.
+    pub fn temperature(&self) -> f32 {
+        self.work.temperature
+    }
 
     /// One control step: optimises the plan from `state` and returns the control to apply.
     /// In image mode `costmap` is required and must be as large as the camera image.
     pub fn command(&mut self, state: &State, costmap: Option<ImageCostmap<'_>>) -> Result<Control> {
         check_finite("state", state)?;
-        let start: State;
-        let mut image_term = None;
-        let mut world_term = None;
-        let mut projection: Option<Projection> = None;
+        let measured: State;
+        let mut context = CostContext { costmap: None, projection: None, world_map: self.world_map.as_deref() };
         if let Some(cam) = &self.camera {
             let map = costmap.ok_or_else(|| Error::Usage("image mode needs a costmap for every command".into()))?;
             if map.width() != cam.width() as usize || map.height() != cam.height() as usize {
@@ -170,48 +212,36 @@ impl Mppi {
                 ));
             }
             // Only the body velocities, yaw rate and roll come from the state estimate.
-            start = [0.0, 0.0, 0.0, state[ROLL], state[VX], state[VY], state[YAW_RATE]];
-            let p = cam.projection(state[ROLL]);
-            projection = Some(p);
-            image_term = Some(ImageCrashCost {
-                costmap: map,
-                projection: p,
-                coeff: self.config.crash_coeff,
-                threshold: self.config.costmap_threshold,
-                outside_cost: self.config.outside_image_cost,
-                sticky: self.config.crash_sticky,
-            });
+            measured = [0.0, 0.0, 0.0, state[ROLL], state[VX], state[VY], state[YAW_RATE]];
+            context.costmap = Some(map);
+            context.projection = Some(cam.projection(state[ROLL]));
         } else {
             if costmap.is_some() {
                 return Err(Error::Usage("a costmap was given but this controller has no camera (image mode needs camera=...)".into()));
             }
-            start = *state;
-            world_term = self.world_map.as_deref().map(|map| WorldMapCost {
-                map,
-                track_coeff: self.config.track_coeff,
-                coeff: self.config.crash_coeff,
-                threshold: self.config.track_threshold,
-                sticky: self.config.crash_sticky,
-            });
+            measured = *state;
         }
-        let speed = SpeedCost { coeff: self.config.speed_coeff, desired: self.config.desired_speed };
-        let mut terms: Vec<&dyn CostTerm> = vec![&speed];
-        if let Some(t) = &image_term {
-            terms.push(t);
+        let observation = Observation { context, state: &measured, dt: self.config.dt };
+        for term in &mut self.costs {
+            term.observe(&observation)?;
         }
-        if let Some(t) = &world_term {
-            terms.push(t);
+        // The controls sent but not yet applied move the car before the next one acts.
+        let mut start = measured;
+        let pending = self.executed.len() - self.config.delay_steps;
+        for u in self.executed.iter().skip(pending) {
+            start = self.model.step(&start, u, self.config.dt);
         }
-        terms.extend(self.extra_costs.iter().map(|b| b.as_ref()));
+        let terms: Vec<&dyn CostTerm> = self.costs.iter().map(|b| b.as_ref()).collect();
 
         let ctx = Context {
             config: &self.config,
             model: &self.model,
             sampler: &self.sampler,
             step: self.step,
-            executed: &self.executed,
+            executed: self.last_two(),
             start: &start,
             terms: &terms,
+            context: &context,
         };
         let work = &mut self.work;
         for iteration in 0..self.config.iterations as u64 {
@@ -225,12 +255,13 @@ impl Mppi {
         let u0 = plan[0];
         self.nominal.resize(self.config.horizon, [0.0; 7]);
         self.model.rollout(&start, plan, self.config.dt, &mut self.nominal);
-        self.nominal_pixels = match projection {
+        self.nominal_pixels = match context.projection {
             Some(p) => self.nominal.iter().map(|s| p.ground_pixel(s[0], s[1])).collect(),
             None => Vec::new(),
         };
         // Warm start: shift by one step, repeating the last control.
-        self.executed = [self.executed[1], u0];
+        self.executed.pop_front();
+        self.executed.push_back(u0);
         plan.rotate_left(1);
         let t = plan.len();
         plan[t - 1] = plan[t.saturating_sub(2)];
@@ -238,6 +269,11 @@ impl Mppi {
         Ok(u0)
     }
 
+    /// The last two executed controls, oldest first (the smoothing's padding).
+    fn last_two(&self) -> [Control; 2] {
+        let n = self.executed.len();
+        [self.executed[n - 2], self.executed[n - 1]]
+    }
 }
 
 /// Everything an optimisation iteration only reads.
@@ -246,9 +282,10 @@ struct Context<'a> {
     model: &'a BicycleModel,
     sampler: &'a NoiseSampler,
     step: u64,
-    executed: &'a [Control; 2],
+    executed: [Control; 2],
     start: &'a State,
     terms: &'a [&'a dyn CostTerm],
+    context: &'a CostContext<'a>,
 }
 
 impl Context<'_> {
@@ -258,9 +295,9 @@ impl Context<'_> {
         let (k, t) = (self.config.num_samples, self.config.horizon);
         let (lo, hi) = (self.config.control_min, self.config.control_max);
         let pure_from = k - ((k as f32 * self.config.pure_noise_fraction) as usize).min(k - 1);
-        let Work { plan, noise, costs, group_costs, ess } = work;
+        let Work { plan, noise, costs, group_costs, ess, temperature } = work;
         let plan_now: &[Control] = plan;
-        let (model, sampler, terms, start) = (self.model, self.sampler, self.terms, self.start);
+        let (model, sampler, terms, start, context) = (self.model, self.sampler, self.terms, self.start, self.context);
         let dt = self.config.dt;
         let step = self.step;
 
@@ -298,7 +335,7 @@ impl Context<'_> {
                     }
                     let mut total = [0.0f32; LANES];
                     for term in terms {
-                        let c = term.rollout_cost_lanes(states, controls);
+                        let c = term.rollout_cost_lanes(context, states, controls);
                         for l in 0..LANES {
                             total[l] += c[l];
                         }
@@ -313,7 +350,8 @@ impl Context<'_> {
 
         // Weights exp(-(S - min S) / lambda), normalised; padding lanes weigh nothing.
         let min = costs.iter().copied().fold(f32::INFINITY, f32::min);
-        let inv_lambda = 1.0 / self.config.temperature;
+        *temperature = if self.config.target_ess > 0.0 { temperature_for_ess(costs, min, self.config.target_ess) } else { self.config.temperature };
+        let inv_lambda = 1.0 / *temperature;
         let mut weights = vec![0.0f32; group_costs.len() * LANES];
         for (w, c) in weights.iter_mut().zip(costs.iter()) {
             *w = (-(c - min) * inv_lambda).exp();
@@ -346,12 +384,57 @@ impl Context<'_> {
                 u[1] += d[1].to_array().iter().sum::<f32>();
             }
         }
-        smooth(&updated, self.executed, plan);
+        smooth(&updated, &self.executed, plan);
         for u in plan.iter_mut() {
             u[0] = u[0].clamp(lo[0], hi[0]);
             u[1] = u[1].clamp(lo[1], hi[1]);
         }
     }
+}
+
+/// The effective sample size of the weights exp(-(S - min) / lambda).
+fn ess_at(costs: &[f32], min: f32, lambda: f32) -> f64 {
+    let inv = 1.0 / lambda as f64;
+    let (mut sum, mut sq) = (0.0f64, 0.0f64);
+    for c in costs {
+        let w = (-((c - min) as f64) * inv).exp();
+        sum += w;
+        sq += w * w;
+    }
+    sum * sum / sq
+}
+
+/// The temperature whose effective sample size is `target` (within a factor 1.001 of
+/// lambda), by bisection on log lambda: the sample size grows with lambda, from the number of
+/// rollouts tied at the minimum to K. Deterministic, and about 0.1 ms for K = 2048.
+fn temperature_for_ess(costs: &[f32], min: f32, target: f32) -> f32 {
+    // The scale of the spread: the mean excess over the minimum of the finite costs.
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for c in costs {
+        if *c < f32::MAX {
+            sum += (c - min) as f64;
+            n += 1;
+        }
+    }
+    let scale = if n > 0 && sum > 0.0 { (sum / n as f64) as f32 } else { return 1.0 };
+    let target = target as f64;
+    let (mut lo, mut hi) = ((scale * 1e-4).ln(), (scale * 1e4).ln());
+    if ess_at(costs, min, hi.exp()) <= target {
+        return hi.exp();
+    }
+    if ess_at(costs, min, lo.exp()) >= target {
+        return lo.exp();
+    }
+    // 15 halvings of a range of ln(1e8) = 18.4 leave 5.6e-4.
+    for _ in 0..15 {
+        let mid = 0.5 * (lo + hi);
+        if ess_at(costs, min, mid.exp()) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)).exp()
 }
 
 /// Savitzky-Golay smoothing of `plan` into `out`, padded in front with the last two executed

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::dynamics::{VehicleParams, X, Y, YAW};
+use super::cost::{ImageCrashCost, SpeedCost, WorldMapCost};
 
 pub(crate) const RING_RADIUS: f32 = 6.0;
 pub(crate) const HALF_WIDTH: f32 = 1.0;
@@ -49,6 +50,13 @@ fn start_on_ring() -> State {
     [RING_RADIUS, 0.0, std::f32::consts::FRAC_PI_2, 0.0, 2.0, 0.0, 0.0]
 }
 
+/// The default terms with v_d = 4 m/s.
+fn at_4_m_s(image: bool) -> Vec<Box<dyn CostTerm>> {
+    let mut terms = cost::default_costs(image, !image);
+    terms[0] = Box::new(SpeedCost { desired: 4.0, ..Default::default() });
+    terms
+}
+
 fn small_config() -> MppiConfig {
     MppiConfig { num_samples: 512, ..Default::default() }
 }
@@ -84,8 +92,7 @@ fn drive_ring(mut mppi: Mppi, image_mode: bool, steps: usize) -> (f32, f32, f32)
 
 #[test]
 fn world_mode_keeps_the_car_in_a_ring_corridor_at_about_the_desired_speed() {
-    let config = MppiConfig { desired_speed: 4.0, ..small_config() };
-    let mppi = Mppi::new(config, BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, Some(Arc::new(ring_map()))).unwrap();
+    let mppi = Mppi::with_costs(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, Some(Arc::new(ring_map())), at_4_m_s(false)).unwrap();
     let (worst, speed, travelled) = drive_ring(mppi, false, 500);
     assert!(worst < HALF_WIDTH, "left the corridor: {worst} m off the centre line");
     assert!((speed - 4.0).abs() < 1.0, "mean speed {speed}");
@@ -94,9 +101,8 @@ fn world_mode_keeps_the_car_in_a_ring_corridor_at_about_the_desired_speed() {
 
 #[test]
 fn image_mode_keeps_the_car_in_a_ring_corridor() {
-    let config = MppiConfig { desired_speed: 4.0, ..small_config() };
     let cam = Camera::autorally(160, 128).unwrap();
-    let mppi = Mppi::new(config, BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam), None).unwrap();
+    let mppi = Mppi::with_costs(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam), None, at_4_m_s(true)).unwrap();
     let (worst, speed, travelled) = drive_ring(mppi, true, 500);
     assert!(worst < HALF_WIDTH, "left the corridor: {worst} m off the centre line");
     assert!(speed > 2.5, "mean speed {speed}");
@@ -195,4 +201,82 @@ fn smoothing_keeps_constants_and_uses_the_executed_controls() {
     smooth(&plan, &[[0.0, 0.0]; 2], &mut out);
     // First element: (-3*0 + 12*0 + 17 + 12 - 3) * 0.5 / 35.
     assert!((out[0][0] - 0.5 * 26.0 / 35.0).abs() < 1e-6);
+}
+
+fn image_mppi(config: MppiConfig) -> (Mppi, Camera) {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    (Mppi::new(config, model, Some(cam.clone()), None).unwrap(), cam)
+}
+
+#[test]
+fn target_ess_adapts_the_temperature_to_the_sample_size() {
+    for target in [20.0f32, 200.0] {
+        let (mut mppi, cam) = image_mppi(MppiConfig { target_ess: target, ..small_config() });
+        let mut s = start_on_ring();
+        s[VX] = 0.0; // from rest, where a fixed temperature collapses the weights
+        let map = ring_costmap(&cam, &s);
+        mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+        let ess = mppi.effective_sample_size();
+        assert!((ess / target - 1.0).abs() < 0.02, "target {target}, got {ess}");
+        assert_ne!(mppi.temperature(), 1.0);
+    }
+    // 0 keeps the configured temperature.
+    let (mut mppi, cam) = image_mppi(MppiConfig { temperature: 3.0, ..small_config() });
+    let s = start_on_ring();
+    let map = ring_costmap(&cam, &s);
+    mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+    assert_eq!(mppi.temperature(), 3.0);
+}
+
+#[test]
+fn with_a_delay_the_plan_starts_where_the_pending_command_takes_the_car() {
+    let (mut mppi, cam) = image_mppi(MppiConfig { delay_steps: 1, ..small_config() });
+    let model = mppi.model().clone();
+    let s = start_on_ring();
+    let map = ring_costmap(&cam, &s);
+    let first = mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+    let second = mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+    // Image mode plans from the image pose: the pending `first` moves the car from there.
+    let measured = [0.0, 0.0, 0.0, s[ROLL], s[VX], s[VY], s[YAW_RATE]];
+    let want = model.step(&model.step(&measured, &first, 0.02), &second, 0.02);
+    assert_eq!(mppi.nominal_trajectory()[0], want);
+    assert!(want[X] > 0.03, "the delay moved the start: {want:?}");
+    // Without the delay the plan starts at the image pose.
+    let (mut now, _) = image_mppi(small_config());
+    now.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+    let u = now.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+    assert_eq!(now.nominal_trajectory()[0], model.step(&measured, &u, 0.02));
+}
+
+#[test]
+fn a_second_iteration_samples_around_the_improved_plan() {
+    let s = {
+        let mut s = start_on_ring();
+        s[YAW] += 0.4; // heading for the outer border
+        s
+    };
+    let mean_cost = |iterations: usize| {
+        let (mut mppi, cam) = image_mppi(MppiConfig { iterations, seed: 3, ..small_config() });
+        let map = ring_costmap(&cam, &s);
+        mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+        let c = mppi.sample_costs();
+        c.iter().sum::<f32>() / c.len() as f32
+    };
+    let (one, two) = (mean_cost(1), mean_cost(2));
+    assert!(two < one, "mean rollout cost: {one} with one iteration, {two} with two");
+}
+
+#[test]
+fn terms_of_the_wrong_mode_are_refused() {
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let cam = Camera::autorally(160, 128).unwrap();
+    let image_term: Vec<Box<dyn CostTerm>> = vec![Box::new(ImageCrashCost::default())];
+    let err = Mppi::with_costs(small_config(), model.clone(), None, Some(Arc::new(ring_map())), image_term).err().unwrap();
+    assert!(err.to_string().contains("ImageCrashCost") && err.to_string().contains("camera"), "{err}");
+    let world_term: Vec<Box<dyn CostTerm>> = vec![Box::new(WorldMapCost::default())];
+    assert!(Mppi::with_costs(small_config(), model.clone(), Some(cam), None, world_term).is_err());
+    let mut speed_only = Mppi::new(small_config(), model, None, None).unwrap();
+    assert!(speed_only.add_cost(Box::new(WorldMapCost::default())).is_err());
+    assert!(speed_only.add_cost(Box::new(SpeedCost::default())).is_ok());
 }

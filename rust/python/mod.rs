@@ -3,6 +3,7 @@
 
 mod camera;
 mod convert;
+mod costs;
 mod dynamics;
 mod errors;
 mod mppi;
@@ -19,6 +20,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::PyWorldMap>()?;
     m.add_class::<crate::mppi::MppiConfig>()?;
     m.add_class::<mppi::PyMppi>()?;
+    m.add_class::<costs::PySpeedCost>()?;
+    m.add_class::<costs::PyImageCrashCost>()?;
+    m.add_class::<costs::PyWorldMapCost>()?;
     m.add_class::<world::PyTrack>()?;
     m.add_class::<world::PyAppearance>()?;
     m.add_class::<world::PyRenderer>()?;

@@ -5,6 +5,7 @@ use pyo3::types::PyDict;
 
 use super::camera::{PyCamera, PyWorldMap};
 use super::convert::{image_f32, to_numpy, vector};
+use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;
 use super::errors::value_error;
 use crate::costmap::ImageCostmap;
@@ -42,13 +43,24 @@ pub struct PyMppi {
 #[pymethods]
 impl PyMppi {
     #[new]
-    #[pyo3(signature = (config = None, model = None, camera = None, world_map = None))]
-    fn new(config: Option<MppiConfig>, model: Option<PyRef<'_, PyBicycleModel>>, camera: Option<PyRef<'_, PyCamera>>, world_map: Option<PyRef<'_, PyWorldMap>>) -> PyResult<Self> {
+    #[pyo3(signature = (config = None, model = None, camera = None, world_map = None, costs = None))]
+    fn new(
+        config: Option<MppiConfig>,
+        model: Option<PyRef<'_, PyBicycleModel>>,
+        camera: Option<PyRef<'_, PyCamera>>,
+        world_map: Option<PyRef<'_, PyWorldMap>>,
+        costs: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let model = match model {
             Some(m) => m.inner.clone(),
             None => BicycleModel::kinematic(VehicleParams::default())?,
         };
-        let inner = Mppi::new(config.unwrap_or_default(), model, camera.map(|c| c.inner.clone()), world_map.map(|m| m.inner.clone()))?;
+        let (camera, world_map) = (camera.map(|c| c.inner.clone()), world_map.map(|m| m.inner.clone()));
+        let config = config.unwrap_or_default();
+        let inner = match costs {
+            None => Mppi::new(config, model, camera, world_map)?,
+            Some(list) => Mppi::with_costs(config, model, camera, world_map, cost_terms(list)?)?,
+        };
         Ok(Self { inner })
     }
 
@@ -140,6 +152,19 @@ impl PyMppi {
     #[getter]
     fn effective_sample_size(&self) -> f32 {
         self.inner.effective_sample_size()
+    }
+
+    /// The temperature lambda of the last iteration: the config's, or the one chosen for
+    /// `target_ess`.
+    #[getter]
+    fn temperature(&self) -> f32 {
+        self.inner.temperature()
+    }
+
+    /// The names of the cost terms, in the order they are summed.
+    #[getter]
+    fn cost_names(&self) -> Vec<&'static str> {
+        self.inner.costs().iter().map(|c| c.name()).collect()
     }
 
     fn __repr__(&self) -> String {

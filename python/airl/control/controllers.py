@@ -22,12 +22,22 @@ AIRL_LAYER, AIRL_BINARIZE = "pool3", "positive"
 #: (AIRL, ACP). With 0, plans that leave the 76-degree view sideways cost nothing; 1.0 was
 #: chosen on Track A (AIRL 131 -> 159 m, ACP 10 -> 39 m mean travel over 6 starts).
 OUTSIDE_IMAGE_COST = 1.0
-#: MPPI's temperature lambda for the image-space methods (the paper gives none). With 1.0,
-#: while the car speeds up from rest the speed term's spread makes one rollout take all
-#: the weight, so that rollout's random steering is what the car does: most crashes came
-#: in the first 10 m. 10.0 was chosen on Track A over 8 starts not used in the experiment
-#: (AIRL mean travel 92 m at 1, 109 at 3, 143 at 10, 63 at 30).
+#: MPPI's temperature lambda for the image-space methods (the paper gives none), used where
+#: IMAGE_PLANNER sets no target_ess. With 1.0, while the car speeds up from rest the speed
+#: term's spread makes one rollout take all the weight; 10.0 was chosen on Track A over 8
+#: starts not used in the experiment (benches/temperature_sweep.py).
 IMAGE_TEMPERATURE = 10.0
+#: The image-space planner's frozen settings beyond the paper's, chosen on tuning starts
+#: (``airl eval --seed 1``, disjoint from the experiment's ``--seed 0``): see
+#: docs/planner_tuning.md for each choice, its alternatives and the figures.
+IMAGE_PLANNER = {
+    "footprint": False,  # True: the simulator's 1.0 x 0.6 m body, not the CG alone
+    "target_ess": 0.0,   # 0: the fixed IMAGE_TEMPERATURE
+    "iterations": 1,
+    "delay_steps": 0,
+    "memory": 0,         # earlier costmaps for points out of view
+    "model": "kinematic",
+}
 
 
 def airl_extractor(layer: str = AIRL_LAYER, binarize: str = AIRL_BINARIZE):
@@ -37,13 +47,41 @@ def airl_extractor(layer: str = AIRL_LAYER, binarize: str = AIRL_BINARIZE):
     return CostmapExtractor("pretrained", layer=layer, binarize=binarize)
 
 
-def image_mppi_config(desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
-    """MPPI settings of the image-space methods: the paper's, plus OUTSIDE_IMAGE_COST and
-    IMAGE_TEMPERATURE."""
+def image_mppi_config(seed: int = 0, planner: Mapping | None = None, **kwargs: Any):
+    """MPPI optimiser settings of the image-space methods: the paper's, plus
+    IMAGE_TEMPERATURE and IMAGE_PLANNER (or the ``planner`` settings given instead)."""
     import airl
 
-    kwargs = {"outside_image_cost": OUTSIDE_IMAGE_COST, "temperature": IMAGE_TEMPERATURE, **kwargs}
-    return airl.MppiConfig(desired_speed=desired_speed, seed=seed, **kwargs)
+    p = {**IMAGE_PLANNER, **(planner or {})}
+    kwargs = {"temperature": IMAGE_TEMPERATURE, "target_ess": p["target_ess"], "iterations": p["iterations"],
+              "delay_steps": p["delay_steps"], **kwargs}
+    return airl.MppiConfig(seed=seed, **kwargs)
+
+
+def image_costs(desired_speed: float = 5.0, planner: Mapping | None = None) -> list:
+    """The cost terms of the image-space methods: the paper's speed term, and the image crash
+    term with OUTSIDE_IMAGE_COST, the simulator's body as footprint and the costmap memory of
+    IMAGE_PLANNER (or of ``planner``)."""
+    from airl.costs import ImageCrashCost, SpeedCost
+    from airl.sim.env import body_footprint
+
+    p = {**IMAGE_PLANNER, **(planner or {})}
+    body = body_footprint() if p["footprint"] else {}
+    return [SpeedCost(desired_speed=desired_speed),
+            ImageCrashCost(outside_cost=OUTSIDE_IMAGE_COST, memory=p["memory"], **body)]
+
+
+def image_mppi(camera: Any, desired_speed: float = 5.0, seed: int = 0, config: Any = None, costs: list | None = None,
+               model: Any = None, planner: Mapping | None = None, **config_changes: Any):
+    """The image-space planner of AIRL, ACP and the oracle: one place for its settings."""
+    import airl
+
+    p = {**IMAGE_PLANNER, **(planner or {})}
+    config = config or image_mppi_config(seed, planner, **config_changes)
+    costs = costs if costs is not None else image_costs(desired_speed, planner)
+    return airl.Mppi(config, model or airl.BicycleModel(p["model"]), camera=camera, costs=costs)
+
+
 #: Commanded when the costmap has been missing too long: brake, wheels straight.
 SAFE_STOP = np.array([-1.0, 0.0], np.float32)
 
@@ -117,8 +155,8 @@ class AirlController(_CostmapPlanner):
     name = "airl"
 
     def __init__(self, extractor: Any = None, mppi_config: Any = None, model: Any = None, camera: Any = None,
-                 costmap_budget_ms: float = 20.0, hold_seconds: float = 0.2, desired_speed: float | None = None,
-                 torch_threads: int | None = 1):
+                 costmap_budget_ms: float = 20.0, hold_seconds: float = 0.2, desired_speed: float = 5.0,
+                 torch_threads: int | None = 1, costs: list | None = None, planner: Mapping | None = None):
         import airl
         from airl.learning.costmap import CostmapExtractor
 
@@ -130,16 +168,13 @@ class AirlController(_CostmapPlanner):
 
             torch.set_num_threads(torch_threads)
         self.extractor = extractor = extractor if extractor is not None else airl_extractor()
-        config = mppi_config or image_mppi_config()
-        if desired_speed is not None:
-            config.desired_speed = float(desired_speed)
         self.camera = camera or airl.Camera()
-        self.mppi = airl.Mppi(config, model or airl.BicycleModel("kinematic"), camera=self.camera)
+        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, model=model, planner=planner)
         if isinstance(extractor, CostmapExtractor):
             # torch's first pass is several times slower (allocations, kernel choice): run it
             # now, or the first frame overruns the budget and the car starts on a safe stop.
             extractor(np.zeros((self.camera.height, self.camera.width, 3), np.uint8))
-        self.dt = config.dt
+        self.dt = self.mppi.config.dt
         self.reset()
 
     def reset(self) -> None:
@@ -178,7 +213,8 @@ class AcpController(_CostmapPlanner):
     privileged = False
     name = "acp"
 
-    def __init__(self, acp: Any = "pretrained", mppi_config: Any = None, camera: Any = None, torch_threads: int | None = 1):
+    def __init__(self, acp: Any = "pretrained", mppi_config: Any = None, camera: Any = None, torch_threads: int | None = 1,
+                 desired_speed: float = 5.0, costs: list | None = None, planner: Mapping | None = None):
         import torch
 
         import airl
@@ -193,7 +229,7 @@ class AcpController(_CostmapPlanner):
         self.net = load_acp(acp)
         self._torch = torch
         self.camera = camera or airl.Camera()
-        self.mppi = airl.Mppi(mppi_config or image_mppi_config(), airl.BicycleModel("kinematic"), camera=self.camera)
+        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner)
         self.reset()
 
     def reset(self) -> None:
@@ -253,7 +289,8 @@ class OracleController(_CostmapPlanner):
     privileged = True
     name = "oracle"
 
-    def __init__(self, track: Any, mppi_config: Any = None, camera: Any = None):
+    def __init__(self, track: Any, mppi_config: Any = None, camera: Any = None, desired_speed: float = 5.0,
+                 costs: list | None = None, planner: Mapping | None = None):
         import airl
         from airl.sim import default_appearance
         from airl.sim.labels import true_costmap
@@ -261,7 +298,7 @@ class OracleController(_CostmapPlanner):
         self._true_costmap = true_costmap
         self.camera = camera or airl.Camera()
         self.renderer = airl.Renderer(track, default_appearance(track), self.camera)
-        self.mppi = airl.Mppi(mppi_config or image_mppi_config(), airl.BicycleModel("kinematic"), camera=self.camera)
+        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner)
         self.reset()
 
     def reset(self) -> None:
@@ -287,7 +324,7 @@ class ExpertController:
     def __init__(self, track: Any, desired_speed: float = 5.0, num_samples: int = 2048, seed: int = 0):
         from airl.sim import MapExpert, expert_config
 
-        self.expert = MapExpert(track, expert_config(desired_speed, num_samples=num_samples, seed=seed))
+        self.expert = MapExpert(track, expert_config(num_samples=num_samples, seed=seed), desired_speed=desired_speed)
         self.stage_ms: dict[str, float] = {}
 
     def reset(self) -> None:
@@ -306,11 +343,11 @@ METHODS = ("airl", "acp", "e2e", "expert", "oracle")
 def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
     """A controller by name: ``airl``, ``acp``, ``e2e`` or ``expert``."""
     if method == "airl":
-        return AirlController(mppi_config=image_mppi_config(desired_speed, seed), **kwargs)
+        return AirlController(mppi_config=image_mppi_config(seed), desired_speed=desired_speed, **kwargs)
     if method == "e2e":
         return E2EController(**kwargs)
     if method == "acp":
-        return AcpController(mppi_config=image_mppi_config(desired_speed, seed), **kwargs)
+        return AcpController(mppi_config=image_mppi_config(seed), desired_speed=desired_speed, **kwargs)
     if method == "expert":
         if track is None:
             raise ValueError("the expert needs the track (it drives on the map)")
@@ -318,5 +355,5 @@ def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, 
     if method == "oracle":
         if track is None:
             raise ValueError("the oracle needs the track (it renders the true costmap)")
-        return OracleController(track, mppi_config=image_mppi_config(desired_speed, seed), **kwargs)
+        return OracleController(track, mppi_config=image_mppi_config(seed), desired_speed=desired_speed, **kwargs)
     raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")

@@ -73,7 +73,7 @@ def collect(
             env = envs[name]
             speed = desired_speed or track_speed(name)
             if name not in experts:
-                experts[name] = MapExpert(env.track, expert_config(speed, num_samples=num_samples, seed=seed))
+                experts[name] = MapExpert(env.track, expert_config(num_samples=num_samples, seed=seed), desired_speed=speed)
             expert = experts[name]
             expert.reset()
             episode_seed = seed * 1_000_003 + episode

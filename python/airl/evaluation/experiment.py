@@ -35,6 +35,8 @@ class RunSpec:
     seed: int
     laps: float
     threads: int = 1
+    #: Overrides of the image-space planner's settings (``IMAGE_PLANNER``), as sorted items.
+    planner: tuple = ()
 
     @property
     def key(self) -> tuple[str, str, str, int]:
@@ -70,28 +72,28 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     """Controllers are built once per worker process and method (the network loads once)."""
     import airl
     from airl.control import AcpController, AirlController, E2EController, ExpertController, OracleController
-    from airl.control.controllers import airl_extractor, image_mppi_config
+    from airl.control.controllers import airl_extractor, image_mppi, image_mppi_config
 
     kind, opts = parse_method(spec.method)
+    planner = dict(spec.planner)
     if kind == "expert":  # the map expert depends on the track
         return ExpertController(track, desired_speed=speed, seed=spec.seed)
     if kind == "oracle":  # renders the true costmap of this track
-        return OracleController(track, image_mppi_config(speed, spec.seed, num_threads=spec.threads))
-    key = (spec.method, speed, spec.threads)
+        return OracleController(track, image_mppi_config(spec.seed, planner, num_threads=spec.threads), desired_speed=speed, planner=planner)
+    key = (spec.method, speed, spec.threads, spec.planner)
     if key not in _CACHE:
         if kind == "e2e":
             _CACHE[key] = E2EController()
         elif kind == "acp":
             _CACHE[key] = AcpController()
         else:
-            config = image_mppi_config(speed, num_threads=spec.threads)
+            config = image_mppi_config(0, planner, num_threads=spec.threads)
             # Simulated time does not wait for the costmap: no budget, so results do not
             # depend on the machine's load. The latency is measured and reported apart.
-            _CACHE[key] = AirlController(airl_extractor(**opts), config, costmap_budget_ms=1e9)
+            _CACHE[key] = AirlController(airl_extractor(**opts), config, costmap_budget_ms=1e9, desired_speed=speed, planner=planner)
     controller = _CACHE[key]
     if kind in ("airl", "acp"):  # MPPI's noise follows the run's seed
-        config = image_mppi_config(speed, spec.seed, num_threads=spec.threads)
-        controller.mppi = airl.Mppi(config, airl.BicycleModel("kinematic"), camera=controller.camera)
+        controller.mppi = image_mppi(controller.camera, speed, spec.seed, planner=planner, num_threads=spec.threads)
     return controller
 
 
@@ -118,7 +120,31 @@ def run_one(spec: RunSpec) -> dict:
     }
 
 
-def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str], attempts: int, laps: float, seed: int = 0, threads: int = 1) -> list[RunSpec]:
+def parse_planner(items: Sequence[str]) -> dict:
+    """``["footprint=0", "target_ess=200"]`` -> overrides of ``IMAGE_PLANNER``, typed as its
+    values; an unknown key or a bad value is a ValueError."""
+    from airl.control.controllers import IMAGE_PLANNER
+
+    out: dict = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or key not in IMAGE_PLANNER:
+            raise ValueError(f"planner setting {item!r}: expected KEY=VALUE with KEY one of {', '.join(IMAGE_PLANNER)}")
+        kind = type(IMAGE_PLANNER[key])
+        try:
+            if kind is bool:
+                if value.lower() not in ("0", "1", "true", "false"):
+                    raise ValueError(value)
+                out[key] = value.lower() in ("1", "true")
+            else:
+                out[key] = kind(value)
+        except ValueError:
+            raise ValueError(f"planner setting {item!r}: {value!r} is not a {kind.__name__}") from None
+    return out
+
+
+def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str], attempts: int, laps: float, seed: int = 0, threads: int = 1,
+         planner: dict | None = None) -> list[RunSpec]:
     for m in methods:
         parse_method(m)
     for t in tracks:
@@ -130,7 +156,9 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
         raise ValueError("attempts must be >= 1 and laps > 0")
     # The same start seeds for every method: the methods meet the same starts. Attempts are
     # the outer loop, so a sweep stopped early leaves every cell with about as many runs.
-    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads) for a in range(attempts) for t in tracks for d in directions for m in methods]
+    overrides = tuple(sorted((planner or {}).items()))
+    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads, overrides)
+            for a in range(attempts) for t in tracks for d in directions for m in methods]
 
 
 def read_rows(path: Path) -> list[dict]:

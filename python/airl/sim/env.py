@@ -24,6 +24,13 @@ BODY_LENGTH, BODY_WIDTH = 1.0, 0.6
 _CORNERS = np.array([[sx * BODY_LENGTH / 2, sy * BODY_WIDTH / 2] for sx in (-1, 1) for sy in (-1, 1)])
 
 
+def body_footprint(params: VehicleParams | None = None) -> dict:
+    """The simulator's body as a cost term's footprint: ``ImageCrashCost(**body_footprint())``.
+    Its centre lies (lf - lr) / 2 ahead of the CG, the state's reference point."""
+    p = params or VehicleParams()
+    return {"footprint": (BODY_LENGTH, BODY_WIDTH), "footprint_offset": 0.5 * (p.lf - p.lr)}
+
+
 def _scalar_box(limit: float) -> spaces.Box:
     return spaces.Box(-limit, limit, shape=(), dtype=np.float32)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from airl import BicycleModel, Mppi, MppiConfig, Track
+from airl.costs import SpeedCost, WorldMapCost
 
 
 def desired_speed(track: str) -> float:
@@ -13,22 +14,30 @@ def desired_speed(track: str) -> float:
     return 2.5 if track == "C" else 5.0
 
 
-def expert_config(desired_speed: float = 5.0, **changes) -> MppiConfig:
-    """The expert's MPPI settings: the paper's, plus AutoRally's track term.
+def expert_config(**changes) -> MppiConfig:
+    """The expert's MPPI optimiser settings: the paper's (temperature 1, one iteration)."""
+    return MppiConfig(**changes)
+
+
+def expert_costs(desired_speed: float = 5.0) -> list:
+    """The expert's cost terms: the paper's, plus AutoRally's track term.
 
     The map value (0 centre, 1 border) is also weighed per step (``track_coeff=1``), as in
     AutoRally's expert; without it the car hugs the borders as the sparse image costmap makes
-    AIRL do. With it, the expert drives A at 5 m/s within 0.2 m of the centre line.
+    AIRL do. With it, the expert drives A at 5 m/s within 0.2 m of the centre line. The crash
+    is checked at the CG, as when the experiment's expert rows were recorded.
     """
-    return MppiConfig(desired_speed=desired_speed, track_coeff=1.0, **changes)
+    return [SpeedCost(desired_speed=desired_speed), WorldMapCost(track_coeff=1.0)]
 
 
 class MapExpert:
     """``MapExpert(track)(info) -> [throttle, steering]`` from the true state in ``info``."""
 
-    def __init__(self, track: Track, config: MppiConfig | None = None, resolution: float = 0.1):
+    def __init__(self, track: Track, config: MppiConfig | None = None, resolution: float = 0.1,
+                 desired_speed: float = 5.0, costs: list | None = None):
         self.track = track
-        self.mppi = Mppi(config or expert_config(), BicycleModel("kinematic"), world_map=track.world_map(resolution))
+        self.mppi = Mppi(config or expert_config(), BicycleModel("kinematic"), world_map=track.world_map(resolution),
+                         costs=costs if costs is not None else expert_costs(desired_speed))
 
     def __call__(self, info: dict) -> np.ndarray:
         return self.mppi.command(info["state"])

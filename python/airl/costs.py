@@ -1,0 +1,13 @@
+"""MPPI's cost terms ("critics"), each with its own parameters, summed over the rollouts:
+
+>>> from airl import Mppi, Camera
+>>> from airl.costs import SpeedCost, ImageCrashCost
+>>> mppi = Mppi(camera=Camera(), costs=[SpeedCost(desired_speed=5.0), ImageCrashCost(footprint=(1.0, 0.6))])
+
+``costs=None`` gives the defaults of the mode: ``SpeedCost()`` plus ``ImageCrashCost()`` with a
+camera or ``WorldMapCost()`` with a world map. A term of the other mode is a ``ValueError``.
+"""
+
+from airl._core import ImageCrashCost, SpeedCost, WorldMapCost
+
+__all__ = ["ImageCrashCost", "SpeedCost", "WorldMapCost"]

@@ -1,0 +1,185 @@
+use super::*;
+use crate::camera::Camera;
+use crate::dynamics::{LANES, VX, X, Y, YAW};
+
+fn at(x: f32, y: f32, vx: f32) -> State {
+    [x, y, 0.0, 0.0, vx, 0.0, 0.0]
+}
+
+/// Random-ish rollouts in both layouts.
+#[allow(clippy::needless_range_loop)]
+fn rollouts(t: usize) -> (Vec<[Lanes; 7]>, Vec<Vec<State>>) {
+    let mut lanes = vec![[[0.0f32; LANES]; 7]; t];
+    for (i, s) in lanes.iter_mut().enumerate() {
+        for l in 0..LANES {
+            let k = (i * LANES + l) as f32;
+            s[X][l] = -1.0 + 0.05 * i as f32 + 0.3 * l as f32;
+            s[Y][l] = (0.37 * k).sin() * 2.0;
+            s[YAW][l] = (0.23 * k).cos();
+            s[VX][l] = 3.0 + (0.11 * k).cos();
+        }
+    }
+    let aos = (0..LANES).map(|l| lanes.iter().map(|s| std::array::from_fn(|c| s[c][l])).collect()).collect();
+    (lanes, aos)
+}
+
+fn body() -> Footprint {
+    Footprint::new(1.0, 0.6, 0.055).unwrap()
+}
+
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn lane_costs_equal_scalar_costs() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let data: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 3 == 0) as u8 as f32).collect();
+    let map_data: Vec<f32> = (0..100).map(|i| (i % 7) as f32 * 0.3).collect();
+    let world = WorldMap::new(map_data, 10, 10, [-2.0, -3.0], 0.5).unwrap();
+    let mut remembering = ImageCrashCost { outside_cost: 0.4, footprint: Some(body()), memory: CostmapMemory::new(3), ..Default::default() };
+    let projection = cam.projection(0.03);
+    for _ in 0..4 {
+        let full = ImageCostmap::new(&data, 160, 128).unwrap();
+        let context = CostContext { costmap: Some(full), projection: Some(projection), world_map: None };
+        remembering.observe(&Observation { context, state: &[0.0, 0.0, 0.0, 0.0, 4.0, 0.2, 0.5], dt: 0.02 }).unwrap();
+    }
+    assert_eq!(remembering.memory.len(), 3);
+    let terms: Vec<Box<dyn CostTerm>> = vec![
+        Box::new(SpeedCost { coeff: 1.8, desired: 5.0 }),
+        Box::new(ImageCrashCost { outside_cost: 0.25, ..Default::default() }),
+        Box::new(ImageCrashCost { outside_cost: 0.25, sticky: false, footprint: Some(body()), ..Default::default() }),
+        Box::new(ImageCrashCost { outside_cost: 0.25, footprint: Some(body()), ..Default::default() }),
+        Box::new(remembering),
+        Box::new(WorldMapCost { track_coeff: 0.5, sticky: false, ..Default::default() }),
+        Box::new(WorldMapCost { track_coeff: 0.5, footprint: Some(body()), ..Default::default() }),
+    ];
+    let ctx = CostContext {
+        costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()),
+        projection: Some(projection),
+        world_map: Some(&world),
+    };
+    let (lanes, aos) = rollouts(60);
+    let controls = vec![[[0.0f32; LANES]; 2]; 60];
+    for term in &terms {
+        let got = term.rollout_cost_lanes(&ctx, &lanes, &controls);
+        for l in 0..LANES {
+            let want = term.rollout_cost(&ctx, &aos[l], &[[0.0; 2]; 60]);
+            assert!((got[l] - want).abs() <= 1e-5 * want.abs().max(1.0), "{term:?} lane {l}: {} vs {want}", got[l]);
+        }
+    }
+}
+
+#[test]
+fn speed_cost_is_quadratic() {
+    let c = SpeedCost { coeff: 1.8, desired: 5.0 };
+    let ctx = CostContext { costmap: None, projection: None, world_map: None };
+    let cost = c.rollout_cost(&ctx, &[at(0.0, 0.0, 4.0), at(0.0, 0.0, 7.0)], &[[0.0; 2]; 2]);
+    assert!((cost - 1.8 * (1.0 + 4.0)).abs() < 1e-5);
+}
+
+/// White (cost) left half of the image: points to the left of the car.
+fn left_half() -> Vec<f32> {
+    (0..128 * 160).map(|i| if i % 160 < 80 { 1.0 } else { 0.0 }).collect()
+}
+
+#[test]
+fn image_crash_reads_the_projected_pixel_and_sticks() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let data = left_half();
+    let ctx = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
+    let term = ImageCrashCost::default();
+    let right = [at(2.0, -0.5, 5.0), at(3.0, -0.5, 5.0)];
+    assert_eq!(term.rollout_cost(&ctx, &right, &[[0.0; 2]; 2]), 0.0);
+    // Left, then right again: sticky crash pays on both steps.
+    let left_then_right = [at(2.0, 0.5, 5.0), at(3.0, -0.5, 5.0)];
+    assert!((term.rollout_cost(&ctx, &left_then_right, &[[0.0; 2]; 2]) - 1.8).abs() < 1e-6);
+    // Behind the camera: outside the image, free by default.
+    assert_eq!(term.rollout_cost(&ctx, &[at(-2.0, 0.5, 5.0)], &[[0.0; 2]]), 0.0);
+    let strict = ImageCrashCost { outside_cost: 3.0, sticky: false, ..term.clone() };
+    assert!((strict.rollout_cost(&ctx, &[at(-2.0, 0.5, 5.0), at(2.0, 0.5, 5.0), at(3.0, -0.5, 5.0)], &[[0.0; 2]; 3]) - 3.9).abs() < 1e-6);
+}
+
+#[test]
+fn the_footprint_crashes_where_the_centre_does_not() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let data = left_half();
+    let ctx = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
+    // The centre 0.2 m right of the cost boundary (y = 0 at the image's middle column, about).
+    let near = [at(3.0, -0.2, 5.0)];
+    let point = ImageCrashCost::default();
+    let body = ImageCrashCost { footprint: Some(body()), ..Default::default() };
+    assert_eq!(point.rollout_cost(&ctx, &near, &[[0.0; 2]]), 0.0);
+    assert!((body.rollout_cost(&ctx, &near, &[[0.0; 2]]) - 0.9).abs() < 1e-6);
+    // Far enough right, the whole body is clear.
+    assert_eq!(body.rollout_cost(&ctx, &[at(3.0, -0.6, 5.0)], &[[0.0; 2]]), 0.0);
+    // Rotated by 90 degrees the body's 1 m length lies across: it reaches the boundary from
+    // 0.45 m away.
+    let mut turned = at(3.0, -0.45, 5.0);
+    turned[YAW] = std::f32::consts::FRAC_PI_2;
+    assert!(body.rollout_cost(&ctx, &[turned], &[[0.0; 2]]) > 0.0);
+    // Out of view: each unseen point pays its share of outside_cost.
+    let strict = ImageCrashCost { outside_cost: 0.8, ..body.clone() };
+    assert!((strict.rollout_cost(&ctx, &[at(-3.0, 0.0, 5.0)], &[[0.0; 2]]) - 0.8).abs() < 1e-6);
+    let partly = strict.rollout_cost(&ctx, &[at(1.0, -1.2, 5.0)], &[[0.0; 2]]);
+    assert!(partly > 0.0 && partly < 0.8, "{partly}");
+}
+
+#[test]
+fn world_footprint_checks_the_outline() {
+    // value = |y|: the border (1) lies 1 m to either side of the x axis.
+    let (rows, cols, res) = (41, 41, 0.1f32);
+    let data = (0..rows).flat_map(|j| (0..cols).map(move |_| (j as f32 * res - 2.0).abs())).collect();
+    let world = WorldMap::new(data, rows, cols, [-2.0, -2.0], res).unwrap();
+    let ctx = CostContext { costmap: None, projection: None, world_map: Some(&world) };
+    let s = [at(0.0, 0.8, 1.0)];
+    assert_eq!(WorldMapCost::default().rollout_cost(&ctx, &s, &[[0.0; 2]]), 0.0);
+    let body = WorldMapCost { footprint: Some(body()), ..Default::default() };
+    assert!((body.rollout_cost(&ctx, &s, &[[0.0; 2]]) - 0.9).abs() < 1e-6);
+    assert_eq!(body.rollout_cost(&ctx, &[at(0.0, 0.6, 1.0)], &[[0.0; 2]]), 0.0);
+}
+
+#[test]
+fn memory_prices_points_the_camera_no_longer_sees() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let projection = cam.projection(0.0);
+    let pixels: Vec<[f64; 2]> = (0..128).flat_map(|r| (0..160).map(move |c| [c as f64 + 0.5, r as f64 + 0.5])).collect();
+    let ground = cam.ground_points(&pixels, 0.0);
+    // A cost stripe on the ground 2.0-2.5 m ahead of the start, seen after driving `d` m.
+    let stripe = |d: f64| -> Vec<f32> { ground.iter().map(|(g, ok)| (*ok && (2.0..2.5).contains(&(g[0] + d))) as u8 as f32).collect() };
+    fn observe<'a>(term: &mut ImageCrashCost, data: &'a [f32], projection: crate::camera::Projection) -> CostContext<'a> {
+        let moving = [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0];
+        let context = CostContext { costmap: Some(ImageCostmap::new(data, 160, 128).unwrap()), projection: Some(projection), world_map: None };
+        term.observe(&Observation { context, state: &moving, dt: 0.02 }).unwrap();
+        context
+    }
+    let mut long = ImageCrashCost { memory: CostmapMemory::new(20), ..Default::default() };
+    let mut short = ImageCrashCost { memory: CostmapMemory::new(3), ..Default::default() };
+    let none = ImageCrashCost::default();
+    // 0.1 m per step at 5 m/s: after 18 steps the stripe lies 0.2-0.7 m ahead, in the blind zone.
+    let frames: Vec<Vec<f32>> = (0..=18).map(|k| stripe(0.1 * k as f64)).collect();
+    let mut ctx = None;
+    for f in &frames {
+        observe(&mut short, f, projection);
+        ctx = Some(observe(&mut long, f, projection));
+    }
+    let ctx = ctx.unwrap();
+    assert_eq!(long.memory.len(), 18);
+    assert_eq!(short.memory.len(), 3);
+    let ahead = [at(0.3, 0.0, 5.0)];
+    assert!(projection.ground_pixel(0.3, 0.0).is_none());
+    assert!((long.rollout_cost(&ctx, &ahead, &[[0.0; 2]]) - 0.9).abs() < 1e-6);
+    assert_eq!(none.rollout_cost(&ctx, &ahead, &[[0.0; 2]]), 0.0);
+    // The last three costmaps see the ground from 0.72 m ahead of their own poses, at best
+    // 0.42 m ahead of this one: too short a memory for the point.
+    assert_eq!(short.rollout_cost(&ctx, &ahead, &[[0.0; 2]]), 0.0);
+    // A free point just behind the stripe stays free.
+    assert_eq!(long.rollout_cost(&ctx, &[at(0.1, 0.0, 5.0)], &[[0.0; 2]]), 0.0);
+    long.reset();
+    assert_eq!(long.memory.len(), 0);
+}
+
+#[test]
+fn bad_footprints_and_memories_are_errors() {
+    assert!(Footprint::new(0.0, 0.6, 0.0).is_err());
+    assert!(Footprint::new(1.0, f32::NAN, 0.0).is_err());
+    assert!(Footprint::new(1.0, 0.6, f32::INFINITY).is_err());
+    assert!(ImageCrashCost { memory: CostmapMemory::new(51), ..Default::default() }.validate().is_err());
+}

@@ -1,0 +1,225 @@
+//! The cost terms as Python classes (`airl.costs`): settings objects that `Mppi(costs=[...])`
+//! copies. Arguments left out keep the Rust defaults.
+
+use pyo3::prelude::*;
+use pyo3::types::PySequence;
+
+use super::convert::vector;
+use super::errors::type_error;
+use crate::mppi::cost::{CostmapMemory, CostTerm, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
+
+fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<f32>) -> PyResult<Option<Footprint>> {
+    match size {
+        None => Ok(None),
+        Some(obj) => {
+            let [length, width] = vector::<2>(obj, "footprint")?;
+            Ok(Some(Footprint::new(length, width, offset.unwrap_or(0.0))?))
+        }
+    }
+}
+
+fn footprint_repr(f: &Option<Footprint>) -> String {
+    f.map_or("None".into(), |f| format!("({}, {}), footprint_offset={}", f.length, f.width, f.offset))
+}
+
+/// C_speed (v_d - v_x)^2 per step: `SpeedCost(desired_speed=5.0, coeff=1.8)`.
+#[pyclass(name = "SpeedCost", module = "airl._core", frozen)]
+pub struct PySpeedCost {
+    pub inner: SpeedCost,
+}
+
+#[pymethods]
+impl PySpeedCost {
+    #[new]
+    #[pyo3(signature = (*, desired_speed = None, coeff = None))]
+    fn new(desired_speed: Option<f32>, coeff: Option<f32>) -> PyResult<Self> {
+        let d = SpeedCost::default();
+        let inner = SpeedCost { desired: desired_speed.unwrap_or(d.desired), coeff: coeff.unwrap_or(d.coeff) };
+        inner.validate()?;
+        Ok(Self { inner })
+    }
+    #[getter]
+    fn desired_speed(&self) -> f32 {
+        self.inner.desired
+    }
+    #[getter]
+    fn coeff(&self) -> f32 {
+        self.inner.coeff
+    }
+    fn __repr__(&self) -> String {
+        format!("SpeedCost(desired_speed={}, coeff={})", self.inner.desired, self.inner.coeff)
+    }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
+/// Image mode: C_crash where a checked point (the reference point, or the car's outline with
+/// `footprint=(length, width)`) lands on a costmap pixel at or above `threshold`.
+#[pyclass(name = "ImageCrashCost", module = "airl._core", frozen)]
+pub struct PyImageCrashCost {
+    pub inner: ImageCrashCost,
+}
+
+#[pymethods]
+impl PyImageCrashCost {
+    #[new]
+    #[pyo3(signature = (*, coeff = None, threshold = None, outside_cost = None, sticky = None, footprint = None, footprint_offset = None, memory = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        coeff: Option<f32>,
+        threshold: Option<f32>,
+        outside_cost: Option<f32>,
+        sticky: Option<bool>,
+        footprint: Option<&Bound<'_, PyAny>>,
+        footprint_offset: Option<f32>,
+        memory: Option<usize>,
+    ) -> PyResult<Self> {
+        let d = ImageCrashCost::default();
+        let inner = ImageCrashCost {
+            coeff: coeff.unwrap_or(d.coeff),
+            threshold: threshold.unwrap_or(d.threshold),
+            outside_cost: outside_cost.unwrap_or(d.outside_cost),
+            sticky: sticky.unwrap_or(d.sticky),
+            footprint: self::footprint(footprint, footprint_offset)?,
+            memory: memory.map_or(d.memory, CostmapMemory::new),
+        };
+        inner.validate()?;
+        Ok(Self { inner })
+    }
+    #[getter]
+    fn coeff(&self) -> f32 {
+        self.inner.coeff
+    }
+    #[getter]
+    fn threshold(&self) -> f32 {
+        self.inner.threshold
+    }
+    #[getter]
+    fn outside_cost(&self) -> f32 {
+        self.inner.outside_cost
+    }
+    #[getter]
+    fn sticky(&self) -> bool {
+        self.inner.sticky
+    }
+    /// `(length, width)` in metres, or None for the reference point alone.
+    #[getter]
+    fn footprint(&self) -> Option<(f32, f32)> {
+        self.inner.footprint.map(|f| (f.length, f.width))
+    }
+    #[getter]
+    fn footprint_offset(&self) -> f32 {
+        self.inner.footprint.map_or(0.0, |f| f.offset)
+    }
+    #[getter]
+    fn memory(&self) -> usize {
+        self.inner.memory.capacity()
+    }
+    fn __repr__(&self) -> String {
+        let i = &self.inner;
+        format!(
+            "ImageCrashCost(coeff={}, threshold={}, outside_cost={}, sticky={}, footprint={}, memory={})",
+            i.coeff,
+            i.threshold,
+            i.outside_cost,
+            if i.sticky { "True" } else { "False" },
+            footprint_repr(&i.footprint),
+            i.memory.capacity()
+        )
+    }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
+/// World mode: `track_coeff` times the map value per step, and C_crash where the map value at
+/// the reference point (or anywhere on the `footprint` outline) reaches `threshold`.
+#[pyclass(name = "WorldMapCost", module = "airl._core", frozen)]
+pub struct PyWorldMapCost {
+    pub inner: WorldMapCost,
+}
+
+#[pymethods]
+impl PyWorldMapCost {
+    #[new]
+    #[pyo3(signature = (*, track_coeff = None, coeff = None, threshold = None, sticky = None, footprint = None, footprint_offset = None))]
+    fn new(
+        track_coeff: Option<f32>,
+        coeff: Option<f32>,
+        threshold: Option<f32>,
+        sticky: Option<bool>,
+        footprint: Option<&Bound<'_, PyAny>>,
+        footprint_offset: Option<f32>,
+    ) -> PyResult<Self> {
+        let d = WorldMapCost::default();
+        let inner = WorldMapCost {
+            track_coeff: track_coeff.unwrap_or(d.track_coeff),
+            coeff: coeff.unwrap_or(d.coeff),
+            threshold: threshold.unwrap_or(d.threshold),
+            sticky: sticky.unwrap_or(d.sticky),
+            footprint: self::footprint(footprint, footprint_offset)?,
+        };
+        inner.validate()?;
+        Ok(Self { inner })
+    }
+    #[getter]
+    fn track_coeff(&self) -> f32 {
+        self.inner.track_coeff
+    }
+    #[getter]
+    fn coeff(&self) -> f32 {
+        self.inner.coeff
+    }
+    #[getter]
+    fn threshold(&self) -> f32 {
+        self.inner.threshold
+    }
+    #[getter]
+    fn sticky(&self) -> bool {
+        self.inner.sticky
+    }
+    #[getter]
+    fn footprint(&self) -> Option<(f32, f32)> {
+        self.inner.footprint.map(|f| (f.length, f.width))
+    }
+    #[getter]
+    fn footprint_offset(&self) -> f32 {
+        self.inner.footprint.map_or(0.0, |f| f.offset)
+    }
+    fn __repr__(&self) -> String {
+        let i = &self.inner;
+        format!(
+            "WorldMapCost(track_coeff={}, coeff={}, threshold={}, sticky={}, footprint={})",
+            i.track_coeff,
+            i.coeff,
+            i.threshold,
+            if i.sticky { "True" } else { "False" },
+            footprint_repr(&i.footprint)
+        )
+    }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
+/// The one place a Python cost term becomes a Rust one: a new term adds one arm here.
+pub fn cost_terms(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Box<dyn CostTerm>>> {
+    let Ok(seq) = obj.cast::<PySequence>() else {
+        return Err(type_error("costs", "a list of cost terms (airl.costs)", obj.get_type().name()?));
+    };
+    let mut out: Vec<Box<dyn CostTerm>> = Vec::new();
+    for (i, item) in seq.try_iter()?.enumerate() {
+        let item = item?;
+        if let Ok(t) = item.cast::<PySpeedCost>() {
+            out.push(Box::new(t.get().inner.clone()));
+        } else if let Ok(t) = item.cast::<PyImageCrashCost>() {
+            out.push(Box::new(t.get().inner.clone()));
+        } else if let Ok(t) = item.cast::<PyWorldMapCost>() {
+            out.push(Box::new(t.get().inner.clone()));
+        } else {
+            return Err(type_error(&format!("costs[{i}]"), "SpeedCost, ImageCrashCost or WorldMapCost", item.get_type().name()?));
+        }
+    }
+    Ok(out)
+}
