@@ -4,6 +4,7 @@
 
 use std::sync::Arc;
 
+use airl::mppi::cost::{CostTerm, Footprint, ImageCrashCost, SpeedCost};
 use airl::{BicycleModel, Camera, ImageCostmap, Mppi, MppiConfig, VehicleParams, WorldMap};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -38,6 +39,14 @@ fn bench_command(c: &mut Criterion) {
         let mut mppi = Mppi::new(config.clone(), model, None, Some(Arc::new(corridor_map()))).unwrap();
         group.bench_function(BenchmarkId::new("world_K2048_T60", name), |b| b.iter(|| mppi.command(&state, None).unwrap()));
     }
+    // The image-space methods' crash term: the simulator's 1.0 x 0.6 m body (8 outline points).
+    let body = Footprint::new(1.0, 0.6, 0.055).unwrap();
+    let costs: Vec<Box<dyn CostTerm>> = vec![Box::new(SpeedCost::default()), Box::new(ImageCrashCost { footprint: Some(body), ..Default::default() })];
+    let kinematic = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let mut mppi = Mppi::with_costs(config.clone(), kinematic, Some(cam.clone()), None, costs).unwrap();
+    group.bench_function(BenchmarkId::new("image_K2048_T60_footprint", "kinematic"), |b| {
+        b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+    });
     // One thread: the per-core cost, comparable with Nav2's single-threaded figure.
     let single = MppiConfig { num_threads: 1, ..config };
     let mut mppi = Mppi::new(single, BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam), None).unwrap();

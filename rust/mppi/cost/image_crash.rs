@@ -9,6 +9,7 @@ use crate::camera::Projection;
 use crate::dynamics::{Control, Lanes, State, LANES, X, Y, YAW};
 use crate::error::{check_non_negative, Error, Result};
 use crate::math;
+use crate::simd::Real;
 
 /// C_crash at every step where a checked point lands on a pixel at or above `threshold`. The
 /// checked points are the reference point alone (the paper), or the car's outline with a
@@ -59,22 +60,87 @@ impl ImageCrashCost {
         }
         Ok(())
     }
+}
 
-    fn points(&self) -> Vec<[f32; 2]> {
-        match self.footprint {
-            Some(f) => f.points().to_vec(),
-            None => vec![[0.0, 0.0]],
-        }
-    }
+/// What pricing one point in eight lanes reads, fixed for a control step.
+struct Lookup<'a> {
+    data: &'a [f32],
+    stride: f32x8,
+    size: [f32x8; 2],
+    threshold: f32x8,
+    share: f32x8,
+    remember: bool,
+}
 
-    /// The value of the costmap at the ground point (x, y), if any costmap saw it.
+impl ImageCrashCost {
+    /// One checked point in eight lanes, from its homogeneous pixel (u w, v w, w) and its
+    /// ground position (read only with a memory): the (hit, extra cost) masks.
     #[inline(always)]
-    fn value(&self, ctx: &CostContext<'_>, projection: &Projection, x: f32, y: f32) -> Option<f32> {
-        match projection.ground_pixel(x, y) {
-            Some((u, v)) => ctx.costmap.map(|m| m.at(u, v)),
-            None => self.memory.lookup(x, y),
+    fn price_lanes(&self, k: &Lookup<'_>, hp: [f32x8; 3], x: f32x8, y: f32x8) -> (f32x8, f32x8) {
+        let (one, zero) = (f32x8::ONE, f32x8::ZERO);
+        // `ground_pixel` for eight points: lanes out of view are masked, not branched on.
+        let front = hp[2].simd_gt(f32x8::splat(1e-6));
+        let inv = one / front.select(hp[2], one);
+        let (u, v) = (hp[0] * inv, hp[1] * inv);
+        let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(k.size[0]) & v.simd_lt(k.size[1]);
+        // The gather is eight scalar loads, at pixel (0, 0) for lanes out of view. The flat
+        // index is made in the vector unit, floored by truncation (u, v >= 0): exact in f32
+        // below 2^24 pixels, which `rollout_cost_lanes` checks.
+        let col = inside.select(u, zero).fast_trunc_int().round_float();
+        let row = inside.select(v, zero).fast_trunc_int().round_float();
+        let index = (row * k.stride + col).fast_trunc_int().to_array();
+        let mut values: Lanes = std::array::from_fn(|l| k.data.get(index[l] as usize).copied().unwrap_or(0.0));
+        let mut seen = inside;
+        if k.remember && inside.to_bitmask() != (1 << LANES) - 1 {
+            let (mask, xa, ya) = (inside.to_bitmask(), x.to_array(), y.to_array());
+            let mut seen_bits = mask;
+            for l in (0..LANES).filter(|l| mask & (1 << l) == 0) {
+                if let Some(value) = self.memory.lookup(xa[l], ya[l]) {
+                    values[l] = value;
+                    seen_bits |= 1 << l;
+                }
+            }
+            seen = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| if seen_bits & (1 << l) != 0 { f32::from_bits(u32::MAX) } else { 0.0 }));
         }
+        (seen & f32x8::from(values).simd_ge(k.threshold), seen.select(zero, k.share))
     }
+}
+
+/// Points checked on a footprint: [`Footprint::points`].
+const OUTLINE: usize = 8;
+
+/// The images (homogeneous pixel offsets) of the body's forward and left unit vectors for a
+/// yaw of (sin, cos): the projection is linear in the ground point.
+#[inline(always)]
+fn axes<T: Real>(rows: &[[T; 4]; 3], sn: T, cs: T) -> ([T; 3], [T; 3]) {
+    (std::array::from_fn(|i| rows[i][0] * cs + rows[i][1] * sn), std::array::from_fn(|i| rows[i][1] * cs - rows[i][0] * sn))
+}
+
+/// The outline points of [`Footprint::points`], in its order, from the reference point and the
+/// body's forward and left axes in any linear space (ground positions, homogeneous pixels):
+/// centre C = base + offset fwd, then C ± half length fwd ± half width left.
+#[inline(always)]
+fn outline<T: Real, const N: usize>(f: &Footprint, base: [T; N], fwd: [T; N], left: [T; N]) -> [[T; N]; OUTLINE] {
+    let (half_l, half_w, offset) = (T::splat(0.5 * f.length), T::splat(0.5 * f.width), T::splat(f.offset));
+    let centre: [T; N] = std::array::from_fn(|i| base[i] + offset * fwd[i]);
+    let along: [T; N] = std::array::from_fn(|i| half_l * fwd[i]);
+    let across: [T; N] = std::array::from_fn(|i| half_w * left[i]);
+    let front: [T; N] = std::array::from_fn(|i| centre[i] + along[i]);
+    let rear: [T; N] = std::array::from_fn(|i| centre[i] - along[i]);
+    let plus = |p: &[T; N]| std::array::from_fn(|i| p[i] + across[i]);
+    let minus = |p: &[T; N]| std::array::from_fn(|i| p[i] - across[i]);
+    [plus(&front), minus(&front), plus(&rear), minus(&rear), front, rear, plus(&centre), minus(&centre)]
+}
+
+/// The pixel of a homogeneous image point, as [`Projection::ground_pixel`] decides it.
+#[inline(always)]
+fn homogeneous_pixel(p: &Projection, h: [f32; 3]) -> Option<(f32, f32)> {
+    if h[2] <= 1e-6 {
+        return None;
+    }
+    let inv = 1.0 / h[2];
+    let (u, v) = (h[0] * inv, h[1] * inv);
+    (u >= 0.0 && v >= 0.0 && u < p.width && v < p.height).then_some((u, v))
 }
 
 impl CostTerm for ImageCrashCost {
@@ -100,19 +166,30 @@ impl CostTerm for ImageCrashCost {
     #[inline]
     fn rollout_cost(&self, ctx: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
         let Some(projection) = ctx.projection else { return 0.0 };
-        let points = self.points();
-        let share = self.outside_cost / points.len() as f32;
-        let rotate = self.footprint.is_some();
-        crash_sum(states.len(), self.coeff, self.sticky, |t| {
+        let [a, b, c] = projection.rows;
+        let share = self.outside_cost / self.footprint.map_or(1.0, |_| OUTLINE as f32);
+        crash_sum(states.len(), self.coeff, self.sticky, true, |t| {
             let s = &states[t];
-            let (sn, cs) = if rotate { math::sin_cos(s[YAW]) } else { (0.0, 1.0) };
             let (mut hit, mut extra) = (false, 0.0);
-            for p in &points {
-                let (x, y) = if rotate { (s[X] + (cs * p[0] - sn * p[1]), s[Y] + (sn * p[0] + cs * p[1])) } else { (s[X], s[Y]) };
-                match self.value(ctx, &projection, x, y) {
+            let mut price = |h: [f32; 3], x: f32, y: f32| {
+                let seen = homogeneous_pixel(&projection, h).and_then(|(u, v)| ctx.costmap.map(|m| m.at(u, v)));
+                match seen.or_else(|| self.memory.lookup(x, y)) {
                     Some(v) => hit |= v >= self.threshold,
                     None => extra += share,
                 }
+            };
+            let base = [a[0] * s[X] + a[1] * s[Y] + a[3], b[0] * s[X] + b[1] * s[Y] + b[3], c[0] * s[X] + c[1] * s[Y] + c[3]];
+            match &self.footprint {
+                Some(f) => {
+                    let (sn, cs) = math::sin_cos(s[YAW]);
+                    let (fwd, left) = axes(&projection.rows, sn, cs);
+                    let pixels = outline(f, base, fwd, left);
+                    let ground = outline(f, [s[X], s[Y]], [cs, sn], [-sn, cs]);
+                    for (h, g) in pixels.iter().zip(&ground) {
+                        price(*h, g[0], g[1]);
+                    }
+                }
+                None => price(base, s[X], s[Y]),
             }
             (hit, extra)
         })
@@ -121,68 +198,46 @@ impl CostTerm for ImageCrashCost {
     #[inline]
     fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let (Some(projection), Some(costmap)) = (ctx.projection, ctx.costmap) else { return [0.0; LANES] };
-        let [a, b, c] = projection.rows.map(|r| r.map(f32x8::splat));
-        let (w, h) = (f32x8::splat(projection.width), f32x8::splat(projection.height));
-        let data = costmap.data();
-        let stride = costmap.width();
-        let (eps, one, zero) = (f32x8::splat(1e-6), f32x8::ONE, f32x8::ZERO);
-        let threshold = f32x8::splat(self.threshold);
-        let points = self.points();
-        let share = f32x8::splat(self.outside_cost / points.len() as f32);
-        let rotate = self.footprint.is_some();
+        let rows = projection.rows.map(|r| r.map(f32x8::splat));
+        let [a, b, c] = rows;
+        let zero = f32x8::ZERO;
         let remember = !self.memory.is_empty();
-        crash_sum_lanes(states.len(), self.coeff, self.sticky, |t, crashed| {
+        if costmap.data().len() > 1 << 24 {
+            // Past 2^24 pixels the vector index is inexact: price lane by lane.
+            return super::scalar_lanes(self, ctx, states);
+        }
+        let lookup = Lookup {
+            data: costmap.data(),
+            stride: f32x8::splat(costmap.width() as f32),
+            size: [f32x8::splat(projection.width), f32x8::splat(projection.height)],
+            threshold: f32x8::splat(self.threshold),
+            share: f32x8::splat(self.outside_cost / self.footprint.map_or(1.0, |_| OUTLINE as f32)),
+            remember,
+        };
+        crash_sum_lanes(states.len(), self.coeff, self.sticky, true, |t, _| {
             let s = &states[t];
             let (x0, y0) = (f32x8::from(s[X]), f32x8::from(s[Y]));
-            let (sn, cs) = if rotate { math::sin_cos(f32x8::from(s[YAW])) } else { (zero, one) };
-            let skip = crashed.to_bitmask();
             let (mut hit, mut extra) = (zero, zero);
-            for p in &points {
-                let (x, y) = if rotate {
-                    let (px, py) = (f32x8::splat(p[0]), f32x8::splat(p[1]));
-                    (x0 + (cs * px - sn * py), y0 + (sn * px + cs * py))
-                } else {
-                    (x0, y0)
-                };
-                // `ground_pixel` for eight points: lanes out of view are masked, not branched on.
-                let z = c[0] * x + c[1] * y + c[3];
-                let front = z.simd_gt(eps);
-                let inv = one / front.select(z, one);
-                let u = (a[0] * x + a[1] * y + a[3]) * inv;
-                let v = (b[0] * x + b[1] * y + b[3]) * inv;
-                let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(w) & v.simd_lt(h);
-                let mask = inside.to_bitmask();
-                let (ua, va) = (u.to_array(), v.to_array());
-                let (xa, ya) = (x.to_array(), y.to_array());
-                let mut seen = mask;
-                // The gather itself is scalar: one load per lane, none for lanes whose crash
-                // is already decided.
-                let values: [f32; LANES] = std::array::from_fn(|l| {
-                    if mask & (1 << l) != 0 {
-                        if skip & (1 << l) != 0 {
-                            0.0
-                        } else {
-                            data[va[l] as usize * stride + ua[l] as usize]
-                        }
-                    } else if remember {
-                        self.memory.lookup(xa[l], ya[l]).map_or(0.0, |v| {
-                            seen |= 1 << l;
-                            v
-                        })
-                    } else {
-                        0.0
+            let mut price = |hp: [f32x8; 3], x: f32x8, y: f32x8| {
+                let (h, e) = self.price_lanes(&lookup, hp, x, y);
+                hit |= h;
+                extra += e;
+            };
+            let base = [a[0] * x0 + a[1] * y0 + a[3], b[0] * x0 + b[1] * y0 + b[3], c[0] * x0 + c[1] * y0 + c[3]];
+            match &self.footprint {
+                Some(f) => {
+                    let (sn, cs) = math::sin_cos(f32x8::from(s[YAW]));
+                    let (fwd, left) = axes(&rows, sn, cs);
+                    let pixels = outline(f, base, fwd, left);
+                    // Ground positions only for the memory's lookups.
+                    let ground = if remember { outline(f, [x0, y0], [cs, sn], [-sn, cs]) } else { [[zero; 2]; OUTLINE] };
+                    for (hp, g) in pixels.iter().zip(&ground) {
+                        price(*hp, g[0], g[1]);
                     }
-                });
-                let seen = if remember {
-                    f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| if seen & (1 << l) != 0 { f32::from_bits(u32::MAX) } else { 0.0 }))
-                } else {
-                    inside
-                };
-                hit |= seen & f32x8::from(values).simd_ge(threshold);
-                extra += seen.select(zero, share);
+                }
+                None => price(base, x0, y0),
             }
             (hit, extra)
         })
     }
 }
-

@@ -84,34 +84,44 @@ pub trait CostTerm: Send + Sync + std::fmt::Debug {
     /// `states[t][i][l]` is component i at step t of rollout l. The default calls
     /// [`CostTerm::rollout_cost`] per lane; the built-in terms override it with vector loops
     /// that give the same result.
-    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
-        let mut s = vec![[0.0f32; 7]; states.len()];
-        let mut u = vec![[0.0f32; 2]; controls.len()];
-        std::array::from_fn(|l| {
-            for (dst, src) in s.iter_mut().zip(states) {
-                *dst = std::array::from_fn(|i| src[i][l]);
-            }
-            for (dst, src) in u.iter_mut().zip(controls) {
-                *dst = [src[0][l], src[1][l]];
-            }
-            self.rollout_cost(ctx, &s, &u)
-        })
+    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _controls: &[[Lanes; 2]]) -> Lanes {
+        scalar_lanes(self, ctx, states)
     }
+}
+
+/// [`CostTerm::rollout_cost`] lane by lane (the controls are not kept: no built-in term reads
+/// them).
+pub(crate) fn scalar_lanes<C: CostTerm + ?Sized>(term: &C, ctx: &CostContext<'_>, states: &[[Lanes; 7]]) -> Lanes {
+    let mut s = vec![[0.0f32; 7]; states.len()];
+    let u = vec![[0.0f32; 2]; states.len()];
+    std::array::from_fn(|l| {
+        for (dst, src) in s.iter_mut().zip(states) {
+            *dst = std::array::from_fn(|i| src[i][l]);
+        }
+        term.rollout_cost(ctx, &s, &u)
+    })
 }
 
 /// Per-lane running sums of C_crash over crashed steps, with AutoRally's sticky crash flag,
 /// plus any per-step extra cost. `step(t, crashed)` gives the lanes' (hit mask, extra cost) at
-/// step t; `crashed` is the mask of lanes already crashed (whose hits no longer matter when
-/// the flag is sticky).
+/// step t; `crashed` is the mask of lanes already crashed, whose hits no longer matter when
+/// the flag is sticky. With `settled` (and `sticky`) a crashed lane pays C_crash per step and
+/// nothing else, and once every lane has crashed the rest of the horizon is not looked at.
 #[inline(always)]
-pub(crate) fn crash_sum_lanes(n: usize, coeff: f32, sticky: bool, mut step: impl FnMut(usize, f32x8) -> (f32x8, f32x8)) -> Lanes {
+pub(crate) fn crash_sum_lanes(n: usize, coeff: f32, sticky: bool, settled: bool, mut step: impl FnMut(usize, f32x8) -> (f32x8, f32x8)) -> Lanes {
     let keep = if sticky { f32x8::splat(f32::from_bits(u32::MAX)) } else { f32x8::ZERO };
     let mut crashed = f32x8::ZERO;
     let mut total = f32x8::ZERO;
     let coeff = f32x8::splat(coeff);
     for t in 0..n {
-        let (hit, extra) = step(t, keep & crashed);
-        crashed = hit | (keep & crashed);
+        let before = keep & crashed;
+        if settled && sticky && before.to_bitmask() == (1 << crate::dynamics::LANES) - 1 {
+            total += coeff * f32x8::splat((n - t) as f32);
+            break;
+        }
+        let (hit, extra) = step(t, before);
+        let extra = if settled { before.select(f32x8::ZERO, extra) } else { extra };
+        crashed = hit | before;
         total += extra + (crashed & coeff);
     }
     total.to_array()
@@ -119,14 +129,19 @@ pub(crate) fn crash_sum_lanes(n: usize, coeff: f32, sticky: bool, mut step: impl
 
 /// Sums C_crash over crashed steps, where `step(t)` says whether step t is on a high-cost cell
 /// and gives any per-step extra cost. With `sticky`, every step after the first crash counts
-/// as crashed.
+/// as crashed; with `settled` too, those steps are not looked at (see [`crash_sum_lanes`]).
 #[inline(always)]
-pub(crate) fn crash_sum(n: usize, coeff: f32, sticky: bool, mut step: impl FnMut(usize) -> (bool, f32)) -> f32 {
+pub(crate) fn crash_sum(n: usize, coeff: f32, sticky: bool, settled: bool, mut step: impl FnMut(usize) -> (bool, f32)) -> f32 {
     let mut crashed = false;
     let mut total = 0.0;
     for t in 0..n {
+        let before = sticky && crashed;
+        if settled && before {
+            total += coeff;
+            continue;
+        }
         let (hit, extra) = step(t);
-        crashed = hit || (sticky && crashed);
+        crashed = hit || before;
         total += extra + if crashed { coeff } else { 0.0 };
     }
     total

@@ -59,7 +59,7 @@ impl CostTerm for WorldMapCost {
     fn rollout_cost(&self, ctx: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
         let Some(map) = ctx.world_map else { return 0.0 };
         let points = self.footprint.map(|f| f.points());
-        crash_sum(states.len(), self.coeff, self.sticky, |t| {
+        crash_sum(states.len(), self.coeff, self.sticky, false, |t| {
             let s = &states[t];
             let v = map.value(s[X], s[Y]);
             let worst = match &points {
@@ -74,7 +74,7 @@ impl CostTerm for WorldMapCost {
     fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let Some(map) = ctx.world_map else { return [0.0; LANES] };
         let points = self.footprint.map(|f| f.points());
-        crash_sum_lanes(states.len(), self.coeff, self.sticky, |t, _| {
+        crash_sum_lanes(states.len(), self.coeff, self.sticky, false, |t, _| {
             let s = &states[t];
             // Bilinear lookups stay scalar; the sums are vectorised.
             let v = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| map.value(s[X][l], s[Y][l])));

@@ -1,0 +1,93 @@
+"""The image-space planner's settings, chosen on tuning starts (README, "Choosing the planner's
+settings"): each variant of ``IMAGE_PLANNER`` runs ``airl eval`` with the tuning base seed 1,
+whose starts the experiment (base seed 0) never uses, on the training track A and on a random
+track that no evaluation uses. The table goes to stdout and ``--markdown``.
+
+    python benches/planner_tuning.py --out results/tuning/oracle --methods oracle --attempts 4 \
+        --variants point body body+ess100 body+ess400 body+iter2 body+delay1 body+memory10 body+dynamic
+
+Runs are kept per variant under ``--out``, so an interrupted sweep resumes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import numpy as np
+
+#: name -> overrides of IMAGE_PLANNER. "point" is the paper's cost (the CG alone).
+VARIANTS = {
+    "point": "footprint=0",
+    "body": "footprint=1",
+    "body+ess100": "footprint=1 target_ess=100",
+    "body+ess400": "footprint=1 target_ess=400",
+    "body+iter2": "footprint=1 iterations=2",
+    "body+delay1": "footprint=1 delay_steps=1",
+    "body+memory10": "footprint=1 memory=10",
+    "body+dynamic": "footprint=1 model=dynamic",
+    "point+ess100": "footprint=0 target_ess=100",
+    "point+ess400": "footprint=0 target_ess=400",
+    "point+iter2": "footprint=0 iterations=2",
+    "point+delay1": "footprint=0 delay_steps=1",
+    "point+memory10": "footprint=0 memory=10",
+    "point+dynamic": "footprint=0 model=dynamic",
+}
+TUNING_SEED = 1
+
+
+def summary(rows: list[dict]) -> list[str]:
+    from airl.evaluation.experiment import make_track
+
+    lines = ["| method | variant | track | runs | finished | crashed | first-10-m crashes | mean travel (m) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    keys = sorted({(r["method"], r["variant"], r["track"]) for r in rows}, key=lambda k: (k[0], list(VARIANTS).index(k[1]) if k[1] in VARIANTS else 99, k[1], k[2]))
+    for m, v, t in keys:
+        rs = [r for r in rows if (r["method"], r["variant"], r["track"]) == (m, v, t)]
+        track = make_track(t)
+        done = sum((int(r["laps"]) >= 1) if track.closed else (float(r["progress"]) >= track.length - 0.1) for r in rs)
+        crashed = sum(int(r["crashed"]) for r in rs)
+        early = sum(int(r["crashed"]) and float(r["distance"]) < 10.0 for r in rs)
+        lines.append(f"| {m} | {v} | {t} | {len(rs)} | {done} | {crashed} | {early} | {np.mean([float(r['distance']) for r in rs]):.1f} |")
+    return lines
+
+
+def main() -> int:
+    from airl.evaluation.experiment import evaluate, parse_planner, plan
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="results/tuning")
+    ap.add_argument("--methods", nargs="+", default=["oracle", "airl"])
+    ap.add_argument("--tracks", nargs="+", default=["A", "random:100"])
+    ap.add_argument("--variants", nargs="+", default=list(VARIANTS), help=f"names from {', '.join(VARIANTS)}, or NAME=KEY=VALUE,KEY=VALUE")
+    ap.add_argument("--attempts", type=int, default=4, help="per track and direction (default 4)")
+    ap.add_argument("--workers", type=int, default=0)
+    ap.add_argument("--markdown", help="also write the table here")
+    ap.add_argument("--csv", help="also write every run, with its variant, here")
+    args = ap.parse_args()
+
+    rows: list[dict] = []
+    for item in args.variants:
+        name, _, spec = item.partition("=")
+        spec = spec.replace(",", " ") if spec else VARIANTS[name]
+        planner = parse_planner(spec.split())
+        specs = plan(args.methods, args.tracks, ["ccw", "cw"], args.attempts, 1.0, seed=TUNING_SEED, planner=planner)
+        out = Path(args.out) / name
+        print(f"== {name}: {planner}", flush=True)
+        for r in evaluate(specs, out, workers=args.workers, progress=False):
+            rows.append({**r, "variant": name, "planner": spec})
+        print("\n".join(summary([r for r in rows if r["variant"] == name])), flush=True)
+    text = "\n".join(summary(rows))
+    print(text)
+    if args.markdown:
+        Path(args.markdown).write_text(text + "\n")
+    if args.csv:
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
