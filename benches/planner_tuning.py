@@ -7,6 +7,7 @@ track that no evaluation uses. The table goes to stdout and ``--markdown``.
         --variants point body body+ess100 body+ess400 body+iter2 body+delay1 body+memory10 body+dynamic
 
 Runs are kept per variant under ``--out``, so an interrupted sweep resumes.
+``--table-from docs/planner_tuning_runs.csv`` prints the table of the committed runs.
 """
 
 from __future__ import annotations
@@ -64,7 +65,13 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=0)
     ap.add_argument("--markdown", help="also write the table here")
     ap.add_argument("--csv", help="also write every run, with its variant, here")
+    ap.add_argument("--table-from", help="print the table of a CSV written by --csv, and run nothing")
     args = ap.parse_args()
+
+    if args.table_from:
+        with open(args.table_from, newline="") as f:
+            print("\n".join(summary(list(csv.DictReader(f)))))
+        return 0
 
     rows: list[dict] = []
     for item in args.variants:

@@ -163,3 +163,13 @@ def test_the_oracle_plans_on_the_true_costmap_and_is_marked_privileged():
     # The loop hands it info; how far it drives is the experiment's business (README).
     result = drive(env, c, max_seconds=0.5, seed=0)
     assert result["method"] == "oracle" and set(result["latency_ms"]) >= {"costmap", "mppi"}
+
+
+@pytest.mark.parametrize("direction,start", [("ccw", 5.0), ("cw", 30.0), ("ccw", 52.0)])
+def test_the_oracle_keeps_the_car_on_the_track_from_rest(direction, start):
+    """From rest, where the planner used to lose a third of its runs, the image-space planner
+    on the true costmap holds the first 15 m on B (starts that no setting was chosen on)."""
+    env = TrackEnv("B", direction=direction, start=start)
+    result = drive(env, make_controller("oracle", track=env.unwrapped.track, seed=7), laps=15.0 / env.unwrapped.track.length,
+                   max_seconds=12, seed=3)
+    assert not result["crashed"] and result["distance"] >= 14.5, result

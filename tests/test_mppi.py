@@ -349,3 +349,15 @@ def test_point_cost_drives_on_beside_a_wall_the_footprint_moves_away(camera):
     body = drive([SpeedCost(desired_speed=2.0), ImageCrashCost(**body_footprint())])
     assert abs(point) < 0.15, f"the point cost has no reason to move: {point:.2f} m"
     assert body < -0.1 and body < point - 0.1, f"the footprint should take the body clear of the wall: {body:.2f} m (point: {point:.2f} m)"
+
+
+def test_target_ess_sets_the_temperature_from_python(camera):
+    costmap = RingRenderer(camera).costmap(start_on_ring())
+    rest = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    fixed = Mppi(MppiConfig(num_samples=512, temperature=10.0), camera=camera)
+    fixed.command(rest, costmap)
+    assert fixed.temperature == 10.0
+    adaptive = Mppi(MppiConfig(num_samples=512, temperature=10.0, target_ess=128.0), camera=camera)
+    adaptive.command(rest, costmap)
+    assert abs(adaptive.effective_sample_size / 128.0 - 1) < 0.02
+    assert adaptive.temperature != 10.0

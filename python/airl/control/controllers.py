@@ -22,22 +22,31 @@ AIRL_LAYER, AIRL_BINARIZE = "pool3", "positive"
 #: (AIRL, ACP). With 0, plans that leave the 76-degree view sideways cost nothing; 1.0 was
 #: chosen on Track A (AIRL 131 -> 159 m, ACP 10 -> 39 m mean travel over 6 starts).
 OUTSIDE_IMAGE_COST = 1.0
-#: MPPI's temperature lambda for the image-space methods (the paper gives none), used where
-#: IMAGE_PLANNER sets no target_ess. With 1.0, while the car speeds up from rest the speed
-#: term's spread makes one rollout take all the weight; 10.0 was chosen on Track A over 8
-#: starts not used in the experiment (benches/temperature_sweep.py).
+#: MPPI's fixed temperature lambda for the image-space methods (the paper gives none): used
+#: only where target_ess is 0. 10.0 was chosen on Track A over 8 starts not used in the
+#: experiment (benches/temperature_sweep.py), before the target ESS existed.
 IMAGE_TEMPERATURE = 10.0
 #: The image-space planner's frozen settings beyond the paper's, chosen on tuning starts
-#: (``airl eval --seed 1``, disjoint from the experiment's ``--seed 0``): see
-#: docs/planner_tuning.md for each choice, its alternatives and the figures.
-IMAGE_PLANNER = {
-    "footprint": False,  # True: the simulator's 1.0 x 0.6 m body, not the CG alone
-    "target_ess": 0.0,   # 0: the fixed IMAGE_TEMPERATURE
+#: (base seed 1, disjoint from the experiment's base seed 0) on Track A and the tuning
+#: tracks random:100 and random:101: docs/planner_tuning.md has every alternative measured.
+IMAGE_PLANNER: dict[str, Any] = {
+    "footprint": True,    # the simulator's 1.0 x 0.6 m body, not the CG alone
+    "target_ess": 400.0,  # the temperature adapts each step to 400 of 2048 rollouts
     "iterations": 1,
     "delay_steps": 0,
-    "memory": 0,         # earlier costmaps for points out of view
+    "memory": 0,          # earlier costmaps for points out of view
     "model": "kinematic",
 }
+#: Per method, where its settings differ from IMAGE_PLANNER (chosen on its own tuning starts).
+#: AIRL's coarse costmap leaves no free path for the 0.6 m wide body (0 of 8 laps on A's
+#: tuning starts, against 3 of 8 for the CG alone), so AIRL checks the CG, as in the paper.
+METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False}}
+
+
+def planner_settings(method: str, overrides: Mapping | None = None) -> dict[str, Any]:
+    """The image planner's settings of a method: IMAGE_PLANNER, the method's own, then
+    ``overrides`` (``airl eval --planner``)."""
+    return {**IMAGE_PLANNER, **METHOD_PLANNER.get(method, {}), **(overrides or {})}
 
 
 def airl_extractor(layer: str = AIRL_LAYER, binarize: str = AIRL_BINARIZE):
@@ -169,7 +178,8 @@ class AirlController(_CostmapPlanner):
             torch.set_num_threads(torch_threads)
         self.extractor = extractor = extractor if extractor is not None else airl_extractor()
         self.camera = camera or airl.Camera()
-        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, model=model, planner=planner)
+        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, model=model,
+                               planner=planner_settings(self.name, planner))
         if isinstance(extractor, CostmapExtractor):
             # torch's first pass is several times slower (allocations, kernel choice): run it
             # now, or the first frame overruns the budget and the car starts on a safe stop.
@@ -229,7 +239,7 @@ class AcpController(_CostmapPlanner):
         self.net = load_acp(acp)
         self._torch = torch
         self.camera = camera or airl.Camera()
-        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner)
+        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner_settings(self.name, planner))
         self.reset()
 
     def reset(self) -> None:
@@ -298,7 +308,7 @@ class OracleController(_CostmapPlanner):
         self._true_costmap = true_costmap
         self.camera = camera or airl.Camera()
         self.renderer = airl.Renderer(track, default_appearance(track), self.camera)
-        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner)
+        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner_settings(self.name, planner))
         self.reset()
 
     def reset(self) -> None:
@@ -342,12 +352,15 @@ METHODS = ("airl", "acp", "e2e", "expert", "oracle")
 
 def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
     """A controller by name: ``airl``, ``acp``, ``e2e`` or ``expert``."""
+    if method in ("airl", "acp", "oracle"):
+        kwargs.setdefault("mppi_config", image_mppi_config(seed, planner_settings(method, kwargs.get("planner"))))
+        kwargs["desired_speed"] = desired_speed
     if method == "airl":
-        return AirlController(mppi_config=image_mppi_config(seed), desired_speed=desired_speed, **kwargs)
+        return AirlController(**kwargs)
     if method == "e2e":
         return E2EController(**kwargs)
     if method == "acp":
-        return AcpController(mppi_config=image_mppi_config(seed), desired_speed=desired_speed, **kwargs)
+        return AcpController(**kwargs)
     if method == "expert":
         if track is None:
             raise ValueError("the expert needs the track (it drives on the map)")
@@ -355,5 +368,5 @@ def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, 
     if method == "oracle":
         if track is None:
             raise ValueError("the oracle needs the track (it renders the true costmap)")
-        return OracleController(track, mppi_config=image_mppi_config(seed), desired_speed=desired_speed, **kwargs)
+        return OracleController(track, **kwargs)
     raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")

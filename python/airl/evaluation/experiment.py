@@ -72,14 +72,15 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     """Controllers are built once per worker process and method (the network loads once)."""
     import airl
     from airl.control import AcpController, AirlController, E2EController, ExpertController, OracleController
-    from airl.control.controllers import airl_extractor, image_mppi, image_mppi_config
+    from airl.control.controllers import airl_extractor, image_mppi, image_mppi_config, planner_settings
 
     kind, opts = parse_method(spec.method)
     planner = dict(spec.planner)
     if kind == "expert":  # the map expert depends on the track
         return ExpertController(track, desired_speed=speed, seed=spec.seed)
     if kind == "oracle":  # renders the true costmap of this track
-        return OracleController(track, image_mppi_config(spec.seed, planner, num_threads=spec.threads), desired_speed=speed, planner=planner)
+        config = image_mppi_config(spec.seed, planner_settings(kind, planner), num_threads=spec.threads)
+        return OracleController(track, config, desired_speed=speed, planner=planner)
     key = (spec.method, speed, spec.threads, spec.planner)
     if key not in _CACHE:
         if kind == "e2e":
@@ -87,13 +88,13 @@ def _controller(spec: RunSpec, track: Any, speed: float):
         elif kind == "acp":
             _CACHE[key] = AcpController()
         else:
-            config = image_mppi_config(0, planner, num_threads=spec.threads)
+            config = image_mppi_config(0, planner_settings(kind, planner), num_threads=spec.threads)
             # Simulated time does not wait for the costmap: no budget, so results do not
             # depend on the machine's load. The latency is measured and reported apart.
             _CACHE[key] = AirlController(airl_extractor(**opts), config, costmap_budget_ms=1e9, desired_speed=speed, planner=planner)
     controller = _CACHE[key]
     if kind in ("airl", "acp"):  # MPPI's noise follows the run's seed
-        controller.mppi = image_mppi(controller.camera, speed, spec.seed, planner=planner, num_threads=spec.threads)
+        controller.mppi = image_mppi(controller.camera, speed, spec.seed, planner=planner_settings(kind, planner), num_threads=spec.threads)
     return controller
 
 
