@@ -5,7 +5,7 @@
 use airl::camera::Camera;
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
-use airl::mppi::{CostTerm, ImageCrashCost, NoiseSampler};
+use airl::mppi::{CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler};
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -39,14 +39,9 @@ fn bench_pieces(c: &mut Criterion) {
 
     let cam = Camera::autorally(160, 128).unwrap();
     let data: Vec<f32> = (0..128 * 160).map(|i| ((i % 160) < 40) as u8 as f32).collect();
-    let term = ImageCrashCost {
-        costmap: ImageCostmap::new(&data, 160, 128).unwrap(),
-        projection: cam.projection(0.0),
-        coeff: 0.9,
-        threshold: 0.5,
-        outside_cost: 0.0,
-        sticky: true,
-    };
+    let ctx = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
+    let term = ImageCrashCost::default();
+    let body = ImageCrashCost { footprint: Some(Footprint::new(1.0, 0.6, 0.055).unwrap()), ..Default::default() };
     let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
     let mut s = [[0.0f32; LANES]; 7];
     s[VX] = [5.0; LANES];
@@ -57,7 +52,8 @@ fn bench_pieces(c: &mut Criterion) {
             s
         })
         .collect();
-    group.bench_function("image_crash_cost", |b| b.iter(|| black_box(term.rollout_cost_lanes(black_box(&states), &controls))));
+    group.bench_function("image_crash_cost", |b| b.iter(|| black_box(term.rollout_cost_lanes(&ctx, black_box(&states), &controls))));
+    group.bench_function("image_crash_cost_footprint", |b| b.iter(|| black_box(body.rollout_cost_lanes(&ctx, black_box(&states), &controls))));
 
     group.bench_function("camera_project_point", |b| b.iter(|| black_box(cam.project(black_box(&[[3.0, 0.5, 0.0]]), 0.0))));
     group.finish();

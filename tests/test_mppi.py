@@ -361,3 +361,17 @@ def test_target_ess_sets_the_temperature_from_python(camera):
     adaptive.command(rest, costmap)
     assert abs(adaptive.effective_sample_size / 128.0 - 1) < 0.02
     assert adaptive.temperature != 10.0
+
+
+def test_the_kinematic_model_plans_alike_whatever_the_measured_slip_and_yaw_rate(camera):
+    """Image mode with the kinematic model reads v_x and roll; v_y and the yaw rate only
+    reach the plan through the dynamic model (docs/planner_tuning.md)."""
+    costmap = RingRenderer(camera).costmap(start_on_ring())
+
+    def plan(kind: str, vy: float, r: float) -> bytes:
+        mppi = Mppi(MppiConfig(num_samples=256, seed=2), BicycleModel(kind), camera=camera)
+        mppi.command(np.array([0, 0, 0, 0, 4.0, vy, r]), costmap)
+        return mppi.nominal_trajectory[:, :3].tobytes()
+
+    assert plan("kinematic", 0.0, 0.0) == plan("kinematic", 1.0, 1.5) == plan("kinematic", -1.0, -1.5)
+    assert plan("dynamic", 0.0, 0.0) != plan("dynamic", 0.5, 1.5)
