@@ -16,7 +16,7 @@ def main() -> int:
 
     import airl
     from airl.control import AirlController, drive
-    from airl.control.controllers import airl_extractor, image_mppi_config
+    from airl.control.controllers import airl_extractor, image_mppi_config, planner_settings
     from airl.sim import TrackEnv, desired_speed
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -35,8 +35,10 @@ def main() -> int:
         for direction in ("ccw", "cw"):
             for a in range(args.first_attempt, args.first_attempt + args.attempts):
                 seed = a * 10 + (direction == "cw")  # as `airl eval` seeds attempt a
-                config = image_mppi_config(seed, num_threads=1, temperature=lam)
-                controller = AirlController(extractor, config, costmap_budget_ms=1e9, desired_speed=speed)
+                # A fixed temperature: the sweep predates the target ESS, which would override it.
+                fixed = {"target_ess": 0.0}
+                config = image_mppi_config(seed, planner_settings("airl", fixed), num_threads=1, temperature=lam)
+                controller = AirlController(extractor, config, costmap_budget_ms=1e9, desired_speed=speed, planner=fixed)
                 r = drive(TrackEnv(track, direction=direction), controller, laps=1, max_seconds=track.length / speed * 1.6 + 10, seed=seed)
                 distances.append(r["distance"])
         print(f"lambda {lam:g}: mean travel {np.mean(distances):.0f} m over {len(distances)} runs  {np.round(distances).astype(int).tolist()}", flush=True)

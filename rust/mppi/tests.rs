@@ -110,11 +110,17 @@ fn image_mode_keeps_the_car_in_a_ring_corridor() {
 }
 
 fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
-    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, ..Default::default() };
+    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, ..Default::default() };
     let model = BicycleModel::dynamic(VehicleParams::default()).unwrap();
     let cam = Camera::autorally(160, 128).unwrap();
     let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
-    let mut mppi = Mppi::new(config, model.clone(), camera, map).unwrap();
+    let body = Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap());
+    let costs: Vec<Box<dyn CostTerm>> = if image_mode {
+        vec![Box::new(SpeedCost::default()), Box::new(ImageCrashCost { footprint: body, memory: cost::CostmapMemory::new(5), outside_cost: 1.0, ..Default::default() })]
+    } else {
+        vec![Box::new(SpeedCost::default()), Box::new(WorldMapCost { footprint: body, track_coeff: 1.0, ..Default::default() })]
+    };
+    let mut mppi = Mppi::with_costs(config, model.clone(), camera, map, costs).unwrap();
     let mut s = start_on_ring();
     let mut out = Vec::new();
     for _ in 0..5 {
