@@ -134,3 +134,15 @@ def test_the_table_counts_a_finished_open_course_as_a_lap():
                seconds=13.0, mean_cross_track=0.01, max_cross_track=0.04, latency_p50_ms=3.0, latency_p99_ms=9.0, faults=0, safe_stops=0)
     half = {**row, "attempt": 1, "distance": length / 2, "progress": length / 2, "crashed": 1}
     assert "| C | expert | 2 | " in table([row, half]) and " | 0.50 | 1/2 | " in table([row, half])
+
+
+def test_planner_overrides_are_typed_and_checked():
+    from airl.evaluation.experiment import parse_planner, plan
+
+    assert parse_planner(["footprint=0", "target_ess=200", "iterations=2", "model=dynamic"]) == {
+        "footprint": False, "target_ess": 200.0, "iterations": 2, "model": "dynamic"}
+    for bad in (["speed=3"], ["footprint=maybe"], ["iterations=two"], ["target_ess"]):
+        with pytest.raises(ValueError, match="planner setting"):
+            parse_planner(bad)
+    specs = plan(["oracle"], ["B"], ["ccw"], 1, 1.0, planner={"target_ess": 100.0})
+    assert specs[0].planner == (("target_ess", 100.0),)
