@@ -144,6 +144,13 @@ def main() -> None:
                      costs=[SpeedCost(), ImageCrashCost(**body_footprint())])
     med, lo, hi = timed(lambda: body.command(state, costmap), args.repeats)
     rows.append((f"airl: command, kinematic, footprint 1.0 x 0.6 m, K={K}, T={T}", med, lo, hi, med / (K * T)))
+    # The frozen planners of the image-space methods (target ESS, outside-view cost).
+    from airl.control.controllers import image_mppi, planner_settings
+
+    for method in ("airl", "oracle"):
+        planner = image_mppi(camera, planner=planner_settings(method))
+        med, lo, hi = timed(lambda: planner.command(state, costmap), args.repeats)
+        rows.append((f"airl: the {method} planner ({'footprint' if planner_settings(method)['footprint'] else 'CG'}, target ESS), K={K}, T={T}", med, lo, hi, med / (K * T)))
 
     try:
         import torch
@@ -167,9 +174,10 @@ def main() -> None:
     for name, med, lo, hi, per in rows:
         per_s = f"{per * 1e9:.1f}" if per is not None else "-"
         lines.append(f"| {name} | {med * 1e3:.3f} ms | {lo * 1e3:.3f}-{hi * 1e3:.3f} ms | {per_s} |")
-    if len(rows) == 5:
+    torch_rows = [r for r in rows if r[0].startswith("pytorch-mppi")]
+    if torch_rows:
         lines.append("")
-        lines.append(f"pytorch-mppi / airl (kinematic, the same point cost): {rows[4][1] / rows[1][1]:.0f}x")
+        lines.append(f"pytorch-mppi / airl (kinematic, the same point cost): {torch_rows[0][1] / rows[1][1]:.0f}x")
     text = "\n".join(lines)
     print(text)
     if args.markdown:
