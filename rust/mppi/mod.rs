@@ -406,7 +406,7 @@ fn ess_at(costs: &[f32], min: f32, lambda: f32) -> f64 {
 
 /// The temperature whose effective sample size is `target` (within a factor 1.001 of
 /// lambda), by bisection on log lambda: the sample size grows with lambda, from the number of
-/// rollouts tied at the minimum to K. Deterministic, and about 0.1 ms for K = 2048.
+/// rollouts tied at the minimum to K. Deterministic: a fixed number of halvings.
 fn temperature_for_ess(costs: &[f32], min: f32, target: f32) -> f32 {
     // The scale of the spread: the mean excess over the minimum of the finite costs.
     let (mut sum, mut n) = (0.0f64, 0usize);
