@@ -3,7 +3,6 @@
 
 use super::*;
 use crate::dynamics::{VehicleParams, X, Y, YAW};
-use super::cost::{ImageCrashCost, SpeedCost, WorldMapCost};
 
 pub(crate) const RING_RADIUS: f32 = 6.0;
 pub(crate) const HALF_WIDTH: f32 = 1.0;

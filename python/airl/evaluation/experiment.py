@@ -70,7 +70,6 @@ _CACHE: dict[Any, Any] = {}
 
 def _controller(spec: RunSpec, track: Any, speed: float):
     """Controllers are built once per worker process and method (the network loads once)."""
-    import airl
     from airl.control import AcpController, AirlController, E2EController, ExpertController, OracleController
     from airl.control.controllers import airl_extractor, image_mppi, image_mppi_config, planner_settings
 

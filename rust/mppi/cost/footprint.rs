@@ -1,6 +1,11 @@
 //! The car's outline, for crash terms that check the body rather than one point.
 
 use crate::error::{Error, Result};
+use crate::simd::Real;
+
+/// Points checked on a footprint: the four corners, then the middles of the front, rear,
+/// left and right sides. Eight points are at most 0.5 m apart on the default body.
+pub const OUTLINE: usize = 8;
 
 /// A rectangle `length` x `width` (m) whose centre sits `offset` m ahead of the state's
 /// reference point (the CG), aligned with the car's yaw. The simulator's body is 1.0 x 0.6 m,
@@ -25,11 +30,20 @@ impl Footprint {
         Ok(Self { length, width, offset })
     }
 
-    /// The checked points in the body frame, relative to the reference point: the four
-    /// corners, then the middles of the front, rear, left and right sides. Eight points are
-    /// at most 0.3 m apart on the default body, closer than a costmap pixel at 3 m.
-    pub fn points(&self) -> [[f32; 2]; 8] {
-        let (a, b, o) = (0.5 * self.length, 0.5 * self.width, self.offset);
-        [[o + a, b], [o + a, -b], [o - a, b], [o - a, -b], [o + a, 0.0], [o - a, 0.0], [o, b], [o, -b]]
+    /// The [`OUTLINE`] points from the reference point `base` and the body's forward and left
+    /// unit axes, in any space linear in the ground point: ground positions (base (x, y),
+    /// axes (cos, sin) and (-sin, cos)), or homogeneous pixels (their images through the
+    /// camera). Centre C = base + offset fwd, then C +- half length fwd +- half width left.
+    #[inline(always)]
+    pub fn outline<T: Real, const N: usize>(&self, base: [T; N], fwd: [T; N], left: [T; N]) -> [[T; N]; OUTLINE] {
+        let (half_l, half_w, offset) = (T::splat(0.5 * self.length), T::splat(0.5 * self.width), T::splat(self.offset));
+        let centre: [T; N] = std::array::from_fn(|i| base[i] + offset * fwd[i]);
+        let along: [T; N] = std::array::from_fn(|i| half_l * fwd[i]);
+        let across: [T; N] = std::array::from_fn(|i| half_w * left[i]);
+        let front: [T; N] = std::array::from_fn(|i| centre[i] + along[i]);
+        let rear: [T; N] = std::array::from_fn(|i| centre[i] - along[i]);
+        let plus = |p: &[T; N]| std::array::from_fn(|i| p[i] + across[i]);
+        let minus = |p: &[T; N]| std::array::from_fn(|i| p[i] - across[i]);
+        [plus(&front), minus(&front), plus(&rear), minus(&rear), front, rear, plus(&centre), minus(&centre)]
     }
 }

@@ -4,6 +4,7 @@
 use wide::f32x8;
 
 use super::memory::MAX_MEMORY;
+use super::footprint;
 use super::{crash_sum, crash_sum_lanes, CostContext, CostTerm, CostmapMemory, Footprint, Mode, Observation};
 use crate::camera::Projection;
 use crate::dynamics::{Control, Lanes, State, LANES, X, Y, YAW};
@@ -106,30 +107,12 @@ impl ImageCrashCost {
     }
 }
 
-/// Points checked on a footprint: [`Footprint::points`].
-const OUTLINE: usize = 8;
 
 /// The images (homogeneous pixel offsets) of the body's forward and left unit vectors for a
 /// yaw of (sin, cos): the projection is linear in the ground point.
 #[inline(always)]
 fn axes<T: Real>(rows: &[[T; 4]; 3], sn: T, cs: T) -> ([T; 3], [T; 3]) {
     (std::array::from_fn(|i| rows[i][0] * cs + rows[i][1] * sn), std::array::from_fn(|i| rows[i][1] * cs - rows[i][0] * sn))
-}
-
-/// The outline points of [`Footprint::points`], in its order, from the reference point and the
-/// body's forward and left axes in any linear space (ground positions, homogeneous pixels):
-/// centre C = base + offset fwd, then C ± half length fwd ± half width left.
-#[inline(always)]
-fn outline<T: Real, const N: usize>(f: &Footprint, base: [T; N], fwd: [T; N], left: [T; N]) -> [[T; N]; OUTLINE] {
-    let (half_l, half_w, offset) = (T::splat(0.5 * f.length), T::splat(0.5 * f.width), T::splat(f.offset));
-    let centre: [T; N] = std::array::from_fn(|i| base[i] + offset * fwd[i]);
-    let along: [T; N] = std::array::from_fn(|i| half_l * fwd[i]);
-    let across: [T; N] = std::array::from_fn(|i| half_w * left[i]);
-    let front: [T; N] = std::array::from_fn(|i| centre[i] + along[i]);
-    let rear: [T; N] = std::array::from_fn(|i| centre[i] - along[i]);
-    let plus = |p: &[T; N]| std::array::from_fn(|i| p[i] + across[i]);
-    let minus = |p: &[T; N]| std::array::from_fn(|i| p[i] - across[i]);
-    [plus(&front), minus(&front), plus(&rear), minus(&rear), front, rear, plus(&centre), minus(&centre)]
 }
 
 /// The pixel of a homogeneous image point, as [`Projection::ground_pixel`] decides it.
@@ -167,7 +150,7 @@ impl CostTerm for ImageCrashCost {
     fn rollout_cost(&self, ctx: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
         let Some(projection) = ctx.projection else { return 0.0 };
         let [a, b, c] = projection.rows;
-        let share = self.outside_cost / self.footprint.map_or(1.0, |_| OUTLINE as f32);
+        let share = self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32);
         crash_sum(states.len(), self.coeff, self.sticky, true, |t| {
             let s = &states[t];
             let (mut hit, mut extra) = (false, 0.0);
@@ -183,8 +166,8 @@ impl CostTerm for ImageCrashCost {
                 Some(f) => {
                     let (sn, cs) = math::sin_cos(s[YAW]);
                     let (fwd, left) = axes(&projection.rows, sn, cs);
-                    let pixels = outline(f, base, fwd, left);
-                    let ground = outline(f, [s[X], s[Y]], [cs, sn], [-sn, cs]);
+                    let pixels = f.outline(base, fwd, left);
+                    let ground = f.outline([s[X], s[Y]], [cs, sn], [-sn, cs]);
                     for (h, g) in pixels.iter().zip(&ground) {
                         price(*h, g[0], g[1]);
                     }
@@ -196,7 +179,7 @@ impl CostTerm for ImageCrashCost {
     }
 
     #[inline]
-    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
         let (Some(projection), Some(costmap)) = (ctx.projection, ctx.costmap) else { return [0.0; LANES] };
         let rows = projection.rows.map(|r| r.map(f32x8::splat));
         let [a, b, c] = rows;
@@ -204,14 +187,14 @@ impl CostTerm for ImageCrashCost {
         let remember = !self.memory.is_empty();
         if costmap.data().len() > 1 << 24 {
             // Past 2^24 pixels the vector index is inexact: price lane by lane.
-            return super::scalar_lanes(self, ctx, states);
+            return super::scalar_lanes(self, ctx, states, controls);
         }
         let lookup = Lookup {
             data: costmap.data(),
             stride: f32x8::splat(costmap.width() as f32),
             size: [f32x8::splat(projection.width), f32x8::splat(projection.height)],
             threshold: f32x8::splat(self.threshold),
-            share: f32x8::splat(self.outside_cost / self.footprint.map_or(1.0, |_| OUTLINE as f32)),
+            share: f32x8::splat(self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32)),
             remember,
         };
         crash_sum_lanes(states.len(), self.coeff, self.sticky, true, |t, _| {
@@ -228,9 +211,9 @@ impl CostTerm for ImageCrashCost {
                 Some(f) => {
                     let (sn, cs) = math::sin_cos(f32x8::from(s[YAW]));
                     let (fwd, left) = axes(&rows, sn, cs);
-                    let pixels = outline(f, base, fwd, left);
+                    let pixels = f.outline(base, fwd, left);
                     // Ground positions only for the memory's lookups.
-                    let ground = if remember { outline(f, [x0, y0], [cs, sn], [-sn, cs]) } else { [[zero; 2]; OUTLINE] };
+                    let ground = if remember { f.outline([x0, y0], [cs, sn], [-sn, cs]) } else { [[zero; 2]; footprint::OUTLINE] };
                     for (hp, g) in pixels.iter().zip(&ground) {
                         price(*hp, g[0], g[1]);
                     }

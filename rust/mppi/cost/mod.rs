@@ -84,19 +84,21 @@ pub trait CostTerm: Send + Sync + std::fmt::Debug {
     /// `states[t][i][l]` is component i at step t of rollout l. The default calls
     /// [`CostTerm::rollout_cost`] per lane; the built-in terms override it with vector loops
     /// that give the same result.
-    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _controls: &[[Lanes; 2]]) -> Lanes {
-        scalar_lanes(self, ctx, states)
+    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+        scalar_lanes(self, ctx, states, controls)
     }
 }
 
-/// [`CostTerm::rollout_cost`] lane by lane (the controls are not kept: no built-in term reads
-/// them).
-pub(crate) fn scalar_lanes<C: CostTerm + ?Sized>(term: &C, ctx: &CostContext<'_>, states: &[[Lanes; 7]]) -> Lanes {
+/// [`CostTerm::rollout_cost`] lane by lane.
+pub(crate) fn scalar_lanes<C: CostTerm + ?Sized>(term: &C, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
     let mut s = vec![[0.0f32; 7]; states.len()];
-    let u = vec![[0.0f32; 2]; states.len()];
+    let mut u = vec![[0.0f32; 2]; controls.len()];
     std::array::from_fn(|l| {
         for (dst, src) in s.iter_mut().zip(states) {
             *dst = std::array::from_fn(|i| src[i][l]);
+        }
+        for (dst, src) in u.iter_mut().zip(controls) {
+            *dst = [src[0][l], src[1][l]];
         }
         term.rollout_cost(ctx, &s, &u)
     })

@@ -183,3 +183,43 @@ fn bad_footprints_and_memories_are_errors() {
     assert!(Footprint::new(1.0, 0.6, f32::INFINITY).is_err());
     assert!(ImageCrashCost { memory: CostmapMemory::new(51), ..Default::default() }.validate().is_err());
 }
+
+/// A term that only has the scalar path: the default lane path must hand it the controls.
+#[derive(Debug)]
+struct Effort;
+
+impl CostTerm for Effort {
+    fn name(&self) -> &'static str {
+        "Effort"
+    }
+    fn rollout_cost(&self, _: &CostContext<'_>, _: &[State], controls: &[Control]) -> f32 {
+        controls.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum()
+    }
+}
+
+#[test]
+fn the_default_lane_path_reads_the_controls() {
+    let ctx = CostContext { costmap: None, projection: None, world_map: None };
+    let (lanes, _) = rollouts(5);
+    let controls: Vec<[Lanes; 2]> = (0..5).map(|t| [std::array::from_fn(|l| 0.1 * l as f32), [0.2 * t as f32; LANES]]).collect();
+    let got = Effort.rollout_cost_lanes(&ctx, &lanes, &controls);
+    for (l, g) in got.iter().enumerate() {
+        let want: f32 = (0..5).map(|t| (0.1 * l as f32).powi(2) + (0.2 * t as f32).powi(2)).sum();
+        assert!((g - want).abs() < 1e-5, "lane {l}: {g} vs {want}");
+    }
+}
+
+#[test]
+fn the_outline_is_the_rotated_body() {
+    let f = body();
+    let yaw = 0.7f32;
+    let (s, c) = crate::math::sin_cos(yaw);
+    let pts = f.outline([1.0f32, 2.0], [c, s], [-s, c]);
+    // Every point lies on the rectangle's boundary in the body frame, centred 0.055 m ahead.
+    for p in pts {
+        let (dx, dy) = (p[0] - 1.0, p[1] - 2.0);
+        let (bx, by) = (c * dx + s * dy - 0.055, -s * dx + c * dy);
+        assert!((bx.abs() - 0.5).abs() < 1e-5 || (by.abs() - 0.3).abs() < 1e-5, "{bx} {by}");
+        assert!(bx.abs() <= 0.5 + 1e-5 && by.abs() <= 0.3 + 1e-5);
+    }
+}

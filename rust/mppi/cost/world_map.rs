@@ -40,9 +40,9 @@ impl WorldMapCost {
 
     /// The largest map value over the outline at (x, y, yaw), for one lane.
     #[inline(always)]
-    fn outline_max(&self, map: &crate::costmap::WorldMap, points: &[[f32; 2]], x: f32, y: f32, yaw: f32) -> f32 {
+    fn outline_max(map: &crate::costmap::WorldMap, f: &Footprint, x: f32, y: f32, yaw: f32) -> f32 {
         let (s, c) = math::sin_cos(yaw);
-        points.iter().fold(f32::NEG_INFINITY, |m, p| m.max(map.value(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1])))
+        f.outline([x, y], [c, s], [-s, c]).iter().fold(f32::NEG_INFINITY, |m, p| m.max(map.value(p[0], p[1])))
     }
 }
 
@@ -58,12 +58,11 @@ impl CostTerm for WorldMapCost {
     #[inline]
     fn rollout_cost(&self, ctx: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
         let Some(map) = ctx.world_map else { return 0.0 };
-        let points = self.footprint.map(|f| f.points());
         crash_sum(states.len(), self.coeff, self.sticky, false, |t| {
             let s = &states[t];
             let v = map.value(s[X], s[Y]);
-            let worst = match &points {
-                Some(p) => self.outline_max(map, p, s[X], s[Y], s[YAW]),
+            let worst = match &self.footprint {
+                Some(f) => Self::outline_max(map, f, s[X], s[Y], s[YAW]),
                 None => v,
             };
             (worst >= self.threshold, self.track_coeff * v)
@@ -73,13 +72,12 @@ impl CostTerm for WorldMapCost {
     #[inline]
     fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let Some(map) = ctx.world_map else { return [0.0; LANES] };
-        let points = self.footprint.map(|f| f.points());
         crash_sum_lanes(states.len(), self.coeff, self.sticky, false, |t, _| {
             let s = &states[t];
             // Bilinear lookups stay scalar; the sums are vectorised.
             let v = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| map.value(s[X][l], s[Y][l])));
-            let worst = match &points {
-                Some(p) => f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| self.outline_max(map, p, s[X][l], s[Y][l], s[YAW][l]))),
+            let worst = match &self.footprint {
+                Some(f) => f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| Self::outline_max(map, f, s[X][l], s[Y][l], s[YAW][l]))),
                 None => v,
             };
             (worst.simd_ge(f32x8::splat(self.threshold)), f32x8::splat(self.track_coeff) * v)
