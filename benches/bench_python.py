@@ -27,7 +27,7 @@ import airl
 from airl.costs import ImageCrashCost, SpeedCost
 from airl.sim.env import body_footprint
 
-K, T, DT = 2048, 60, 0.02
+K, T, DT = 2048, 60, airl.DT
 
 
 def corridor_costmap(camera: airl.Camera) -> np.ndarray:
@@ -145,7 +145,8 @@ def main() -> None:
     med, lo, hi = timed(lambda: body.command(state, costmap), args.repeats)
     rows.append((f"airl: command, kinematic, footprint 1.0 x 0.6 m, K={K}, T={T}", med, lo, hi, med / (K * T)))
     # The frozen planners of the image-space methods (target ESS, outside-view cost).
-    from airl.control.controllers import image_mppi, planner_settings
+    from airl.control.controllers import image_mppi
+    from airl.settings import planner_settings
 
     for method in ("airl", "oracle"):
         planner = image_mppi(camera, planner=planner_settings(method))

@@ -10,6 +10,7 @@ import argparse
 
 import numpy as np
 
+import airl
 from airl.control import OBSERVATION_KEYS, E2EController
 from airl.sim import TrackEnv
 
@@ -30,7 +31,7 @@ def main():
         for k in range(args.attempts):
             obs, info = env.reset(seed=1000 + k)
             speeds = []
-            for _ in range(int(args.seconds / 0.02)):
+            for _ in range(int(args.seconds / airl.DT)):
                 obs, _, terminated, truncated, info = env.step(policy({k: obs[k] for k in OBSERVATION_KEYS}))
                 speeds.append(obs["v_x"])
                 if terminated or truncated:

@@ -13,19 +13,20 @@ import time
 
 import numpy as np
 
-from airl.sim import MapExpert, TrackEnv, desired_speed, expert_config
+import airl
+from airl.sim import MapExpert, TrackEnv, expert_config
 
 
 def run(name: str, direction: str, laps: int, samples: int, seed: int) -> dict:
     env = TrackEnv(name, direction=direction, start=0.0 if direction == "ccw" else "random")
-    speed = desired_speed(name)
-    expert = MapExpert(env.track, expert_config(num_samples=samples, seed=seed), desired_speed=speed)
+    speed = env.track.desired_speed
+    expert = MapExpert(env.track, expert_config(num_samples=samples, seed=seed))
     done, crashed, sim_time, worst, speeds = 0, False, 0.0, 0.0, []
     t0 = time.perf_counter()
     _, info = env.reset(seed=seed)
     while done < laps and not crashed:
         obs, _, terminated, _, info = env.step(expert(info))
-        sim_time += 0.02
+        sim_time += airl.DT
         worst = max(worst, abs(info["cross_track_error"]))
         speeds.append(float(obs["v_x"]))
         crashed = info["crashed"]

@@ -35,17 +35,16 @@ VARIANTS = {
     "point+memory10": "footprint=0 memory=10",
     "point+dynamic": "footprint=0 model=dynamic",
 }
-TUNING_SEED = 1
 
 
 def summary(rows: list[dict]) -> list[str]:
-    from airl.evaluation.experiment import make_track
+    from airl import Track
 
     lines = ["| method | variant | track | runs | finished | crashed | first-10-m crashes | mean travel (m) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     keys = sorted({(r["method"], r["variant"], r["track"]) for r in rows}, key=lambda k: (k[0], list(VARIANTS).index(k[1]) if k[1] in VARIANTS else 99, k[1], k[2]))
     for m, v, t in keys:
         rs = [r for r in rows if (r["method"], r["variant"], r["track"]) == (m, v, t)]
-        track = make_track(t)
+        track = Track.named(t)
         done = sum((int(r["laps"]) >= 1) if track.closed else (float(r["progress"]) >= track.length - 0.1) for r in rs)
         crashed = sum(int(r["crashed"]) for r in rs)
         early = sum(int(r["crashed"]) and float(r["distance"]) < 10.0 for r in rs)
@@ -54,7 +53,8 @@ def summary(rows: list[dict]) -> list[str]:
 
 
 def main() -> int:
-    from airl.evaluation.experiment import evaluate, parse_planner, plan
+    from airl.evaluation.experiment import evaluate, plan
+    from airl.settings import TUNING_SEED, parse_planner
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/tuning")

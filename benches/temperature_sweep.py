@@ -15,9 +15,10 @@ def main() -> int:
     import torch
 
     import airl
-    from airl.control import AirlController, drive
-    from airl.control.controllers import airl_extractor, image_mppi_config, planner_settings
-    from airl.sim import TrackEnv, desired_speed
+    from airl.control import ExtractorSource, ImageMppiController, drive
+    from airl.control.controllers import image_mppi_config
+    from airl.settings import planner_settings
+    from airl.sim import TrackEnv
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--track", default="A")
@@ -27,9 +28,9 @@ def main() -> int:
     args = ap.parse_args()
 
     torch.set_num_threads(1)
-    track = airl.Track.preset(args.track)
-    speed = desired_speed(args.track)
-    extractor = airl_extractor()
+    track = airl.Track.named(args.track)
+    speed = track.desired_speed
+    source = ExtractorSource()
     for lam in args.temperatures:
         distances = []
         for direction in ("ccw", "cw"):
@@ -37,8 +38,10 @@ def main() -> int:
                 seed = a * 10 + (direction == "cw")  # as `airl eval` seeds attempt a
                 # A fixed temperature: the sweep predates the target ESS, which would override it.
                 fixed = {"target_ess": 0.0}
-                config = image_mppi_config(seed, planner_settings("airl", fixed), num_threads=1, temperature=lam)
-                controller = AirlController(extractor, config, costmap_budget_ms=1e9, desired_speed=speed, planner=fixed)
+                planner = planner_settings("airl", fixed)
+                config = image_mppi_config(seed, planner, num_threads=1, temperature=lam)
+                controller = ImageMppiController(source, "airl", mppi_config=config, costmap_budget_ms=None, desired_speed=speed,
+                                                 planner=planner)
                 r = drive(TrackEnv(track, direction=direction), controller, laps=1, max_seconds=track.length / speed * 1.6 + 10, seed=seed)
                 distances.append(r["distance"])
         print(f"lambda {lam:g}: mean travel {np.mean(distances):.0f} m over {len(distances)} runs  {np.round(distances).astype(int).tolist()}", flush=True)

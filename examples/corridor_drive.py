@@ -2,9 +2,9 @@
 
 The controller sees only what the paper's vision controller sees: a first-person binary
 costmap (1 = cost) and the body velocities, yaw rate and roll. The costmap here is drawn
-from the true pose by casting each pixel's ray to the ground (a stand-in for the track
-renderer and the learned costmap, which come with later issues). The true car is the
-dynamic bicycle; MPPI plans with the kinematic one.
+from the true pose by casting each pixel's ray to the ground (``RingCorridorSource``, the
+tests' fixture: no track, renderer or network). The true car is the dynamic bicycle; MPPI
+plans with the kinematic one.
 
     python examples/corridor_drive.py [--seconds 20] [--speed 4] [--plot corridor.png]
 """
@@ -18,28 +18,8 @@ import time
 import numpy as np
 
 import airl
+from airl.control.sources import RingCorridorSource
 from airl.costs import ImageCrashCost, SpeedCost
-
-RADIUS, HALF_WIDTH = 6.0, 1.0
-
-
-class RingCostmap:
-    """Renders the ring corridor as the camera would see it from a pose."""
-
-    def __init__(self, camera: airl.Camera):
-        self.camera = camera
-        rows, cols = np.mgrid[0 : camera.height, 0 : camera.width]
-        self.pixels = np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1)
-
-    def __call__(self, pose_and_roll: np.ndarray) -> np.ndarray:
-        x, y, yaw, roll = pose_and_roll
-        ground, ok = self.camera.ground_points(self.pixels, roll=float(roll))
-        c, s = np.cos(yaw), np.sin(yaw)
-        wx = x + c * ground[:, 0] - s * ground[:, 1]
-        wy = y + s * ground[:, 0] + c * ground[:, 1]
-        off = ok & (np.abs(np.hypot(wx, wy) - RADIUS) >= HALF_WIDTH)
-        return off.reshape(self.camera.height, self.camera.width).astype(np.float32)
-
 
 def percentiles(ms: list[float]) -> str:
     return f"p50 {np.percentile(ms, 50):.2f} ms, p99 {np.percentile(ms, 99):.2f} ms"
@@ -59,14 +39,15 @@ def main() -> int:
     costs = [SpeedCost(desired_speed=args.speed), ImageCrashCost()]  # the paper's cost (the defaults)
     mppi = airl.Mppi(config, airl.BicycleModel("kinematic"), camera=camera, costs=costs)
     truth = airl.BicycleModel("dynamic")
-    render = RingCostmap(camera)
+    ring = RingCorridorSource(camera)
+    RADIUS, HALF_WIDTH = ring.radius, ring.half_width
 
-    state = np.array([RADIUS, 0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
+    state = ring.start(speed=0.0)
     steps = int(args.seconds / config.dt)
     render_ms, mppi_ms, path, worst, travelled = [], [], [], 0.0, 0.0
     for i in range(steps):
         t0 = time.perf_counter()
-        costmap = render(state[:4])
+        costmap = ring.costmap(state)
         t1 = time.perf_counter()
         # The controller gets the costmap and the state; in image mode it reads only
         # roll, v_x, v_y and yaw rate.
@@ -78,7 +59,7 @@ def main() -> int:
         travelled += float(np.hypot(*(nxt[:2] - state[:2])))
         state = nxt
         path.append(state[:2].copy())
-        worst = max(worst, abs(np.hypot(*state[:2]) - RADIUS))
+        worst = max(worst, ring.offset(state))
         if worst >= HALF_WIDTH:
             print(f"crashed after {travelled:.1f} m ({i * config.dt:.1f} s)")
             break

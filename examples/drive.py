@@ -12,26 +12,29 @@ import time
 
 import numpy as np
 
+import airl
+
 from airl.control import OBSERVATION_KEYS, make_controller
 from airl.control.loop import DriveVideo
-from airl.sim import TrackEnv, desired_speed
+from airl.control.methods import METHODS
+from airl.sim import TrackEnv
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--track", default="B")
-    ap.add_argument("--method", default="airl", choices=["airl", "acp", "e2e", "expert"])
+    ap.add_argument("--method", default="airl", choices=sorted(METHODS))
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--video", default="drive.mp4", help="MP4 or GIF; '' for none")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
     env = TrackEnv(args.track, direction="ccw")
-    controller = make_controller(args.method, track=env.track, desired_speed=desired_speed(args.track))
+    controller = make_controller(args.method, track=env.track)  # at the track's desired speed
     video = DriveVideo(args.video, env.renderer) if args.video else None
     obs, info = env.reset(seed=args.seed)
     latency = {"render": [], "total": []}
-    for step in range(int(args.seconds / 0.02)):
+    for step in range(int(args.seconds / airl.DT)):
         view = {k: obs[k] for k in OBSERVATION_KEYS}  # what a vision controller may see
         t0 = time.perf_counter()
         action = controller(view, info) if controller.privileged else controller(view)

@@ -12,6 +12,12 @@ use nalgebra::{Matrix3, Matrix3x4, Matrix4, Rotation3, Vector3, Vector4};
 
 use crate::error::{Error, Result};
 
+/// The paper's image size (pixels): the camera, the networks and the costmap.
+pub const IMAGE_WIDTH: u32 = 160;
+pub const IMAGE_HEIGHT: u32 = 128;
+/// The largest image side a camera accepts, so that every pixel count fits comfortably.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
 /// The pinhole description a camera was built from, kept for display and for the Python API.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pinhole {
@@ -101,7 +107,7 @@ impl Camera {
         Ok(Camera { width, height, matrix, pinhole: Some(pinhole) })
     }
 
-    /// The AutoRally camera scaled to `width` x `height` (160x128 in the paper).
+    /// The AutoRally camera scaled to `width` x `height` ([`IMAGE_WIDTH`] x [`IMAGE_HEIGHT`] in the paper).
     pub fn autorally(width: u32, height: u32) -> Result<Self> {
         Self::pinhole(width, height, Pinhole::autorally(width, height))
     }
@@ -231,8 +237,8 @@ impl Camera {
 }
 
 fn check_size(width: u32, height: u32) -> Result<()> {
-    if width == 0 || height == 0 || width > 16384 || height > 16384 {
-        return Err(Error::config("image size", format!("width and height must be in 1..=16384, got {width}x{height}")));
+    if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
+        return Err(Error::config("image size", format!("width and height must be in 1..={MAX_IMAGE_SIDE}, got {width}x{height}")));
     }
     Ok(())
 }

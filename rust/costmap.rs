@@ -55,6 +55,9 @@ pub struct WorldMap {
     pub outside_value: f32,
 }
 
+/// The default [`WorldMap::outside_value`]: twice the border's 1, off the track.
+pub const DEFAULT_OUTSIDE_VALUE: f32 = 2.0;
+
 impl WorldMap {
     pub fn new(data: Vec<f32>, rows: usize, cols: usize, origin: [f32; 2], resolution: f32) -> Result<Self> {
         if rows < 2 || cols < 2 || data.len() != rows * cols {
@@ -63,7 +66,7 @@ impl WorldMap {
         check_finite("world map", &data)?;
         check_finite("world map origin", &origin)?;
         check_positive("world map resolution", resolution)?;
-        Ok(Self { data, cols, rows, origin, resolution, outside_value: 2.0 })
+        Ok(Self { data, cols, rows, origin, resolution, outside_value: DEFAULT_OUTSIDE_VALUE })
     }
 
     pub fn rows(&self) -> usize {

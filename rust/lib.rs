@@ -19,13 +19,19 @@ pub mod dynamics;
 pub mod error;
 pub mod math;
 pub mod mppi;
+pub mod rng;
 pub mod simd;
 pub mod world;
 
 #[cfg(feature = "python")]
 mod python;
 
-pub use camera::Camera;
+/// The control period (s): the car's 50 Hz loop, the simulator's step and MPPI's default `dt`.
+/// Python gets the f64 (`airl.DT == 0.02`); the core computes in f32.
+pub const DT_F64: f64 = 0.02;
+pub const DT: f32 = DT_F64 as f32;
+
+pub use camera::{Camera, IMAGE_HEIGHT, IMAGE_WIDTH};
 pub use costmap::{ImageCostmap, WorldMap};
 pub use dynamics::{BicycleModel, Control, Dynamics, Integrator, State, VehicleParams};
 pub use error::{Error, Result};

@@ -9,7 +9,11 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Sub};
 
 pub use wide::f32x8;
 
-use crate::dynamics::{Lanes, LANES};
+/// Rollouts advance in groups of this many, one array per state component (structure of
+/// arrays), so that the per-step arithmetic runs on SIMD registers.
+pub const LANES: usize = 8;
+pub type Lanes = [f32; LANES];
+
 
 const _: () = assert!(LANES == 8, "f32x8 holds LANES rollouts");
 

@@ -11,13 +11,17 @@ import pytest
 pytest.importorskip("torch")
 
 from airl.control import (  # noqa: E402
+    METHODS,
     OBSERVATION_KEYS,
     SAFE_STOP,
-    AirlController,
     E2EController,
+    ImageMppiController,
+    Method,
     ObservationError,
+    TrueCostmapSource,
     drive,
     make_controller,
+    register,
 )
 from airl.sim import TrackEnv  # noqa: E402
 
@@ -34,12 +38,18 @@ def observation(env_obs=None):
 
 
 class FlakyCostmap:
-    """A costmap stage that fails (raises or overruns) on the calls in `bad`."""
+    """A costmap source that fails (raises or overruns) on the calls in `bad`."""
+
+    privileged = False
 
     def __init__(self, bad, mode="raise"):
-        self.bad, self.mode, self.calls = set(bad), mode, 0
+        self.bad, self.mode, self.calls, self.infos = set(bad), mode, 0, []
 
-    def __call__(self, image):
+    def reset(self):
+        pass
+
+    def __call__(self, obs, info=None):
+        self.infos.append(info)
         self.calls += 1
         if self.calls in self.bad:
             if self.mode == "raise":
@@ -51,15 +61,18 @@ class FlakyCostmap:
 
 
 def test_vision_controllers_take_the_observation_alone():
-    for cls in (AirlController, E2EController):
-        params = list(inspect.signature(cls.__call__).parameters)
-        assert params == ["self", "obs"], cls
-        assert cls.privileged is False
-    controller = E2EController()
+    assert list(inspect.signature(E2EController.__call__).parameters) == ["self", "obs"]
+    flaky = FlakyCostmap([])
+    image_space = ImageMppiController(flaky)
     obs = observation()
-    for leak in ("pose", "state", "progress", "info"):
-        with pytest.raises(ObservationError, match="never the pose"):
-            controller({**obs, leak: np.zeros(3)})
+    for controller in (E2EController(), image_space):
+        assert controller.privileged is False
+        for leak in ("pose", "state", "progress", "info"):
+            with pytest.raises(ObservationError, match="never the pose"):
+                controller({**obs, leak: np.zeros(3)})
+    # Handed info by mistake, a vision controller's source still never sees it.
+    image_space(obs, {"state": np.zeros(7)})
+    assert flaky.infos == [None]
 
 
 def test_the_loop_never_hands_info_to_a_vision_controller():
@@ -79,7 +92,7 @@ def test_the_loop_never_hands_info_to_a_vision_controller():
     assert seen and all(len(a) == 1 and set(a[0]) == set(OBSERVATION_KEYS) for a in seen)
 
 
-@pytest.mark.parametrize("controller", [E2EController, lambda: AirlController(FlakyCostmap([]))])
+@pytest.mark.parametrize("controller", [E2EController, lambda: ImageMppiController(FlakyCostmap([]))])
 def test_invalid_observations_raise_clear_errors(controller):
     c = controller()
     obs = observation()
@@ -99,7 +112,7 @@ def test_invalid_observations_raise_clear_errors(controller):
 def test_costmap_faults_hold_the_last_costmap_then_stop_safely(mode):
     # Calls 3..20 fail: 0.2 s of hold at 50 Hz is 10 steps, then safe stop, then recovery.
     flaky = FlakyCostmap(range(3, 21), mode)
-    c = AirlController(flaky, costmap_budget_ms=20.0, hold_seconds=0.2)
+    c = ImageMppiController(flaky, costmap_budget_ms=20.0, hold_seconds=0.2)
     obs = observation()
     out = [c(obs) for _ in range(24)]
     assert c.faults == 18
@@ -111,7 +124,7 @@ def test_costmap_faults_hold_the_last_costmap_then_stop_safely(mode):
 
 
 def test_no_costmap_yet_means_a_safe_stop():
-    c = AirlController(FlakyCostmap([1]))
+    c = ImageMppiController(FlakyCostmap([1]))
     assert np.array_equal(c(observation()), SAFE_STOP)
 
 
@@ -131,30 +144,29 @@ def test_drive_cli_writes_a_video(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "latency: total p50" in done.stdout and out.stat().st_size > 1000
     bad = subprocess.run([sys.executable, "-m", "airl.cli", "drive", "--method", "nope"], capture_output=True, text=True)
-    assert bad.returncode != 0 and "invalid choice" in bad.stderr
+    assert bad.returncode != 0 and "unknown method 'nope'; choose from airl" in bad.stderr
 
 
 def test_acp_controller_plans_on_its_own_costmap():
-    from airl.control import AcpController
+    from airl.control import AcpSource
 
-    c = AcpController()
+    c = make_controller("acp")
+    assert isinstance(c.source, AcpSource) and c.privileged is False
     obs = observation()
     u = c(obs)
     assert u.shape == (2,) and np.all(np.abs(u) <= 1.0)
     assert c.costmap.shape == (128, 160) and set(np.unique(c.costmap)) <= {0.0, 1.0}
     assert set(c.stage_ms) == {"costmap", "mppi"}
-    assert list(inspect.signature(AcpController.__call__).parameters) == ["self", "obs"]
     with pytest.raises(ObservationError, match="never the pose"):
         c({**obs, "pose": np.zeros(3)})
 
 
 def test_the_oracle_plans_on_the_true_costmap_and_is_marked_privileged():
-    from airl.control import OracleController
     from airl.sim.labels import BORDER, OFF_TRACK
 
     env = TrackEnv("B")
     c = make_controller("oracle", track=env.track)
-    assert isinstance(c, OracleController) and c.privileged is True
+    assert isinstance(c.source, TrueCostmapSource) and c.privileged is True
     obs, info = env.reset(seed=0)
     u = c(observation(obs), info)
     assert u.shape == (2,) and np.all(np.abs(u) <= 1.0)
@@ -173,3 +185,58 @@ def test_the_oracle_keeps_the_car_on_the_track_from_rest(direction, start):
     result = drive(env, make_controller("oracle", track=env.unwrapped.track, seed=7), laps=15.0 / env.unwrapped.track.length,
                    max_seconds=12, seed=3)
     assert not result["crashed"] and result["distance"] >= 14.5, result
+
+
+def test_a_new_costmap_source_and_method_through_the_registry_alone():
+    """A newcomer's method: a source of a few lines (here the true costmap with the border
+    lines left out, off-track only), one register(), and it drives."""
+    from airl.sim.labels import OFF_TRACK
+
+    class OffTrackOnly:
+        privileged = True
+
+        def __init__(self, track, camera):
+            self.renderer = TrueCostmapSource(track, camera).renderer
+
+        def reset(self):
+            pass
+
+        def __call__(self, obs, info=None):
+            labels = self.renderer.render(info["state"][:3], roll=float(info["state"][3]))[1]
+            return (labels == OFF_TRACK).astype(np.float32)
+
+    register(Method("off-track", "MPPI on the off-track labels", source=OffTrackOnly, needs_track=True, privileged=True))
+    try:
+        env = TrackEnv("B", direction="ccw", start=5.0)
+        c = make_controller("off-track", track=env.unwrapped.track, seed=7)
+        assert isinstance(c.source, OffTrackOnly) and c.name == "off-track"
+        result = drive(env, c, laps=10.0 / env.unwrapped.track.length, max_seconds=8, seed=3)
+        assert result["method"] == "off-track" and result["distance"] >= 9.5 and not result["crashed"], result
+        with pytest.raises(ValueError, match="registered already"):
+            register(Method("off-track", "again", source=OffTrackOnly))
+    finally:
+        METHODS.pop("off-track", None)
+
+
+def test_unknown_methods_and_bad_registrations_are_clear_errors():
+    with pytest.raises(ValueError, match="unknown method 'nope'; choose from airl .or airl:LAYER:BINARIZE., acp, e2e, expert, oracle"):
+        make_controller("nope")
+    with pytest.raises(ValueError, match="unknown method 'acp:x'"):
+        make_controller("acp:x")
+    with pytest.raises(ValueError, match="needs the track"):
+        make_controller("oracle")
+    with pytest.raises(ValueError, match="not both or neither"):
+        Method("x", "neither")
+    with pytest.raises(TypeError, match="source: expected a costmap source"):
+        ImageMppiController(42)
+
+
+def test_a_runs_seed_goes_through_the_controller():
+    c = ImageMppiController(FlakyCostmap([]), seed=3)
+    obs = observation()
+    first = c(obs)
+    c.reset(seed=4)
+    other = c(obs)
+    c.reset(seed=3)
+    again = c(obs)
+    assert c.seed == 3 and np.array_equal(first, again) and not np.array_equal(first, other)

@@ -72,10 +72,12 @@ def test_bad_inputs_raise_clear_errors(call, error):
 
 
 def test_bad_models_raise():
-    with pytest.raises(ValueError, match="kind"):
+    with pytest.raises(ValueError, match="kind: must be one of 'kinematic', 'dynamic', got 'unicycle'"):
         BicycleModel("unicycle")
-    with pytest.raises(ValueError, match="integrator"):
+    with pytest.raises(ValueError, match="integrator: must be one of 'semi_implicit_euler', 'rk4', got 'leapfrog'"):
         BicycleModel("kinematic", integrator="leapfrog")
+    with pytest.raises(TypeError, match="integrator: expected a string"):
+        BicycleModel("kinematic", integrator=4)
     with pytest.raises(ValueError, match="mass"):
         VehicleParams(mass=-1.0)
     with pytest.raises(TypeError, match="no field"):

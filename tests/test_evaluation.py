@@ -137,7 +137,8 @@ def test_the_table_counts_a_finished_open_course_as_a_lap():
 
 
 def test_planner_overrides_are_typed_and_checked():
-    from airl.evaluation.experiment import parse_planner, plan
+    from airl.evaluation.experiment import plan
+    from airl.settings import parse_planner
 
     assert parse_planner(["footprint=0", "target_ess=200", "iterations=2", "model=dynamic"]) == {
         "footprint": False, "target_ess": 200.0, "iterations": 2, "model": "dynamic"}

@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 from airl import BicycleModel, Camera, Mppi, MppiConfig, WorldMap
+from airl.control.sources import RingCorridorSource
 from airl.costs import ImageCrashCost, SpeedCost, WorldMapCost
-from conftest import HALF_WIDTH, RING_RADIUS, RingRenderer, ring_world_map, start_on_ring
+from conftest import HALF_WIDTH, RING_RADIUS, ring_world_map, start_on_ring
 
 
-def drive_ring(mppi: Mppi, steps: int, renderer: RingRenderer | None = None):
+def drive_ring(mppi: Mppi, steps: int, renderer: RingCorridorSource | None = None):
     """Closes the loop around the true (dynamic) vehicle. Returns the worst distance from the
     centre line, the mean forward speed over the second half, and the distance driven."""
     truth = BicycleModel("dynamic")
@@ -41,7 +42,7 @@ def test_image_mode_keeps_the_car_in_a_corridor_seen_through_the_camera(camera):
     config = MppiConfig(num_samples=512)
     mppi = Mppi(config, BicycleModel("kinematic"), camera=camera, costs=[SpeedCost(desired_speed=4.0), ImageCrashCost()])
     assert mppi.mode == "image"
-    worst, speed, travelled = drive_ring(mppi, 400, RingRenderer(camera))
+    worst, speed, travelled = drive_ring(mppi, 400, RingCorridorSource(camera))
     assert worst < HALF_WIDTH, f"left the corridor: {worst:.2f} m from the centre line"
     assert speed > 2.5, speed
     assert travelled > 20.0
@@ -49,7 +50,7 @@ def test_image_mode_keeps_the_car_in_a_corridor_seen_through_the_camera(camera):
 
 
 def test_the_plan_avoids_the_cost_pixels(camera):
-    renderer = RingRenderer(camera)
+    renderer = RingCorridorSource(camera)
     s = start_on_ring(speed=4.0)
     s[2] += 0.3  # heading out towards the outer border
     costmap = renderer.costmap(s)
@@ -75,7 +76,7 @@ def commands(num_threads: int, image_mode: bool) -> np.ndarray:
     config = MppiConfig(seed=3, num_threads=num_threads, iterations=2)
     kwargs = dict(camera=camera) if image_mode else dict(world_map=ring_world_map())
     mppi = Mppi(config, BicycleModel("dynamic"), **kwargs)
-    renderer = RingRenderer(camera)
+    renderer = RingCorridorSource(camera)
     s = start_on_ring()
     out = []
     for _ in range(4):
@@ -100,7 +101,7 @@ def test_diagnostics_and_reset(camera):
     mppi = Mppi(MppiConfig(num_samples=256), camera=camera)
     assert mppi.nominal_trajectory.shape == (0, 7)
     s = start_on_ring()
-    costmap = RingRenderer(camera).costmap(s)
+    costmap = RingCorridorSource(camera).costmap(s)
     u = mppi.command(s, costmap)
     assert u.shape == (2,) and u.dtype == np.float32 and np.all(np.abs(u) <= 1)
     assert mppi.nominal_trajectory.shape == (60, 7)
@@ -115,7 +116,7 @@ def test_diagnostics_and_reset(camera):
 
 
 def test_image_mode_reads_only_velocities_yaw_rate_and_roll(camera):
-    costmap = RingRenderer(camera).costmap(start_on_ring())
+    costmap = RingCorridorSource(camera).costmap(start_on_ring())
     a = Mppi(MppiConfig(num_samples=256), camera=camera).command(start_on_ring(), costmap)
     moved = start_on_ring()
     moved[:3] = [100.0, -40.0, 2.5]  # another pose, same body state
@@ -145,7 +146,7 @@ def test_the_gil_is_released_during_command():
 
 
 def test_two_controllers_in_two_threads_agree_with_serial_runs():
-    costmap = RingRenderer(Camera()).costmap(start_on_ring())
+    costmap = RingCorridorSource(Camera()).costmap(start_on_ring())
     serial = [Mppi(MppiConfig(seed=k, num_samples=512), camera=Camera()).command(start_on_ring(), costmap) for k in range(2)]
     results = [None, None]
 
@@ -264,7 +265,7 @@ def _commands(mppi: Mppi, costmap, steps: int = 4):
 
 
 def test_the_default_terms_written_out_give_bit_identical_commands(camera):
-    renderer = RingRenderer(camera)
+    renderer = RingCorridorSource(camera)
     costmap = renderer.costmap(start_on_ring(speed=2.0))
     config = MppiConfig(num_samples=256, seed=5, temperature=3.0)
     default = _commands(Mppi(config, camera=camera), costmap)
@@ -352,7 +353,7 @@ def test_point_cost_drives_on_beside_a_wall_the_footprint_moves_away(camera):
 
 
 def test_target_ess_sets_the_temperature_from_python(camera):
-    costmap = RingRenderer(camera).costmap(start_on_ring())
+    costmap = RingCorridorSource(camera).costmap(start_on_ring())
     rest = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     fixed = Mppi(MppiConfig(num_samples=512, temperature=10.0), camera=camera)
     fixed.command(rest, costmap)
@@ -366,7 +367,7 @@ def test_target_ess_sets_the_temperature_from_python(camera):
 def test_the_kinematic_model_plans_alike_whatever_the_measured_slip_and_yaw_rate(camera):
     """Image mode with the kinematic model reads v_x and roll; v_y and the yaw rate only
     reach the plan through the dynamic model (docs/planner_tuning.md)."""
-    costmap = RingRenderer(camera).costmap(start_on_ring())
+    costmap = RingCorridorSource(camera).costmap(start_on_ring())
 
     def plan(kind: str, vy: float, r: float) -> bytes:
         mppi = Mppi(MppiConfig(num_samples=256, seed=2), BicycleModel(kind), camera=camera)

@@ -1,4 +1,5 @@
 import ast
+import re
 import inspect
 import subprocess
 import sys
@@ -29,19 +30,26 @@ def test_learning_names_load_lazily_with_torch():
         airl.nothing  # noqa: B018
 
 
-def _stub_signatures():
+def _stub_tree():
     stub = Path(_core.__file__).with_name("_core.pyi")
     if not stub.exists():  # an editable install keeps it in the source tree
         stub = Path(__file__).parents[1] / "python" / "airl" / "_core.pyi"
-    tree = ast.parse(stub.read_text())
-    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef)):
+    return ast.parse(stub.read_text())
+
+
+def _stub_signatures():
+    """(class, method, is_property, parameter names) of the generated stub (``.ci/stubs``);
+    CI regenerates the file and fails on a difference, this checks it against the build."""
+    for cls in (n for n in _stub_tree().body if isinstance(n, ast.ClassDef)):
         for fn in (n for n in cls.body if isinstance(n, ast.FunctionDef)):
-            is_property = any(isinstance(d, ast.Name) and d.id == "property" for d in fn.decorator_list)
+            decorators = [d.id if isinstance(d, ast.Name) else getattr(d, "attr", "") for d in fn.decorator_list]
+            if "setter" in decorators:
+                continue
             args = fn.args
             names = [a.arg for a in args.posonlyargs + args.args + args.kwonlyargs]
             if args.kwarg:
                 names.append("**" + args.kwarg.arg)
-            yield cls.name, fn.name, is_property, [n for n in names if n != "self"]
+            yield cls.name, fn.name, "property" in decorators, [n for n in names if n not in ("self", "cls")]
 
 
 def _real_names(obj):
@@ -52,7 +60,7 @@ def _real_names(obj):
 @pytest.mark.parametrize("cls, name, is_property, names", list(_stub_signatures()))
 def test_stub_matches_the_extension(cls, name, is_property, names):
     real_cls = getattr(_core, cls)
-    if name == "__init__":
+    if name == "__new__":
         assert _real_names(real_cls) == names
         return
     if name.startswith("__"):
@@ -60,27 +68,105 @@ def test_stub_matches_the_extension(cls, name, is_property, names):
         return
     real = inspect.getattr_static(real_cls, name)
     if is_property:
-        assert not callable(getattr(real, "__call__", None)) or hasattr(real, "__get__")
+        assert hasattr(real, "__get__") and not isinstance(real, (staticmethod, classmethod))
         return
     assert _real_names(getattr(real_cls, name)) == names
 
 
-def test_every_public_class_and_method_has_a_stub():
+def test_every_public_name_has_a_stub():
+    tree = _stub_tree()
     stubbed = {(c, n) for c, n, _, _ in _stub_signatures()}
-    for cls in ("Appearance", "BicycleModel", "Camera", "ImageCrashCost", "Mppi", "MppiConfig", "Renderer", "SpeedCost", "Track", "VehicleParams", "WorldMap", "WorldMapCost"):
-        for name, member in vars(getattr(_core, cls)).items():
-            if name.startswith("_"):
-                continue
-            assert (cls, name) in stubbed or name in _stub_attributes(cls), f"{cls}.{name} has no stub"
-
-
-def _stub_attributes(cls_name):
-    stub = Path(__file__).parents[1] / "python" / "airl" / "_core.pyi"
-    tree = ast.parse(stub.read_text())
-    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == cls_name):
-        return {n.target.id for n in cls.body if isinstance(n, ast.AnnAssign)}
-    return set()
+    attributes = {c.name: {n.target.id for n in c.body if isinstance(n, ast.AnnAssign)} for c in tree.body if isinstance(c, ast.ClassDef)}
+    classes = [name for name in dir(_core) if isinstance(getattr(_core, name), type)]
+    assert sorted(classes) == sorted(attributes), "a class of _core without a stub, or the other way round"
+    for cls in classes:
+        for name in vars(getattr(_core, cls)):
+            if not name.startswith("_"):
+                assert (cls, name) in stubbed or name in attributes[cls], f"{cls}.{name} has no stub"
+    constants = {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
+    assert constants == {"DT", "IMAGE_HEIGHT", "IMAGE_WIDTH", "__version__"}
+    assert (airl.DT, airl.IMAGE_WIDTH, airl.IMAGE_HEIGHT) == (0.02, 160, 128)
 
 
 def test_py_typed_ships():
     assert (Path(airl.__file__).parent / "py.typed").exists()
+
+
+def _import_graph():
+    """Every airl module's imports of other airl modules, lazy (function-level) ones included."""
+    root = Path(__file__).parents[1] / "python" / "airl"
+    mods = {}
+    for f in root.rglob("*.py"):
+        parts = f.relative_to(root.parent).with_suffix("").parts
+        mods[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = f
+    graph = {m: set() for m in mods}
+    for m, f in mods.items():
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("airl"):
+                targets = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            graph[m] |= {t for t in targets if t in mods and t != m}
+    return graph
+
+
+def test_no_import_circles_and_the_layers_point_down():
+    graph = _import_graph()
+    # `airl` itself is the facade that loads the learning names lazily (`airl.CostmapExtractor`):
+    # its arrows down are not followed back up.
+    graph["airl"] = set()
+
+    def reaches(a, b, seen=None):
+        seen = seen if seen is not None else set()
+        return any(n == b or (n not in seen and not seen.add(n) and reaches(n, b, seen)) for n in graph[a])
+
+    circles = sorted(m for m in graph if reaches(m, m))
+    assert not circles, f"modules on an import circle: {circles}"
+    below = {"airl.sim": ("airl.control", "airl.learning", "airl.evaluation", "airl.data"),
+             "airl.learning": ("airl.control", "airl.evaluation"),
+             "airl.settings": ("airl.control", "airl.learning", "airl.evaluation", "airl.sim", "airl.data"),
+             "airl.evaluation.report": ("airl.evaluation.experiment",),
+             "airl.learning.checkpoint": ("airl.learning.pretrained",)}
+    for low, highs in below.items():
+        for m in (m for m in graph if m == low or m.startswith(low + ".")):
+            up = sorted(t for t in graph[m] if t.startswith(highs))
+            assert not up, f"{m} imports {up}, a layer above it"
+
+
+def test_the_rust_core_modules_point_down():
+    rust = Path(__file__).parents[1] / "rust"
+    uses = lambda path: {line.split("::")[1] for line in path.read_text().splitlines() if line.startswith("use crate::")}
+    assert "dynamics" not in uses(rust / "simd.rs")  # the lanes live in simd.rs
+    for f in (rust / "world").glob("*.rs"):
+        assert not uses(f) & {"mppi", "python"}, f"{f.name} reaches up into {uses(f) & {'mppi', 'python'}}"
+    for f in [p for p in rust.rglob("*.rs") if "python" not in p.parts]:
+        assert "pyo3::" not in f.read_text().replace("cfg_attr(feature = \"python\", pyo3::", ""), f"{f} knows pyo3"
+
+
+def test_every_frozen_setting_names_the_record_that_chose_it():
+    import re
+
+    from airl import settings
+
+    frozen = {n for n in vars(settings) if n.isupper() and n != "PROVENANCE"}
+    assert frozen == set(settings.PROVENANCE), "a frozen setting without its provenance, or the other way round"
+    repo = Path(__file__).parents[1]
+    for name, record in settings.PROVENANCE.items():
+        for path in re.findall(r"(?:docs|benches)/[\w./]+\.(?:md|csv|py)", record):
+            assert (repo / path).exists(), f"{name}: {path} is not committed"
+
+
+def test_one_place_for_dt_image_size_and_label_codes():
+    """No Python module restates the control period, the image size or the label codes."""
+    root = Path(__file__).parents[1] / "python" / "airl"
+    for f in root.rglob("*.py"):
+        text = f.read_text()
+        code = "\n".join(line.split("#")[0] for line in text.splitlines())
+        assert not re.search(r"[/*]\s*0\.02\b|\b(dt|DT|\w*delay)\b[^\n=]*=\s*0\.02\b", code), f"{f.name} restates dt = 0.02"
+        assert "(128, 160" not in code and "(160, 128)" not in code, f"{f.name} restates the image size"
+    from airl import Renderer
+    from airl.sim import labels
+
+    assert (labels.DRIVABLE, labels.BORDER, labels.OFF_TRACK, labels.SKY) == (Renderer.DRIVABLE, Renderer.BORDER, Renderer.OFF_TRACK, Renderer.SKY)

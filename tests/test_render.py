@@ -113,6 +113,7 @@ def test_top_down_view():
     [
         (lambda: Appearance.preset("Z"), ValueError),
         (lambda: Appearance.preset("A").replace(border="bricks"), ValueError),
+        (lambda: Appearance.preset("A").replace(surface=3), TypeError),
         (lambda: Appearance.preset("A").replace(colour=1), TypeError),
         (lambda: Appearance.preset("A").replace(brightness=-1.0), ValueError),
         (lambda: Renderer(Track.preset("B")).render([0.0, np.nan, 0.0]), ValueError),
@@ -148,3 +149,11 @@ def test_random_appearances_are_valid_and_varied():
     track = Track.random(9)
     image, labels = Renderer(track, Appearance.random(9)).render(pose_at(track, 0))
     assert image.std() > 5 and (labels == Renderer.DRIVABLE).any()
+
+
+def test_names_of_surfaces_and_borders_are_listed_when_wrong():
+    with pytest.raises(ValueError, match="border: must be one of 'tubes', 'lines', 'none', got 'bricks'"):
+        Appearance.preset("A").replace(border="bricks")
+    with pytest.raises(ValueError, match="surface: must be one of 'dirt', 'tarmac', got 'ice'"):
+        Appearance.preset("A").replace(surface="ice")
+    assert Appearance.preset("C").replace(border="none").to_dict()["border"] == "none"

@@ -103,7 +103,8 @@ def test_bad_actions_raise():
 @pytest.mark.parametrize("name, speed", [("A", 5.0), ("C", 2.5)])
 def test_the_map_expert_finishes_a_lap_without_crashing(name, speed):
     env = TrackEnv(name, direction="ccw", start=0.0)
-    expert = MapExpert(env.track, expert_config(num_samples=512), desired_speed=speed)
+    assert env.track.desired_speed == speed  # the paper's v_d, from the track's record
+    expert = MapExpert(env.track, expert_config(num_samples=512))
     _, info = env.reset(seed=0)
     for _ in range(int(env.track.length / speed / 0.02 * 1.3)):
         _, _, terminated, _, info = env.step(expert(info))
@@ -132,3 +133,41 @@ def test_random_tracks_get_their_own_look():
     assert env.renderer.appearance.to_dict() == airl.Appearance.random(12).to_dict()
     obs, _ = env.reset(seed=0)
     assert obs["image"].std() > 5
+
+
+def test_a_new_track_record_drives_the_expert():
+    """A track of one's own carries its record (look and desired speed) like a preset, and
+    the expert drives it at that speed with nothing else to edit."""
+    import airl
+
+    corners = np.array([[0, 0], [24, 0], [30, 8], [24, 16], [0, 16], [-6, 8]], float)
+    track = airl.Track(corners, closed=True, width=3.0, name="hexagon", appearance=airl.Appearance.preset("C"),
+                       desired_speed=3.0)
+    assert (track.desired_speed, track.appearance.to_dict()["surface"]) == (3.0, "tarmac")
+    env = TrackEnv(track, direction="ccw", start=0.0)
+    assert env.renderer.appearance.to_dict() == track.appearance.to_dict()
+    expert = MapExpert(track, expert_config(num_samples=512))
+    _, info = env.reset(seed=0)
+    speeds = []
+    for _ in range(int(track.length / 3.0 / 0.02 * 1.3)):
+        obs, _, terminated, _, info = env.step(expert(info))
+        speeds.append(float(obs["v_x"]))
+        if terminated or info["laps"] >= 1:
+            break
+    assert not info["crashed"] and info["laps"] >= 1
+    assert abs(np.median(speeds[100:]) - 3.0) < 0.6, np.median(speeds[100:])
+    with pytest.raises(ValueError, match="desired_speed"):
+        airl.Track(corners, desired_speed=-1.0)
+
+
+def test_tracks_by_name_carry_their_records():
+    import airl
+
+    assert [airl.Track.named(n).desired_speed for n in ("A", "B", "C", "D", "E")] == [5.0, 5.0, 2.5, 5.0, 5.0]
+    r = airl.Track.named("random:7")
+    assert r.name == "random-7" and r.appearance.to_dict() == airl.Appearance.random(7).to_dict()
+    assert airl.Track.named("D").appearance.to_dict()["flat"] is True
+    with pytest.raises(ValueError, match="random:SEED"):
+        airl.Track.named("random:x")
+    with pytest.raises(ValueError, match="unknown track 'F'; expected one of A, B, C, D, E or random:SEED"):
+        airl.Track.named("F")

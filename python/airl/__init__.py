@@ -4,19 +4,23 @@ The control core (bicycle models, camera projection, MPPI) is Rust, in ``airl._c
 ``import airl`` never imports torch: the learning parts load it when they are used.
 
 >>> import numpy as np
+>>> import airl
 >>> from airl import Mppi, MppiConfig, Camera, BicycleModel
 >>> mppi = Mppi(MppiConfig(), BicycleModel("kinematic"), camera=Camera())
->>> costmap = np.zeros((128, 160), np.float32)          # 1 = cost, 0 = drivable
+>>> costmap = np.zeros((airl.IMAGE_HEIGHT, airl.IMAGE_WIDTH), np.float32)  # 1 = cost, 0 = drivable
 >>> throttle, steering = mppi.command(np.array([0, 0, 0, 0, 5.0, 0, 0]), costmap)
 
 The costmap comes from a camera image through the bundled network (this loads torch):
 
 >>> from airl import CostmapExtractor
->>> extractor = CostmapExtractor("pretrained")       # the bundled CPU network, layer conv6
+>>> extractor = CostmapExtractor("pretrained")       # the bundled CPU network, AIRL's layer pool3
 >>> costmap = extractor(image)                      # uint8 (128, 160, 3) -> float32 0/1 (128, 160)
 """
 
 from airl._core import (
+    DT,
+    IMAGE_HEIGHT,
+    IMAGE_WIDTH,
     Appearance,
     BicycleModel,
     Camera,
@@ -30,6 +34,9 @@ from airl._core import (
 )
 
 __all__ = [
+    "DT",
+    "IMAGE_HEIGHT",
+    "IMAGE_WIDTH",
     "Appearance",
     "BicycleModel",
     "Camera",

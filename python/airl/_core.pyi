@@ -1,296 +1,730 @@
-"""Type stubs for the Rust extension ``airl._core``. They match the pyo3 signatures."""
+"""
+The extension module. Declarative, so that pyo3's introspection sees every class and
+constant and `maturin generate-stubs` writes `_core.pyi` from it.
+"""
 
-from typing import Any, Optional, Sequence, Tuple, Union
+from _typeshed import Incomplete
+from collections.abc import Sequence
+from typing import Any, Final, final
 
-import numpy as np
-import numpy.typing as npt
+__all__ = ["DT", "IMAGE_HEIGHT", "IMAGE_WIDTH", "__version__", "Appearance", "BicycleModel", "Camera", "ImageCrashCost", "Mppi", "MppiConfig", "Renderer", "SpeedCost", "Track", "VehicleParams", "WorldMap", "WorldMapCost"]
 
-__version__: str
+DT: Final[float]
+IMAGE_HEIGHT: Final[int]
+IMAGE_WIDTH: Final[int]
+__version__: Final[str]
 
-ArrayLike = Union[npt.NDArray[np.float32], npt.NDArray[np.float64], Sequence[float], Sequence[Sequence[float]]]
-
-class VehicleParams:
-    """Physical parameters of the car (SI units), AutoRally-like by default."""
-
-    mass: float
-    iz: float
-    lf: float
-    lr: float
-    cg_height: float
-    wheel_radius: float
-    track_width: float
-    max_steer: float
-    max_drive_force: float
-    max_brake_force: float
-    drag: float
-    rolling_resistance: float
-    tyre_b: float
-    tyre_c: float
-    friction: float
-    roll_stiffness: float
-    roll_damping: float
-    low_speed: float
-    def __init__(self, **kwargs: float) -> None: ...
-    @property
-    def wheelbase(self) -> float: ...
-    def __eq__(self, other: object) -> bool: ...
-
-class BicycleModel:
-    """A kinematic or dynamic (Pacejka-tyre) bicycle. State [x, y, yaw, roll, v_x, v_y, yaw_rate],
-    control [throttle, steering] in [-1, 1]."""
-
-    def __init__(
-        self,
-        kind: str = "kinematic",
-        params: Optional[VehicleParams] = None,
-        integrator: Optional[str] = None,
-        substeps: Optional[int] = None,
-    ) -> None: ...
-    @property
-    def kind(self) -> str: ...
-    @property
-    def params(self) -> VehicleParams: ...
-    @property
-    def integrator(self) -> str: ...
-    @property
-    def substeps(self) -> int: ...
-    def step(self, state: ArrayLike, control: ArrayLike, dt: float = 0.02) -> npt.NDArray[np.float32]: ...
-    def derivative(self, state: ArrayLike, control: ArrayLike) -> npt.NDArray[np.float32]: ...
-    def rollout(self, states: ArrayLike, controls: Any, dt: float = 0.02) -> npt.NDArray[np.float32]: ...
-
-class Camera:
-    """A pinhole camera on the vehicle (AutoRally's, scaled, by default) or any 3x4 projection."""
-
-    def __init__(
-        self,
-        width: int = 160,
-        height: int = 128,
-        *,
-        fx: Optional[float] = None,
-        fy: Optional[float] = None,
-        cx: Optional[float] = None,
-        cy: Optional[float] = None,
-        mount_x: float = 0.17,
-        mount_y: float = 0.0,
-        mount_height: float = 0.33,
-        pitch: float = 0.0,
-        yaw: float = 0.0,
-    ) -> None: ...
-    @staticmethod
-    def from_matrix(matrix: ArrayLike, width: int, height: int) -> Camera: ...
-    @property
-    def width(self) -> int: ...
-    @property
-    def height(self) -> int: ...
-    @property
-    def matrix(self) -> npt.NDArray[np.float64]: ...
-    def matrix_with_roll(self, roll: float = 0.0) -> npt.NDArray[np.float64]: ...
-    @property
-    def intrinsics(self) -> Optional[npt.NDArray[np.float64]]: ...
-    @property
-    def extrinsics(self) -> Optional[Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]: ...
-    def project(
-        self, points: ArrayLike, roll: float = 0.0, pose: Optional[ArrayLike] = None
-    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]: ...
-    def ground_points(
-        self, pixels: ArrayLike, roll: float = 0.0
-    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]: ...
-
-class WorldMap:
-    """A metric grid map, 0 on the centre line, 1 on the border, above 1 off the track."""
-
-    def __init__(
-        self,
-        data: npt.NDArray[np.float32],
-        origin: ArrayLike,
-        resolution: float,
-        outside_value: float = 2.0,
-    ) -> None: ...
-    @property
-    def shape(self) -> Tuple[int, int]: ...
-    @property
-    def origin(self) -> Tuple[float, float]: ...
-    @property
-    def resolution(self) -> float: ...
-    @property
-    def outside_value(self) -> float: ...
-    def value(self, points: ArrayLike) -> npt.NDArray[np.float32]: ...
-
-class MppiConfig:
-    """MPPI settings with the paper's defaults (K=2048, T=60, dt=0.02, ...)."""
-
-    num_samples: int
-    horizon: int
-    dt: float
-    noise_std: list[float]
-    temperature: float
-    iterations: int
-    target_ess: float
-    delay_steps: int
-    pure_noise_fraction: float
-    control_min: list[float]
-    control_max: list[float]
-    seed: int
-    num_threads: int
-    def __init__(self, **kwargs: Any) -> None: ...
-    def __eq__(self, other: object) -> bool: ...
-
-class Mppi:
-    """MPPI in image mode (camera), world mode (world_map) or on speed alone."""
-
-    def __init__(
-        self,
-        config: Optional[MppiConfig] = None,
-        model: Optional[BicycleModel] = None,
-        camera: Optional[Camera] = None,
-        world_map: Optional[WorldMap] = None,
-        costs: Optional[Sequence[SpeedCost | ImageCrashCost | WorldMapCost]] = None,
-    ) -> None: ...
-    def command(
-        self, state: ArrayLike, costmap: Optional[npt.NDArray[np.float32]] = None
-    ) -> npt.NDArray[np.float32]: ...
-    def reset(self) -> None: ...
-    @property
-    def mode(self) -> str: ...
-    @property
-    def config(self) -> MppiConfig: ...
-    @property
-    def model(self) -> BicycleModel: ...
-    @property
-    def plan(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def nominal_trajectory(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def nominal_pixels(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def sample_costs(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def effective_sample_size(self) -> float: ...
-    @property
-    def temperature(self) -> float: ...
-    @property
-    def cost_names(self) -> list[str]: ...
-
-class SpeedCost:
-    """C_speed (v_d - v_x)^2 per step."""
-
-    def __init__(self, *, desired_speed: Optional[float] = None, coeff: Optional[float] = None) -> None: ...
-    @property
-    def desired_speed(self) -> float: ...
-    @property
-    def coeff(self) -> float: ...
-    def __eq__(self, other: object) -> bool: ...
-
-class ImageCrashCost:
-    """Image mode: C_crash where a checked point (the CG, or the outline) lands on cost."""
-
-    def __init__(
-        self,
-        *,
-        coeff: Optional[float] = None,
-        threshold: Optional[float] = None,
-        outside_cost: Optional[float] = None,
-        sticky: Optional[bool] = None,
-        footprint: Optional[Tuple[float, float]] = None,
-        footprint_offset: Optional[float] = None,
-        memory: Optional[int] = None,
-    ) -> None: ...
-    @property
-    def coeff(self) -> float: ...
-    @property
-    def threshold(self) -> float: ...
-    @property
-    def outside_cost(self) -> float: ...
-    @property
-    def sticky(self) -> bool: ...
-    @property
-    def footprint(self) -> Optional[Tuple[float, float]]: ...
-    @property
-    def footprint_offset(self) -> float: ...
-    @property
-    def memory(self) -> int: ...
-    def __eq__(self, other: object) -> bool: ...
-
-class WorldMapCost:
-    """World mode: track_coeff times the map value, and C_crash at the threshold."""
-
-    def __init__(
-        self,
-        *,
-        track_coeff: Optional[float] = None,
-        coeff: Optional[float] = None,
-        threshold: Optional[float] = None,
-        sticky: Optional[bool] = None,
-        footprint: Optional[Tuple[float, float]] = None,
-        footprint_offset: Optional[float] = None,
-    ) -> None: ...
-    @property
-    def track_coeff(self) -> float: ...
-    @property
-    def coeff(self) -> float: ...
-    @property
-    def threshold(self) -> float: ...
-    @property
-    def sticky(self) -> bool: ...
-    @property
-    def footprint(self) -> Optional[Tuple[float, float]]: ...
-    @property
-    def footprint_offset(self) -> float: ...
-    def __eq__(self, other: object) -> bool: ...
-
-class Track:
-    """A smooth centre line with a width profile, closed or open: the paper's A-E or random."""
-
-    def __init__(self, points: ArrayLike, closed: bool = True, width: float = 3.0, name: str = "custom") -> None: ...
-    @staticmethod
-    def preset(name: str) -> Track: ...
-    @staticmethod
-    def presets() -> list[str]: ...
-    @staticmethod
-    def random(seed: int, length: float = 120.0, width: float = 3.0) -> Track: ...
-    @property
-    def name(self) -> str: ...
-    @property
-    def closed(self) -> bool: ...
-    @property
-    def length(self) -> float: ...
-    @property
-    def centre(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def arc_length(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def headings(self) -> npt.NDArray[np.float32]: ...
-    @property
-    def half_widths(self) -> npt.NDArray[np.float32]: ...
-    def borders(self) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
-    def locate(self, points: ArrayLike) -> dict[str, npt.NDArray[np.float32]]: ...
-    def world_map(self, resolution: float = 0.1, margin: float = 2.0) -> WorldMap: ...
-
+@final
 class Appearance:
-    """How a track looks: surface, border kind, lighting, camera noise (presets A-E)."""
-
+    """
+    How a track looks: surface, border kind, lighting, camera noise. `Appearance.preset("C")`,
+    then `.replace(border="none", ...)` for variants.
+    """
+    def __repr__(self, /) -> str: ...
     @staticmethod
     def preset(name: str) -> Appearance: ...
     @staticmethod
-    def random(seed: int) -> Appearance: ...
-    def to_dict(self) -> dict[str, Any]: ...
-    def replace(self, **changes: Any) -> Appearance: ...
+    def random(seed: int) -> Appearance:
+        """
+        A random look from a seed (an int >= 0), for unseen tracks.
+        """
+    def replace(self, /, **changes) -> Appearance:
+        """
+        A copy with some fields changed, by keyword (the names of `to_dict`).
+        """
+    def to_dict(self, /) -> dict:
+        """
+        All fields as a dict.
+        """
 
+@final
+class BicycleModel:
+    """
+    The vehicle model MPPI rolls out: `BicycleModel("kinematic")` or `BicycleModel("dynamic")`.
+    """
+    def __new__(cls, /, kind: str = "kinematic", params: VehicleParams | None = None, integrator: Incomplete | None = None, substeps: int | None = None) -> BicycleModel: ...
+    def __repr__(self, /) -> str: ...
+    def derivative(self, /, state: Any, control: Any) -> Incomplete:
+        """
+        The state derivative.
+        """
+    @property
+    def integrator(self, /) -> str: ...
+    @property
+    def kind(self, /) -> str: ...
+    @property
+    def params(self, /) -> VehicleParams: ...
+    def rollout(self, /, states: Any, controls: Any, dt: float | None = None) -> Incomplete:
+        """
+        Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
+        `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
+        """
+    def step(self, /, state: Any, control: Any, dt: float | None = None) -> Incomplete:
+        """
+        The state after one step of `dt` seconds.
+        """
+    @property
+    def substeps(self, /) -> int: ...
+
+@final
+class Camera:
+    """
+    A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
+    projection matrix through `Camera.from_matrix`.
+    """
+    def __new__(cls, /, width: int | None = None, height: int | None = None, *, fx: float | None = None, fy: float | None = None, cx: float | None = None, cy: float | None = None, mount_x: float | None = None, mount_y: float | None = None, mount_height: float | None = None, pitch: float | None = None, yaw: float | None = None) -> Camera:
+        """
+        `None` intrinsics default to AutoRally's 1280x1024 camera scaled to width x height.
+        The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
+        ground, downward pitch, leftward yaw.
+        """
+    def __repr__(self, /) -> str: ...
+    @property
+    def extrinsics(self, /) -> tuple[Incomplete, Incomplete] | None:
+        """
+        Pinhole cameras: the extrinsics (R 3x3, t 3) from the vehicle frame to OpenCV's camera
+        frame, as `cv2.projectPoints` takes them (after `cv2.Rodrigues(R)`).
+        """
+    @staticmethod
+    def from_matrix(matrix: Any, width: int, height: int) -> Camera:
+        """
+        A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
+        pixels (col, row, 1): affine and top-down cameras included.
+        """
+    def ground_points(self, /, pixels: Any, roll: float = 0.0) -> tuple[Incomplete, Incomplete]:
+        """
+        Casts pixels (N, 2) as (col, row) to the ground plane. Returns `(points (N, 3), valid
+        (N,))` in the vehicle frame; pixels above the horizon are not valid.
+        """
+    @property
+    def height(self, /) -> int: ...
+    @property
+    def intrinsics(self, /) -> Incomplete | None:
+        """
+        Pinhole cameras: the intrinsic matrix K (3x3); None for a matrix camera.
+        """
+    @property
+    def matrix(self, /) -> Incomplete:
+        """
+        The 3x4 projection matrix at zero roll.
+        """
+    def matrix_with_roll(self, /, roll: float = 0.0) -> Incomplete:
+        """
+        The 3x4 projection matrix with the body rolled by `roll` rad.
+        """
+    def project(self, /, points: Any, roll: float = 0.0, pose: Any | None = None) -> tuple[Incomplete, Incomplete]:
+        """
+        Projects points (N, 3) to pixels. Points are in the vehicle frame, or in the world
+        frame when `pose = (x, y, yaw)` of the vehicle is given. Returns `(pixels (N, 2),
+        valid (N,))`: valid means in front of the camera and inside the image; points behind
+        the camera give NaN pixels.
+        """
+    @property
+    def width(self, /) -> int: ...
+
+@final
+class ImageCrashCost:
+    """
+    Image mode: C_crash where a checked point (the reference point, or the car's outline with
+    `footprint=(length, width)`) lands on a costmap pixel at or above `threshold`.
+    """
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, *, coeff: float | None = None, threshold: float | None = None, outside_cost: float | None = None, sticky: bool | None = None, footprint: Any | None = None, footprint_offset: float | None = None, memory: int | None = None) -> ImageCrashCost: ...
+    def __repr__(self, /) -> str: ...
+    @property
+    def coeff(self, /) -> float: ...
+    @property
+    def footprint(self, /) -> tuple[float, float] | None:
+        """
+        `(length, width)` in metres, or None for the reference point alone.
+        """
+    @property
+    def footprint_offset(self, /) -> float: ...
+    @property
+    def memory(self, /) -> int: ...
+    @property
+    def outside_cost(self, /) -> float: ...
+    @property
+    def sticky(self, /) -> bool: ...
+    @property
+    def threshold(self, /) -> float: ...
+
+@final
+class Mppi:
+    """
+    MPPI. With a `camera` it plans in image space on a costmap given to every `command`; with
+    a `world_map` it plans on the metric track map (the expert); with neither, on speed alone.
+    """
+    def __new__(cls, /, config: MppiConfig | None = None, model: BicycleModel | None = None, camera: Camera | None = None, world_map: WorldMap | None = None, costs: Any | None = None) -> Mppi: ...
+    def __repr__(self, /) -> str: ...
+    def command(self, /, state: Any, costmap: Any | None = None) -> Incomplete:
+        """
+        One control step: returns `[throttle, steering]` (float32). `state` is
+        `[x, y, yaw, roll, v_x, v_y, yaw_rate]`; in image mode only roll, v_x, v_y and yaw rate
+        are read, and `costmap` (float32, (height, width) of the camera, C-contiguous) is
+        required. The GIL is released while it runs.
+        """
+    @property
+    def config(self, /) -> MppiConfig: ...
+    @property
+    def cost_names(self, /) -> list[str]:
+        """
+        The names of the cost terms, in the order they are summed.
+        """
+    @property
+    def effective_sample_size(self, /) -> float:
+        """
+        1 / sum(w_k^2) of the last iteration: from 1 (one rollout dominates) to K.
+        """
+    @property
+    def mode(self, /) -> str:
+        """
+        'image', 'world' or 'speed'.
+        """
+    @property
+    def model(self, /) -> BicycleModel: ...
+    @property
+    def nominal_pixels(self, /) -> Incomplete:
+        """
+        Image mode: the nominal trajectory as pixels (T, 2) of (col, row); NaN where a point
+        falls outside the image. Empty in world mode.
+        """
+    @property
+    def nominal_trajectory(self, /) -> Incomplete:
+        """
+        The last command's plan rolled out without noise (T, 7): in the vehicle frame of the
+        image pose in image mode, in the world frame otherwise. Empty before the first command.
+        """
+    @property
+    def plan(self, /) -> Incomplete:
+        """
+        The current plan (T, 2), already shifted for the next step.
+        """
+    def reset(self, /) -> None:
+        """
+        Forgets the plan and the executed controls.
+        """
+    @property
+    def sample_costs(self, /) -> Incomplete:
+        """
+        Rollout costs S_k of the last iteration (K,).
+        """
+    @property
+    def temperature(self, /) -> float:
+        """
+        The temperature lambda of the last iteration: the config's, or the one chosen for
+        `target_ess`.
+        """
+
+@final
+class MppiConfig:
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, **kwargs) -> MppiConfig:
+        """
+        The paper's defaults; any field can be given by keyword.
+        """
+    def __repr__(self, /) -> str: ...
+    @property
+    def control_max(self, /) -> list[float]: ...
+    @control_max.setter
+    def control_max(self, /, value: Sequence[float]) -> None: ...
+    @property
+    def control_min(self, /) -> list[float]:
+        """
+        Lower and upper bounds of `[throttle, steering]`.
+        """
+    @control_min.setter
+    def control_min(self, /, value: Sequence[float]) -> None:
+        """
+        Lower and upper bounds of `[throttle, steering]`.
+        """
+    @property
+    def delay_steps(self, /) -> int:
+        """
+        Plan from the state this many steps of `dt` ahead, predicted with the controls already
+        sent and not yet applied (the actuation delay; the simulator's is one step).
+        """
+    @delay_steps.setter
+    def delay_steps(self, /, value: int) -> None:
+        """
+        Plan from the state this many steps of `dt` ahead, predicted with the controls already
+        sent and not yet applied (the actuation delay; the simulator's is one step).
+        """
+    @property
+    def dt(self, /) -> float:
+        """
+        Step length (s): 50 Hz.
+        """
+    @dt.setter
+    def dt(self, /, value: float) -> None:
+        """
+        Step length (s): 50 Hz.
+        """
+    @property
+    def horizon(self, /) -> int:
+        """
+        Steps per rollout (T). 60 steps of 0.02 s is about 6 m at 5 m/s: all of the drivable
+        view of the camera.
+        """
+    @horizon.setter
+    def horizon(self, /, value: int) -> None:
+        """
+        Steps per rollout (T). 60 steps of 0.02 s is about 6 m at 5 m/s: all of the drivable
+        view of the camera.
+        """
+    @property
+    def iterations(self, /) -> int:
+        """
+        Optimisation iterations per control step (AutoRally's `num_iters`; the paper's "K=2"
+        most likely means 2).
+        """
+    @iterations.setter
+    def iterations(self, /, value: int) -> None:
+        """
+        Optimisation iterations per control step (AutoRally's `num_iters`; the paper's "K=2"
+        most likely means 2).
+        """
+    @property
+    def noise_std(self, /) -> list[float]:
+        """
+        Standard deviation of the control noise, `[throttle, steering]`.
+        """
+    @noise_std.setter
+    def noise_std(self, /, value: Sequence[float]) -> None:
+        """
+        Standard deviation of the control noise, `[throttle, steering]`.
+        """
+    @property
+    def num_samples(self, /) -> int:
+        """
+        Sampled control sequences per iteration (K).
+        """
+    @num_samples.setter
+    def num_samples(self, /, value: int) -> None:
+        """
+        Sampled control sequences per iteration (K).
+        """
+    @property
+    def num_threads(self, /) -> int:
+        """
+        Worker threads; 0 uses rayon's global pool (all cores). The result never depends on it.
+        """
+    @num_threads.setter
+    def num_threads(self, /, value: int) -> None:
+        """
+        Worker threads; 0 uses rayon's global pool (all cores). The result never depends on it.
+        """
+    @property
+    def pure_noise_fraction(self, /) -> float:
+        """
+        Share of rollouts that are pure noise around zero instead of around the current plan.
+        """
+    @pure_noise_fraction.setter
+    def pure_noise_fraction(self, /, value: float) -> None:
+        """
+        Share of rollouts that are pure noise around zero instead of around the current plan.
+        """
+    @property
+    def seed(self, /) -> int:
+        """
+        Seed of the noise: the same seed and inputs give bit-identical commands.
+        """
+    @seed.setter
+    def seed(self, /, value: int) -> None:
+        """
+        Seed of the noise: the same seed and inputs give bit-identical commands.
+        """
+    @property
+    def target_ess(self, /) -> float:
+        """
+        Adapt the temperature at every iteration so that the effective sample size
+        1 / sum(w^2) is this many rollouts (0: keep `temperature` fixed). At rest the speed
+        term's spread makes a fixed lambda put all the weight on a few rollouts; a target
+        sample size keeps the average over many.
+        """
+    @target_ess.setter
+    def target_ess(self, /, value: float) -> None:
+        """
+        Adapt the temperature at every iteration so that the effective sample size
+        1 / sum(w^2) is this many rollouts (0: keep `temperature` fixed). At rest the speed
+        term's spread makes a fixed lambda put all the weight on a few rollouts; a target
+        sample size keeps the average over many.
+        """
+    @property
+    def temperature(self, /) -> float:
+        """
+        Temperature lambda of the weights exp(-(S - min S) / lambda).
+        """
+    @temperature.setter
+    def temperature(self, /, value: float) -> None:
+        """
+        Temperature lambda of the weights exp(-(S - min S) / lambda).
+        """
+
+@final
 class Renderer:
-    """First-person images with per-pixel labels, and top-down views, of a track."""
+    """
+    Renders a track through a camera: first-person images with per-pixel labels, and
+    top-down views.
+    """
+    BORDER: Final[int]
+    DRIVABLE: Final[int]
+    OFF_TRACK: Final[int]
+    SKY: Final[int]
+    def __new__(cls, /, track: Track, appearance: Appearance | None = None, camera: Camera | None = None) -> Renderer:
+        """
+        `appearance` defaults to the track's own (`Track.appearance`).
+        """
+    @property
+    def appearance(self, /) -> Appearance: ...
+    @property
+    def camera(self, /) -> Camera: ...
+    def render(self, /, pose: Any, roll: float = 0.0, frame: int = 0) -> tuple[Incomplete, Incomplete]:
+        """
+        The camera image (H, W, 3) uint8 and labels (H, W) uint8 seen from `pose = (x, y,
+        yaw)` with body `roll`; `frame` seeds the camera noise.
+        """
+    def top_down(self, /, centre: Any, resolution: float = 0.1, size: tuple[int, int] = ...) -> Incomplete:
+        """
+        A top-down view of `size = (width, height)` pixels of `resolution` m around `centre`.
+        """
 
-    DRIVABLE: int
-    BORDER: int
-    OFF_TRACK: int
-    SKY: int
-    def __init__(self, track: Track, appearance: Optional[Appearance] = None, camera: Optional[Camera] = None) -> None: ...
+@final
+class SpeedCost:
+    """
+    C_speed (v_d - v_x)^2 per step: `SpeedCost(desired_speed=5.0, coeff=1.8)`.
+    """
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, *, desired_speed: float | None = None, coeff: float | None = None) -> SpeedCost: ...
+    def __repr__(self, /) -> str: ...
     @property
-    def appearance(self) -> Appearance: ...
+    def coeff(self, /) -> float: ...
     @property
-    def camera(self) -> Camera: ...
-    def render(
-        self, pose: ArrayLike, roll: float = 0.0, frame: int = 0
-    ) -> Tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]: ...
-    def top_down(
-        self, centre: ArrayLike, resolution: float = 0.1, size: Tuple[int, int] = (480, 480)
-    ) -> npt.NDArray[np.uint8]: ...
+    def desired_speed(self, /) -> float: ...
+
+@final
+class Track:
+    """
+    A track: a smooth centre line with a width profile, closed or open. `Track.preset("A")`
+    for the paper's tracks A-E, `Track.random(seed)` for unseen ones.
+    """
+    def __new__(cls, /, points: Any, closed: bool = True, width: float = 3.0, name: str = "custom", *, appearance: Appearance | None = None, desired_speed: float | None = None) -> Track:
+        """
+        A track through control points (M, 2) in metres, with a constant width (m), its look
+        (default: A's) and its desired speed (default: the paper's off-road 5 m/s).
+        """
+    def __repr__(self, /) -> str: ...
+    @property
+    def appearance(self, /) -> Appearance:
+        """
+        How it looks: the preset's record, a random track's own random look, else A's.
+        """
+    @property
+    def arc_length(self, /) -> Incomplete:
+        """
+        Arc length of each centre-line point (N,).
+        """
+    def borders(self, /) -> tuple[Incomplete, Incomplete]:
+        """
+        The (left, right) borders, (N, 2) each, left of the driving direction first.
+        """
+    @property
+    def centre(self, /) -> Incomplete:
+        """
+        Centre-line points (N, 2), 5 cm apart in arc length.
+        """
+    @property
+    def closed(self, /) -> bool: ...
+    @property
+    def desired_speed(self, /) -> float:
+        """
+        The desired speed v_d on this track (m/s): the preset's record, else 5 m/s.
+        """
+    @property
+    def half_widths(self, /) -> Incomplete:
+        """
+        Half the width at each centre-line point (N,), m.
+        """
+    @property
+    def headings(self, /) -> Incomplete:
+        """
+        Heading of the centre line (N,), rad.
+        """
+    @property
+    def length(self, /) -> float:
+        """
+        Centre-line length (m).
+        """
+    def locate(self, /, points: Any) -> dict:
+        """
+        Where points (N, 2) lie: a dict of (N,) arrays `s` (progress, m), `lateral` (signed,
+        left positive), `half_width`, `heading`, `signed_distance` (to the nearer border,
+        positive on the track) and `cost` (0 centre, 1 border).
+        """
+    @property
+    def name(self, /) -> str: ...
+    @staticmethod
+    def named(name: str) -> Track:
+        """
+        A track by name: a preset ("A"-"E") or "random:SEED" (`Track.random(SEED)`).
+        """
+    @staticmethod
+    def preset(name: str) -> Track:
+        """
+        One of the paper's tracks: "A" (training), "B", "C", "D", "E".
+        """
+    @staticmethod
+    def presets() -> list[str]:
+        """
+        The names of the presets.
+        """
+    @staticmethod
+    def random(seed: Any, length: float | None = None, width: float | None = None) -> Track:
+        """
+        A random closed track from a seed (an int >= 0), of about `length` m (default 120) and
+        `width` m (default 3), with its own random look.
+        """
+    def world_map(self, /, resolution: float = 0.1, margin: float = 2.0) -> WorldMap:
+        """
+        The metric costmap for the map-based expert (0 centre, 1 border, above 1 off track).
+        """
+
+@final
+class VehicleParams:
+    """
+    Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
+    """
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, **kwargs) -> VehicleParams:
+        """
+        AutoRally-like defaults; any field can be given by keyword.
+        """
+    def __repr__(self, /) -> str: ...
+    @property
+    def cg_height(self, /) -> float:
+        """
+        CG height above the ground (m); sets the roll moment.
+        """
+    @cg_height.setter
+    def cg_height(self, /, value: float) -> None:
+        """
+        CG height above the ground (m); sets the roll moment.
+        """
+    @property
+    def drag(self, /) -> float:
+        """
+        Aerodynamic drag coefficient: force = drag * v_x |v_x| (N s^2 / m^2).
+        """
+    @drag.setter
+    def drag(self, /, value: float) -> None:
+        """
+        Aerodynamic drag coefficient: force = drag * v_x |v_x| (N s^2 / m^2).
+        """
+    @property
+    def friction(self, /) -> float:
+        """
+        Tyre-road friction coefficient mu; the peak lateral force is mu * F_z.
+        """
+    @friction.setter
+    def friction(self, /, value: float) -> None:
+        """
+        Tyre-road friction coefficient mu; the peak lateral force is mu * F_z.
+        """
+    @property
+    def iz(self, /) -> float:
+        """
+        Yaw moment of inertia (kg m^2).
+        """
+    @iz.setter
+    def iz(self, /, value: float) -> None:
+        """
+        Yaw moment of inertia (kg m^2).
+        """
+    @property
+    def lf(self, /) -> float:
+        """
+        CG to front axle (m).
+        """
+    @lf.setter
+    def lf(self, /, value: float) -> None:
+        """
+        CG to front axle (m).
+        """
+    @property
+    def low_speed(self, /) -> float:
+        """
+        Below this forward speed (m/s) the dynamic model blends into the kinematic one, where
+        slip angles are ill-defined and the tyre equations are stiff.
+        """
+    @low_speed.setter
+    def low_speed(self, /, value: float) -> None:
+        """
+        Below this forward speed (m/s) the dynamic model blends into the kinematic one, where
+        slip angles are ill-defined and the tyre equations are stiff.
+        """
+    @property
+    def lr(self, /) -> float:
+        """
+        CG to rear axle (m).
+        """
+    @lr.setter
+    def lr(self, /, value: float) -> None:
+        """
+        CG to rear axle (m).
+        """
+    @property
+    def mass(self, /) -> float:
+        """
+        Mass (kg).
+        """
+    @mass.setter
+    def mass(self, /, value: float) -> None:
+        """
+        Mass (kg).
+        """
+    @property
+    def max_brake_force(self, /) -> float:
+        """
+        Braking force at throttle = -1 (N); braking never drives the car backwards.
+        """
+    @max_brake_force.setter
+    def max_brake_force(self, /, value: float) -> None:
+        """
+        Braking force at throttle = -1 (N); braking never drives the car backwards.
+        """
+    @property
+    def max_drive_force(self, /) -> float:
+        """
+        Longitudinal force at throttle = 1 (N).
+        """
+    @max_drive_force.setter
+    def max_drive_force(self, /, value: float) -> None:
+        """
+        Longitudinal force at throttle = 1 (N).
+        """
+    @property
+    def max_steer(self, /) -> float:
+        """
+        Front wheel angle at steering = 1 (rad). 0.38 rad = 21.8 degrees.
+        """
+    @max_steer.setter
+    def max_steer(self, /, value: float) -> None:
+        """
+        Front wheel angle at steering = 1 (rad). 0.38 rad = 21.8 degrees.
+        """
+    @property
+    def roll_damping(self, /) -> float:
+        """
+        Roll damping (N m s / rad).
+        """
+    @roll_damping.setter
+    def roll_damping(self, /, value: float) -> None:
+        """
+        Roll damping (N m s / rad).
+        """
+    @property
+    def roll_stiffness(self, /) -> float:
+        """
+        Roll stiffness (N m / rad).
+        """
+    @roll_stiffness.setter
+    def roll_stiffness(self, /, value: float) -> None:
+        """
+        Roll stiffness (N m / rad).
+        """
+    @property
+    def rolling_resistance(self, /) -> float:
+        """
+        Rolling resistance coefficient: force = c * m * g.
+        """
+    @rolling_resistance.setter
+    def rolling_resistance(self, /, value: float) -> None:
+        """
+        Rolling resistance coefficient: force = c * m * g.
+        """
+    @property
+    def track_width(self, /) -> float:
+        """
+        Track width (m).
+        """
+    @track_width.setter
+    def track_width(self, /, value: float) -> None:
+        """
+        Track width (m).
+        """
+    @property
+    def tyre_b(self, /) -> float:
+        """
+        Magic-formula stiffness factor B (1/rad).
+        """
+    @tyre_b.setter
+    def tyre_b(self, /, value: float) -> None:
+        """
+        Magic-formula stiffness factor B (1/rad).
+        """
+    @property
+    def tyre_c(self, /) -> float:
+        """
+        Magic-formula shape factor C.
+        """
+    @tyre_c.setter
+    def tyre_c(self, /, value: float) -> None:
+        """
+        Magic-formula shape factor C.
+        """
+    @property
+    def wheel_radius(self, /) -> float:
+        """
+        Wheel radius (m); used by the simulator for wheel speeds.
+        """
+    @wheel_radius.setter
+    def wheel_radius(self, /, value: float) -> None:
+        """
+        Wheel radius (m); used by the simulator for wheel speeds.
+        """
+    @property
+    def wheelbase(self, /) -> float: ...
+
+@final
+class WorldMap:
+    """
+    A metric grid map for world mode: `data[j, i]` is the value at world point
+    `(origin[0] + i * resolution, origin[1] + j * resolution)`, in the AutoRally convention
+    (0 on the centre line, 1 on the border, above 1 off the track).
+    """
+    def __new__(cls, /, data: Any, origin: Any, resolution: float, outside_value: float | None = None) -> WorldMap: ...
+    def __repr__(self, /) -> str: ...
+    @property
+    def origin(self, /) -> tuple[float, float]: ...
+    @property
+    def outside_value(self, /) -> float: ...
+    @property
+    def resolution(self, /) -> float: ...
+    @property
+    def shape(self, /) -> tuple[int, int]: ...
+    def value(self, /, points: Any) -> Incomplete:
+        """
+        Bilinear values at world points (N, 2).
+        """
+
+@final
+class WorldMapCost:
+    """
+    World mode: `track_coeff` times the map value per step, and C_crash where the map value at
+    the reference point (or anywhere on the `footprint` outline) reaches `threshold`.
+    """
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, *, track_coeff: float | None = None, coeff: float | None = None, threshold: float | None = None, sticky: bool | None = None, footprint: Any | None = None, footprint_offset: float | None = None) -> WorldMapCost: ...
+    def __repr__(self, /) -> str: ...
+    @property
+    def coeff(self, /) -> float: ...
+    @property
+    def footprint(self, /) -> tuple[float, float] | None: ...
+    @property
+    def footprint_offset(self, /) -> float: ...
+    @property
+    def sticky(self, /) -> bool: ...
+    @property
+    def threshold(self, /) -> float: ...
+    @property
+    def track_coeff(self, /) -> float: ...

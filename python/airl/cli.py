@@ -11,17 +11,11 @@ from pathlib import Path
 def _cmd_collect(args: argparse.Namespace) -> int:
     from airl.data.collect import collect
 
-    result = collect(
-        args.out,
-        tracks=args.tracks,
-        frames=args.frames,
-        seed=args.seed,
-        noise=(args.noise, args.noise),
-        desired_speed=args.speed,
-        num_samples=args.samples,
-        episode_seconds=args.episode_seconds,
-        progress=not args.quiet,
-    )
+    given = _given(args, tracks="tracks", frames="frames", seed="seed", desired_speed="speed", num_samples="samples",
+                   episode_seconds="episode_seconds")
+    if args.noise is not None:
+        given["noise"] = (args.noise, args.noise)
+    result = collect(args.out, progress=not args.quiet, **given)
     print(
         f"{args.out}: {result['frames']} frames in {result['episodes']} episodes; "
         f"{result['new_frames']} new at {result['fps']:.0f} frames/s"
@@ -49,21 +43,9 @@ def _cmd_expert_lap(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     from airl.learning.train import TrainConfig, train
 
-    config = TrainConfig(
-        data=[str(d) for d in args.data],
-        preset=args.preset,
-        width=args.width,
-        epochs=args.epochs,
-        batch_size=args.batch_size,
-        lr=args.lr,
-        seed=args.seed,
-        val_episodes=args.val_episodes,
-        dagger_rounds=args.dagger_rounds,
-        dagger_epochs=args.dagger_epochs,
-        dagger_frames=args.dagger_frames,
-        dagger_tracks=args.dagger_tracks,
-        mixing=args.mixing,
-    )
+    names = ("preset", "width", "epochs", "batch_size", "lr", "seed", "val_episodes", "dagger_rounds", "dagger_epochs",
+             "dagger_frames", "dagger_tracks", "mixing")
+    config = TrainConfig(data=[str(d) for d in args.data], **_given(args, **{n: n for n in names}))
     result = train(config, args.out, progress=not args.quiet, threads=args.threads)
     if result["history"]:
         last = result["history"][-1]
@@ -106,11 +88,10 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_drive(args: argparse.Namespace) -> int:
     from airl.control import drive, make_controller
-    from airl.sim import TrackEnv, desired_speed
+    from airl.sim import TrackEnv
 
     env = TrackEnv(args.track, direction=args.direction)
-    speed = args.speed or desired_speed(args.track)
-    controller = make_controller(args.method, track=env.track, desired_speed=speed, seed=args.seed)
+    controller = make_controller(args.method, track=env.track, desired_speed=args.speed, seed=args.seed)
     video = None if args.no_video else (args.video or f"drive_{args.method}_{args.track}.mp4")
     r = drive(env, controller, laps=args.laps, max_seconds=args.seconds, seed=args.seed, video=video, progress=not args.quiet)
     print(
@@ -126,7 +107,8 @@ def _cmd_drive(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from airl.evaluation.experiment import evaluate, parse_planner, plan, write_config
+    from airl.evaluation.experiment import evaluate, plan, write_config
+    from airl.settings import parse_planner
 
     planner = parse_planner(args.planner)
     specs = plan(args.methods, args.tracks, args.directions, args.attempts, args.laps, seed=args.seed,
@@ -146,7 +128,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_train_acp(args: argparse.Namespace) -> int:
     from airl.learning.acp import train_acp
 
-    state = train_acp(args.data, args.out, epochs=args.epochs, width=args.width, seed=args.seed, progress=not args.quiet)
+    state = train_acp(args.data, args.out, progress=not args.quiet, **_given(args, epochs="epochs", width="width", seed="seed"))
     last = state["history"][-1] if state["history"] else None
     if last:
         print(f"ACP: {last['epoch']} epochs, train BCE {last['train_bce']:.4f}, val BCE {last['val_bce']:.4f}")
@@ -154,26 +136,51 @@ def _cmd_train_acp(args: argparse.Namespace) -> int:
     return 0
 
 
+def _given(args: argparse.Namespace, **names: str) -> dict:
+    """The options given on the command line, as keyword arguments (``{parameter: option}``):
+    an option left out is not passed, so the function's own default stands (one place)."""
+    return {param: getattr(args, opt) for param, opt in names.items() if getattr(args, opt) is not None}
+
+
 def _track_name(value: str) -> str:
     from airl import Track
 
-    if value not in Track.presets():
-        raise argparse.ArgumentTypeError(f"unknown track {value!r}; choose from {', '.join(Track.presets())}")
+    try:
+        Track.named(value)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
     return value
 
 
+def _method_name(value: str) -> str:
+    from airl.control.methods import parse_method
+
+    try:
+        parse_method(value)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return value
+
+
+def _methods_help() -> str:
+    from airl.control.methods import METHODS
+
+    return "; ".join(f"{m.name}: {m.summary}" for m in METHODS.values())
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from airl.settings import EXPERIMENT_SEED, IMAGE_PLANNER, TUNING_SEED
+
     parser = argparse.ArgumentParser(prog="airl", description="Approximate Inverse Reinforcement Learning: tools for the driving world.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("drive", help="drive a lap with a controller and write a video (the main job)")
-    p.add_argument("--track", type=_track_name, default="B", help="track preset (default B)")
-    p.add_argument("--method", choices=["airl", "acp", "e2e", "expert", "oracle"], default="airl",
-                   help="controller (default airl, bundled weights; expert and oracle are privileged references)")
+    p.add_argument("--track", type=_track_name, default="B", help="track: a preset A-E or random:SEED (default B)")
+    p.add_argument("--method", type=_method_name, default="airl", help=f"controller (default airl). {_methods_help()}")
     p.add_argument("--laps", type=float, default=1.0)
     p.add_argument("--seconds", type=float, default=120.0, help="time cap (default 120 s)")
     p.add_argument("--direction", choices=["ccw", "cw", "random"], default="ccw")
-    p.add_argument("--speed", type=float, default=None, help="desired speed, m/s (default 5, 2.5 on C)")
+    p.add_argument("--speed", type=float, default=None, help="desired speed, m/s (default: the track's, Track.desired_speed)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--video", default=None, help="MP4 or GIF path (default drive_<method>_<track>.mp4)")
     p.add_argument("--no-video", action="store_true")
@@ -182,29 +189,32 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="the paper's experiment: methods x tracks x directions x attempts (resumable)")
     p.add_argument("--out", required=True, help="results folder (created, or resumed)")
-    p.add_argument("--methods", nargs="+", default=["airl", "acp", "e2e", "expert"], help="airl, airl:LAYER:RULE, acp, e2e, expert, oracle (an evaluation may be extended with more)")
-    p.add_argument("--tracks", nargs="+", default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
+    p.add_argument("--methods", nargs="+", type=_method_name, default=["airl", "acp", "e2e", "expert"],
+                   help="methods (an evaluation may be extended with more); airl:LAYER:RULE for the ablation")
+    p.add_argument("--tracks", nargs="+", type=_track_name, default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
     p.add_argument("--directions", nargs="+", default=["ccw", "cw"], choices=["ccw", "cw"])
     p.add_argument("--attempts", type=int, default=20, help="attempts per track and direction (default 20, as in the paper)")
     p.add_argument("--laps", type=float, default=1.0, help="lap cap per run (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="base seed of the starts (default 0, the experiment's; 1 is kept for tuning)")
+    p.add_argument("--seed", type=int, default=EXPERIMENT_SEED,
+                   help=f"base seed of the starts (default {EXPERIMENT_SEED}, the experiment's; {TUNING_SEED} is kept for tuning)")
     p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE",
-                   help="override the image-space planner's frozen settings for this evaluation (tuning): "
-                        "footprint=0|1, target_ess=N, iterations=N, delay_steps=N, memory=N, model=kinematic|dynamic")
+                   help="override the image-space planner's frozen settings (airl.settings.IMAGE_PLANNER) for this "
+                        f"evaluation (tuning): {', '.join(f'{k}={v}' for k, v in IMAGE_PLANNER.items())}")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_eval)
 
-    p = sub.add_parser("collect", help="drive the map expert and record a dataset (resumable)")
+    p = sub.add_parser("collect", help="drive the map expert and record a dataset (resumable)",
+                       description="Options left out take airl.data.collect.collect's defaults.")
     p.add_argument("--out", required=True, help="dataset folder (created, or resumed if it holds a dataset)")
-    p.add_argument("--tracks", nargs="+", type=_track_name, default=["A"], help="tracks to drive, in turn (default A)")
-    p.add_argument("--frames", type=int, default=20_000, help="frames the dataset should hold (default 20000)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--noise", type=float, default=0.1, help="std of the noise on the executed controls (default 0.1)")
-    p.add_argument("--speed", type=float, default=None, help="desired speed, m/s (default 5, 2.5 on C)")
-    p.add_argument("--samples", type=int, default=1024, help="MPPI samples of the expert (default 1024)")
-    p.add_argument("--episode-seconds", type=float, default=60.0, help="episode length cap (default 60 s)")
+    p.add_argument("--tracks", nargs="+", type=_track_name, help="tracks to drive, in turn (default A)")
+    p.add_argument("--frames", type=int, help="frames the dataset should hold")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--noise", type=float, help="std of the noise on the executed controls")
+    p.add_argument("--speed", type=float, help="desired speed, m/s (default: each track's)")
+    p.add_argument("--samples", type=int, help="MPPI samples of the expert")
+    p.add_argument("--episode-seconds", type=float, help="episode length cap (s)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_collect)
 
@@ -221,31 +231,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_cmd_expert_lap)
 
-    p = sub.add_parser("train", help="train the E2E imitation network on datasets (resumable)")
+    p = sub.add_parser("train", help="train the E2E imitation network on datasets (resumable)",
+                       description="Options left out take airl.learning.train.TrainConfig's defaults.")
     p.add_argument("--data", nargs="+", required=True, help="dataset folders written by airl collect")
     p.add_argument("--out", required=True, help="run folder (created, or resumed if it holds this run)")
-    p.add_argument("--preset", choices=["cpu", "paper"], default="cpu", help="network width preset (default cpu)")
-    p.add_argument("--width", type=float, default=None, help="width multiplier instead of a preset (1.0 = paper)")
-    p.add_argument("--epochs", type=int, default=20, help="epochs before any DAgger round (default 20)")
-    p.add_argument("--batch-size", type=int, default=64)
-    p.add_argument("--lr", type=float, default=1e-3)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--val-episodes", type=int, default=1, help="last episodes of each dataset held out (default 1)")
-    p.add_argument("--dagger-rounds", type=int, default=0, help="DAgger rounds after the first epochs (Pan: 5)")
-    p.add_argument("--dagger-epochs", type=int, default=20, help="epochs per DAgger round (default 20)")
-    p.add_argument("--dagger-frames", type=int, default=5000, help="frames collected per DAgger round (default 5000)")
-    p.add_argument("--dagger-tracks", nargs="+", type=_track_name, default=["A"])
-    p.add_argument("--mixing", type=float, default=0.6, help="DAgger: the expert's share of steps (default 0.6)")
+    p.add_argument("--preset", choices=["cpu", "paper"], help="network width preset (default cpu)")
+    p.add_argument("--width", type=float, help="width multiplier instead of a preset (1.0 = paper)")
+    p.add_argument("--epochs", type=int, help="epochs before any DAgger round")
+    p.add_argument("--batch-size", type=int)
+    p.add_argument("--lr", type=float)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--val-episodes", type=int, help="last episodes of each dataset held out")
+    p.add_argument("--dagger-rounds", type=int, help="DAgger rounds after the first epochs (Pan: 5)")
+    p.add_argument("--dagger-epochs", type=int, help="epochs per DAgger round")
+    p.add_argument("--dagger-frames", type=int, help="frames collected per DAgger round")
+    p.add_argument("--dagger-tracks", nargs="+", type=_track_name)
+    p.add_argument("--mixing", type=float, help="DAgger: the expert's share of steps")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_train)
 
-    p = sub.add_parser("train-acp", help="train the ACP baseline (costmap from image, ground-truth labels; resumable)")
+    p = sub.add_parser("train-acp", help="train the ACP baseline (costmap from image, ground-truth labels; resumable)",
+                       description="Options left out take airl.learning.acp.train_acp's defaults.")
     p.add_argument("--data", required=True, help="a dataset (Track A for the paper's comparison)")
     p.add_argument("--out", required=True, help="run folder")
-    p.add_argument("--epochs", type=int, default=3)
-    p.add_argument("--width", type=int, default=8, help="encoder channels (default 8)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--epochs", type=int)
+    p.add_argument("--width", type=int, help="encoder channels")
+    p.add_argument("--seed", type=int)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_train_acp)
 
@@ -255,7 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="folder for the CSV and figures")
     p.add_argument("--every", type=int, default=1, help="score every N-th epoch (default 1)")
     p.add_argument("--frames", type=int, default=64, help="held-out frames to score (default 64)")
-    p.add_argument("--layer", default="conv6")
+    p.add_argument("--layer", default="conv6", help="the layer scored (default conv6, the paper's 40x32)")
     p.add_argument("--binarize", default="positive", choices=["positive", "adaptive", "otsu", "fixed"])
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_heatmaps)

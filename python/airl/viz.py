@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from airl import Renderer, Track
+from airl import DT, Renderer, Track
 
 
 def show_track(name: str, out: str | Path, frames: int = 6) -> Path:
@@ -76,10 +76,10 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
     import imageio.v2 as imageio
     from tqdm import tqdm
 
-    from airl.sim import MapExpert, TrackEnv, desired_speed, expert_config
+    from airl.sim import MapExpert, TrackEnv, expert_config
 
     env = TrackEnv(name, direction="ccw", start=0.0)
-    speed = desired_speed(name)
+    speed = env.track.desired_speed
     expert = MapExpert(env.track, expert_config(seed=seed), desired_speed=speed)
     obs, info = env.reset(seed=seed)
     renderer, track = env.renderer, env.track
@@ -87,7 +87,7 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
     writer = imageio.get_writer(out, fps=fps) if out.suffix.lower() == ".gif" else imageio.get_writer(out, fps=fps, macro_block_size=8)
     path, worst = [], 0.0
     scale = 2  # camera view shown at 320x256
-    steps = int(laps * track.length / speed / 0.02 * 1.3)
+    steps = int(laps * track.length / speed / DT * 1.3)
     bar = tqdm(total=round(laps * track.length), unit="m", desc=f"expert lap of {name}")
     try:
         for t in range(steps):
@@ -108,7 +108,7 @@ def expert_lap_video(name: str, out: str | Path, laps: float = 1.0, seed: int = 
         writer.close()
         bar.close()
     summary = (
-        f"track {name}: {info['progress']:.1f} m in {t * 0.02:.1f} s, laps {info['laps']}, "
+        f"track {name}: {info['progress']:.1f} m in {t * DT:.1f} s, laps {info['laps']}, "
         f"crashed {info['crashed']}, max |cross-track error| {worst:.2f} m"
     )
     return out, summary

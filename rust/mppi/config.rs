@@ -44,7 +44,7 @@ impl Default for MppiConfig {
         Self {
             num_samples: 2048,
             horizon: 60,
-            dt: 0.02,
+            dt: crate::DT,
             noise_std: [0.35, 0.3],
             temperature: 1.0,
             iterations: 1,

@@ -8,17 +8,8 @@
 
 use wide::{f32x8, i32x8, u32x8};
 
+use crate::rng::splitmix64;
 use crate::dynamics::{Lanes, LANES};
-
-/// SplitMix64: the seeding generator of the xoshiro family.
-#[inline]
-pub(crate) fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
 
 /// SplitMix64's finaliser alone: decorrelates nearby counters.
 #[inline]

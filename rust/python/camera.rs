@@ -1,12 +1,9 @@
-use std::sync::Arc;
-
-use numpy::{PyArrayDyn, PyUntypedArrayMethods};
+use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 
-use super::convert::{floats, image_f32, rows, to_numpy, to_numpy_bool, to_numpy_f64, vector, vector_f64};
+use super::convert::{floats, rows, to_numpy_bool, to_numpy_f64, vector_f64};
 use super::errors::value_error;
-use crate::camera::{Camera, Pinhole};
-use crate::costmap::WorldMap;
+use crate::camera::{Camera, Pinhole, IMAGE_HEIGHT, IMAGE_WIDTH, MAX_IMAGE_SIDE};
 
 /// A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
 /// projection matrix through `Camera.from_matrix`.
@@ -24,34 +21,34 @@ impl PyCamera {
     /// The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
     /// ground, downward pitch, leftward yaw.
     #[new]
-    #[pyo3(signature = (width = 160, height = 128, *, fx = None, fy = None, cx = None, cy = None,
-                        mount_x = 0.17, mount_y = 0.0, mount_height = 0.33, pitch = 0.0, yaw = 0.0))]
+    #[pyo3(signature = (width = None, height = None, *, fx = None, fy = None, cx = None, cy = None,
+                        mount_x = None, mount_y = None, mount_height = None, pitch = None, yaw = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        width: i64,
-        height: i64,
+        width: Option<i64>,
+        height: Option<i64>,
         fx: Option<f64>,
         fy: Option<f64>,
         cx: Option<f64>,
         cy: Option<f64>,
-        mount_x: f64,
-        mount_y: f64,
-        mount_height: f64,
-        pitch: f64,
-        yaw: f64,
+        mount_x: Option<f64>,
+        mount_y: Option<f64>,
+        mount_height: Option<f64>,
+        pitch: Option<f64>,
+        yaw: Option<f64>,
     ) -> PyResult<Self> {
-        let (w, h) = image_size(width, height)?;
+        let (w, h) = image_size(width.unwrap_or(IMAGE_WIDTH.into()), height.unwrap_or(IMAGE_HEIGHT.into()))?;
         let d = Pinhole::autorally(w, h);
         let pinhole = Pinhole {
             fx: fx.unwrap_or(d.fx),
             fy: fy.unwrap_or(d.fy),
             cx: cx.unwrap_or(d.cx),
             cy: cy.unwrap_or(d.cy),
-            x: mount_x,
-            y: mount_y,
-            height: mount_height,
-            pitch,
-            yaw,
+            x: mount_x.unwrap_or(d.x),
+            y: mount_y.unwrap_or(d.y),
+            height: mount_height.unwrap_or(d.height),
+            pitch: pitch.unwrap_or(d.pitch),
+            yaw: yaw.unwrap_or(d.yaw),
         };
         Ok(Self { inner: Camera::pinhole(w, h, pinhole)? })
     }
@@ -158,8 +155,9 @@ impl PyCamera {
 }
 
 fn image_size(width: i64, height: i64) -> PyResult<(u32, u32)> {
-    if !(1..=16384).contains(&width) || !(1..=16384).contains(&height) {
-        return Err(value_error("image size", "width and height in 1..=16384", format!("{width}x{height}")));
+    let side = 1..=i64::from(MAX_IMAGE_SIDE);
+    if !side.contains(&width) || !side.contains(&height) {
+        return Err(value_error("image size", &format!("width and height in 1..={MAX_IMAGE_SIDE}"), format!("{width}x{height}")));
     }
     Ok((width as u32, height as u32))
 }
@@ -168,60 +166,5 @@ fn check_finite_f64(what: &str, v: &[f64]) -> PyResult<()> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
         Some(i) => Err(value_error(what, "finite values", format!("{} at index {i}", v[i]))),
-    }
-}
-
-/// A metric grid map for world mode: `data[j, i]` is the value at world point
-/// `(origin[0] + i * resolution, origin[1] + j * resolution)`, in the AutoRally convention
-/// (0 on the centre line, 1 on the border, above 1 off the track).
-#[pyclass(name = "WorldMap", module = "airl._core", frozen)]
-pub struct PyWorldMap {
-    pub inner: Arc<WorldMap>,
-}
-
-#[pymethods]
-impl PyWorldMap {
-    #[new]
-    #[pyo3(signature = (data, origin, resolution, outside_value = 2.0))]
-    fn new(data: &Bound<'_, PyAny>, origin: &Bound<'_, PyAny>, resolution: f32, outside_value: f32) -> PyResult<Self> {
-        let arr = image_f32(data, "world map data")?;
-        let shape = arr.shape().to_vec();
-        let values = arr.as_slice().map_err(|e| value_error("world map data", "a contiguous array", e))?.to_vec();
-        let origin = vector::<2>(origin, "origin")?;
-        if !outside_value.is_finite() {
-            return Err(value_error("outside_value", "a finite number", outside_value));
-        }
-        let mut map = WorldMap::new(values, shape[0], shape[1], origin, resolution)?;
-        map.outside_value = outside_value;
-        Ok(Self { inner: Arc::new(map) })
-    }
-
-    #[getter]
-    fn shape(&self) -> (usize, usize) {
-        (self.inner.rows(), self.inner.cols())
-    }
-    #[getter]
-    fn origin(&self) -> (f32, f32) {
-        let o = self.inner.origin();
-        (o[0], o[1])
-    }
-    #[getter]
-    fn resolution(&self) -> f32 {
-        self.inner.resolution()
-    }
-    #[getter]
-    fn outside_value(&self) -> f32 {
-        self.inner.outside_value
-    }
-
-    /// Bilinear values at world points (N, 2).
-    fn value<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let (pts, _) = rows::<2>(points, "points")?;
-        let v: Vec<f32> = pts.iter().map(|p| self.inner.value(p[0] as f32, p[1] as f32)).collect();
-        Ok(to_numpy(py, numpy::ndarray::Ix1(v.len()), v))
-    }
-
-    fn __repr__(&self) -> String {
-        format!("WorldMap(shape={:?}, origin={:?}, resolution={})", self.shape(), self.origin(), self.inner.resolution())
     }
 }

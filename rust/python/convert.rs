@@ -6,6 +6,8 @@ use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray2, PyUntyped
 use pyo3::prelude::*;
 
 use super::errors::{type_error, value_error};
+use crate::dynamics::{BicycleModel, Integrator, VehicleParams};
+use crate::world::{Border, Surface};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     match obj.cast::<PyUntypedArray>() {
@@ -109,4 +111,53 @@ pub fn to_numpy_f64<'py>(py: Python<'py>, shape: &[usize], data: Vec<f64>) -> Bo
 pub fn to_numpy_bool<'py>(py: Python<'py>, data: Vec<bool>) -> Bound<'py, PyArrayDyn<bool>> {
     let n = data.len();
     Array::from_shape_vec(IxDyn(&[n]), data).expect("shape matches data").into_pyarray(py)
+}
+
+/// A core enum that Python names with a string (polars' `Wrap<T>`): every string-to-enum
+/// table of the bindings is here, and a bad name is a ValueError listing the names.
+pub struct Wrap<T>(pub T);
+
+macro_rules! named_enum {
+    ($what:literal, $t:ty { $($variant:path => $name:literal $(| $alias:literal)*),+ $(,)? }) => {
+        impl Wrap<$t> {
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
+            pub fn name(v: $t) -> &'static str {
+                match v { $($variant => $name),+ }
+            }
+
+            pub fn parse(s: &str) -> PyResult<$t> {
+                match s {
+                    $($name $(| $alias)* => Ok($variant),)+
+                    other => Err(must_be_one_of($what, Self::NAMES, other)),
+                }
+            }
+        }
+
+        impl<'a, 'py> FromPyObject<'a, 'py> for Wrap<$t> {
+            type Error = PyErr;
+
+            fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+                let s: String = obj.extract().map_err(|_| type_error($what, "a string", describe(&obj)))?;
+                Ok(Wrap(Self::parse(&s)?))
+            }
+        }
+    };
+}
+
+named_enum!("integrator", Integrator { Integrator::SemiImplicitEuler => "semi_implicit_euler" | "euler", Integrator::Rk4 => "rk4" });
+named_enum!("surface", Surface { Surface::Dirt => "dirt", Surface::Tarmac => "tarmac" });
+named_enum!("border", Border { Border::Tubes => "tubes", Border::Lines => "lines", Border::None => "none" });
+
+fn must_be_one_of(what: &str, names: &[&str], got: &str) -> PyErr {
+    let names: Vec<String> = names.iter().map(|n| format!("'{n}'")).collect();
+    pyo3::exceptions::PyValueError::new_err(format!("{what}: must be one of {}, got '{got}'", names.join(", ")))
+}
+
+/// A model by its registered name (`BicycleModel::NAMES`).
+pub fn model(kind: &str, params: VehicleParams) -> PyResult<BicycleModel> {
+    if !BicycleModel::NAMES.contains(&kind) {
+        return Err(must_be_one_of("kind", BicycleModel::NAMES, kind));
+    }
+    Ok(BicycleModel::from_name(kind, params)?)
 }

@@ -4,7 +4,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::convert::{floats, rows, to_numpy, vector};
+use super::convert::{self, floats, rows, to_numpy, vector, Wrap};
 use super::errors::value_error;
 use crate::dynamics::{BicycleModel, Dynamics, Integrator, State, VehicleParams};
 
@@ -44,15 +44,10 @@ pub struct PyBicycleModel {
 impl PyBicycleModel {
     #[new]
     #[pyo3(signature = (kind = "kinematic", params = None, integrator = None, substeps = None))]
-    fn new(kind: &str, params: Option<VehicleParams>, integrator: Option<&str>, substeps: Option<u32>) -> PyResult<Self> {
-        let params = params.unwrap_or_default();
-        let mut model = match kind {
-            "kinematic" => BicycleModel::kinematic(params)?,
-            "dynamic" => BicycleModel::dynamic(params)?,
-            other => return Err(value_error("kind", "'kinematic' or 'dynamic'", format!("'{other}'"))),
-        };
-        if let Some(i) = integrator {
-            model = model.with_integrator(i.parse::<Integrator>()?);
+    fn new(kind: &str, params: Option<VehicleParams>, integrator: Option<Wrap<Integrator>>, substeps: Option<u32>) -> PyResult<Self> {
+        let mut model = convert::model(kind, params.unwrap_or_default())?;
+        if let Some(Wrap(i)) = integrator {
+            model = model.with_integrator(i);
         }
         if let Some(n) = substeps {
             model = model.with_substeps(n)?;
@@ -72,10 +67,7 @@ impl PyBicycleModel {
 
     #[getter]
     fn integrator(&self) -> &'static str {
-        match self.inner.integrator() {
-            Integrator::SemiImplicitEuler => "semi_implicit_euler",
-            Integrator::Rk4 => "rk4",
-        }
+        Wrap::<Integrator>::name(self.inner.integrator())
     }
 
     #[getter]
@@ -84,8 +76,9 @@ impl PyBicycleModel {
     }
 
     /// The state after one step of `dt` seconds.
-    #[pyo3(signature = (state, control, dt = 0.02))]
-    fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: f32) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    #[pyo3(signature = (state, control, dt = None))]
+    fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: Option<f32>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let dt = dt.unwrap_or(crate::DT);
         let s: State = vector(state, "state")?;
         let u = vector::<2>(control, "control")?;
         crate::error::check_finite("state", &s)?;
@@ -103,8 +96,9 @@ impl PyBicycleModel {
 
     /// Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
     /// `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
-    #[pyo3(signature = (states, controls, dt = 0.02))]
-    fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: f32) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    #[pyo3(signature = (states, controls, dt = None))]
+    fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: Option<f32>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let dt = dt.unwrap_or(crate::DT);
         crate::error::check_positive("dt", dt)?;
         let (s0, single) = rows::<7>(states, "states")?;
         let (u, shape) = floats(controls, "controls")?;

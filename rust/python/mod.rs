@@ -3,6 +3,7 @@
 
 mod camera;
 mod convert;
+mod costmap;
 mod costs;
 mod dynamics;
 mod errors;
@@ -11,22 +12,44 @@ mod world;
 
 use pyo3::prelude::*;
 
+/// The extension module. Declarative, so that pyo3's introspection sees every class and
+/// constant and `maturin generate-stubs` writes `_core.pyi` from it.
 #[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add_class::<crate::dynamics::VehicleParams>()?;
-    m.add_class::<dynamics::PyBicycleModel>()?;
-    m.add_class::<camera::PyCamera>()?;
-    m.add_class::<camera::PyWorldMap>()?;
-    m.add_class::<crate::mppi::MppiConfig>()?;
-    m.add_class::<mppi::PyMppi>()?;
-    m.add_class::<costs::PySpeedCost>()?;
-    m.add_class::<costs::PyImageCrashCost>()?;
-    m.add_class::<costs::PyWorldMapCost>()?;
-    m.add_class::<world::PyTrack>()?;
-    m.add_class::<world::PyAppearance>()?;
-    m.add_class::<world::PyRenderer>()?;
-    Ok(())
+mod _core {
+    #[pymodule_export]
+    const DT: f64 = crate::DT_F64;
+    #[pymodule_export]
+    const IMAGE_WIDTH: u32 = crate::IMAGE_WIDTH;
+    #[pymodule_export]
+    const IMAGE_HEIGHT: u32 = crate::IMAGE_HEIGHT;
+    #[allow(non_upper_case_globals)]
+    #[pymodule_export]
+    const __version__: &str = env!("CARGO_PKG_VERSION");
+
+    #[pymodule_export]
+    use crate::dynamics::VehicleParams;
+    #[pymodule_export]
+    use super::dynamics::PyBicycleModel;
+    #[pymodule_export]
+    use super::camera::PyCamera;
+    #[pymodule_export]
+    use super::costmap::PyWorldMap;
+    #[pymodule_export]
+    use crate::mppi::MppiConfig;
+    #[pymodule_export]
+    use super::mppi::PyMppi;
+    #[pymodule_export]
+    use super::costs::PySpeedCost;
+    #[pymodule_export]
+    use super::costs::PyImageCrashCost;
+    #[pymodule_export]
+    use super::costs::PyWorldMapCost;
+    #[pymodule_export]
+    use super::world::PyTrack;
+    #[pymodule_export]
+    use super::world::PyAppearance;
+    #[pymodule_export]
+    use super::world::PyRenderer;
 }
 
 /// Sets attributes from keyword arguments on a freshly built config object, so that

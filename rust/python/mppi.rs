@@ -3,7 +3,8 @@ use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::camera::{PyCamera, PyWorldMap};
+use super::camera::PyCamera;
+use super::costmap::PyWorldMap;
 use super::convert::{image_f32, to_numpy, vector};
 use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;

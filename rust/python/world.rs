@@ -4,8 +4,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::camera::{PyCamera, PyWorldMap};
-use super::convert::{rows, to_numpy, vector};
+use super::camera::PyCamera;
+use super::costmap::PyWorldMap;
+use super::convert::{rows, to_numpy, vector, Wrap};
 use super::errors::value_error;
 use crate::world::{self, render, Appearance, Border, Renderer, Surface, Track, TrackPoint};
 
@@ -20,15 +21,23 @@ type Arr<'py> = Bound<'py, PyArrayDyn<f32>>;
 
 #[pymethods]
 impl PyTrack {
-    /// A track through control points (M, 2) in metres, with a constant width (m).
+    /// A track through control points (M, 2) in metres, with a constant width (m), its look
+    /// (default: A's) and its desired speed (default: the paper's off-road 5 m/s).
     #[new]
-    #[pyo3(signature = (points, closed = true, width = 3.0, name = "custom"))]
-    fn new(points: &Bound<'_, PyAny>, closed: bool, width: f32, name: &str) -> PyResult<Self> {
+    #[pyo3(signature = (points, closed = true, width = 3.0, name = "custom", *, appearance = None, desired_speed = None))]
+    fn new(points: &Bound<'_, PyAny>, closed: bool, width: f32, name: &str, appearance: Option<PyAppearance>, desired_speed: Option<f32>) -> PyResult<Self> {
         let (pts, _) = rows::<2>(points, "points")?;
         if !(width.is_finite() && width > 0.1) {
             return Err(value_error("width", "a finite width above 0.1 m", width));
         }
-        Ok(Self { inner: Track::from_control_points(name, &pts, closed, |_| 0.5 * width)? })
+        let mut track = Track::from_control_points(name, &pts, closed, |_| 0.5 * width)?;
+        if let Some(a) = appearance {
+            track.set_appearance(a.inner);
+        }
+        if let Some(v) = desired_speed {
+            track.set_desired_speed(v)?;
+        }
+        Ok(Self { inner: track })
     }
 
     /// One of the paper's tracks: "A" (training), "B", "C", "D", "E".
@@ -40,13 +49,21 @@ impl PyTrack {
     /// The names of the presets.
     #[staticmethod]
     fn presets() -> Vec<&'static str> {
-        world::PRESETS.to_vec()
+        world::presets()
     }
 
-    /// A random closed track from a seed (an int >= 0).
+    /// A track by name: a preset ("A"-"E") or "random:SEED" (`Track.random(SEED)`).
     #[staticmethod]
-    #[pyo3(signature = (seed, length = 120.0, width = 3.0))]
-    fn random(seed: &Bound<'_, PyAny>, length: f32, width: f32) -> PyResult<Self> {
+    fn named(name: &str) -> PyResult<Self> {
+        Ok(Self { inner: world::named(name)? })
+    }
+
+    /// A random closed track from a seed (an int >= 0), of about `length` m (default 120) and
+    /// `width` m (default 3), with its own random look.
+    #[staticmethod]
+    #[pyo3(signature = (seed, length = None, width = None))]
+    fn random(seed: &Bound<'_, PyAny>, length: Option<f32>, width: Option<f32>) -> PyResult<Self> {
+        let (length, width) = (length.unwrap_or(world::RANDOM_LENGTH), width.unwrap_or(world::RANDOM_WIDTH));
         if seed.is_instance_of::<pyo3::types::PyBool>() || !seed.is_instance_of::<pyo3::types::PyInt>() {
             return Err(super::errors::type_error("seed", "an int", seed.get_type().name()?));
         }
@@ -64,6 +81,16 @@ impl PyTrack {
     #[getter]
     fn closed(&self) -> bool {
         self.inner.closed()
+    }
+    /// The desired speed v_d on this track (m/s): the preset's record, else 5 m/s.
+    #[getter]
+    fn desired_speed(&self) -> f32 {
+        self.inner.desired_speed()
+    }
+    /// How it looks: the preset's record, a random track's own random look, else A's.
+    #[getter]
+    fn appearance(&self) -> PyAppearance {
+        PyAppearance { inner: self.inner.appearance().clone() }
     }
     /// Centre-line length (m).
     #[getter]
@@ -142,21 +169,6 @@ pub struct PyAppearance {
     pub inner: Appearance,
 }
 
-fn surface_name(s: Surface) -> &'static str {
-    match s {
-        Surface::Dirt => "dirt",
-        Surface::Tarmac => "tarmac",
-    }
-}
-
-fn border_name(b: Border) -> &'static str {
-    match b {
-        Border::Tubes => "tubes",
-        Border::Lines => "lines",
-        Border::None => "none",
-    }
-}
-
 #[pymethods]
 impl PyAppearance {
     #[staticmethod]
@@ -174,8 +186,8 @@ impl PyAppearance {
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let a = &self.inner;
         let d = PyDict::new(py);
-        d.set_item("surface", surface_name(a.surface))?;
-        d.set_item("border", border_name(a.border))?;
+        d.set_item("surface", Wrap::<Surface>::name(a.surface))?;
+        d.set_item("border", Wrap::<Border>::name(a.border))?;
         d.set_item("track_colour", a.track_colour.to_vec())?;
         d.set_item("ground_colour", a.ground_colour.to_vec())?;
         d.set_item("sun_azimuth", a.sun_azimuth)?;
@@ -198,21 +210,8 @@ impl PyAppearance {
             for (k, v) in ch.iter() {
                 let key: String = k.extract()?;
                 match key.as_str() {
-                    "surface" => {
-                        a.surface = match v.extract::<String>()?.as_str() {
-                            "dirt" => Surface::Dirt,
-                            "tarmac" => Surface::Tarmac,
-                            other => return Err(value_error("surface", "'dirt' or 'tarmac'", format!("'{other}'"))),
-                        }
-                    }
-                    "border" => {
-                        a.border = match v.extract::<String>()?.as_str() {
-                            "tubes" => Border::Tubes,
-                            "lines" => Border::Lines,
-                            "none" => Border::None,
-                            other => return Err(value_error("border", "'tubes', 'lines' or 'none'", format!("'{other}'"))),
-                        }
-                    }
+                    "surface" => a.surface = v.extract::<Wrap<Surface>>()?.0,
+                    "border" => a.border = v.extract::<Wrap<Border>>()?.0,
                     "track_colour" => a.track_colour = v.extract()?,
                     "ground_colour" => a.ground_colour = v.extract()?,
                     "tint" => a.tint = v.extract()?,
@@ -234,7 +233,7 @@ impl PyAppearance {
 
     fn __repr__(&self) -> String {
         let a = &self.inner;
-        format!("Appearance(surface='{}', border='{}', flat={}, sun_elevation={:.2})", surface_name(a.surface), border_name(a.border), a.flat, a.sun_elevation)
+        format!("Appearance(surface='{}', border='{}', flat={}, sun_elevation={:.2})", Wrap::<Surface>::name(a.surface), Wrap::<Border>::name(a.border), a.flat, a.sun_elevation)
     }
 }
 
@@ -258,17 +257,17 @@ impl PyRenderer {
     #[classattr]
     const SKY: u8 = render::LABEL_SKY;
 
-    /// `appearance` defaults to the preset of the track's name (A-E), else to A's.
+    /// `appearance` defaults to the track's own (`Track.appearance`).
     #[new]
     #[pyo3(signature = (track, appearance = None, camera = None))]
     fn new(py: Python<'_>, track: PyRef<'_, PyTrack>, appearance: Option<PyAppearance>, camera: Option<PyRef<'_, PyCamera>>) -> PyResult<Self> {
         let appearance = match appearance {
             Some(a) => a.inner,
-            None => Appearance::preset(track.inner.name()).or_else(|_| Appearance::preset("A"))?,
+            None => track.inner.appearance().clone(),
         };
         let camera = match camera {
             Some(c) => c.inner.clone(),
-            None => crate::camera::Camera::autorally(160, 128)?,
+            None => crate::camera::Camera::autorally(crate::IMAGE_WIDTH, crate::IMAGE_HEIGHT)?,
         };
         let t = &track.inner;
         let inner = py.detach(|| Renderer::new(t, appearance, camera))?;

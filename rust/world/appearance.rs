@@ -1,6 +1,5 @@
-//! How a track looks: surface, border kind, lighting and camera noise. A track preset is a
-//! (geometry, appearance) pair; D and E reuse B's and A's geometry with flat,
-//! simulator-style shading.
+//! How a track looks: surface, border kind, lighting and camera noise. The presets' looks
+//! live in their records (`presets.rs`); a random look comes from a seed.
 
 use crate::error::{check_non_negative, Error, Result};
 
@@ -48,62 +47,16 @@ pub struct Appearance {
 }
 
 impl Appearance {
+    /// The look of a preset track (its record in [`super::presets::RECORDS`]).
     pub fn preset(name: &str) -> Result<Self> {
-        let dirt_a = Appearance {
-            surface: Surface::Dirt,
-            border: Border::Tubes,
-            track_colour: [0.47, 0.37, 0.27],
-            ground_colour: [0.24, 0.40, 0.15],
-            sun_azimuth: 0.8,
-            sun_elevation: 0.9,
-            brightness: 1.0,
-            tint: [1.0, 1.0, 1.0],
-            tree_shadows: 0.3,
-            flat: false,
-            camera_noise: 3.0,
-            border_size: 0.075,
-            texture_seed: 11,
-        };
-        Ok(match name {
-            "A" => dirt_a,
-            // Another dirt and grass, another sun, the same border kind.
-            "B" => Appearance {
-                track_colour: [0.55, 0.45, 0.33],
-                ground_colour: [0.33, 0.45, 0.20],
-                sun_azimuth: 2.6,
-                sun_elevation: 0.7,
-                brightness: 1.1,
-                tree_shadows: 0.12,
-                texture_seed: 23,
-                ..dirt_a.clone()
-            },
-            // Tarmac, white tape, low late-afternoon sun.
-            "C" => Appearance {
-                surface: Surface::Tarmac,
-                border: Border::Lines,
-                track_colour: [0.30, 0.30, 0.32],
-                ground_colour: [0.36, 0.34, 0.30],
-                sun_azimuth: -0.4,
-                sun_elevation: 0.22,
-                brightness: 0.85,
-                tint: [1.0, 0.8, 0.6],
-                tree_shadows: 0.2,
-                border_size: 0.05,
-                texture_seed: 37,
-                ..dirt_a.clone()
-            },
-            // Gazebo-style copies: flat colours.
-            "D" => Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..Appearance::preset("B")? },
-            "E" => Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..dirt_a },
-            _ => return Err(Error::config("appearance preset", format!("unknown preset '{name}'; expected one of A, B, C, D, E"))),
-        })
+        Ok(super::presets::record(name)?.appearance())
     }
 
     /// A random look from a seed: surface, border kind, colours, sun and shadows, for tracks
     /// the networks have never seen.
     pub fn random(seed: u64) -> Self {
         let mut state = seed ^ 0x6170_7065_6172_616e;
-        let mut u = || (crate::mppi::sampler::splitmix64(&mut state) >> 11) as f32 / (1u64 << 53) as f32;
+        let mut u = || crate::rng::uniform_f32(&mut state);
         let tarmac = u() < 0.35;
         let border = match (u() * 3.0) as u32 {
             0 => Border::Tubes,

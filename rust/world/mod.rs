@@ -7,6 +7,6 @@ pub mod render;
 pub mod track;
 
 pub use appearance::{Appearance, Border, Surface};
-pub use presets::{preset, random, PRESETS};
+pub use presets::{named, preset, presets, random, record, Record, RANDOM_LENGTH, RANDOM_WIDTH, RECORDS};
 pub use render::Renderer;
 pub use track::{Track, TrackPoint};

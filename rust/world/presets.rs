@@ -1,4 +1,6 @@
-//! The named tracks A-E and random tracks from a seed (PAPER.md, "The tracks").
+//! The named tracks A-E and random tracks from a seed (PAPER.md, "The tracks"). Each preset
+//! is one [`Record`] in [`RECORDS`]: its geometry, its look and the paper's desired speed.
+//! A new preset is one more record.
 //!
 //! | preset | shape | length | width | in the paper |
 //! | --- | --- | --- | --- | --- |
@@ -7,28 +9,154 @@
 //! | C | zigzag lane, open course | about 32 m | 1.6 m | the narrow tarmac lane |
 //! | D | B's shape | 70 m | 3.0 m | Gazebo copy of B |
 //! | E | A's shape | 170 m | 3.0 m | Gazebo copy of A |
-//!
-//! D and E differ from B and A in appearance only (the renderer's business).
 
+use super::appearance::{Appearance, Border, Surface};
 use super::track::Track;
 use crate::error::{Error, Result};
-use crate::mppi::sampler::splitmix64;
-
-pub const PRESETS: [&str; 5] = ["A", "B", "C", "D", "E"];
+use crate::rng::{splitmix64, uniform};
 
 /// The seed of track A's shape among the random tracks. Fixed forever: changing it changes
 /// the training track.
 const A_SEED: u64 = 2020;
 
+/// The paper's desired speed v_d off-road (dirt) and on the tarmac lane (m/s).
+pub const OFF_ROAD_SPEED: f32 = 5.0;
+pub const ON_ROAD_SPEED: f32 = 2.5;
+
+/// Everything that makes a named track.
+pub struct Record {
+    pub name: &'static str,
+    /// What it stands for in the paper.
+    pub summary: &'static str,
+    /// The centre line and width, named `name`.
+    pub geometry: fn(&str) -> Result<Track>,
+    /// How it looks.
+    pub appearance: fn() -> Appearance,
+    /// The desired speed v_d (m/s).
+    pub desired_speed: f32,
+}
+
+impl Record {
+    /// The track, carrying its look and desired speed.
+    pub fn build(&self) -> Result<Track> {
+        let mut track = (self.geometry)(self.name)?;
+        track.set_name(self.name);
+        track.set_appearance((self.appearance)());
+        track.set_desired_speed(self.desired_speed)?;
+        Ok(track)
+    }
+
+    pub fn appearance(&self) -> Appearance {
+        (self.appearance)()
+    }
+}
+
+pub const RECORDS: &[Record] = &[
+    Record { name: "A", summary: "the real training track", geometry: shape_a, appearance: look_a, desired_speed: OFF_ROAD_SPEED },
+    Record { name: "B", summary: "the real oval", geometry: shape_b, appearance: look_b, desired_speed: OFF_ROAD_SPEED },
+    Record { name: "C", summary: "the narrow tarmac lane, an open course", geometry: zigzag, appearance: look_c, desired_speed: ON_ROAD_SPEED },
+    Record { name: "D", summary: "the Gazebo copy of B", geometry: shape_b, appearance: look_d, desired_speed: OFF_ROAD_SPEED },
+    Record { name: "E", summary: "the Gazebo copy of A", geometry: shape_a, appearance: look_e, desired_speed: OFF_ROAD_SPEED },
+];
+
+/// The presets' names, in order.
+pub fn presets() -> Vec<&'static str> {
+    RECORDS.iter().map(|r| r.name).collect()
+}
+
+/// The record of a preset.
+pub fn record(name: &str) -> Result<&'static Record> {
+    RECORDS
+        .iter()
+        .find(|r| r.name == name)
+        .ok_or_else(|| Error::config("track preset", format!("unknown preset '{name}'; expected one of {}", presets().join(", "))))
+}
+
 pub fn preset(name: &str) -> Result<Track> {
-    let mut track = match name {
-        "A" | "E" => random_shape(A_SEED, 170.0, 1.5, 0.2, name)?,
-        "B" | "D" => oval(70.0, 7.0, 1.5, name)?,
-        "C" => zigzag(name)?,
-        _ => return Err(Error::config("track preset", format!("unknown preset '{name}'; expected one of {}", PRESETS.join(", ")))),
-    };
-    track.set_name(name);
-    Ok(track)
+    record(name)?.build()
+}
+
+/// A track by name: a preset, or `random:SEED` (`Track.random(SEED)` at its defaults).
+pub fn named(name: &str) -> Result<Track> {
+    if let Some(seed) = name.strip_prefix("random:") {
+        let seed: u64 = seed
+            .parse()
+            .map_err(|_| Error::config("track", format!("'{name}': expected random:SEED with an integer seed >= 0")))?;
+        return random(seed, RANDOM_LENGTH, RANDOM_WIDTH);
+    }
+    record(name).map_err(|_| Error::config("track", format!("unknown track '{name}'; expected one of {} or random:SEED", presets().join(", "))))?.build()
+}
+
+/// The defaults of `random:SEED`.
+pub const RANDOM_LENGTH: f32 = 120.0;
+pub const RANDOM_WIDTH: f32 = 3.0;
+
+fn shape_a(name: &str) -> Result<Track> {
+    random_shape(A_SEED, 170.0, 1.5, 0.2, name)
+}
+
+fn shape_b(name: &str) -> Result<Track> {
+    oval(70.0, 7.0, 1.5, name)
+}
+
+/// Track A's look: packed dirt, grass, black tubes, a high sun and dappled shadow.
+fn look_a() -> Appearance {
+    Appearance {
+        surface: Surface::Dirt,
+        border: Border::Tubes,
+        track_colour: [0.47, 0.37, 0.27],
+        ground_colour: [0.24, 0.40, 0.15],
+        sun_azimuth: 0.8,
+        sun_elevation: 0.9,
+        brightness: 1.0,
+        tint: [1.0, 1.0, 1.0],
+        tree_shadows: 0.3,
+        flat: false,
+        camera_noise: 3.0,
+        border_size: 0.075,
+        texture_seed: 11,
+    }
+}
+
+/// Another dirt and grass, another sun, the same border kind.
+fn look_b() -> Appearance {
+    Appearance {
+        track_colour: [0.55, 0.45, 0.33],
+        ground_colour: [0.33, 0.45, 0.20],
+        sun_azimuth: 2.6,
+        sun_elevation: 0.7,
+        brightness: 1.1,
+        tree_shadows: 0.12,
+        texture_seed: 23,
+        ..look_a()
+    }
+}
+
+/// Tarmac, white tape, low late-afternoon sun.
+fn look_c() -> Appearance {
+    Appearance {
+        surface: Surface::Tarmac,
+        border: Border::Lines,
+        track_colour: [0.30, 0.30, 0.32],
+        ground_colour: [0.36, 0.34, 0.30],
+        sun_azimuth: -0.4,
+        sun_elevation: 0.22,
+        brightness: 0.85,
+        tint: [1.0, 0.8, 0.6],
+        tree_shadows: 0.2,
+        border_size: 0.05,
+        texture_seed: 37,
+        ..look_a()
+    }
+}
+
+/// Gazebo-style copies: flat colours, no shadows, no camera noise.
+fn look_d() -> Appearance {
+    Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..look_b() }
+}
+
+fn look_e() -> Appearance {
+    Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..look_a() }
 }
 
 /// A random closed track of about `length` m and `width` m, from `seed`. Deterministic; it
@@ -40,12 +168,10 @@ pub fn random(seed: u64, length: f32, width: f32) -> Result<Track> {
     if !(0.5..=20.0).contains(&width) {
         return Err(Error::config("track width", format!("must be in [0.5, 20] m, got {width}")));
     }
-    random_shape(seed, length, 0.5 * width, 0.0, &format!("random-{seed}"))
-}
-
-/// Uniform in [0, 1) from a SplitMix64 stream.
-fn uniform(state: &mut u64) -> f64 {
-    (splitmix64(state) >> 11) as f64 / (1u64 << 53) as f64
+    let mut track = random_shape(seed, length, 0.5 * width, 0.0, &format!("random-{seed}"))?;
+    track.set_appearance(Appearance::random(seed));
+    track.set_desired_speed(OFF_ROAD_SPEED)?;
+    Ok(track)
 }
 
 /// Radially jittered control points around a circle, scaled to `length`, retried with the
@@ -133,6 +259,32 @@ mod tests {
             assert!(t.max_curvature() < 1.0 / 3.0, "{}: {}", t.name(), t.max_curvature());
         }
         assert!(preset("F").is_err());
+        // The record carries the look and the speed.
+        assert_eq!(preset("C").unwrap().desired_speed(), ON_ROAD_SPEED);
+        assert_eq!(preset("D").unwrap().appearance(), &Appearance::preset("D").unwrap());
+        assert!(preset("D").unwrap().appearance().flat);
+    }
+
+    #[test]
+    fn a_new_record_is_one_literal() {
+        fn square(name: &str) -> Result<Track> {
+            Track::from_control_points(name, &[[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]], true, |_| 1.5)
+        }
+        let record = Record { name: "S", summary: "a test square", geometry: square, appearance: look_c, desired_speed: 3.0 };
+        let t = record.build().unwrap();
+        assert_eq!((t.name(), t.desired_speed(), t.appearance().surface), ("S", 3.0, Surface::Tarmac));
+    }
+
+    #[test]
+    fn names_parse_presets_and_random_seeds() {
+        assert_eq!(named("B").unwrap().name(), "B");
+        let r = named("random:7").unwrap();
+        assert_eq!(r.centre(), random(7, RANDOM_LENGTH, RANDOM_WIDTH).unwrap().centre());
+        assert_eq!(r.appearance(), &Appearance::random(7));
+        for bad in ["random:", "random:-1", "random:x", "F", ""] {
+            let e = named(bad).unwrap_err().to_string();
+            assert!(e.contains("random:SEED"), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -7,8 +7,12 @@
 
 use rayon::prelude::*;
 
+use super::appearance::Appearance;
 use crate::costmap::WorldMap;
 use crate::error::{Error, Result};
+
+/// The desired speed of a track without a record: the paper's off-road v_d (m/s).
+pub const DEFAULT_DESIRED_SPEED: f32 = super::presets::OFF_ROAD_SPEED;
 
 /// Spacing of the resampled centre line (m).
 const DS: f32 = 0.05;
@@ -42,6 +46,10 @@ impl TrackPoint {
 #[derive(Clone, Debug)]
 pub struct Track {
     name: String,
+    /// How it looks, and the desired speed on it: a preset's record, else A's look at
+    /// [`DEFAULT_DESIRED_SPEED`].
+    appearance: Appearance,
+    desired_speed: f32,
     closed: bool,
     length: f32,
     centre: Vec<[f32; 2]>,
@@ -59,15 +67,22 @@ struct Grid {
     cells: Vec<Vec<u32>>,
 }
 
+/// The box around `points`, each padded by `pad(i)` m: (lower, upper) corners.
+fn bounds(points: &[[f32; 2]], pad: impl Fn(usize) -> f32) -> ([f32; 2], [f32; 2]) {
+    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+    for (k, p) in points.iter().enumerate() {
+        let r = pad(k);
+        for i in 0..2 {
+            lo[i] = lo[i].min(p[i] - r);
+            hi[i] = hi[i].max(p[i] + r);
+        }
+    }
+    (lo, hi)
+}
+
 impl Grid {
     fn new(points: &[[f32; 2]]) -> Self {
-        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
-        for p in points {
-            for i in 0..2 {
-                lo[i] = lo[i].min(p[i]);
-                hi[i] = hi[i].max(p[i]);
-            }
-        }
+        let (lo, hi) = bounds(points, |_| 0.0);
         let cols = ((hi[0] - lo[0]) / CELL) as usize + 1;
         let rows = ((hi[1] - lo[1]) / CELL) as usize + 1;
         let mut cells = vec![Vec::new(); cols * rows];
@@ -207,7 +222,17 @@ impl Track {
             return Err(Error::config("track width", "the half width must be finite and above 5 cm everywhere"));
         }
         let index = Grid::new(&centre);
-        Ok(Track { name: name.to_string(), closed, length: length as f32, centre, heading, half_width: half, index })
+        Ok(Track {
+            name: name.to_string(),
+            appearance: Appearance::preset("A")?,
+            desired_speed: DEFAULT_DESIRED_SPEED,
+            closed,
+            length: length as f32,
+            centre,
+            heading,
+            half_width: half,
+            index,
+        })
     }
 
     pub fn name(&self) -> &str {
@@ -215,6 +240,23 @@ impl Track {
     }
     pub fn set_name(&mut self, name: &str) {
         self.name = name.to_string();
+    }
+    pub fn appearance(&self) -> &Appearance {
+        &self.appearance
+    }
+    pub fn set_appearance(&mut self, appearance: Appearance) {
+        self.appearance = appearance;
+    }
+    /// The desired speed v_d on this track (m/s).
+    pub fn desired_speed(&self) -> f32 {
+        self.desired_speed
+    }
+    pub fn set_desired_speed(&mut self, speed: f32) -> Result<()> {
+        if !(speed.is_finite() && speed > 0.0 && speed <= 30.0) {
+            return Err(Error::config("desired_speed", format!("must be in (0, 30] m/s, got {speed}")));
+        }
+        self.desired_speed = speed;
+        Ok(())
     }
     pub fn closed(&self) -> bool {
         self.closed
@@ -236,6 +278,12 @@ impl Track {
     /// Arc length of sample i.
     pub fn arc_length(&self, i: usize) -> f32 {
         i as f32 * self.length / if self.closed { self.centre.len() } else { self.centre.len() - 1 } as f32
+    }
+
+    /// The box (lower, upper corners) around the centre line, each sample `i` padded by
+    /// `pad(i)` m: the one bounding box of the track's grids and maps.
+    pub fn bounds(&self, pad: impl Fn(usize) -> f32) -> ([f32; 2], [f32; 2]) {
+        bounds(&self.centre, pad)
     }
 
     /// The left and right borders, one point per centre-line sample.
@@ -297,13 +345,7 @@ impl Track {
     pub fn world_map(&self, resolution: f32, margin: f32) -> Result<WorldMap> {
         crate::error::check_positive("resolution", resolution)?;
         crate::error::check_non_negative("margin", margin)?;
-        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
-        for (c, w) in self.centre.iter().zip(&self.half_width) {
-            for i in 0..2 {
-                lo[i] = lo[i].min(c[i] - w);
-                hi[i] = hi[i].max(c[i] + w);
-            }
-        }
+        let (lo, hi) = self.bounds(|i| self.half_width[i]);
         let origin = [lo[0] - margin, lo[1] - margin];
         let cols = ((hi[0] + margin - origin[0]) / resolution).ceil() as usize + 1;
         let rows = ((hi[1] + margin - origin[1]) / resolution).ceil() as usize + 1;

@@ -1,23 +1,22 @@
-"""Control: the controllers (AIRL, E2E IL, the map expert) behind one interface, and the 50 Hz
-drive loop."""
+"""Control: the controllers behind one interface, their costmap sources, the method registry,
+and the 50 Hz drive loop."""
 
 from airl.control.controllers import (
-    METHODS,
     OBSERVATION_KEYS,
     SAFE_STOP,
-    AcpController,
-    AirlController,
     E2EController,
     ExpertController,
+    ImageMppiController,
     ObservationError,
-    OracleController,
     body_state,
     check_observation,
-    make_controller,
 )
 from airl.control.loop import drive
+from airl.control.methods import METHODS, Method, make_controller, parse_method, register
+from airl.control.sources import AcpSource, CostmapSource, ExtractorSource, RingCorridorSource, TrueCostmapSource
 
 __all__ = [
-    "METHODS", "OBSERVATION_KEYS", "SAFE_STOP", "AcpController", "AirlController", "E2EController", "ExpertController",
-    "ObservationError", "OracleController", "body_state", "check_observation", "drive", "make_controller",
+    "METHODS", "OBSERVATION_KEYS", "SAFE_STOP", "AcpSource", "CostmapSource", "E2EController", "ExpertController",
+    "ExtractorSource", "ImageMppiController", "Method", "ObservationError", "RingCorridorSource", "TrueCostmapSource",
+    "body_state", "check_observation", "drive", "make_controller", "parse_method", "register",
 ]

@@ -1,9 +1,12 @@
 """Controllers with one interface: an observation in, ``[throttle, steering]`` out.
 
-Vision controllers (AIRL, E2E IL) are called with the observation alone and check it: an
-observation that carries the pose, the map or anything from the simulator's ``info`` is
-refused, so that the experiment cannot be voided by accident. The map expert is the one
-privileged controller (``privileged = True``): the drive loop gives it ``info``.
+Vision controllers (AIRL, ACP, E2E IL) are called with the observation alone and check it:
+an observation that carries the pose, the map or anything from the simulator's ``info`` is
+refused, so that the experiment cannot be voided by accident. The map expert and the oracle
+are privileged (``privileged = True``): the drive loop gives them ``info``.
+
+The image-space methods are one ``ImageMppiController`` with another costmap source
+(``airl.control.sources``); ``airl.control.methods`` names them all.
 """
 
 from __future__ import annotations
@@ -13,79 +16,42 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from airl import settings
+
 #: What a vision controller may read: the camera image and the car's own sensors.
 OBSERVATION_KEYS = ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")
-#: The AIRL costmap's layer and binarisation, chosen by closed-loop travel distance on
-#: Track A (``airl eval`` ablation, README "Closed loop") and then frozen for every track.
-AIRL_LAYER, AIRL_BINARIZE = "pool3", "positive"
-#: The per-step cost of a predicted point outside the image, for the image-space methods
-#: (AIRL, ACP). With 0, plans that leave the 76-degree view sideways cost nothing; 1.0 was
-#: chosen on Track A (AIRL 131 -> 159 m, ACP 10 -> 39 m mean travel over 6 starts).
-OUTSIDE_IMAGE_COST = 1.0
-#: MPPI's fixed temperature lambda for the image-space methods (the paper gives none): used
-#: only where target_ess is 0. 10.0 was chosen on Track A over 8 starts not used in the
-#: experiment (benches/temperature_sweep.py), before the target ESS existed.
-IMAGE_TEMPERATURE = 10.0
-#: The image-space planner's frozen settings beyond the paper's, chosen on tuning starts
-#: (base seed 1, disjoint from the experiment's base seed 0) on Track A and the tuning
-#: tracks random:100 and random:101: docs/planner_tuning.md has every alternative measured.
-IMAGE_PLANNER: dict[str, Any] = {
-    "footprint": True,    # the simulator's 1.0 x 0.6 m body, not the CG alone
-    "target_ess": 400.0,  # the temperature adapts each step to 400 of 2048 rollouts
-    "iterations": 1,
-    "delay_steps": 0,
-    "memory": 0,          # earlier costmaps for points out of view
-    "model": "kinematic",
-}
-#: Per method, where its settings differ from IMAGE_PLANNER (chosen on its own tuning starts).
-#: AIRL's coarse costmap leaves no free path for the 0.6 m wide body (0 of 8 laps on A's
-#: tuning starts, against 3 of 8 for the CG alone), so AIRL checks the CG, as in the paper.
-METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False}}
-
-
-def planner_settings(method: str, overrides: Mapping | None = None) -> dict[str, Any]:
-    """The image planner's settings of a method: IMAGE_PLANNER, the method's own, then
-    ``overrides`` (``airl eval --planner``)."""
-    return {**IMAGE_PLANNER, **METHOD_PLANNER.get(method, {}), **(overrides or {})}
-
-
-def airl_extractor(layer: str = AIRL_LAYER, binarize: str = AIRL_BINARIZE):
-    """The bundled network's ``CostmapExtractor`` at AIRL's layer and rule (or a variant's)."""
-    from airl.learning.costmap import CostmapExtractor
-
-    return CostmapExtractor("pretrained", layer=layer, binarize=binarize)
 
 
 def image_mppi_config(seed: int = 0, planner: Mapping | None = None, **kwargs: Any):
-    """MPPI optimiser settings of the image-space methods: the paper's, plus
-    IMAGE_TEMPERATURE and IMAGE_PLANNER (or the ``planner`` settings given instead)."""
+    """MPPI optimiser settings of the image-space methods: the paper's, plus the frozen
+    ``IMAGE_TEMPERATURE`` and ``IMAGE_PLANNER`` (or the ``planner`` settings given instead)."""
     import airl
 
-    p = {**IMAGE_PLANNER, **(planner or {})}
-    kwargs = {"temperature": IMAGE_TEMPERATURE, "target_ess": p["target_ess"], "iterations": p["iterations"],
+    p = {**settings.IMAGE_PLANNER, **(planner or {})}
+    kwargs = {"temperature": settings.IMAGE_TEMPERATURE, "target_ess": p["target_ess"], "iterations": p["iterations"],
               "delay_steps": p["delay_steps"], **kwargs}
     return airl.MppiConfig(seed=seed, **kwargs)
 
 
-def image_costs(desired_speed: float = 5.0, planner: Mapping | None = None) -> list:
+def image_costs(desired_speed: float | None = None, planner: Mapping | None = None) -> list:
     """The cost terms of the image-space methods: the paper's speed term, and the image crash
-    term with OUTSIDE_IMAGE_COST, the simulator's body as footprint and the costmap memory of
-    IMAGE_PLANNER (or of ``planner``)."""
+    term with ``OUTSIDE_IMAGE_COST``, the simulator's body as footprint and the costmap memory
+    of ``IMAGE_PLANNER`` (or of ``planner``)."""
     from airl.costs import ImageCrashCost, SpeedCost
     from airl.sim.env import body_footprint
 
-    p = {**IMAGE_PLANNER, **(planner or {})}
+    p = {**settings.IMAGE_PLANNER, **(planner or {})}
     body = body_footprint() if p["footprint"] else {}
-    return [SpeedCost(desired_speed=desired_speed),
-            ImageCrashCost(outside_cost=OUTSIDE_IMAGE_COST, memory=p["memory"], **body)]
+    speed = {} if desired_speed is None else {"desired_speed": desired_speed}
+    return [SpeedCost(**speed), ImageCrashCost(outside_cost=settings.OUTSIDE_IMAGE_COST, memory=p["memory"], **body)]
 
 
-def image_mppi(camera: Any, desired_speed: float = 5.0, seed: int = 0, config: Any = None, costs: list | None = None,
+def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, config: Any = None, costs: list | None = None,
                model: Any = None, planner: Mapping | None = None, **config_changes: Any):
     """The image-space planner of AIRL, ACP and the oracle: one place for its settings."""
     import airl
 
-    p = {**IMAGE_PLANNER, **(planner or {})}
+    p = {**settings.IMAGE_PLANNER, **(planner or {})}
     config = config or image_mppi_config(seed, planner, **config_changes)
     costs = costs if costs is not None else image_costs(desired_speed, planner)
     return airl.Mppi(config, model or airl.BicycleModel(p["model"]), camera=camera, costs=costs)
@@ -100,7 +66,13 @@ class ObservationError(ValueError):
     must not see."""
 
 
-def check_observation(obs: Any, image_shape: tuple[int, int, int] = (128, 160, 3)) -> None:
+def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None) -> None:
+    """Refuses an observation that is incomplete, malformed, or carries more than the car's
+    own sensors; ``image_shape`` defaults to the camera's (IMAGE_HEIGHT, IMAGE_WIDTH, 3)."""
+    if image_shape is None:
+        from airl import IMAGE_HEIGHT, IMAGE_WIDTH
+
+        image_shape = (IMAGE_HEIGHT, IMAGE_WIDTH, 3)
     if not isinstance(obs, Mapping):
         raise ObservationError(f"observation: expected a dict of {', '.join(OBSERVATION_KEYS)}, got {type(obs).__name__}")
     extra = sorted(set(obs) - set(OBSERVATION_KEYS))
@@ -129,15 +101,82 @@ def body_state(obs: Mapping) -> np.ndarray:
     return np.array([0.0, 0.0, 0.0, float(obs["roll"]), float(obs["v_x"]), float(obs["v_y"]), float(obs["yaw_rate"])])
 
 
-class _CostmapPlanner:
-    """The tail shared by the costmap methods: image-space MPPI on ``self.costmap``, with
-    the costmap stage (begun at ``t0``) and MPPI timed apart."""
+class ImageMppiController:
+    """Image-space MPPI on the costmap of a ``source`` (``airl.control.sources``): AIRL (the
+    forward heatmap), ACP (a predicted costmap) and the oracle (the true one) are this
+    controller with another source. From the state it reads only v_x, v_y, yaw rate and roll.
 
-    mppi: Any
-    costmap: np.ndarray | None
+    If the source raises or takes longer than ``costmap_budget_ms`` (default: one 50 Hz
+    period; None: no budget, as in the experiment, whose simulated time does not wait),
+    MPPI keeps the last good costmap for up to ``hold_seconds``; after that it commands
+    ``SAFE_STOP`` until a costmap arrives in time again.
 
-    def _plan(self, obs: Mapping, t0: float) -> np.ndarray:
+    ``seed`` seeds MPPI's noise; ``reset(seed=...)`` starts a run on another seed. The
+    planner's settings are ``planner`` (``airl.settings.planner_settings`` of the method).
+    """
+
+    def __init__(self, source: Any, name: str = "image-mppi", camera: Any = None, desired_speed: float | None = None,
+                 seed: int = 0, planner: Mapping | None = None, mppi_config: Any = None, costs: list | None = None,
+                 model: Any = None, costmap_budget_ms: float | None = 20.0, hold_seconds: float = 0.2,
+                 num_threads: int | None = None):
+        import airl
+
+        if not callable(source) or not hasattr(source, "reset"):
+            raise TypeError(f"source: expected a costmap source (callable with reset()), got {type(source).__name__}")
+        if (costmap_budget_ms is not None and not costmap_budget_ms > 0) or not hold_seconds >= 0:
+            raise ValueError("costmap_budget_ms must be > 0 (or None) and hold_seconds >= 0")
+        self.source, self.name = source, name
+        self.privileged = bool(getattr(source, "privileged", False))
+        self.costmap_budget_ms = None if costmap_budget_ms is None else float(costmap_budget_ms)
+        self.hold_seconds = float(hold_seconds)
+        self.camera = camera or airl.Camera()
+        self.desired_speed, self.planner = desired_speed, dict(planner or settings.IMAGE_PLANNER)
+        self._fixed = {"config": mppi_config, "costs": costs, "model": model}
+        self._threads = {} if num_threads is None else {"num_threads": num_threads}
+        self.seed = seed
+        self.mppi = self._mppi(seed)
+        self.dt = self.mppi.config.dt
+        self.reset()
+
+    def _mppi(self, seed: int):
+        f = self._fixed
+        return image_mppi(self.camera, self.desired_speed, seed, config=f["config"], costs=f["costs"], model=f["model"],
+                          planner=self.planner, **({} if f["config"] is not None else self._threads))
+
+    def reset(self, seed: int | None = None) -> None:
+        """Forgets the plan, the costmap and the counts; with ``seed``, MPPI's noise starts
+        anew from it (a run's seed)."""
+        if seed is not None:
+            if self._fixed["config"] is not None:
+                raise ValueError("seed: this controller was given an mppi_config; set its seed there")
+            self.seed, self.mppi = seed, self._mppi(seed)
+        self.mppi.reset()
+        self.source.reset()
+        self.costmap: np.ndarray | None = None
+        self._age = 0.0  # seconds since the last good costmap
+        self.faults = 0
+        self.safe_stops = 0
+        self.stage_ms: dict[str, float] = {}
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
+        if not self.privileged:
+            check_observation(obs, (self.camera.height, self.camera.width, 3))
+            info = None  # a vision controller's source never sees the simulator's info
+        t0 = time.perf_counter()
+        try:
+            fresh = self.source(obs, info)
+        except Exception:  # a failed costmap stage must not stop the car's loop
+            fresh = None
         t1 = time.perf_counter()
+        if fresh is not None and (self.costmap_budget_ms is None or (t1 - t0) * 1e3 <= self.costmap_budget_ms):
+            self.costmap, self._age = fresh, 0.0
+        else:
+            self.faults += 1
+            self._age += self.dt
+        if self.costmap is None or self._age > self.hold_seconds:
+            self.safe_stops += 1
+            self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": 0.0}
+            return SAFE_STOP.copy()
         control = self.mppi.command(body_state(obs), self.costmap)
         self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": (time.perf_counter() - t1) * 1e3}
         return control
@@ -147,120 +186,6 @@ class _CostmapPlanner:
         return self.mppi.nominal_pixels
 
 
-class AirlController(_CostmapPlanner):
-    """The paper's method: camera image -> ``CostmapExtractor`` -> binary costmap -> image-space
-    MPPI. From the state it reads only v_x, v_y, yaw rate and roll.
-
-    If the costmap stage raises or takes longer than ``costmap_budget_ms`` (default: one
-    50 Hz period), MPPI keeps the last good costmap for up to ``hold_seconds``; after that
-    it commands ``SAFE_STOP`` until a costmap arrives in time again.
-
-    The costmap network runs on ``torch_threads`` threads (default 1). With 2, torch's
-    OpenMP workers keep spinning after each call and slow MPPI's own threads: on 2 cores
-    the loop's p99 was 16 ms with 2 torch threads and 7 ms with 1.
-    """
-
-    privileged = False
-    name = "airl"
-
-    def __init__(self, extractor: Any = None, mppi_config: Any = None, model: Any = None, camera: Any = None,
-                 costmap_budget_ms: float = 20.0, hold_seconds: float = 0.2, desired_speed: float = 5.0,
-                 torch_threads: int | None = 1, costs: list | None = None, planner: Mapping | None = None):
-        import airl
-        from airl.learning.costmap import CostmapExtractor
-
-        if costmap_budget_ms <= 0 or hold_seconds < 0:
-            raise ValueError("costmap_budget_ms must be > 0 and hold_seconds >= 0")
-        self.costmap_budget_ms, self.hold_seconds = float(costmap_budget_ms), float(hold_seconds)
-        if torch_threads:
-            import torch
-
-            torch.set_num_threads(torch_threads)
-        self.extractor = extractor = extractor if extractor is not None else airl_extractor()
-        self.camera = camera or airl.Camera()
-        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, model=model,
-                               planner=planner_settings(self.name, planner))
-        if isinstance(extractor, CostmapExtractor):
-            # torch's first pass is several times slower (allocations, kernel choice): run it
-            # now, or the first frame overruns the budget and the car starts on a safe stop.
-            extractor(np.zeros((self.camera.height, self.camera.width, 3), np.uint8))
-        self.dt = self.mppi.config.dt
-        self.reset()
-
-    def reset(self) -> None:
-        self.mppi.reset()
-        self.costmap: np.ndarray | None = None
-        self._age = 0.0  # seconds since the last good costmap
-        self.faults = 0
-        self.safe_stops = 0
-        self.stage_ms: dict[str, float] = {}
-
-    def __call__(self, obs: Mapping) -> np.ndarray:
-        check_observation(obs, (self.camera.height, self.camera.width, 3))
-        t0 = time.perf_counter()
-        try:
-            fresh = self.extractor(obs["image"])
-        except Exception:  # a failed costmap stage must not stop the car's loop
-            fresh = None
-        t1 = time.perf_counter()
-        if fresh is not None and (t1 - t0) * 1e3 <= self.costmap_budget_ms:
-            self.costmap, self._age = fresh, 0.0
-        else:
-            self.faults += 1
-            self._age += self.dt
-        if self.costmap is None or self._age > self.hold_seconds:
-            self.safe_stops += 1
-            self.stage_ms = {"costmap": (t1 - t0) * 1e3, "mppi": 0.0}
-            return SAFE_STOP.copy()
-        return self._plan(obs, t0)
-
-
-class AcpController(_CostmapPlanner):
-    """The ACP baseline: a costmap predicted directly from the image (ConvLSTM state carried
-    from frame to frame), thresholded at 0.5, and image-space MPPI on it. ``acp`` is an ACP
-    checkpoint or ``"pretrained"`` (the bundled one, trained on Track A)."""
-
-    privileged = False
-    name = "acp"
-
-    def __init__(self, acp: Any = "pretrained", mppi_config: Any = None, camera: Any = None, torch_threads: int | None = 1,
-                 desired_speed: float = 5.0, costs: list | None = None, planner: Mapping | None = None):
-        import torch
-
-        import airl
-        from airl.learning.acp import load_acp
-
-        if torch_threads:
-            torch.set_num_threads(torch_threads)
-        if acp == "pretrained":
-            from airl.learning.pretrained import weights_path
-
-            acp = weights_path().with_name("acp-A")
-        self.net = load_acp(acp)
-        self._torch = torch
-        self.camera = camera or airl.Camera()
-        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner_settings(self.name, planner))
-        self.reset()
-
-    def reset(self) -> None:
-        self.mppi.reset()
-        self._state = None
-        self.costmap: np.ndarray | None = None
-        self.stage_ms: dict[str, float] = {}
-
-    def __call__(self, obs: Mapping) -> np.ndarray:
-        check_observation(obs, (self.camera.height, self.camera.width, 3))
-        t0 = time.perf_counter()
-        self.costmap = self.costmap_of(obs["image"])
-        return self._plan(obs, t0)
-
-    def costmap_of(self, image: np.ndarray) -> np.ndarray:
-        """The next frame's binary costmap (sigmoid > 0.5); the recurrent state moves on."""
-        with self._torch.inference_mode():
-            logits, self._state = self.net.step(self._torch.from_numpy(np.ascontiguousarray(image))[None], self._state)
-        return (logits[0] > 0).float().numpy()
-
-
 class E2EController:
     """The E2E IL baseline: the same trained network's own output."""
 
@@ -268,60 +193,24 @@ class E2EController:
     name = "e2e"
 
     def __init__(self, model: Any = "pretrained"):
-        import torch
+        from airl.learning.network import NetworkDriver
+        from airl.learning.pretrained import load_model
 
-        from airl.learning.checkpoint import load_model
-
-        self.model = load_model(model).eval()
-        self._torch = torch
+        self.driver = NetworkDriver(load_model(model).eval())
+        self.model = self.driver.model
         self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
         self.stage_ms: dict[str, float] = {}
 
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None) -> None:
+        """The network is deterministic: the seed changes nothing."""
         self.stage_ms = {}
 
     def __call__(self, obs: Mapping) -> np.ndarray:
         check_observation(obs, self.image_shape)
         t0 = time.perf_counter()
-        torch = self._torch
-        image = torch.from_numpy(np.ascontiguousarray(obs["image"]))[None]
-        speeds = torch.from_numpy(np.asarray(obs["wheel_speeds"], np.float32))[None]
-        out = self.model.predict(image, speeds)[0].numpy()
+        out = self.driver(obs)
         self.stage_ms = {"network": (time.perf_counter() - t0) * 1e3}
         return out
-
-
-class OracleController(_CostmapPlanner):
-    """Image-space MPPI on the simulator's true costmap (border or off-track, as ACP's labels),
-    rendered at the true pose: what any costmap predictor could at best give this planner and
-    camera. Privileged, like the expert; a reference, not a method of the paper."""
-
-    privileged = True
-    name = "oracle"
-
-    def __init__(self, track: Any, mppi_config: Any = None, camera: Any = None, desired_speed: float = 5.0,
-                 costs: list | None = None, planner: Mapping | None = None):
-        import airl
-        from airl.sim import default_appearance
-        from airl.sim.labels import true_costmap
-
-        self._true_costmap = true_costmap
-        self.camera = camera or airl.Camera()
-        self.renderer = airl.Renderer(track, default_appearance(track), self.camera)
-        self.mppi = image_mppi(self.camera, desired_speed, config=mppi_config, costs=costs, planner=planner_settings(self.name, planner))
-        self.reset()
-
-    def reset(self) -> None:
-        self.mppi.reset()
-        self.costmap: np.ndarray | None = None
-        self.stage_ms: dict[str, float] = {}
-
-    def __call__(self, obs: Mapping, info: Mapping) -> np.ndarray:
-        t0 = time.perf_counter()
-        state = np.asarray(info["state"], np.float64)
-        labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
-        self.costmap = self._true_costmap(labels).astype(np.float32)
-        return self._plan(obs, t0)
 
 
 class ExpertController:
@@ -331,42 +220,23 @@ class ExpertController:
     privileged = True
     name = "expert"
 
-    def __init__(self, track: Any, desired_speed: float = 5.0, num_samples: int = 2048, seed: int = 0):
-        from airl.sim import MapExpert, expert_config
+    def __init__(self, track: Any, desired_speed: float | None = None, num_samples: int = 2048, seed: int = 0):
+        if track is None:
+            raise ValueError("track: the expert needs the track (it drives on the map)")
+        self.track, self.desired_speed, self.num_samples = track, desired_speed, num_samples
+        self.reset(seed)
 
-        self.expert = MapExpert(track, expert_config(num_samples=num_samples, seed=seed), desired_speed=desired_speed)
-        self.stage_ms: dict[str, float] = {}
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            from airl.sim import MapExpert, expert_config
 
-    def reset(self) -> None:
+            self.seed = seed
+            self.expert = MapExpert(self.track, expert_config(num_samples=self.num_samples, seed=seed), desired_speed=self.desired_speed)
         self.expert.reset()
+        self.stage_ms: dict[str, float] = {}
 
     def __call__(self, obs: Mapping, info: Mapping) -> np.ndarray:
         t0 = time.perf_counter()
         out = np.asarray(self.expert(info), np.float32)
         self.stage_ms = {"mppi": (time.perf_counter() - t0) * 1e3}
         return out
-
-
-METHODS = ("airl", "acp", "e2e", "expert", "oracle")
-
-
-def make_controller(method: str, track: Any = None, desired_speed: float = 5.0, seed: int = 0, **kwargs: Any):
-    """A controller by name: ``airl``, ``acp``, ``e2e`` or ``expert``."""
-    if method in ("airl", "acp", "oracle"):
-        kwargs.setdefault("mppi_config", image_mppi_config(seed, planner_settings(method, kwargs.get("planner"))))
-        kwargs["desired_speed"] = desired_speed
-    if method == "airl":
-        return AirlController(**kwargs)
-    if method == "e2e":
-        return E2EController(**kwargs)
-    if method == "acp":
-        return AcpController(**kwargs)
-    if method == "expert":
-        if track is None:
-            raise ValueError("the expert needs the track (it drives on the map)")
-        return ExpertController(track, desired_speed=desired_speed, seed=seed, **kwargs)
-    if method == "oracle":
-        if track is None:
-            raise ValueError("the oracle needs the track (it renders the true costmap)")
-        return OracleController(track, **kwargs)
-    raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")

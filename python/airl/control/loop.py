@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from airl import DT
 from airl.control.controllers import OBSERVATION_KEYS
 
 
@@ -93,7 +94,7 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
     recorder = DriveVideo(video, timed._renderer) if video else None
     stages: dict[str, list[float]] = {"total": []}
     errors = []
-    steps = int(max_seconds / 0.02)
+    steps = int(max_seconds / DT)
     target = laps * base.track.length
     bar = tqdm(total=round(target), unit="m", desc=f"{getattr(controller, 'name', 'drive')} on {base.track.name}", disable=not progress)
     try:
@@ -130,7 +131,7 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
         "progress": float(info["progress"]),
         "laps": int(info["laps"]),
         "crashed": bool(info["crashed"]),
-        "seconds": (step + 1) * 0.02,
+        "seconds": (step + 1) * DT,
         "mean_cross_track": float(np.mean(errors)) if errors else 0.0,
         "max_cross_track": float(np.max(errors)) if errors else 0.0,
         "latency_ms": latency,

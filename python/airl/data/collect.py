@@ -13,9 +13,9 @@ from typing import Callable, Sequence
 import numpy as np
 from tqdm import tqdm
 
+from airl import DT
 from airl.data.format import DatasetWriter
 from airl.sim import MapExpert, TrackEnv, expert_config
-from airl.sim import desired_speed as track_speed  # `desired_speed` is a parameter here
 
 #: A learner for DAgger: observation in, [throttle, steering] out.
 Driver = Callable[[dict], np.ndarray]
@@ -71,7 +71,7 @@ def collect(
             episode = writer.new_episode()
             name = tracks[episode % len(tracks)]
             env = envs[name]
-            speed = desired_speed or track_speed(name)
+            speed = desired_speed or env.track.desired_speed
             if name not in experts:
                 experts[name] = MapExpert(env.track, expert_config(num_samples=num_samples, seed=seed), desired_speed=speed)
             expert = experts[name]
@@ -79,7 +79,7 @@ def collect(
             episode_seed = seed * 1_000_003 + episode
             rng = np.random.default_rng(episode_seed)
             obs, info = env.reset(seed=episode_seed)
-            for step in range(int(episode_seconds / 0.02)):
+            for step in range(int(episode_seconds / DT)):
                 label = np.asarray(expert(info), dtype=np.float32)
                 if learner is not None and rng.random() < learner_share:
                     applied = np.asarray(learner(obs), dtype=np.float32)

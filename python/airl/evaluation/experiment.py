@@ -5,12 +5,13 @@ and becomes one CSV row, appended (and flushed) as soon as it ends: an interrupt
 evaluation loses only the runs in flight, and the same command resumes with the rest. Runs
 are independent, so they go to a process pool, or to a Ray cluster with ``ray_address``.
 
-Methods are ``airl``, ``acp``, ``e2e``, ``expert``, ``oracle`` (image-space MPPI on the
-true costmap, privileged: the ceiling of any costmap predictor with this planner), and AIRL variants ``airl:LAYER:RULE`` for the
-ablation (for example ``airl:conv4:adaptive``). Tracks are presets ``A``-``E`` or
-``random:SEED``.
+Methods are the registry's (``airl.control.methods.METHODS``): ``airl``, ``acp``, ``e2e``,
+``expert``, ``oracle`` (image-space MPPI on the true costmap, privileged: the ceiling of any
+costmap predictor with this planner), and AIRL variants ``airl:LAYER:RULE`` for the ablation
+(for example ``airl:conv4:adaptive``). Tracks are names ``Track.named`` knows: presets
+``A``-``E`` or ``random:SEED``.
 
-Parameters are fixed on Track A and then frozen: nothing here depends on the test track.
+Parameters are frozen (``airl.settings``): nothing here depends on the test track.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ class RunSpec:
     seed: int
     laps: float
     threads: int = 1
-    #: Overrides of the image-space planner's settings (``IMAGE_PLANNER``), as sorted items.
+    #: Overrides of the image-space planner's settings (``airl.settings.IMAGE_PLANNER``), as sorted items.
     planner: tuple = ()
 
     @property
@@ -43,57 +44,26 @@ class RunSpec:
         return (self.method, self.track, self.direction, int(self.attempt))
 
 
-def parse_method(method: str) -> tuple[str, dict[str, str]]:
-    parts = method.split(":")
-    if parts[0] == "airl" and len(parts) in (1, 3):
-        return "airl", ({"layer": parts[1], "binarize": parts[2]} if len(parts) == 3 else {})
-    if parts[0] in ("acp", "e2e", "expert", "oracle") and len(parts) == 1:
-        return parts[0], {}
-    raise ValueError(f"unknown method {method!r}; use airl, airl:LAYER:RULE, acp, e2e, expert or oracle")
-
-
-def make_track(name: str):
-    from airl import Track
-
-    if name.startswith("random:"):
-        seed = name.split(":", 1)[1]
-        if not seed.isdigit():
-            raise ValueError(f"track {name!r}: expected random:SEED with an integer seed")
-        return Track.random(int(seed))
-    if name not in Track.presets():
-        raise ValueError(f"unknown track {name!r}; choose from {', '.join(Track.presets())} or random:SEED")
-    return Track.preset(name)
-
-
 _CACHE: dict[Any, Any] = {}
 
 
 def _controller(spec: RunSpec, track: Any, speed: float):
-    """Controllers are built once per worker process and method (the network loads once)."""
-    from airl.control import AcpController, AirlController, E2EController, ExpertController, OracleController
-    from airl.control.controllers import airl_extractor, image_mppi, image_mppi_config, planner_settings
+    """A method's controller from the registry, seeded with the run's seed. Controllers that
+    do not read the track are built once per worker process (the networks load once)."""
+    from airl.control.methods import make_controller, parse_method
 
-    kind, opts = parse_method(spec.method)
-    planner = dict(spec.planner)
-    if kind == "expert":  # the map expert depends on the track
-        return ExpertController(track, desired_speed=speed, seed=spec.seed)
-    if kind == "oracle":  # renders the true costmap of this track
-        config = image_mppi_config(spec.seed, planner_settings(kind, planner), num_threads=spec.threads)
-        return OracleController(track, config, desired_speed=speed, planner=planner)
+    method, _ = parse_method(spec.method)
+    # Simulated time does not wait for the costmap: no budget, so results do not depend on
+    # the machine's load. The latency is measured and reported apart.
+    kwargs = ({"planner": dict(spec.planner), "num_threads": spec.threads, "costmap_budget_ms": None}
+              if method.image_space else {})
+    if method.needs_track:
+        return make_controller(spec.method, track=track, desired_speed=speed, seed=spec.seed, **kwargs)
     key = (spec.method, speed, spec.threads, spec.planner)
     if key not in _CACHE:
-        if kind == "e2e":
-            _CACHE[key] = E2EController()
-        elif kind == "acp":
-            _CACHE[key] = AcpController()
-        else:
-            config = image_mppi_config(0, planner_settings(kind, planner), num_threads=spec.threads)
-            # Simulated time does not wait for the costmap: no budget, so results do not
-            # depend on the machine's load. The latency is measured and reported apart.
-            _CACHE[key] = AirlController(airl_extractor(**opts), config, costmap_budget_ms=1e9, desired_speed=speed, planner=planner)
+        _CACHE[key] = make_controller(spec.method, desired_speed=speed, seed=spec.seed, **kwargs)
     controller = _CACHE[key]
-    if kind in ("airl", "acp"):  # MPPI's noise follows the run's seed
-        controller.mppi = image_mppi(controller.camera, speed, spec.seed, planner=planner_settings(kind, planner), num_threads=spec.threads)
+    controller.reset(seed=spec.seed)
     return controller
 
 
@@ -101,12 +71,13 @@ def run_one(spec: RunSpec) -> dict:
     """One episode of one method; the row of the CSV."""
     import torch
 
+    from airl import Track
     from airl.control import drive
-    from airl.sim import TrackEnv, desired_speed
+    from airl.sim import TrackEnv
 
     torch.set_num_threads(1)
-    track = make_track(spec.track)
-    speed = desired_speed(spec.track)
+    track = Track.named(spec.track)
+    speed = track.desired_speed
     env = TrackEnv(track, direction=spec.direction)
     controller = _controller(spec, track, speed)
     max_seconds = spec.laps * track.length / speed * 1.6 + 10.0
@@ -120,35 +91,15 @@ def run_one(spec: RunSpec) -> dict:
     }
 
 
-def parse_planner(items: Sequence[str]) -> dict:
-    """``["footprint=0", "target_ess=200"]`` -> overrides of ``IMAGE_PLANNER``, typed as its
-    values; an unknown key or a bad value is a ValueError."""
-    from airl.control.controllers import IMAGE_PLANNER
-
-    out: dict = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or key not in IMAGE_PLANNER:
-            raise ValueError(f"planner setting {item!r}: expected KEY=VALUE with KEY one of {', '.join(IMAGE_PLANNER)}")
-        kind = type(IMAGE_PLANNER[key])
-        try:
-            if kind is bool:
-                if value.lower() not in ("0", "1", "true", "false"):
-                    raise ValueError(value)
-                out[key] = value.lower() in ("1", "true")
-            else:
-                out[key] = kind(value)
-        except ValueError:
-            raise ValueError(f"planner setting {item!r}: {value!r} is not a {kind.__name__}") from None
-    return out
-
-
 def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str], attempts: int, laps: float, seed: int = 0, threads: int = 1,
          planner: dict | None = None) -> list[RunSpec]:
+    from airl import Track
+    from airl.control.methods import parse_method
+
     for m in methods:
         parse_method(m)
     for t in tracks:
-        make_track(t)
+        Track.named(t)
     for d in directions:
         if d not in ("ccw", "cw"):
             raise ValueError(f"direction {d!r}: expected ccw or cw")

@@ -20,9 +20,9 @@ def _groups(rows: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
 
 def _laps(track: str, rs: Sequence[dict]) -> float:
     """Mean laps; on an open course (C) a run that reached the end counts as one."""
-    from airl.evaluation.experiment import make_track
+    from airl import Track
 
-    t = make_track(track)
+    t = Track.named(track)
     if t.closed:
         return float(np.mean([r["laps"] for r in rs]))
     return float(np.mean([r["progress"] >= t.length - 0.1 for r in rs]))
@@ -77,33 +77,30 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from airl import Renderer
-    from airl.control import AcpController
-    from airl.control.controllers import airl_extractor
-    from airl.evaluation.experiment import make_track, parse_method
-    from airl.sim import default_appearance
+    from airl import Camera, Renderer, Track
+    from airl.control.methods import parse_method
     from airl.sim.labels import true_costmap
 
+    camera = Camera()
     extractors = {}
     for m in methods:
-        kind, opts = parse_method(m)
-        if kind == "airl":
-            extractors[m] = airl_extractor(**opts)
-        elif kind == "acp":
-            acp = AcpController()
+        method, opts = parse_method(m)
+        if not method.image_space or method.privileged:
+            continue
+        source = method.source(track=None, camera=camera, **opts)
 
-            def predict(image, acp=acp):
-                acp.reset()
-                for _ in range(3):  # a few frames for the recurrent state to settle
-                    acp.costmap_of(image)
-                return acp.costmap_of(image)
+        def predict(image, source=source):
+            source.reset()
+            for _ in range(3):  # a few frames for a recurrent state (ACP's) to settle
+                source({"image": image})
+            return source({"image": image})
 
-            extractors[m] = predict
+        extractors[m] = predict
     cols = 2 + len(extractors)
     fig, ax = plt.subplots(len(tracks), cols, figsize=(2.4 * cols, 1.9 * len(tracks)), squeeze=False)
     for i, name in enumerate(tracks):
-        track = make_track(name)
-        renderer = Renderer(track, default_appearance(track))
+        track = Track.named(name)
+        renderer = Renderer(track, camera=camera)
         k = len(track.centre) // 4
         c, h = track.centre[k], track.headings[k]
         image, labels = renderer.render((float(c[0]), float(c[1]), float(h)))
@@ -125,11 +122,22 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
     plt.close(fig)
 
 
+def _vision_costmap(spec: str) -> bool:
+    """A method that plans on a costmap it makes from the image (not privileged)."""
+    from airl.control.methods import parse_method
+
+    try:
+        method, _ = parse_method(spec)
+    except ValueError:  # a row of a method this install does not register
+        return False
+    return method.image_space and not method.privileged
+
+
 def write_report(rows: Sequence[dict], out: Path) -> None:
     if not rows:
         return
     (out / "table.md").write_text(table(rows))
     bar_chart(rows, out / "travel_distance.png")
     tracks = sorted({r["track"] for r in rows})
-    costmap_methods = sorted({r["method"] for r in rows if r["method"].startswith(("airl", "acp"))}) or ["airl"]
+    costmap_methods = sorted({r["method"] for r in rows if _vision_costmap(r["method"])}) or ["airl"]
     costmap_comparison(tracks, out / "costmaps.png", costmap_methods)

@@ -23,8 +23,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from airl.learning.checkpoint import CheckpointError, _write_atomic, load_tensors, save_tensors
-from airl.learning.train import _load_optimizer, _optimizer_tensors, fit_epoch
+from airl.learning.checkpoint import CheckpointError, _write_atomic, load_optimizer, load_tensors, optimizer_tensors, save_tensors
+from airl.learning.train import fit_epoch
 
 FORMAT = "airl-acp"
 
@@ -114,7 +114,7 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     if state["epoch"] > 0:
         net.load_state_dict(load_tensors(out / "acp.safetensors"))
-        _load_optimizer(opt, load_tensors(out / "acp_optimizer.safetensors"))
+        load_optimizer(opt, load_tensors(out / "acp_optimizer.safetensors"))
     idx = torch.arange(seq_len)
 
     def batch(s):
@@ -141,7 +141,7 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
         state["history"].append(rec)
         state["epoch"] = epoch + 1
         save_tensors(out / "acp.safetensors", net.state_dict(), {"format": FORMAT})
-        save_tensors(out / "acp_optimizer.safetensors", _optimizer_tensors(opt))
+        save_tensors(out / "acp_optimizer.safetensors", optimizer_tensors(opt))
         _write_atomic(out / "acp.json", json.dumps({"format": FORMAT, "width": width, "info": {**config, **rec}}, indent=1).encode())
         _write_atomic(state_path, json.dumps(state, indent=1).encode())
         if progress:

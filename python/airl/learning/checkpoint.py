@@ -113,14 +113,17 @@ def load_checkpoint(path: str | os.PathLike) -> PanNet:
     return model
 
 
-def load_model(model_or_checkpoint: Any) -> PanNet:
-    """A PanNet from a model, a checkpoint path, or ``"pretrained"``."""
-    if isinstance(model_or_checkpoint, torch.nn.Module):
-        return model_or_checkpoint
-    if model_or_checkpoint == "pretrained":
-        from airl.learning.pretrained import pretrained
+def optimizer_tensors(opt: torch.optim.Optimizer) -> dict[str, torch.Tensor]:
+    """Adam's per-parameter state (moments and step count, all tensors) by "index.name"."""
+    return {f"{pid}.{k}": v for pid, state in opt.state_dict()["state"].items() for k, v in state.items()}
 
-        return pretrained()
-    if isinstance(model_or_checkpoint, (str, os.PathLike)):
-        return load_checkpoint(model_or_checkpoint)
-    raise TypeError(f"expected a torch.nn.Module, a checkpoint path or 'pretrained', got {type(model_or_checkpoint).__name__}")
+
+def load_optimizer(opt: torch.optim.Optimizer, tensors: dict[str, torch.Tensor]) -> None:
+    """Puts ``optimizer_tensors``' output back into ``opt``."""
+    sd = opt.state_dict()
+    state: dict[int, dict[str, torch.Tensor]] = {}
+    for key, v in tensors.items():
+        pid, name = key.split(".", 1)
+        state.setdefault(int(pid), {})[name] = v
+    sd["state"] = state
+    opt.load_state_dict(sd)

@@ -14,12 +14,12 @@ import numpy as np
 import torch
 from torch import nn
 
-from airl.learning.checkpoint import load_model
+from airl import IMAGE_HEIGHT, IMAGE_WIDTH, settings
 from airl.learning.network import DEPTHS, LAYERS, PanNet
+from airl.learning.pretrained import load_model
 
-#: The binarisation rules (``binarize=``). The extractor's defaults (conv6, positive) are
-#: the paper's text; the AIRL controller's (pool3, positive) came from closed-loop driving
-#: on Track A (``airl.control.controllers.AIRL_LAYER``, ``AIRL_BINARIZE``).
+#: The binarisation rules (``binarize=``). The extractor's defaults are AIRL's frozen layer
+#: and rule (``airl.settings.AIRL_LAYER``, ``AIRL_BINARIZE``); the paper's text names conv6.
 BINARIZE = ("positive", "adaptive", "otsu", "fixed")
 
 
@@ -31,13 +31,14 @@ class _Stop(Exception):
 
 
 class CostmapExtractor:
-    """``CostmapExtractor(model_or_checkpoint, layer="conv6", ...)(image)`` -> binary costmap.
+    """``CostmapExtractor(model_or_checkpoint, layer=AIRL_LAYER, ...)(image)`` -> binary costmap.
 
     - ``model_or_checkpoint``: a ``PanNet``, a checkpoint path, ``"pretrained"`` (the bundled
       weights), or any ``torch.nn.Module`` with ``layer`` naming one of its submodules (give
       ``normalize`` then; the default scales uint8 to [0, 1]).
     - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
-      paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``.
+      paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``
+      (= pool3, AIRL's frozen layer, chosen on Track A).
     - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``.
     - ``binarize``:
       - ``"positive"``: 1 where the standardised heatmap is > 0, the paper's "activation > 0"
@@ -46,16 +47,16 @@ class CostmapExtractor:
       - ``"otsu"``: Otsu's threshold;
       - ``"fixed"``: the [0, 1] heatmap > ``threshold``;
       - ``None``: no binarisation; the call returns the [0, 1] heatmap.
-    - ``out_size``: (width, height) of the costmap, (160, 128) for ``Mppi``.
+    - ``out_size``: (width, height) of the costmap, the camera's image size for ``Mppi``.
     """
 
     def __init__(
         self,
         model_or_checkpoint: Any = "pretrained",
-        layer: str = "conv6",
+        layer: str = settings.AIRL_LAYER,
         reduce: str = "mean",
-        binarize: str | None = "positive",
-        out_size: tuple[int, int] = (160, 128),
+        binarize: str | None = settings.AIRL_BINARIZE,
+        out_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT),
         threshold: float = 0.5,
         block_size: int = 31,
         offset: float = 8.0,

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -133,3 +134,16 @@ class PanNet(nn.Module):
             return self(images, wheel_speeds).clamp(-1.0, 1.0)
         finally:
             self.train(was_training)
+
+
+class NetworkDriver:
+    """The network as a driver: an observation (``image``, ``wheel_speeds``) in,
+    ``[throttle, steering]`` out (E2E IL's controller and DAgger's learner)."""
+
+    def __init__(self, model: PanNet):
+        self.model = model
+
+    def __call__(self, obs: dict) -> np.ndarray:
+        image = torch.from_numpy(np.ascontiguousarray(obs["image"]))[None]
+        speeds = torch.from_numpy(np.asarray(obs["wheel_speeds"], np.float32))[None]
+        return self.model.predict(image, speeds)[0].numpy()

@@ -23,8 +23,8 @@ import torch
 from tqdm import tqdm
 
 from airl.data.format import DatasetReader
-from airl.learning.checkpoint import _write_atomic, load_checkpoint, load_tensors, save_checkpoint, save_tensors
-from airl.learning.network import NetConfig, PanNet
+from airl.learning.checkpoint import _write_atomic, load_checkpoint, load_optimizer, load_tensors, optimizer_tensors, save_checkpoint, save_tensors
+from airl.learning.network import NetConfig, NetworkDriver, PanNet
 
 
 @dataclass
@@ -89,21 +89,6 @@ class Frames:
         self.val_idx = torch.from_numpy(np.flatnonzero(val))
         if len(self.train_idx) == 0:
             raise ValueError("every frame is held out for validation: lower val_episodes or add data")
-
-
-def _optimizer_tensors(opt: torch.optim.Optimizer) -> dict[str, torch.Tensor]:
-    """Adam's per-parameter state (moments and step count, all tensors) by "index.name"."""
-    return {f"{pid}.{k}": v for pid, state in opt.state_dict()["state"].items() for k, v in state.items()}
-
-
-def _load_optimizer(opt: torch.optim.Optimizer, tensors: dict[str, torch.Tensor]) -> None:
-    sd = opt.state_dict()
-    state: dict[int, dict[str, torch.Tensor]] = {}
-    for key, v in tensors.items():
-        pid, name = key.split(".", 1)
-        state.setdefault(int(pid), {})[name] = v
-    sd["state"] = state
-    opt.load_state_dict(sd)
 
 
 def fit_epoch(opt: torch.optim.Optimizer, loss_of: Callable[[int], torch.Tensor], steps: int, desc: str,
@@ -182,7 +167,7 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         if start_epoch > 0:
             model = load_checkpoint(out / "last")
             opt = torch.optim.Adam(model.parameters(), lr=config.lr)
-            _load_optimizer(opt, load_tensors(out / "optimizer.safetensors"))
+            load_optimizer(opt, load_tensors(out / "optimizer.safetensors"))
     _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": start_epoch, "history": history, "best": best}, indent=1).encode())
     history = history[: start_epoch]
     total = config.total_epochs()
@@ -193,12 +178,11 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         rounds_done = 0 if epoch < config.epochs else 1 + (epoch - config.epochs) // config.dagger_epochs
         roots = list(config.data) + [str(out / f"dagger-{r}") for r in range(rounds_done)]
         if rounds_done and epoch >= config.epochs and (epoch - config.epochs) % config.dagger_epochs == 0:
-            from airl.control import E2EController
             from airl.data.collect import collect
 
             r = rounds_done - 1
             collect(str(out / f"dagger-{r}"), tracks=config.dagger_tracks, frames=config.dagger_frames,
-                    seed=config.seed * 1000 + r, learner=E2EController(model), learner_share=1.0 - config.mixing, progress=progress)
+                    seed=config.seed * 1000 + r, learner=NetworkDriver(model), learner_share=1.0 - config.mixing, progress=progress)
         if data_at != roots:
             frames, data_at = Frames(roots, config.val_episodes, progress), roots
         assert frames is not None
@@ -222,7 +206,7 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         if val < best or not math.isfinite(best):
             best = val if math.isfinite(val) else best
             save_checkpoint(out / "best", model, info)
-        save_tensors(out / "optimizer.safetensors", _optimizer_tensors(opt))
+        save_tensors(out / "optimizer.safetensors", optimizer_tensors(opt))
         _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": epoch + 1, "history": history, "best": best}, indent=1).encode())
         _write_atomic(out / "history.json", json.dumps(history, indent=1).encode())
         if progress:

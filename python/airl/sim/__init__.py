@@ -9,10 +9,10 @@
 
 import gymnasium
 
-from airl.sim.env import TrackEnv, default_appearance
-from airl.sim.expert import MapExpert, desired_speed, expert_config, expert_costs
+from airl.sim.env import TrackEnv
+from airl.sim.expert import MapExpert, expert_config, expert_costs
 
-__all__ = ["MapExpert", "TrackEnv", "default_appearance", "desired_speed", "expert_config", "expert_costs"]
+__all__ = ["MapExpert", "TrackEnv", "expert_config", "expert_costs"]
 
 if "airl/Track-v0" not in gymnasium.registry:
     gymnasium.register(id="airl/Track-v0", entry_point="airl.sim.env:TrackEnv", max_episode_steps=50 * 300)

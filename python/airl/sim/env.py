@@ -16,9 +16,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from airl import Appearance, BicycleModel, Camera, Renderer, Track, VehicleParams
+from airl import DT, Appearance, BicycleModel, Camera, Renderer, Track, VehicleParams
 
-DT = 0.02
 #: Body footprint (m): AutoRally's 1.0 x 0.6 m, centred between the axles.
 BODY_LENGTH, BODY_WIDTH = 1.0, 0.6
 _CORNERS = np.array([[sx * BODY_LENGTH / 2, sy * BODY_WIDTH / 2] for sx in (-1, 1) for sy in (-1, 1)])
@@ -35,28 +34,20 @@ def _scalar_box(limit: float) -> spaces.Box:
     return spaces.Box(-limit, limit, shape=(), dtype=np.float32)
 
 
-
-def default_appearance(track: Track) -> Appearance | None:
-    """A random track's own look (``Appearance.random`` of its seed); None for a preset,
-    whose renderer then uses the preset's look."""
-    if track.name.startswith("random-"):
-        return Appearance.random(int(track.name.split("-", 1)[1]))
-    return None
-
 class TrackEnv(gym.Env):
     """Drive a track from the camera. Actions are ``[throttle, steering]`` in [-1, 1].
 
     Args:
-        track: a preset name ("A"-"E") or a :class:`airl.Track`.
-        appearance: how it looks; by default the preset of the track's name, and for a
-            ``Track.random(seed)`` the random look of the same seed.
+        track: a track name (a preset "A"-"E" or "random:SEED") or a :class:`airl.Track`.
+        appearance: how it looks; by default the track's own (``Track.appearance``: the
+            preset's record, or for ``Track.random(seed)`` the random look of the same seed).
         direction: "ccw" (the track's own direction), "cw", or "random" (drawn per episode).
         start: arc length (m) of the start point, or "random" (drawn per episode).
         start_speed: initial forward speed (m/s).
         process_noise: standard deviations added to v_x, v_y (m/s) and yaw rate (rad/s) per step.
-        actuation_delay: seconds between a command and its effect (whole steps of 0.02 s).
+        actuation_delay: seconds between a command and its effect (whole steps of ``airl.DT``).
         params: vehicle parameters of the true car.
-        camera: the car's camera (AutoRally's at 160x128 by default).
+        camera: the car's camera (AutoRally's at ``airl.IMAGE_WIDTH`` x ``IMAGE_HEIGHT`` by default).
         render_mode: "rgb_array" renders the camera image.
     """
 
@@ -70,13 +61,13 @@ class TrackEnv(gym.Env):
         start: float | str = "random",
         start_speed: float = 0.0,
         process_noise: tuple[float, float, float] = (0.02, 0.02, 0.02),
-        actuation_delay: float = 0.02,
+        actuation_delay: float = DT,
         params: VehicleParams | None = None,
         camera: Camera | None = None,
         render_mode: str | None = None,
     ):
         if isinstance(track, str):
-            track = Track.preset(track)
+            track = Track.named(track)
         elif not isinstance(track, Track):
             raise TypeError(f"track: expected a preset name or an airl.Track, got {type(track).__name__}")
         if direction not in ("ccw", "cw", "random"):
@@ -91,8 +82,6 @@ class TrackEnv(gym.Env):
         if not (np.isfinite(actuation_delay) and 0 <= actuation_delay <= 1.0):
             raise ValueError(f"actuation_delay: expected seconds in [0, 1], got {actuation_delay!r}")
         self.track = track
-        if appearance is None:
-            appearance = default_appearance(track)
         self.camera = camera or Camera()
         self.renderer = Renderer(track, appearance, self.camera)
         self.model = BicycleModel("dynamic", params)

@@ -9,17 +9,12 @@ from airl import BicycleModel, Mppi, MppiConfig, Track
 from airl.costs import SpeedCost, WorldMapCost
 
 
-def desired_speed(track: str) -> float:
-    """The paper's v_d for a track: 2.5 m/s on-road (Track C, tarmac), 5.0 off-road."""
-    return 2.5 if track == "C" else 5.0
-
-
 def expert_config(**changes) -> MppiConfig:
     """The expert's MPPI optimiser settings: the paper's (temperature 1, one iteration)."""
     return MppiConfig(**changes)
 
 
-def expert_costs(desired_speed: float = 5.0) -> list:
+def expert_costs(desired_speed: float | None = None) -> list:
     """The expert's cost terms: the paper's, plus AutoRally's track term.
 
     The map value (0 centre, 1 border) is also weighed per step (``track_coeff=1``), as in
@@ -27,15 +22,18 @@ def expert_costs(desired_speed: float = 5.0) -> list:
     AIRL do. With it, the expert drives A at 5 m/s within 0.2 m of the centre line. The crash
     is checked at the CG, as when the experiment's expert rows were recorded.
     """
-    return [SpeedCost(desired_speed=desired_speed), WorldMapCost(track_coeff=1.0)]
+    speed = {} if desired_speed is None else {"desired_speed": desired_speed}
+    return [SpeedCost(**speed), WorldMapCost(track_coeff=1.0)]
 
 
 class MapExpert:
-    """``MapExpert(track)(info) -> [throttle, steering]`` from the true state in ``info``."""
+    """``MapExpert(track)(info) -> [throttle, steering]`` from the true state in ``info``, at
+    ``desired_speed`` (default: the track's, ``Track.desired_speed``)."""
 
     def __init__(self, track: Track, config: MppiConfig | None = None, resolution: float = 0.1,
-                 desired_speed: float = 5.0, costs: list | None = None):
+                 desired_speed: float | None = None, costs: list | None = None):
         self.track = track
+        desired_speed = track.desired_speed if desired_speed is None else desired_speed
         self.mppi = Mppi(config or expert_config(), BicycleModel("kinematic"), world_map=track.world_map(resolution),
                          costs=costs if costs is not None else expert_costs(desired_speed))
 

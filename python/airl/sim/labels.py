@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-DRIVABLE, BORDER, OFF_TRACK, SKY = 0, 1, 2, 3
+from airl import Renderer
+
+#: The codes, from the renderer itself (one place: ``rust/world/render.rs``).
+DRIVABLE, BORDER, OFF_TRACK, SKY = Renderer.DRIVABLE, Renderer.BORDER, Renderer.OFF_TRACK, Renderer.SKY
 
 
 def true_costmap(labels: np.ndarray) -> np.ndarray:

@@ -7,14 +7,23 @@
 //! Alongside the image it writes a label per pixel (drivable, border, off-track, sky), the
 //! ground truth for tests and for the ACP baseline.
 
+mod material;
+mod noise;
+mod surface;
+#[cfg(test)]
+mod tests;
+
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 use wide::f32x4;
 
-use super::appearance::{Appearance, Border, Surface};
+use super::appearance::{Appearance, Border};
 use super::track::Track;
 use crate::camera::Camera;
 use crate::error::{Error, Result};
+use material::{col4, lerp4, Mip, TUBE_COLOUR};
+use noise::*;
+use surface::SurfaceGrid;
 
 pub const LABEL_DRIVABLE: u8 = 0;
 pub const LABEL_BORDER: u8 = 1;
@@ -23,191 +32,6 @@ pub const LABEL_SKY: u8 = 3;
 
 /// Ground farther than this (m) is drawn as sky-coloured haze.
 const FAR: f32 = 60.0;
-
-/// The track rasterised for fast lookups: per 5 cm cell, the nearest centre-line sample
-/// within `band` m of the track (or none).
-#[derive(Clone, Debug)]
-struct SurfaceGrid {
-    origin: [f32; 2],
-    res: f32,
-    cols: usize,
-    rows: usize,
-    nearest: Vec<u32>,
-    /// Per centre-line sample, packed in one cache-friendly record:
-    /// [x, y, cos heading, sin heading, arc length, half width].
-    samples: Vec<[f32; 6]>,
-}
-
-/// What the ground is at a point.
-#[derive(Clone, Copy, Debug)]
-struct Spot {
-    /// Signed distance to the border (m), positive on the track.
-    d: f32,
-    lateral: f32,
-    s: f32,
-    /// Unit vector pointing away from the track centre, across the nearer border.
-    outward: [f32; 2],
-}
-
-impl SurfaceGrid {
-    fn new(track: &Track, band: f32, res: f32) -> Self {
-        let centre = track.centre().to_vec();
-        let max_hw = track.half_widths().iter().copied().fold(0.0, f32::max);
-        let reach = max_hw + band;
-        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
-        for p in &centre {
-            for i in 0..2 {
-                lo[i] = lo[i].min(p[i] - reach);
-                hi[i] = hi[i].max(p[i] + reach);
-            }
-        }
-        let cols = ((hi[0] - lo[0]) / res) as usize + 2;
-        let rows = ((hi[1] - lo[1]) / res) as usize + 2;
-        let mut by_y: Vec<u32> = (0..centre.len() as u32).collect();
-        by_y.sort_by(|a, b| centre[*a as usize][1].total_cmp(&centre[*b as usize][1]));
-        let ys: Vec<f32> = by_y.iter().map(|i| centre[*i as usize][1]).collect();
-        let mut nearest = vec![u32::MAX; rows * cols];
-        nearest.par_chunks_mut(cols).enumerate().for_each(|(j, row)| {
-            let y = lo[1] + j as f32 * res;
-            let mut best = vec![reach * reach; cols];
-            let first = ys.partition_point(|v| *v < y - reach);
-            for k in first..ys.len() {
-                if ys[k] > y + reach {
-                    break;
-                }
-                let i = by_y[k];
-                let c = centre[i as usize];
-                let dy2 = (c[1] - y).powi(2);
-                let half = (reach * reach - dy2).max(0.0).sqrt();
-                let c_lo = (((c[0] - half - lo[0]) / res).floor().max(0.0)) as usize;
-                let c_hi = ((((c[0] + half - lo[0]) / res).ceil()) as usize).min(cols - 1);
-                for col in c_lo..=c_hi {
-                    let x = lo[0] + col as f32 * res;
-                    let d2 = (x - c[0]).powi(2) + dy2;
-                    if d2 < best[col] {
-                        best[col] = d2;
-                        row[col] = i;
-                    }
-                }
-            }
-        });
-        let samples = (0..centre.len())
-            .map(|i| {
-                let h = track.headings()[i];
-                [centre[i][0], centre[i][1], h.cos(), h.sin(), track.arc_length(i), track.half_widths()[i]]
-            })
-            .collect();
-        SurfaceGrid { origin: lo, res, cols, rows, nearest, samples }
-    }
-
-    #[inline]
-    fn query(&self, x: f32, y: f32) -> Option<Spot> {
-        let inv = 1.0 / self.res; // a constant: the division folds away
-        let c = ((x - self.origin[0]) * inv + 0.5) as isize;
-        let r = ((y - self.origin[1]) * inv + 0.5) as isize;
-        if c < 0 || r < 0 || c >= self.cols as isize || r >= self.rows as isize {
-            return None;
-        }
-        let i = self.nearest[r as usize * self.cols + c as usize];
-        if i == u32::MAX {
-            return None;
-        }
-        let i = i as usize;
-        let [px, py, tx, ty, s0, hw] = self.samples[i];
-        let (p, t) = ([px, py], [tx, ty]);
-        let (dx, dy) = (x - p[0], y - p[1]);
-        let lateral = -dx * t[1] + dy * t[0];
-        let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
-        Some(Spot {
-            d: hw - lateral.abs(),
-            lateral,
-            s: s0 + dx * t[0] + dy * t[1],
-            outward: [-t[1] * side, t[0] * side],
-        })
-    }
-}
-
-/// Unit-variance camera noise values, approximately Gaussian: the sum of four uniform
-/// bytes of one hash (Irwin-Hall), centred and scaled.
-fn noise_table(seed: u32) -> Vec<f32> {
-    (0..1 << 16)
-        .map(|i| {
-            let bits = (hash(i, 0, seed ^ 0x6e6f_6973) * 16_777_216.0) as u32;
-            let bytes = (bits & 63) + ((bits >> 6) & 63) + ((bits >> 12) & 63) + ((bits >> 18) & 63);
-            (bytes as f32 / 63.0 - 2.0) * 1.732
-        })
-        .collect()
-}
-
-/// Integer hash to [0, 1).
-#[inline]
-fn hash(ix: i32, iy: i32, seed: u32) -> f32 {
-    let mut h = (ix as u32).wrapping_mul(0x8da6_b343) ^ (iy as u32).wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
-    h ^= h >> 13;
-    h = h.wrapping_mul(0x5bd1_e995);
-    h ^= h >> 15;
-    (h >> 8) as f32 * (1.0 / 16_777_216.0)
-}
-
-/// floor(x) as an integer without a libm call.
-#[inline(always)]
-fn floor_i(x: f32) -> i32 {
-    let i = x as i32;
-    if (i as f32) > x {
-        i - 1
-    } else {
-        i
-    }
-}
-
-#[inline(always)]
-fn hypot(x: f32, y: f32) -> f32 {
-    (x * x + y * y).sqrt()
-}
-
-#[inline]
-fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
-    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
-
-/// Value noise in [0, 1) with cells of size 1.
-#[inline]
-fn value_noise(x: f32, y: f32, seed: u32) -> f32 {
-    let (ix, iy) = (floor_i(x), floor_i(y));
-    let (tx, ty) = (x - ix as f32, y - iy as f32);
-    let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
-    let a = hash(ix, iy, seed) + sx * (hash(ix + 1, iy, seed) - hash(ix, iy, seed));
-    let b = hash(ix, iy + 1, seed) + sx * (hash(ix + 1, iy + 1, seed) - hash(ix, iy + 1, seed));
-    a + sy * (b - a)
-}
-
-/// Fractal noise around 0.5: octaves of value noise from cells of `scale` m down, each
-/// faded out once it is finer than the pixel's footprint (this is what stops the flicker).
-#[inline]
-fn fbm(x: f32, y: f32, scale: f32, footprint: f32, seed: u32) -> f32 {
-    let (mut sum, mut amp, mut cell) = (0.0, 0.5, scale);
-    for k in 0..2 {
-        let weight = smoothstep(1.0 * footprint, 3.0 * footprint, cell);
-        if weight <= 0.0 {
-            break;
-        }
-        sum += weight * amp * (value_noise(x / cell, y / cell, seed.wrapping_add(k)) - 0.5);
-        amp *= 0.5;
-        cell *= 0.5;
-    }
-    0.5 + sum
-}
-
-#[inline]
-fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
-    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])]
-}
-
-#[inline]
-fn scale(a: [f32; 3], k: f32) -> [f32; 3] {
-    [a[0] * k, a[1] * k, a[2] * k]
-}
 
 pub struct Renderer {
     grid: SurfaceGrid,
@@ -226,91 +50,6 @@ pub struct Renderer {
     noise: Vec<f32>,
 }
 
-/// One level of the baked ground colour: texel (i, j) averages 2^k x 2^k grid cells.
-#[derive(Clone, Debug)]
-struct Mip {
-    cols: usize,
-    rows: usize,
-    /// RGB plus a pad byte, so one texel is one aligned 32-bit load.
-    data: Vec<[u8; 4]>,
-    /// Texel coordinates of world (x, y): (x * scale - shift[0], y * scale - shift[1]).
-    scale: f32,
-    shift: [f32; 2],
-    level: u32,
-    origin_res: ([f32; 2], f32),
-}
-
-impl Mip {
-    fn downsample(&self) -> Mip {
-        let (cols, rows) = (self.cols.div_ceil(2), self.rows.div_ceil(2));
-        let mut data = vec![[0u8; 4]; cols * rows];
-        data.par_chunks_mut(cols).enumerate().for_each(|(j, row)| {
-            for (i, texel) in row.iter_mut().enumerate() {
-                let mut acc = [0u32; 4];
-                for (dj, di) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                    let (ii, jj) = ((2 * i + di).min(self.cols - 1), (2 * j + dj).min(self.rows - 1));
-                    let c = self.data[jj * self.cols + ii];
-                    for ch in 0..4 {
-                        acc[ch] += c[ch] as u32;
-                    }
-                }
-                *texel = acc.map(|v| ((v + 2) / 4) as u8);
-            }
-        });
-        Mip::with_geometry(cols, rows, data, self.scale * 0.5, self.level + 1, self.origin_res)
-    }
-}
-
-impl Mip {
-    /// Level `level` of a chain whose level 0 has cells of `res` m at `origin`.
-    fn with_geometry(cols: usize, rows: usize, data: Vec<[u8; 4]>, scale: f32, level: u32, origin_res: ([f32; 2], f32)) -> Mip {
-        // Texel centres of level k sit at origin + (i 2^k + (2^k - 1) / 2) res.
-        let size = (1u32 << level) as f32;
-        let offset = 0.5 * (size - 1.0) / size;
-        let (origin, _) = origin_res;
-        Mip { cols, rows, data, scale, shift: [origin[0] * scale + offset, origin[1] * scale + offset], level, origin_res }
-    }
-
-    /// Bilinear colour (0..255 per channel) at world (x, y); None outside the level.
-    #[inline(always)]
-    fn sample(&self, x: f32, y: f32) -> Option<f32x4> {
-        let u = x * self.scale - self.shift[0];
-        let v = y * self.scale - self.shift[1];
-        let (i, j) = (floor_i(u), floor_i(v));
-        // One unsigned compare per axis covers both ends.
-        if (i as u32) >= (self.cols as u32).wrapping_sub(1) || (j as u32) >= (self.rows as u32).wrapping_sub(1) {
-            return None;
-        }
-        let (tu, tv) = (f32x4::splat(u - i as f32), f32x4::splat(v - j as f32));
-        let base = j as usize * self.cols + i as usize;
-        let row0 = &self.data[base..base + 2];
-        let row1 = &self.data[base + self.cols..base + self.cols + 2];
-        let (c00, c10, c01, c11) = (texel(row0[0]), texel(row0[1]), texel(row1[0]), texel(row1[1]));
-        let top = tu.mul_add(c10 - c00, c00);
-        let bottom = tu.mul_add(c11 - c01, c01);
-        Some(tv.mul_add(bottom - top, top))
-    }
-}
-
-#[inline(always)]
-fn texel(c: [u8; 4]) -> f32x4 {
-    f32x4::new([c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32])
-}
-
-#[inline(always)]
-fn col4(c: [f32; 3]) -> f32x4 {
-    f32x4::new([c[0], c[1], c[2], 0.0])
-}
-
-#[inline(always)]
-fn lerp4(a: f32x4, b: f32x4, t: f32) -> f32x4 {
-    f32x4::splat(t).mul_add(b - a, a)
-}
-
-const TUBE_COLOUR: [f32; 3] = [0.05, 0.05, 0.06];
-const LINE_COLOUR: [f32; 3] = [0.88, 0.88, 0.86];
-const LEAF_COLOUR: [f32; 3] = [0.62, 0.38, 0.15];
-
 impl Renderer {
     pub fn new(track: &Track, appearance: Appearance, camera: Camera) -> Result<Self> {
         appearance.validate()?;
@@ -324,26 +63,6 @@ impl Renderer {
         let mut renderer = Renderer { grid, appearance, camera, sun, shadow_reach, sun_dir: [ca, sa], mips: Vec::new(), far_ground, noise };
         renderer.bake();
         Ok(renderer)
-    }
-
-    /// Bakes the ground colour (texture, ruts, leaves, lines, shadows) once per cell, and its
-    /// mip chain for distant, coarse pixels.
-    fn bake(&mut self) {
-        let g = &self.grid;
-        let mut base = vec![[0u8; 4]; g.cols * g.rows];
-        base.par_chunks_mut(g.cols).enumerate().for_each(|(j, row)| {
-            for (i, texel) in row.iter_mut().enumerate() {
-                let c = self.albedo(g.origin[0] + i as f32 * g.res, g.origin[1] + j as f32 * g.res, g.res);
-                let c = c.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
-                *texel = [c[0], c[1], c[2], 0];
-            }
-        });
-        let mut mips = vec![Mip::with_geometry(g.cols, g.rows, base, 1.0 / g.res, 0, (g.origin, g.res))];
-        while mips.len() < 6 && mips.last().is_some_and(|m| m.cols > 4 && m.rows > 4) {
-            let next = mips.last().unwrap().downsample();
-            mips.push(next);
-        }
-        self.mips = mips;
     }
 
     pub fn camera(&self) -> &Camera {
@@ -363,74 +82,6 @@ impl Renderer {
         } else {
             0.0
         }
-    }
-
-    /// Colour and label of the ground at world point (x, y) for a pixel covering about
-    /// `footprint` m of ground.
-    #[inline]
-    fn albedo(&self, x: f32, y: f32, footprint: f32) -> [f32; 3] {
-        let a = &self.appearance;
-        let seed = a.texture_seed as u32;
-        let fp = footprint.max(1e-3);
-        let spot = self.grid.query(x, y);
-        let d = spot.map_or(-10.0, |s| s.d);
-        // The track edge, filtered over the footprint; each texture only where it shows.
-        let on_track = smoothstep(-0.5 * fp, 0.5 * fp, d);
-        let grass = if a.flat || on_track >= 1.0 { a.ground_colour } else { scale(a.ground_colour, 0.75 + 0.5 * fbm(x, y, 0.8, fp, seed ^ 0x9e37)) };
-        let mut track = a.track_colour;
-        if !a.flat && on_track > 0.0 {
-            match a.surface {
-                Surface::Dirt => {
-                    track = scale(track, 0.8 + 0.4 * fbm(x, y, 0.6, fp, seed));
-                    if let Some(s) = spot {
-                        // Two ruts along the driving line, with a little wander.
-                        let wander = 0.1 * (value_noise(s.s * 0.15, 0.0, seed ^ 7) - 0.5);
-                        let rut = |c: f32| 1.0 - smoothstep(0.06, 0.06 + fp, (s.lateral - c - wander).abs());
-                        track = scale(track, 1.0 - 0.18 * rut(0.32).max(rut(-0.32)));
-                    }
-                    // Fallen leaves: a few per square metre; sub-pixel ones fade into the mean.
-                    let (cx, cy) = (floor_i(x / 0.25) as f32, floor_i(y / 0.25) as f32);
-                    let h = hash(cx as i32, cy as i32, seed ^ 0x51ed);
-                    if h < 0.1 {
-                        let lx = (cx + 0.2 + 0.6 * hash(cx as i32, cy as i32, seed ^ 1)) * 0.25;
-                        let ly = (cy + 0.2 + 0.6 * hash(cx as i32, cy as i32, seed ^ 2)) * 0.25;
-                        let r = hypot(x - lx, y - ly);
-                        let cover = (1.0 - smoothstep(0.04, 0.04 + fp, r)) * (1.0 - smoothstep(0.05, 0.2, fp));
-                        track = mix(track, LEAF_COLOUR, cover);
-                    }
-                }
-                Surface::Tarmac => track = scale(track, 0.9 + 0.2 * fbm(x, y, 0.15, fp, seed)),
-            }
-        }
-        let mut colour = mix(grass, track, on_track);
-        match a.border {
-            Border::Lines => {
-                let w = a.border_size;
-                let centre = 0.5 * w + 0.02;
-                let cover = 1.0 - smoothstep(0.5 * w - 0.5 * fp, 0.5 * w + 0.5 * fp, (d - centre).abs());
-                colour = mix(colour, LINE_COLOUR, cover);
-            }
-            Border::Tubes if !a.flat => {
-                // The tubes' shadow, cast away from the sun: the ray from this point towards
-                // the sun passes through a tube at mid height r, a distance r / tan(elevation)
-                // towards the sun.
-                let (r, k) = (a.border_size, self.shadow_reach);
-                if spot.is_some() && (d + r).abs() < 2.0 * r + k {
-                    if let Some(q) = self.grid.query(x + self.sun_dir[0] * k, y + self.sun_dir[1] * k) {
-                        if self.tube_height(q.d) > r {
-                            colour = scale(colour, 0.55);
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-        if !a.flat && a.tree_shadows > 0.0 {
-            let n = value_noise(x * 0.45, y * 0.45, seed ^ 0x7ee5);
-            let shade = smoothstep(1.0 - a.tree_shadows - 0.06, 1.0 - a.tree_shadows + 0.06, n);
-            colour = scale(colour, 1.0 - 0.45 * shade);
-        }
-        colour
     }
 
     /// The label of ground at signed distance `d` from the border.

@@ -1,0 +1,140 @@
+"""The one method registry: every controller the CLI, the experiment and the report know.
+
+A method is either an image-space planner on a costmap source (AIRL, ACP, the oracle: the
+same ``ImageMppiController`` with another source) or a controller of its own (E2E IL, the map
+expert). Adding a method is one ``register(Method(...))``:
+
+>>> from airl.control.methods import Method, register, make_controller
+>>> register(Method("mine", "image-space MPPI on my costmap", source=lambda track, camera: MySource()))
+>>> controller = make_controller("mine")
+
+A method with ``options`` takes variants as ``name:value:value`` (``airl:conv4:adaptive``:
+layer and rule), given to its factory by keyword.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from airl import settings
+
+
+@dataclass(frozen=True)
+class Method:
+    """``source(track, camera, **options)`` gives a costmap source for the image-space planner;
+    ``controller(track, desired_speed, seed, **options)`` gives a controller of its own. One of
+    the two. ``needs_track``: it reads the track (the map, the true costmap), so it is built
+    per track; ``privileged``: it is handed the simulator's ``info`` (a reference, not a vision
+    method)."""
+
+    name: str
+    summary: str
+    source: Callable[..., Any] | None = None
+    controller: Callable[..., Any] | None = None
+    options: tuple[str, ...] = ()
+    needs_track: bool = False
+    privileged: bool = False
+
+    def __post_init__(self) -> None:
+        if (self.source is None) == (self.controller is None):
+            raise ValueError(f"method {self.name!r}: give a source or a controller, not both or neither")
+        if not self.name or ":" in self.name:
+            raise ValueError(f"method name {self.name!r}: expected a non-empty name without ':'")
+
+    @property
+    def image_space(self) -> bool:
+        return self.source is not None
+
+
+METHODS: dict[str, Method] = {}
+
+
+def register(method: Method, replace: bool = False) -> Method:
+    """Adds a method to the registry (a second one of the same name needs ``replace``)."""
+    if method.name in METHODS and not replace:
+        raise ValueError(f"method {method.name!r} is registered already; pass replace=True")
+    METHODS[method.name] = method
+    return method
+
+
+def names() -> str:
+    """The registered methods, with their variants, for messages and --help."""
+    return ", ".join(m.name + (f" (or {m.name}:{':'.join(o.upper() for o in m.options)})" if m.options else "")
+                     for m in METHODS.values())
+
+
+def parse_method(spec: str) -> tuple[Method, dict[str, str]]:
+    """``"airl"`` or ``"airl:conv4:adaptive"`` -> the method and its options."""
+    if not isinstance(spec, str):
+        raise TypeError(f"method: expected a name, got {type(spec).__name__}")
+    name, *values = spec.split(":")
+    method = METHODS.get(name)
+    if method is None or (values and len(values) != len(method.options)):
+        raise ValueError(f"unknown method {spec!r}; choose from {names()}")
+    return method, dict(zip(method.options, values))
+
+
+def make_controller(method: str, track: Any = None, desired_speed: float | None = None, seed: int = 0,
+                    planner: dict | None = None, **kwargs: Any):
+    """A controller by name (``METHODS``). ``desired_speed`` defaults to the track's (or the
+    speed term's own default without a track); ``planner`` overrides the frozen image-planner
+    settings (image-space methods only); ``kwargs`` go to the controller
+    (``ImageMppiController``'s for the image-space methods)."""
+    from airl.control.controllers import ImageMppiController
+
+    m, options = parse_method(method)
+    if m.needs_track and track is None:
+        raise ValueError(f"track: the method {m.name!r} needs the track")
+    if desired_speed is None and track is not None:
+        desired_speed = track.desired_speed
+    if not m.image_space:
+        if planner:
+            raise ValueError(f"planner: {m.name!r} is not an image-space method")
+        return m.controller(track=track, desired_speed=desired_speed, seed=seed, **options, **kwargs)
+    import airl
+
+    camera = kwargs.pop("camera", None) or airl.Camera()
+    source = m.source(track=track, camera=camera, **options)
+    return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed,
+                               planner=settings.planner_settings(m.name, planner), **kwargs)
+
+
+def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None):
+    from airl.control.sources import ExtractorSource
+
+    return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width))
+
+
+def _acp(track: Any, camera: Any):
+    from airl.control.sources import AcpSource
+
+    return AcpSource()
+
+
+def _oracle(track: Any, camera: Any):
+    from airl.control.sources import TrueCostmapSource
+
+    return TrueCostmapSource(track, camera)
+
+
+def _e2e(track: Any, desired_speed: Any, seed: int, model: Any = "pretrained"):
+    from airl.control.controllers import E2EController
+
+    return E2EController(model)
+
+
+def _expert(track: Any, desired_speed: Any, seed: int, **kwargs: Any):
+    from airl.control.controllers import ExpertController
+
+    return ExpertController(track, desired_speed=desired_speed, seed=seed, **kwargs)
+
+
+register(Method("airl", "the paper's method: image-space MPPI on the forward-heatmap costmap (bundled weights)",
+                source=_airl, options=("layer", "binarize")))
+register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP)", source=_acp))
+register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e))
+register(Method("expert", "privileged: world-mode MPPI on the track map with the true state", controller=_expert,
+                needs_track=True, privileged=True))
+register(Method("oracle", "privileged: image-space MPPI on the true costmap at the true pose", source=_oracle,
+                needs_track=True, privileged=True))

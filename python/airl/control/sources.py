@@ -1,0 +1,182 @@
+"""Costmap sources: where an image-space planner's costmap comes from.
+
+A source is called once per control step and gives the costmap MPPI plans on: float32
+(height, width) of the camera, 1 = cost, 0 = drivable. It is the one piece that differs
+between AIRL, ACP and the oracle; the planner around it (``ImageMppiController``) is shared.
+
+The protocol is small: ``__call__(obs, info=None)``, ``reset()`` and ``privileged``. A source
+that is not privileged is called with the observation alone (``info`` is None); a privileged
+one (the true costmap, the ring corridor) is handed the simulator's ``info`` and is a
+reference, never a method of the paper.
+
+A new source is one class here (or anywhere) and one ``register`` in
+``airl.control.methods``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Protocol, runtime_checkable
+
+import numpy as np
+
+from airl import settings
+
+
+@runtime_checkable
+class CostmapSource(Protocol):
+    """What ``ImageMppiController`` needs of a costmap source."""
+
+    privileged: bool
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray: ...
+
+    def reset(self) -> None: ...
+
+
+def _torch_threads(threads: int | None) -> None:
+    # With 2 threads, torch's OpenMP workers keep spinning after each call and slow MPPI's own
+    # threads on a 2-core machine (README "Speed"): the costmap networks default to one.
+    if threads:
+        import torch
+
+        torch.set_num_threads(threads)
+
+
+class ExtractorSource:
+    """AIRL's costmap: the forward heatmap of the imitation network (``CostmapExtractor``),
+    at the frozen layer and rule unless ``layer`` and ``binarize`` are given (the ablation)."""
+
+    privileged = False
+
+    def __init__(self, extractor: Any = None, layer: str | None = None, binarize: str | None = None,
+                 torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None):
+        _torch_threads(torch_threads)
+        if extractor is None:
+            from airl.learning.costmap import CostmapExtractor
+
+            extractor = CostmapExtractor("pretrained", layer=layer or settings.AIRL_LAYER,
+                                         binarize=binarize or settings.AIRL_BINARIZE)
+            # torch's first pass is several times slower (allocations, kernel choice): run it
+            # now, or the first frame overruns the budget and the car starts on a safe stop.
+            h, w = image_shape or extractor.image_shape[:2]
+            extractor(np.zeros((h, w, 3), np.uint8))
+        elif layer is not None or binarize is not None:
+            raise ValueError("layer and binarize choose the bundled extractor; give them or an extractor, not both")
+        self.extractor = extractor
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
+        return self.extractor(obs["image"])
+
+
+class AcpSource:
+    """The ACP baseline's costmap: predicted directly from the image by a network trained on
+    the true costmaps (ConvLSTM state carried from frame to frame), thresholded at 0.5.
+    ``acp`` is an ACP checkpoint or ``"pretrained"`` (the bundled one, trained on Track A)."""
+
+    privileged = False
+
+    def __init__(self, acp: Any = "pretrained", torch_threads: int | None = 1):
+        import torch
+
+        from airl.learning.acp import load_acp
+
+        _torch_threads(torch_threads)
+        if acp == "pretrained":
+            from airl.learning.pretrained import weights_path
+
+            acp = weights_path().with_name("acp-A")
+        self.net = load_acp(acp)
+        self._torch = torch
+        self.reset()
+
+    def reset(self) -> None:
+        self._state = None
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
+        """The next frame's binary costmap (sigmoid > 0.5); the recurrent state moves on."""
+        torch = self._torch
+        with torch.inference_mode():
+            logits, self._state = self.net.step(torch.from_numpy(np.ascontiguousarray(obs["image"]))[None], self._state)
+        return (logits[0] > 0).float().numpy()
+
+
+class TrueCostmapSource:
+    """The simulator's true costmap (border or off-track, as ACP's labels), rendered at the
+    true pose in ``info``: what any costmap predictor could at best give the planner."""
+
+    privileged = True
+
+    def __init__(self, track: Any, camera: Any = None):
+        import airl
+        from airl.sim.labels import true_costmap
+
+        if track is None:
+            raise ValueError("track: the true costmap needs the track (it renders the true labels)")
+        self._true_costmap = true_costmap
+        self.renderer = airl.Renderer(track, camera=camera or airl.Camera())
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
+        if info is None:
+            raise ValueError("info: the true costmap is privileged and renders at info['state']")
+        state = np.asarray(info["state"], np.float64)
+        labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
+        return self._true_costmap(labels).astype(np.float32)
+
+
+class RingCorridorSource:
+    """A ring corridor of ``radius`` and ``half_width`` (m) around the origin, seen through the
+    camera from the true pose: the closed-loop fixture of the tests, the examples and the
+    benches, with no track or renderer. ``costmap(state)`` takes a state directly."""
+
+    privileged = True
+
+    def __init__(self, camera: Any = None, radius: float = 6.0, half_width: float = 1.0):
+        import airl
+
+        if not (radius > half_width > 0):
+            raise ValueError(f"radius, half_width: expected radius > half_width > 0, got {radius}, {half_width}")
+        self.camera = camera or airl.Camera()
+        self.radius, self.half_width = float(radius), float(half_width)
+        rows, cols = np.mgrid[0 : self.camera.height, 0 : self.camera.width]
+        self._pixels = np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1)
+
+    def reset(self) -> None:
+        pass
+
+    def costmap(self, state: np.ndarray) -> np.ndarray:
+        ground, ok = self.camera.ground_points(self._pixels, roll=float(state[3]))
+        c, s = np.cos(state[2]), np.sin(state[2])
+        wx = state[0] + c * ground[:, 0] - s * ground[:, 1]
+        wy = state[1] + s * ground[:, 0] + c * ground[:, 1]
+        off = ok & (np.abs(np.hypot(wx, wy) - self.radius) >= self.half_width)
+        return off.reshape(self.camera.height, self.camera.width).astype(np.float32)
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
+        if info is None:
+            raise ValueError("info: the ring corridor is privileged and renders at info['state']")
+        return self.costmap(np.asarray(info["state"], np.float64))
+
+    def start(self, speed: float = 2.0) -> np.ndarray:
+        """A state on the centre line, heading along it (counter-clockwise)."""
+        return np.array([self.radius, 0.0, np.pi / 2, 0.0, speed, 0.0, 0.0])
+
+    def offset(self, state: np.ndarray) -> float:
+        """Distance (m) of the state's CG from the centre line."""
+        return float(abs(np.hypot(state[0], state[1]) - self.radius))
+
+    def world_map(self, resolution: float = 0.1) -> Any:
+        """|r - R| / half width on a metric grid: 0 on the centre line, 1 on the border."""
+        import airl
+
+        extent = self.radius + 3.0 * self.half_width
+        size = int(round(2 * extent / resolution)) + 1
+        xs = -extent + resolution * np.arange(size)
+        x, y = np.meshgrid(xs, xs)  # data[j, i] is (xs[i], xs[j])
+        data = (np.abs(np.hypot(x, y) - self.radius) / self.half_width).astype(np.float32)
+        return airl.WorldMap(data, origin=(-extent, -extent), resolution=resolution)

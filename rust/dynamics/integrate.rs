@@ -1,0 +1,197 @@
+//! Integration: the integrators, the public [`Dynamics`] trait that steps any model, and the
+//! generic code the built-in models share between one lane (`f32`) and eight (`f32x8`).
+
+use super::state::*;
+use crate::math;
+use crate::simd::{self, f32x8, Lanes, Real, LANES};
+
+/// How a model integrates its derivative over one fixed step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Velocities first (explicit Euler), then the pose with the mean of the old and new
+    /// velocities along the mid-step heading. One derivative evaluation per step; the default
+    /// (see the accuracy tests: under 1 cm over the 1.2 s horizon at dt = 0.02).
+    SemiImplicitEuler,
+    /// Classical fourth-order Runge-Kutta: four evaluations per step.
+    Rk4,
+}
+
+/// A vehicle model. Implementors give the derivative; the trait integrates it.
+pub trait Dynamics: Send + Sync {
+    /// Time derivative of the state under a control.
+    fn derivative(&self, s: &State, u: &Control) -> State;
+
+    /// Re-imposes algebraic relations after a step (the kinematic model's v_y and yaw rate).
+    fn constrain(&self, _s: &mut State, _u: &Control) {}
+
+    fn integrator(&self) -> Integrator;
+
+    /// Internal substeps per `step`, for stiff models.
+    fn substeps(&self) -> u32 {
+        1
+    }
+
+    /// Advances the state by `dt` seconds.
+    #[inline]
+    fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+        let n = self.substeps().max(1);
+        let h = dt / n as f32;
+        let mut x = *s;
+        for _ in 0..n {
+            x = match self.integrator() {
+                Integrator::SemiImplicitEuler => {
+                    semi_implicit_euler(|q: &State| self.derivative(q, u), |q: &mut State| self.constrain(q, u), &x, h)
+                }
+                Integrator::Rk4 => rk4(|q: &State| self.derivative(q, u), &x, h),
+            };
+            self.constrain(&mut x, u);
+        }
+        x
+    }
+
+    /// Advances [`LANES`] states at once: `s[i][l]` is component i of rollout l. The same
+    /// arithmetic as [`Dynamics::step`] lane by lane (bit for bit), in a loop the compiler can
+    /// vectorise when `step` is branch-free.
+    #[inline]
+    fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+        for l in 0..LANES {
+            let st: State = std::array::from_fn(|i| s[i][l]);
+            let n = self.step(&st, &[u[0][l], u[1][l]], dt);
+            for i in 0..7 {
+                s[i][l] = n[i];
+            }
+        }
+    }
+
+    /// Rolls `controls` out from `s0`; `out[t]` is the state after `t + 1` steps.
+    fn rollout(&self, s0: &State, controls: &[Control], dt: f32, out: &mut [State]) {
+        let mut s = *s0;
+        for (u, o) in controls.iter().zip(out.iter_mut()) {
+            s = self.step(&s, u, dt);
+            *o = s;
+        }
+    }
+}
+
+/// The built-in models, written once for one lane (`f32`) or eight (`f32x8`).
+pub(crate) trait GenericModel {
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7];
+    /// Re-imposes algebraic relations (the kinematic model's v_y and yaw rate).
+    fn constrain_t<T: Real>(&self, _s: &mut [T; 7], _u: &[T; 2]) {}
+    fn integrator_t(&self) -> Integrator;
+    fn substeps_t(&self) -> u32;
+
+    #[inline(always)]
+    fn step_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
+        let u = clamp_control(u);
+        let n = self.substeps_t().max(1);
+        let h = dt / n as f32;
+        let mut x = *s;
+        for _ in 0..n {
+            x = match self.integrator_t() {
+                Integrator::SemiImplicitEuler => self.euler_t(&x, &u, h),
+                Integrator::Rk4 => rk4(|q: &[T; 7]| self.derivative_t(q, &u), &x, h),
+            };
+            self.constrain_t(&mut x, &u);
+        }
+        x
+    }
+
+    #[inline(always)]
+    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], h: f32) -> [T; 7] {
+        semi_implicit_euler(|q: &[T; 7]| self.derivative_t(q, u), |q: &mut [T; 7]| self.constrain_t(q, u), s, h)
+    }
+
+    /// Eight rollouts at once through the same generic step.
+    #[inline(always)]
+    fn step_lanes_t(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+        let sv: [f32x8; 7] = std::array::from_fn(|i| simd::load(&s[i]));
+        let uv = [simd::load(&u[0]), simd::load(&u[1])];
+        let n = self.step_t(&sv, &uv, dt);
+        for i in 0..7 {
+            s[i] = simd::store(n[i]);
+        }
+    }
+}
+
+/// Semi-implicit Euler: velocities first (explicit Euler), then the pose with the mean of the
+/// old and new velocities along the mid-step heading. `constrain` re-imposes algebraic
+/// relations (the kinematic yaw rate follows the steering at once, so it is applied to the
+/// start of the step too).
+#[inline(always)]
+pub(crate) fn semi_implicit_euler<T: Real>(f: impl Fn(&[T; 7]) -> [T; 7], constrain: impl Fn(&mut [T; 7]), s: &[T; 7], h: f32) -> [T; 7] {
+    let mut s = *s;
+    constrain(&mut s);
+    let d = f(&s);
+    let ht = T::splat(h);
+    let mut n = s;
+    for i in [ROLL, VX, VY, YAW_RATE] {
+        n[i] = s[i] + ht * d[i];
+    }
+    constrain(&mut n);
+    let half = T::splat(0.5);
+    let r = half * (s[YAW_RATE] + n[YAW_RATE]);
+    let (vx, vy) = (half * (s[VX] + n[VX]), half * (s[VY] + n[VY]));
+    let (sy, cy) = math::sin_cos(s[YAW] + half * ht * r);
+    n[X] = s[X] + ht * (vx * cy - vy * sy);
+    n[Y] = s[Y] + ht * (vx * sy + vy * cy);
+    n[YAW] = s[YAW] + ht * r;
+    n
+}
+
+/// Classical RK4 of `f` over one step `h`.
+#[inline(always)]
+pub(crate) fn rk4<T: Real, const N: usize>(f: impl Fn(&[T; N]) -> [T; N], s: &[T; N], h: f32) -> [T; N] {
+    let add = |a: &[T; N], k: &[T; N], c: f32| -> [T; N] { std::array::from_fn(|i| a[i] + T::splat(c) * k[i]) };
+    let k1 = f(s);
+    let k2 = f(&add(s, &k1, 0.5 * h));
+    let k3 = f(&add(s, &k2, 0.5 * h));
+    let k4 = f(&add(s, &k3, h));
+    let (two, sixth) = (T::splat(2.0), T::splat(h / 6.0));
+    std::array::from_fn(|i| s[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]))
+}
+
+#[inline(always)]
+pub(crate) fn clamp_control<T: Real>(u: &[T; 2]) -> [T; 2] {
+    let (lo, hi) = (T::splat(-1.0), T::splat(1.0));
+    [u[THROTTLE].max(lo).min(hi), u[STEERING].max(lo).min(hi)]
+}
+
+/// World-frame velocity of the CG from body-frame velocities.
+#[inline(always)]
+pub(crate) fn pose_rates<T: Real>(s: &[T; 7]) -> (T, T) {
+    let (sy, cy) = math::sin_cos(s[YAW]);
+    (s[VX] * cy - s[VY] * sy, s[VX] * sy + s[VY] * cy)
+}
+
+/// Implements the public trait for a built-in model through its generic code.
+macro_rules! dynamics_via_generic {
+    ($model:ty) => {
+        impl Dynamics for $model {
+            #[inline]
+            fn derivative(&self, s: &State, u: &Control) -> State {
+                self.derivative_t(s, &clamp_control(u))
+            }
+            #[inline]
+            fn constrain(&self, s: &mut State, u: &Control) {
+                self.constrain_t(s, &clamp_control(u))
+            }
+            fn integrator(&self) -> Integrator {
+                self.integrator_t()
+            }
+            fn substeps(&self) -> u32 {
+                self.substeps_t()
+            }
+            #[inline]
+            fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+                self.step_t(s, u, dt)
+            }
+            #[inline(always)]
+            fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+                self.step_lanes_t(s, u, dt)
+            }
+        }
+    };
+}
+
+pub(crate) use dynamics_via_generic;

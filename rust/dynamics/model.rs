@@ -1,0 +1,103 @@
+//! The model registry: [`BicycleModel`], the enum of every model, with its names.
+
+use super::{DynamicBicycle, Dynamics, Integrator, KinematicBicycle, Lanes, VehicleParams};
+use super::state::{Control, State};
+use crate::error::{Error, Result};
+
+/// What a model file gives besides its derivative: its name, defaults and settings.
+pub trait ModelKind: Dynamics + Clone + std::fmt::Debug + PartialEq {
+    /// The name the bindings and the configs use.
+    const NAME: &'static str;
+    /// The model with its default integrator and substeps.
+    fn new(params: VehicleParams) -> Self;
+    fn params(&self) -> &VehicleParams;
+    fn set_integrator(&mut self, integrator: Integrator);
+    /// `substeps` is >= 1 here; a model that takes no substeps refuses other values.
+    fn set_substeps(&mut self, substeps: u32) -> Result<()>;
+}
+
+/// The registry: the enum MPPI and the Python layer hold, with its dispatch written once.
+/// Enum dispatch keeps the rollout loop free of virtual calls.
+macro_rules! models {
+    ($($variant:ident($model:ty)),+ $(,)?) => {
+        /// Any registered model, by value.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum BicycleModel {
+            $($variant($model)),+
+        }
+
+        impl BicycleModel {
+            /// The registered models' names.
+            pub const NAMES: &'static [&'static str] = &[$(<$model as ModelKind>::NAME),+];
+
+            /// A model by name, at its defaults.
+            pub fn from_name(name: &str, params: VehicleParams) -> Result<Self> {
+                params.validate()?;
+                $(if name == <$model as ModelKind>::NAME {
+                    return Ok(BicycleModel::$variant(<$model as ModelKind>::new(params)));
+                })+
+                let names: Vec<String> = Self::NAMES.iter().map(|n| format!("'{n}'")).collect();
+                Err(Error::config("kind", format!("expected one of {}, got '{name}'", names.join(", "))))
+            }
+
+            pub fn params(&self) -> &VehicleParams {
+                match self { $(BicycleModel::$variant(m) => m.params()),+ }
+            }
+
+            pub fn name(&self) -> &'static str {
+                match self { $(BicycleModel::$variant(_) => <$model as ModelKind>::NAME),+ }
+            }
+
+            pub fn with_integrator(mut self, integrator: Integrator) -> Self {
+                match &mut self { $(BicycleModel::$variant(m) => m.set_integrator(integrator)),+ }
+                self
+            }
+
+            pub fn with_substeps(mut self, substeps: u32) -> Result<Self> {
+                if substeps == 0 {
+                    return Err(Error::config("substeps", "must be >= 1"));
+                }
+                match &mut self { $(BicycleModel::$variant(m) => m.set_substeps(substeps)?),+ }
+                Ok(self)
+            }
+        }
+
+        impl Dynamics for BicycleModel {
+            #[inline]
+            fn derivative(&self, s: &State, u: &Control) -> State {
+                match self { $(BicycleModel::$variant(m) => m.derivative(s, u)),+ }
+            }
+            #[inline]
+            fn constrain(&self, s: &mut State, u: &Control) {
+                match self { $(BicycleModel::$variant(m) => m.constrain(s, u)),+ }
+            }
+            fn integrator(&self) -> Integrator {
+                match self { $(BicycleModel::$variant(m) => m.integrator()),+ }
+            }
+            fn substeps(&self) -> u32 {
+                match self { $(BicycleModel::$variant(m) => m.substeps()),+ }
+            }
+            // Dispatch once per step rather than once per derivative evaluation.
+            #[inline]
+            fn step(&self, s: &State, u: &Control, dt: f32) -> State {
+                match self { $(BicycleModel::$variant(m) => m.step(s, u, dt)),+ }
+            }
+            #[inline(always)]
+            fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
+                match self { $(BicycleModel::$variant(m) => m.step_lanes(s, u, dt)),+ }
+            }
+        }
+    };
+}
+
+models!(Kinematic(KinematicBicycle), Dynamic(DynamicBicycle));
+
+impl BicycleModel {
+    pub fn kinematic(params: VehicleParams) -> Result<Self> {
+        Self::from_name(KinematicBicycle::NAME, params)
+    }
+
+    pub fn dynamic(params: VehicleParams) -> Result<Self> {
+        Self::from_name(DynamicBicycle::NAME, params)
+    }
+}

@@ -1,0 +1,211 @@
+//! The models' tests: accuracy, lanes against scalar, parameters.
+
+use super::*;
+use crate::error::Error;
+
+    fn frictionless() -> VehicleParams {
+        VehicleParams { drag: 0.0, rolling_resistance: 0.0, ..Default::default() }
+    }
+
+    fn drive(m: &impl Dynamics, s0: State, u: Control, dt: f32, steps: usize) -> Vec<State> {
+        let mut out = vec![[0.0; 7]; steps];
+        m.rollout(&s0, &vec![u; steps], dt, &mut out);
+        out
+    }
+
+    #[test]
+    fn kinematic_constant_steering_draws_circle_of_radius_l_over_tan_delta() {
+        for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+            for steer in [0.3f32, -0.7, 1.0] {
+                let m = BicycleModel::kinematic(frictionless()).unwrap().with_integrator(integrator);
+                let p = m.params().clone();
+                let delta = steer * p.max_steer;
+                let radius = p.wheelbase() / delta.tan();
+                let v = 3.0;
+                let mut s0 = [0.0; 7];
+                s0[VX] = v;
+                m.constrain(&mut s0, &[0.0, steer]);
+                // Two full circles of the rear axle.
+                let steps = (2.0 * 2.0 * std::f32::consts::PI * radius.abs() / v / 0.02) as usize;
+                let traj = drive(&m, s0, [0.0, steer], 0.02, steps);
+                // The circle's centre is `radius` to the left of the rear axle at the start.
+                let (cx, cy) = (-p.lr, radius);
+                for s in &traj {
+                    let rx = s[X] - p.lr * s[YAW].cos();
+                    let ry = s[Y] - p.lr * s[YAW].sin();
+                    let d = ((rx - cx).powi(2) + (ry - cy).powi(2)).sqrt();
+                    assert!((d - radius.abs()).abs() < 2e-3, "{integrator:?} steer {steer}: {d} vs {radius}");
+                    assert!((s[VX] - v).abs() < 1e-4);
+                }
+            }
+        }
+    }
+
+    /// Max position error of a rollout with `integrator` at dt = 0.02 against RK4 at dt/20,
+    /// over the MPPI horizon (60 steps, 1.2 s).
+    fn horizon_error(model: BicycleModel, s0: State, controls: &[Control]) -> f32 {
+        let coarse = model.clone();
+        let mut a = vec![[0.0; 7]; controls.len()];
+        coarse.rollout(&s0, controls, 0.02, &mut a);
+        let fine = model.with_integrator(Integrator::Rk4);
+        let mut s = s0;
+        let mut err: f32 = 0.0;
+        for (t, u) in controls.iter().enumerate() {
+            for _ in 0..20 {
+                s = fine.step(&s, u, 0.001);
+            }
+            err = err.max(((s[X] - a[t][X]).powi(2) + (s[Y] - a[t][Y]).powi(2)).sqrt());
+        }
+        err
+    }
+
+    fn weaving_controls() -> Vec<Control> {
+        (0..60).map(|t| [0.6, (t as f32 * 0.15).sin()]).collect()
+    }
+
+    #[test]
+    fn default_integrators_are_accurate_at_dt_0_02_over_the_horizon() {
+        let mut s0 = [0.0; 7];
+        s0[VX] = 5.0;
+        // Kinematic: semi-implicit Euler is within 1 cm over 6 m, far below a costmap pixel.
+        let kin = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+        assert_eq!(kin.integrator(), Integrator::SemiImplicitEuler);
+        let e = horizon_error(kin, s0, &weaving_controls());
+        assert!(e < 0.01, "kinematic horizon error {e} m");
+        // Dynamic: the tyre dynamics make semi-implicit Euler first order (4 cm even with two
+        // substeps), so the default is RK4, within a millimetre.
+        let dynm = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+        assert_eq!(dynm.integrator(), Integrator::Rk4);
+        let e = horizon_error(dynm.clone(), s0, &weaving_controls());
+        assert!(e < 1e-3, "dynamic horizon error {e} m");
+        let euler2 = dynm.with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap();
+        let e = horizon_error(euler2, s0, &weaving_controls());
+        assert!(e > 0.01 && e < 0.06, "dynamic semi-implicit Euler error {e} m");
+    }
+
+    #[test]
+    fn dynamic_model_is_stable_from_rest_to_speed_at_full_lock() {
+        let m = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+        for steer in [-1.0f32, 0.0, 0.5, 1.0] {
+            for throttle in [1.0f32, 0.3, -1.0] {
+                let traj = drive(&m, [0.0; 7], [throttle, steer], 0.02, 1500);
+                for s in &traj {
+                    assert!(s.iter().all(|v| v.is_finite()));
+                    assert!(s[VX] > -0.05 && s[VX] < 30.0, "vx {}", s[VX]);
+                    assert!(s[VY].abs() < 10.0 && s[YAW_RATE].abs() < 15.0, "{s:?}");
+                    assert!(s[ROLL].abs() < 0.3);
+                }
+            }
+        }
+        // At rest with the wheels turned nothing moves.
+        let traj = drive(&m, [0.0; 7], [0.0, 1.0], 0.02, 100);
+        assert!(traj.last().unwrap().iter().all(|v| v.abs() < 1e-6));
+    }
+
+    #[test]
+    fn dynamic_model_matches_kinematic_in_a_gentle_turn() {
+        // Large radius, low lateral acceleration: tyre slip is small, so both agree on the
+        // steady yaw rate to a few percent (the understeer of the tyre model).
+        let p = VehicleParams::default();
+        let m = BicycleModel::dynamic(p.clone()).unwrap();
+        let mut s0 = [0.0; 7];
+        s0[VX] = 3.0;
+        let steer = 0.1;
+        let traj = drive(&m, s0, [0.02, steer], 0.02, 200);
+        let s = traj.last().unwrap();
+        let kappa = (steer * p.max_steer).tan() / p.wheelbase();
+        let r_kin = s[VX] * kappa;
+        assert!((s[YAW_RATE] - r_kin).abs() / r_kin < 0.08, "dyn {} vs kin {}", s[YAW_RATE], r_kin);
+    }
+
+    #[test]
+    fn throttle_accelerates_brake_stops_and_never_reverses() {
+        for m in [BicycleModel::kinematic(VehicleParams::default()).unwrap(), BicycleModel::dynamic(VehicleParams::default()).unwrap()] {
+            let traj = drive(&m, [0.0; 7], [1.0, 0.0], 0.02, 100);
+            let v = traj.last().unwrap()[VX];
+            // 80 N on 21.8 kg is 3.7 m/s^2 less drag: about 6.8 m/s after 2 s.
+            assert!(v > 6.0 && v < 7.4, "{} after 2 s full throttle: {v}", m.name());
+            let mut s = *traj.last().unwrap();
+            for _ in 0..200 {
+                s = m.step(&s, &[-1.0, 0.0], 0.02);
+                assert!(s[VX] > -0.05);
+            }
+            assert!(s[VX].abs() < 0.05, "{} did not stop: {}", m.name(), s[VX]);
+        }
+    }
+
+    #[test]
+    fn top_speed_is_about_27_m_s() {
+        let p = VehicleParams::default();
+        // Force balance: the drive force equals drag plus rolling resistance at top speed.
+        let mut v = 20.0f32;
+        for _ in 0..50 {
+            v -= p.longitudinal_force(1.0, v) / (-2.0 * p.drag * v);
+        }
+        assert!((v - 27.0).abs() < 1.0, "top speed {v}");
+    }
+
+    #[test]
+    fn roll_follows_lateral_acceleration_outwards() {
+        let m = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+        let mut s0 = [0.0; 7];
+        s0[VX] = 4.0;
+        // A left turn (positive steering) rolls the body right side down: positive roll.
+        let traj = drive(&m, s0, [0.3, 0.5], 0.02, 100);
+        let s = traj.last().unwrap();
+        let p = m.params();
+        let ay = s[VX] * s[YAW_RATE];
+        let expected = p.mass * p.cg_height * ay / p.roll_stiffness;
+        assert!(s[ROLL] > 0.0 && (s[ROLL] - expected).abs() < 0.1 * expected, "{} vs {}", s[ROLL], expected);
+    }
+
+    #[test]
+    fn lane_steps_equal_scalar_steps_bit_for_bit() {
+        let models = [
+            BicycleModel::kinematic(VehicleParams::default()).unwrap(),
+            BicycleModel::kinematic(VehicleParams::default()).unwrap().with_integrator(Integrator::Rk4),
+            BicycleModel::dynamic(VehicleParams::default()).unwrap(),
+            BicycleModel::dynamic(VehicleParams::default()).unwrap().with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap(),
+        ];
+        for m in models {
+            let mut lanes = [[0.0f32; LANES]; 7];
+            let mut u = [[0.0f32; LANES]; 2];
+            for l in 0..LANES {
+                lanes[VX][l] = 0.7 * l as f32;
+                lanes[YAW][l] = -3.0 + l as f32;
+                lanes[YAW_RATE][l] = 0.1 * l as f32;
+                u[0][l] = -1.0 + 0.3 * l as f32;
+                u[1][l] = 1.0 - 0.27 * l as f32;
+            }
+            let before = lanes;
+            m.step_lanes(&mut lanes, &u, 0.02);
+            for l in 0..LANES {
+                let s: State = std::array::from_fn(|i| before[i][l]);
+                let n = m.step(&s, &[u[0][l], u[1][l]], 0.02);
+                for i in 0..7 {
+                    assert_eq!(n[i].to_bits(), lanes[i][l].to_bits(), "{} lane {l} component {i}", m.name());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn invalid_params_are_rejected() {
+        let bad = VehicleParams { mass: -1.0, ..Default::default() };
+        assert!(matches!(BicycleModel::kinematic(bad), Err(Error::Config { .. })));
+        let bad = VehicleParams { max_steer: f32::NAN, ..Default::default() };
+        assert!(BicycleModel::dynamic(bad).is_err());
+        assert!(BicycleModel::dynamic(VehicleParams::default()).unwrap().with_substeps(0).is_err());
+    }
+
+#[test]
+fn the_registry_names_every_model_and_builds_it_by_name() {
+    assert_eq!(BicycleModel::NAMES, &["kinematic", "dynamic"]);
+    for &name in BicycleModel::NAMES {
+        let m = BicycleModel::from_name(name, VehicleParams::default()).unwrap();
+        assert_eq!(m.name(), name);
+    }
+    assert_eq!(BicycleModel::dynamic(VehicleParams::default()).unwrap().integrator(), Integrator::Rk4);
+    let e = BicycleModel::from_name("unicycle", VehicleParams::default()).unwrap_err().to_string();
+    assert!(e.contains("'kinematic', 'dynamic'") && e.contains("unicycle"), "{e}");
+}
