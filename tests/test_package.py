@@ -165,7 +165,7 @@ def test_one_place_for_dt_image_size_and_label_codes():
         text = f.read_text()
         code = "\n".join(line.split("#")[0] for line in text.splitlines())
         assert not re.search(r"[/*]\s*0\.02\b|\b(dt|DT|\w*delay)\b[^\n=]*=\s*0\.02\b", code), f"{f.name} restates dt = 0.02"
-        assert "(128, 160" not in code and "(160, 128)" not in code, f"{f.name} restates the image size"
+        assert not re.search(r"\b128,\s*160\b|\b160,\s*128\b|=\s*(128|160)\b", code), f"{f.name} restates the image size"
     from airl import Renderer
     from airl.sim import labels
 

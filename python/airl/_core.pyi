@@ -405,8 +405,9 @@ class SpeedCost:
 @final
 class Track:
     """
-    A track: a smooth centre line with a width profile, closed or open. `Track.preset("A")`
-    for the paper's tracks A-E, `Track.random(seed)` for unseen ones.
+    A track: a smooth centre line with a width profile, closed or open, with its look and
+    desired speed. `Track.named("A")` (or `Track.preset("A")`) for the paper's tracks A-E,
+    `Track.random(seed)` (or `Track.named("random:SEED")`) for unseen ones.
     """
     def __new__(cls, /, points: Any, closed: bool = True, width: float = 3.0, name: str = "custom", *, appearance: Appearance | None = None, desired_speed: float | None = None) -> Track:
         """

@@ -19,7 +19,7 @@ def show_track(name: str, out: str | Path, frames: int = 6) -> Path:
 
     if frames < 1:
         raise ValueError(f"frames: expected >= 1, got {frames}")
-    track = Track.preset(name)
+    track = Track.named(name)
     renderer = Renderer(track)
     left, right = track.borders()
     fig = plt.figure(figsize=(4 + 2.2 * ((frames + 1) // 2), 5.5))

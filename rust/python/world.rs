@@ -10,8 +10,9 @@ use super::convert::{rows, to_numpy, vector, Wrap};
 use super::errors::value_error;
 use crate::world::{self, render, Appearance, Border, Renderer, Surface, Track, TrackPoint};
 
-/// A track: a smooth centre line with a width profile, closed or open. `Track.preset("A")`
-/// for the paper's tracks A-E, `Track.random(seed)` for unseen ones.
+/// A track: a smooth centre line with a width profile, closed or open, with its look and
+/// desired speed. `Track.named("A")` (or `Track.preset("A")`) for the paper's tracks A-E,
+/// `Track.random(seed)` (or `Track.named("random:SEED")`) for unseen ones.
 #[pyclass(name = "Track", module = "airl._core", frozen)]
 pub struct PyTrack {
     pub inner: Track,

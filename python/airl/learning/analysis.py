@@ -31,16 +31,16 @@ from airl.sim.labels import BORDER, DRIVABLE, SKY
 
 
 def logged_labels(states: np.ndarray, tracks: Sequence[str], progress: bool = False) -> np.ndarray:
-    """The renderer's labels (N, 128, 160) re-rendered from logged states [x, y, yaw, roll, ...]
-    on their tracks' presets."""
-    from airl import Appearance, Renderer, Track
+    """The renderer's labels (N, IMAGE_HEIGHT, IMAGE_WIDTH) re-rendered from logged states
+    [x, y, yaw, roll, ...] on their tracks (names as ``Track.named`` reads them)."""
+    from airl import IMAGE_HEIGHT, IMAGE_WIDTH, Renderer, Track
 
     renderers: dict[str, Renderer] = {}
-    out = np.zeros((len(states), 128, 160), np.uint8)
+    out = np.zeros((len(states), IMAGE_HEIGHT, IMAGE_WIDTH), np.uint8)
     for i in tqdm(range(len(states)), desc="labels", unit="frame", disable=not progress):
         name = str(tracks[i])
         if name not in renderers:
-            renderers[name] = Renderer(Track.preset(name), Appearance.preset(name))
+            renderers[name] = Renderer(Track.named(name))  # the track's own look
         st = np.asarray(states[i], np.float64)
         out[i] = renderers[name].render(st[:3], roll=float(st[3]))[1]
     return out

@@ -18,6 +18,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from airl import IMAGE_HEIGHT, IMAGE_WIDTH
+
 #: The image layers in order; any can end a truncated forward pass.
 LAYERS = ("conv1", "conv2", "pool1", "conv3", "conv4", "pool2", "conv5", "conv6", "pool3")
 #: The paper's three heatmap depths (one per max-pool block) and the layer giving each.
@@ -32,8 +34,8 @@ class NetConfig:
     """Everything that fixes the network's tensors and its input normalisation."""
 
     width: float = 1.0
-    height: int = 128
-    image_width: int = 160
+    height: int = IMAGE_HEIGHT
+    image_width: int = IMAGE_WIDTH
     #: Image normalisation: (pixel / 255 - mean) / std, per channel.
     mean: tuple[float, float, float] = (0.5, 0.5, 0.5)
     std: tuple[float, float, float] = (0.25, 0.25, 0.25)
