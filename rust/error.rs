@@ -38,12 +38,22 @@ pub fn check_finite(what: &str, values: &[f32]) -> Result<()> {
     }
 }
 
-/// Fails with [`Error::Config`] unless `value` is finite and strictly positive.
+/// Fails with [`Error::Config`] unless `value` is finite and positive: at least the smallest
+/// normal f32, since a division usually follows and a subnormal divisor overflows.
 pub fn check_positive(what: &str, value: f32) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
+    if value.is_finite() && value >= f32::MIN_POSITIVE {
         Ok(())
     } else {
-        Err(Error::config(what, format!("must be a finite number > 0, got {value}")))
+        Err(Error::config(what, format!("must be a finite number > 0 (at least {:e}), got {value}", f32::MIN_POSITIVE)))
+    }
+}
+
+/// Fails with [`Error::Config`] unless `value` lies in `[lo, hi]` (and is finite).
+pub fn check_range(what: &str, value: f32, lo: f32, hi: f32) -> Result<()> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(Error::config(what, format!("must be in [{lo}, {hi}], got {value}")))
     }
 }
 

@@ -64,11 +64,16 @@ def test_the_plan_avoids_the_cost_pixels(camera):
     assert on_cost.mean() < 0.05, f"{on_cost.mean():.0%} of the planned pixels are on cost"
 
 
-def test_absurd_but_finite_states_give_finite_commands(camera):
+def test_extreme_states_give_finite_commands_and_absurd_ones_are_refused(camera):
     mppi = Mppi(MppiConfig(num_samples=64), camera=camera)
-    for vx in (1e20, -1e20, 1e-30):
-        u = mppi.command(np.array([0, 0, 0, 0.0, vx, 1e15, -1e15]), GOOD_MAP)
+    for vx in (999.0, -999.0, 1e-30):
+        u = mppi.command(np.array([0, 0, 0, 0.0, vx, 999.0, -999.0]), GOOD_MAP)
         assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1)
+    for i, v in [(4, 1e20), (5, -1e15), (6, 1e15), (0, 1e30)]:
+        state = np.zeros(7)
+        state[i] = v
+        with pytest.raises(ValueError, match=rf"state\[{i}\]: expected a value within"):
+            mppi.command(state, GOOD_MAP)
 
 
 def commands(num_threads: int, image_mode: bool) -> np.ndarray:
@@ -218,12 +223,14 @@ def test_a_costmap_without_a_camera_is_an_error():
 def test_bad_configs_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
         MppiConfig(**kwargs)
-    # A config broken after construction is caught when the controller is built.
+    # Nor can a config be broken after construction: each setter checks the whole config, and
+    # a refused value leaves the config as it was.
     config = MppiConfig()
-    for k, v in kwargs.items():
-        setattr(config, k, v)
     with pytest.raises(ValueError, match=match):
-        Mppi(config)
+        for k, v in kwargs.items():
+            before = config.to_dict()
+            setattr(config, k, v)
+    assert config.to_dict() == before
 
 
 def test_config_rejects_unknown_fields_and_wrong_types():
@@ -231,8 +238,41 @@ def test_config_rejects_unknown_fields_and_wrong_types():
         MppiConfig(samples=10)
     with pytest.raises(TypeError):
         MppiConfig(num_samples="many")
-    with pytest.raises((OverflowError, ValueError, TypeError)):
+    with pytest.raises(ValueError, match=r"num_samples: expected an int in 0\.\."):
         MppiConfig(num_samples=-1)
+    with pytest.raises(TypeError, match="num_samples: expected an int, got bool"):
+        MppiConfig(num_samples=True)
+    with pytest.raises(TypeError, match="temperature: expected a real number, got str"):
+        MppiConfig(temperature="hot")
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(num_samples=2**28, horizon=1), "num_samples: must be in 1..=1048576"),
+        (dict(num_samples=2**20, horizon=60), r"num_samples \* horizon: must be at most 16777216"),
+        (dict(horizon=10**6), "horizon: must be in 1..=10000"),
+        (dict(iterations=10**9), "iterations: must be in 1..=100"),
+        (dict(num_threads=100_000), "num_threads: must be in 0..="),
+        (dict(temperature=1e-39), "temperature: must be a finite number > 0 .at least 1.17"),
+        (dict(seed=-1), "seed: expected an int in 0..=18446744073709551615, got -1"),
+        (dict(seed=2**64), "seed: expected an int"),
+        (dict(dt=5.0), "dt: must be at most 1 s"),
+    ],
+)
+def test_sizes_and_counts_are_bounded(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        MppiConfig(**kwargs)
+
+
+def test_a_controllers_config_is_a_read_only_copy():
+    mppi = Mppi(MppiConfig(num_samples=64))
+    assert mppi.config.num_samples == 64 and mppi.config == MppiConfig(num_samples=64)
+    with pytest.raises(AttributeError, match="read-only copy"):
+        mppi.config.temperature = 5.0
+    with pytest.raises(AttributeError, match="read-only copy"):
+        BicycleModel("dynamic").params.mass = 30.0
+    assert MppiConfig(num_samples=64).to_dict()["num_samples"] == 64
 
 
 def test_camera_and_world_map_together_are_an_error():

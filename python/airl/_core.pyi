@@ -4,7 +4,6 @@ constant and `maturin generate-stubs` writes `_core.pyi` from it.
 """
 
 from _typeshed import Incomplete
-from collections.abc import Sequence
 from typing import Any, Final, final
 
 __all__ = ["DT", "IMAGE_HEIGHT", "IMAGE_WIDTH", "__version__", "Appearance", "BicycleModel", "Camera", "ImageCrashCost", "Mppi", "MppiConfig", "Renderer", "SpeedCost", "Track", "VehicleParams", "WorldMap", "WorldMapCost"]
@@ -24,7 +23,7 @@ class Appearance:
     @staticmethod
     def preset(name: str) -> Appearance: ...
     @staticmethod
-    def random(seed: int) -> Appearance:
+    def random(seed: "int") -> Appearance:
         """
         A random look from a seed (an int >= 0), for unseen tracks.
         """
@@ -42,7 +41,7 @@ class BicycleModel:
     """
     The vehicle model MPPI rolls out: `BicycleModel("kinematic")` or `BicycleModel("dynamic")`.
     """
-    def __new__(cls, /, kind: str = "kinematic", params: VehicleParams | None = None, integrator: Incomplete | None = None, substeps: int | None = None) -> BicycleModel: ...
+    def __new__(cls, /, kind: str = "kinematic", params: VehicleParams | None = None, integrator: Incomplete | None = None, substeps: Any | None = None) -> BicycleModel: ...
     def __repr__(self, /) -> str: ...
     def derivative(self, /, state: Any, control: Any) -> Incomplete:
         """
@@ -53,13 +52,16 @@ class BicycleModel:
     @property
     def kind(self, /) -> str: ...
     @property
-    def params(self, /) -> VehicleParams: ...
-    def rollout(self, /, states: Any, controls: Any, dt: float | None = None) -> Incomplete:
+    def params(self, /) -> VehicleParams:
+        """
+        A read-only copy of the parameters.
+        """
+    def rollout(self, /, states: Any, controls: Any, dt: "float" = None) -> Incomplete:
         """
         Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
         `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
         """
-    def step(self, /, state: Any, control: Any, dt: float | None = None) -> Incomplete:
+    def step(self, /, state: Any, control: Any, dt: "float" = None) -> Incomplete:
         """
         The state after one step of `dt` seconds.
         """
@@ -72,7 +74,7 @@ class Camera:
     A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
     projection matrix through `Camera.from_matrix`.
     """
-    def __new__(cls, /, width: int | None = None, height: int | None = None, *, fx: float | None = None, fy: float | None = None, cx: float | None = None, cy: float | None = None, mount_x: float | None = None, mount_y: float | None = None, mount_height: float | None = None, pitch: float | None = None, yaw: float | None = None) -> Camera:
+    def __new__(cls, /, width: "int | None" = None, height: "int | None" = None, *, fx: "float | None" = None, fy: "float | None" = None, cx: "float | None" = None, cy: "float | None" = None, mount_x: "float | None" = None, mount_y: "float | None" = None, mount_height: "float | None" = None, pitch: "float | None" = None, yaw: "float | None" = None) -> Camera:
         """
         `None` intrinsics default to AutoRally's 1280x1024 camera scaled to width x height.
         The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
@@ -86,12 +88,12 @@ class Camera:
         frame, as `cv2.projectPoints` takes them (after `cv2.Rodrigues(R)`).
         """
     @staticmethod
-    def from_matrix(matrix: Any, width: int, height: int) -> Camera:
+    def from_matrix(matrix: Any, width: "int", height: "int") -> Camera:
         """
         A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
         pixels (col, row, 1): affine and top-down cameras included.
         """
-    def ground_points(self, /, pixels: Any, roll: float = 0.0) -> tuple[Incomplete, Incomplete]:
+    def ground_points(self, /, pixels: Any, roll: "float" = None) -> tuple[Incomplete, Incomplete]:
         """
         Casts pixels (N, 2) as (col, row) to the ground plane. Returns `(points (N, 3), valid
         (N,))` in the vehicle frame; pixels above the horizon are not valid.
@@ -108,11 +110,11 @@ class Camera:
         """
         The 3x4 projection matrix at zero roll.
         """
-    def matrix_with_roll(self, /, roll: float = 0.0) -> Incomplete:
+    def matrix_with_roll(self, /, roll: "float" = None) -> Incomplete:
         """
         The 3x4 projection matrix with the body rolled by `roll` rad.
         """
-    def project(self, /, points: Any, roll: float = 0.0, pose: Any | None = None) -> tuple[Incomplete, Incomplete]:
+    def project(self, /, points: Any, roll: "float" = None, pose: Any | None = None) -> tuple[Incomplete, Incomplete]:
         """
         Projects points (N, 3) to pixels. Points are in the vehicle frame, or in the world
         frame when `pose = (x, y, yaw)` of the vehicle is given. Returns `(pixels (N, 2),
@@ -154,6 +156,9 @@ class Mppi:
     """
     MPPI. With a `camera` it plans in image space on a costmap given to every `command`; with
     a `world_map` it plans on the metric track map (the expert); with neither, on speed alone.
+
+    One `Mppi` may be shared by threads: calls are serialised by a lock (waited for without
+    the GIL), so they run one at a time and property reads wait for a running command.
     """
     def __new__(cls, /, config: MppiConfig | None = None, model: BicycleModel | None = None, camera: Camera | None = None, world_map: WorldMap | None = None, costs: Any | None = None) -> Mppi: ...
     def __repr__(self, /) -> str: ...
@@ -161,11 +166,15 @@ class Mppi:
         """
         One control step: returns `[throttle, steering]` (float32). `state` is
         `[x, y, yaw, roll, v_x, v_y, yaw_rate]`; in image mode only roll, v_x, v_y and yaw rate
-        are read, and `costmap` (float32, (height, width) of the camera, C-contiguous) is
-        required. The GIL is released while it runs.
+        are read, and `costmap` (float32, (height, width) of the camera, C-contiguous, values
+        finite) is required. The costmap is copied (80 kB at 160x128) before the GIL is
+        released, so another Python thread may write it meanwhile.
         """
     @property
-    def config(self, /) -> MppiConfig: ...
+    def config(self, /) -> MppiConfig:
+        """
+        A read-only copy of the settings in use (build a new `Mppi` to change them).
+        """
     @property
     def cost_names(self, /) -> list[str]:
         """
@@ -218,147 +227,110 @@ class Mppi:
 
 @final
 class MppiConfig:
+    """
+    MPPI's optimiser settings, with the paper's defaults; any field can be given by keyword.
+    The cost terms carry their own parameters (`airl.costs`).
+    """
     def __eq__(self, other: object, /) -> bool: ...
     def __new__(cls, /, **kwargs) -> MppiConfig:
         """
-        The paper's defaults; any field can be given by keyword.
+        The defaults; any field can be given by keyword.
         """
     def __repr__(self, /) -> str: ...
     @property
-    def control_max(self, /) -> list[float]: ...
+    def control_max(self, /) -> list[float]:
+        """
+        Upper bounds of [throttle, steering].
+        """
     @control_max.setter
-    def control_max(self, /, value: Sequence[float]) -> None: ...
+    def control_max(self, /, value: Any) -> None: ...
     @property
     def control_min(self, /) -> list[float]:
         """
-        Lower and upper bounds of `[throttle, steering]`.
+        Lower bounds of [throttle, steering].
         """
     @control_min.setter
-    def control_min(self, /, value: Sequence[float]) -> None:
-        """
-        Lower and upper bounds of `[throttle, steering]`.
-        """
+    def control_min(self, /, value: Any) -> None: ...
     @property
     def delay_steps(self, /) -> int:
         """
-        Plan from the state this many steps of `dt` ahead, predicted with the controls already
-        sent and not yet applied (the actuation delay; the simulator's is one step).
+        Plan from the state this many steps ahead (the actuation delay).
         """
     @delay_steps.setter
-    def delay_steps(self, /, value: int) -> None:
-        """
-        Plan from the state this many steps of `dt` ahead, predicted with the controls already
-        sent and not yet applied (the actuation delay; the simulator's is one step).
-        """
+    def delay_steps(self, /, value: Any) -> None: ...
     @property
     def dt(self, /) -> float:
         """
-        Step length (s): 50 Hz.
+        Step length (s).
         """
     @dt.setter
-    def dt(self, /, value: float) -> None:
-        """
-        Step length (s): 50 Hz.
-        """
+    def dt(self, /, value: Any) -> None: ...
     @property
     def horizon(self, /) -> int:
         """
-        Steps per rollout (T). 60 steps of 0.02 s is about 6 m at 5 m/s: all of the drivable
-        view of the camera.
+        Steps per rollout (T).
         """
     @horizon.setter
-    def horizon(self, /, value: int) -> None:
-        """
-        Steps per rollout (T). 60 steps of 0.02 s is about 6 m at 5 m/s: all of the drivable
-        view of the camera.
-        """
+    def horizon(self, /, value: Any) -> None: ...
     @property
     def iterations(self, /) -> int:
         """
-        Optimisation iterations per control step (AutoRally's `num_iters`; the paper's "K=2"
-        most likely means 2).
+        Optimisation iterations per control step.
         """
     @iterations.setter
-    def iterations(self, /, value: int) -> None:
-        """
-        Optimisation iterations per control step (AutoRally's `num_iters`; the paper's "K=2"
-        most likely means 2).
-        """
+    def iterations(self, /, value: Any) -> None: ...
     @property
     def noise_std(self, /) -> list[float]:
         """
-        Standard deviation of the control noise, `[throttle, steering]`.
+        Standard deviation of the control noise, [throttle, steering].
         """
     @noise_std.setter
-    def noise_std(self, /, value: Sequence[float]) -> None:
-        """
-        Standard deviation of the control noise, `[throttle, steering]`.
-        """
+    def noise_std(self, /, value: Any) -> None: ...
     @property
     def num_samples(self, /) -> int:
         """
         Sampled control sequences per iteration (K).
         """
     @num_samples.setter
-    def num_samples(self, /, value: int) -> None:
-        """
-        Sampled control sequences per iteration (K).
-        """
+    def num_samples(self, /, value: Any) -> None: ...
     @property
     def num_threads(self, /) -> int:
         """
-        Worker threads; 0 uses rayon's global pool (all cores). The result never depends on it.
+        Worker threads; 0 uses all cores. The result never depends on it.
         """
     @num_threads.setter
-    def num_threads(self, /, value: int) -> None:
-        """
-        Worker threads; 0 uses rayon's global pool (all cores). The result never depends on it.
-        """
+    def num_threads(self, /, value: Any) -> None: ...
     @property
     def pure_noise_fraction(self, /) -> float:
         """
-        Share of rollouts that are pure noise around zero instead of around the current plan.
+        Share of rollouts that are pure noise around zero.
         """
     @pure_noise_fraction.setter
-    def pure_noise_fraction(self, /, value: float) -> None:
-        """
-        Share of rollouts that are pure noise around zero instead of around the current plan.
-        """
+    def pure_noise_fraction(self, /, value: Any) -> None: ...
     @property
     def seed(self, /) -> int:
         """
         Seed of the noise: the same seed and inputs give bit-identical commands.
         """
     @seed.setter
-    def seed(self, /, value: int) -> None:
-        """
-        Seed of the noise: the same seed and inputs give bit-identical commands.
-        """
+    def seed(self, /, value: Any) -> None: ...
     @property
     def target_ess(self, /) -> float:
         """
-        Adapt the temperature at every iteration so that the effective sample size
-        1 / sum(w^2) is this many rollouts (0: keep `temperature` fixed). At rest the speed
-        term's spread makes a fixed lambda put all the weight on a few rollouts; a target
-        sample size keeps the average over many.
+        Adapt lambda each iteration to this effective sample size (0: keep `temperature`).
         """
     @target_ess.setter
-    def target_ess(self, /, value: float) -> None:
-        """
-        Adapt the temperature at every iteration so that the effective sample size
-        1 / sum(w^2) is this many rollouts (0: keep `temperature` fixed). At rest the speed
-        term's spread makes a fixed lambda put all the weight on a few rollouts; a target
-        sample size keeps the average over many.
-        """
+    def target_ess(self, /, value: Any) -> None: ...
     @property
     def temperature(self, /) -> float:
         """
         Temperature lambda of the weights exp(-(S - min S) / lambda).
         """
     @temperature.setter
-    def temperature(self, /, value: float) -> None:
+    def temperature(self, /, value: Any) -> None: ...
+    def to_dict(self, /) -> dict:
         """
-        Temperature lambda of the weights exp(-(S - min S) / lambda).
+        Every field, by name.
         """
 
 @final
@@ -379,12 +351,12 @@ class Renderer:
     def appearance(self, /) -> Appearance: ...
     @property
     def camera(self, /) -> Camera: ...
-    def render(self, /, pose: Any, roll: float = 0.0, frame: int = 0) -> tuple[Incomplete, Incomplete]:
+    def render(self, /, pose: Any, roll: "float" = None, frame: "int" = None) -> tuple[Incomplete, Incomplete]:
         """
         The camera image (H, W, 3) uint8 and labels (H, W) uint8 seen from `pose = (x, y,
         yaw)` with body `roll`; `frame` seeds the camera noise.
         """
-    def top_down(self, /, centre: Any, resolution: float = 0.1, size: tuple[int, int] = ...) -> Incomplete:
+    def top_down(self, /, centre: Any, resolution: "float" = None, size: "tuple[int, int]" = None) -> Incomplete:
         """
         A top-down view of `size = (width, height)` pixels of `resolution` m around `centre`.
         """
@@ -409,7 +381,7 @@ class Track:
     desired speed. `Track.named("A")` (or `Track.preset("A")`) for the paper's tracks A-E,
     `Track.random(seed)` (or `Track.named("random:SEED")`) for unseen ones.
     """
-    def __new__(cls, /, points: Any, closed: bool = True, width: float = 3.0, name: str = "custom", *, appearance: Appearance | None = None, desired_speed: float | None = None) -> Track:
+    def __new__(cls, /, points: Any, closed: bool = True, width: "float" = None, name: str = "custom", *, appearance: Appearance | None = None, desired_speed: "float | None" = None) -> Track:
         """
         A track through control points (M, 2) in metres, with a constant width (m), its look
         (default: A's) and its desired speed (default: the paper's off-road 5 m/s).
@@ -480,12 +452,12 @@ class Track:
         The names of the presets.
         """
     @staticmethod
-    def random(seed: Any, length: float | None = None, width: float | None = None) -> Track:
+    def random(seed: "int", length: "float | None" = None, width: "float | None" = None) -> Track:
         """
         A random closed track from a seed (an int >= 0), of about `length` m (default 120) and
         `width` m (default 3), with its own random look.
         """
-    def world_map(self, /, resolution: float = 0.1, margin: float = 2.0) -> WorldMap:
+    def world_map(self, /, resolution: "float" = None, margin: "float" = None) -> WorldMap:
         """
         The metric costmap for the map-based expert (0 centre, 1 border, above 1 off track).
         """
@@ -494,154 +466,115 @@ class Track:
 class VehicleParams:
     """
     Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
+    Each is checked against a physical range; `wheelbase` is lf + lr.
     """
     def __eq__(self, other: object, /) -> bool: ...
     def __new__(cls, /, **kwargs) -> VehicleParams:
         """
-        AutoRally-like defaults; any field can be given by keyword.
+        The defaults; any field can be given by keyword.
         """
     def __repr__(self, /) -> str: ...
     @property
     def cg_height(self, /) -> float:
         """
-        CG height above the ground (m); sets the roll moment.
+        CG height above the ground (m).
         """
     @cg_height.setter
-    def cg_height(self, /, value: float) -> None:
-        """
-        CG height above the ground (m); sets the roll moment.
-        """
+    def cg_height(self, /, value: Any) -> None: ...
     @property
     def drag(self, /) -> float:
         """
-        Aerodynamic drag coefficient: force = drag * v_x |v_x| (N s^2 / m^2).
+        Aerodynamic drag: force = drag * v_x |v_x| (N s^2 / m^2).
         """
     @drag.setter
-    def drag(self, /, value: float) -> None:
-        """
-        Aerodynamic drag coefficient: force = drag * v_x |v_x| (N s^2 / m^2).
-        """
+    def drag(self, /, value: Any) -> None: ...
     @property
     def friction(self, /) -> float:
         """
-        Tyre-road friction coefficient mu; the peak lateral force is mu * F_z.
+        Tyre-road friction coefficient mu.
         """
     @friction.setter
-    def friction(self, /, value: float) -> None:
-        """
-        Tyre-road friction coefficient mu; the peak lateral force is mu * F_z.
-        """
+    def friction(self, /, value: Any) -> None: ...
     @property
     def iz(self, /) -> float:
         """
         Yaw moment of inertia (kg m^2).
         """
     @iz.setter
-    def iz(self, /, value: float) -> None:
-        """
-        Yaw moment of inertia (kg m^2).
-        """
+    def iz(self, /, value: Any) -> None: ...
     @property
     def lf(self, /) -> float:
         """
         CG to front axle (m).
         """
     @lf.setter
-    def lf(self, /, value: float) -> None:
-        """
-        CG to front axle (m).
-        """
+    def lf(self, /, value: Any) -> None: ...
     @property
     def low_speed(self, /) -> float:
         """
-        Below this forward speed (m/s) the dynamic model blends into the kinematic one, where
-        slip angles are ill-defined and the tyre equations are stiff.
+        Below this forward speed (m/s) the dynamic model blends into the kinematic one.
         """
     @low_speed.setter
-    def low_speed(self, /, value: float) -> None:
-        """
-        Below this forward speed (m/s) the dynamic model blends into the kinematic one, where
-        slip angles are ill-defined and the tyre equations are stiff.
-        """
+    def low_speed(self, /, value: Any) -> None: ...
     @property
     def lr(self, /) -> float:
         """
         CG to rear axle (m).
         """
     @lr.setter
-    def lr(self, /, value: float) -> None:
-        """
-        CG to rear axle (m).
-        """
+    def lr(self, /, value: Any) -> None: ...
     @property
     def mass(self, /) -> float:
         """
         Mass (kg).
         """
     @mass.setter
-    def mass(self, /, value: float) -> None:
-        """
-        Mass (kg).
-        """
+    def mass(self, /, value: Any) -> None: ...
     @property
     def max_brake_force(self, /) -> float:
         """
-        Braking force at throttle = -1 (N); braking never drives the car backwards.
+        Braking force at throttle = -1 (N).
         """
     @max_brake_force.setter
-    def max_brake_force(self, /, value: float) -> None:
-        """
-        Braking force at throttle = -1 (N); braking never drives the car backwards.
-        """
+    def max_brake_force(self, /, value: Any) -> None: ...
     @property
     def max_drive_force(self, /) -> float:
         """
         Longitudinal force at throttle = 1 (N).
         """
     @max_drive_force.setter
-    def max_drive_force(self, /, value: float) -> None:
-        """
-        Longitudinal force at throttle = 1 (N).
-        """
+    def max_drive_force(self, /, value: Any) -> None: ...
     @property
     def max_steer(self, /) -> float:
         """
-        Front wheel angle at steering = 1 (rad). 0.38 rad = 21.8 degrees.
+        Front wheel angle at steering = 1 (rad).
         """
     @max_steer.setter
-    def max_steer(self, /, value: float) -> None:
-        """
-        Front wheel angle at steering = 1 (rad). 0.38 rad = 21.8 degrees.
-        """
+    def max_steer(self, /, value: Any) -> None: ...
     @property
     def roll_damping(self, /) -> float:
         """
         Roll damping (N m s / rad).
         """
     @roll_damping.setter
-    def roll_damping(self, /, value: float) -> None:
-        """
-        Roll damping (N m s / rad).
-        """
+    def roll_damping(self, /, value: Any) -> None: ...
     @property
     def roll_stiffness(self, /) -> float:
         """
         Roll stiffness (N m / rad).
         """
     @roll_stiffness.setter
-    def roll_stiffness(self, /, value: float) -> None:
-        """
-        Roll stiffness (N m / rad).
-        """
+    def roll_stiffness(self, /, value: Any) -> None: ...
     @property
     def rolling_resistance(self, /) -> float:
         """
         Rolling resistance coefficient: force = c * m * g.
         """
     @rolling_resistance.setter
-    def rolling_resistance(self, /, value: float) -> None:
+    def rolling_resistance(self, /, value: Any) -> None: ...
+    def to_dict(self, /) -> dict:
         """
-        Rolling resistance coefficient: force = c * m * g.
+        Every field, by name.
         """
     @property
     def track_width(self, /) -> float:
@@ -649,42 +582,33 @@ class VehicleParams:
         Track width (m).
         """
     @track_width.setter
-    def track_width(self, /, value: float) -> None:
-        """
-        Track width (m).
-        """
+    def track_width(self, /, value: Any) -> None: ...
     @property
     def tyre_b(self, /) -> float:
         """
         Magic-formula stiffness factor B (1/rad).
         """
     @tyre_b.setter
-    def tyre_b(self, /, value: float) -> None:
-        """
-        Magic-formula stiffness factor B (1/rad).
-        """
+    def tyre_b(self, /, value: Any) -> None: ...
     @property
     def tyre_c(self, /) -> float:
         """
         Magic-formula shape factor C.
         """
     @tyre_c.setter
-    def tyre_c(self, /, value: float) -> None:
-        """
-        Magic-formula shape factor C.
-        """
+    def tyre_c(self, /, value: Any) -> None: ...
     @property
     def wheel_radius(self, /) -> float:
         """
-        Wheel radius (m); used by the simulator for wheel speeds.
+        Wheel radius (m).
         """
     @wheel_radius.setter
-    def wheel_radius(self, /, value: float) -> None:
-        """
-        Wheel radius (m); used by the simulator for wheel speeds.
-        """
+    def wheel_radius(self, /, value: Any) -> None: ...
     @property
-    def wheelbase(self, /) -> float: ...
+    def wheelbase(self, /) -> float:
+        """
+        lf + lr (m).
+        """
 
 @final
 class WorldMap:
@@ -693,7 +617,7 @@ class WorldMap:
     `(origin[0] + i * resolution, origin[1] + j * resolution)`, in the AutoRally convention
     (0 on the centre line, 1 on the border, above 1 off the track).
     """
-    def __new__(cls, /, data: Any, origin: Any, resolution: float, outside_value: float | None = None) -> WorldMap: ...
+    def __new__(cls, /, data: Any, origin: Any, resolution: "float", outside_value: "float | None" = None) -> WorldMap: ...
     def __repr__(self, /) -> str: ...
     @property
     def origin(self, /) -> tuple[float, float]: ...

@@ -4,6 +4,9 @@ use super::{DynamicBicycle, Dynamics, Integrator, KinematicBicycle, Lanes, Vehic
 use super::state::{Control, State};
 use crate::error::{Error, Result};
 
+/// The most internal substeps per step a model may take.
+pub const MAX_SUBSTEPS: u32 = 1000;
+
 /// What a model file gives besides its derivative: its name, defaults and settings.
 pub trait ModelKind: Dynamics + Clone + std::fmt::Debug + PartialEq {
     /// The name the bindings and the configs use.
@@ -34,7 +37,9 @@ macro_rules! models {
             pub fn from_name(name: &str, params: VehicleParams) -> Result<Self> {
                 params.validate()?;
                 $(if name == <$model as ModelKind>::NAME {
-                    return Ok(BicycleModel::$variant(<$model as ModelKind>::new(params)));
+                    let model = BicycleModel::$variant(<$model as ModelKind>::new(params));
+                    model.check_stable(crate::DT)?;
+                    return Ok(model);
                 })+
                 let names: Vec<String> = Self::NAMES.iter().map(|n| format!("'{n}'")).collect();
                 Err(Error::config("kind", format!("expected one of {}, got '{name}'", names.join(", "))))
@@ -54,8 +59,8 @@ macro_rules! models {
             }
 
             pub fn with_substeps(mut self, substeps: u32) -> Result<Self> {
-                if substeps == 0 {
-                    return Err(Error::config("substeps", "must be >= 1"));
+                if !(1..=MAX_SUBSTEPS).contains(&substeps) {
+                    return Err(Error::config("substeps", format!("must be in 1..={MAX_SUBSTEPS}, got {substeps}")));
                 }
                 match &mut self { $(BicycleModel::$variant(m) => m.set_substeps(substeps)?),+ }
                 Ok(self)
@@ -99,5 +104,30 @@ impl BicycleModel {
 
     pub fn dynamic(params: VehicleParams) -> Result<Self> {
         Self::from_name(DynamicBicycle::NAME, params)
+    }
+}
+
+impl BicycleModel {
+    /// Refuses parameters (and an integrator, a step) under which the model leaves the finite
+    /// numbers: three seconds of full throttle, braking and steering either way, from rest and
+    /// from 20 m/s, must stay finite and below 1000 m/s.
+    pub fn check_stable(&self, dt: f32) -> Result<()> {
+        let steps = ((3.0 / dt).ceil() as usize).clamp(1, 3000);
+        for v0 in [0.0f32, 20.0] {
+            for u in [[1.0f32, 1.0], [1.0, -1.0], [-1.0, 0.5], [0.3, 0.0]] {
+                let mut s: State = [0.0; 7];
+                s[super::VX] = v0;
+                for _ in 0..steps {
+                    s = self.step(&s, &u, dt);
+                    if !s.iter().all(|v| v.is_finite()) || s[super::VX].abs().max(s[super::VY].abs()) > 1000.0 {
+                        return Err(Error::config(
+                            "vehicle params",
+                            format!("the {} model diverges with these parameters at dt = {dt} s (control {u:?} from {v0} m/s)", self.name()),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 }

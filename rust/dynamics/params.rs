@@ -1,13 +1,12 @@
 //! The vehicle's physical parameters, and the forces both models share.
 
-use crate::error::{check_non_negative, check_positive, Error, Result};
+use crate::error::{check_range, Error, Result};
 use crate::simd::Real;
 
 pub(crate) const GRAVITY: f32 = 9.81;
 
 /// Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
 #[derive(Clone, Debug, PartialEq)]
-#[cfg_attr(feature = "python", pyo3::pyclass(get_all, set_all, from_py_object, module = "airl._core"))]
 pub struct VehicleParams {
     /// Mass (kg).
     pub mass: f32,
@@ -81,31 +80,29 @@ impl VehicleParams {
         self.lf + self.lr
     }
 
+    /// Each parameter within a physical range (so that no product or ratio of them leaves
+    /// f32), and the models' rollouts finite under full controls (`BicycleModel` checks that).
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [
-            ("mass", self.mass),
-            ("iz", self.iz),
-            ("lf", self.lf),
-            ("lr", self.lr),
-            ("wheel_radius", self.wheel_radius),
-            ("track_width", self.track_width),
-            ("tyre_b", self.tyre_b),
-            ("tyre_c", self.tyre_c),
-            ("friction", self.friction),
-            ("roll_stiffness", self.roll_stiffness),
-            ("roll_damping", self.roll_damping),
-            ("low_speed", self.low_speed),
+        for (name, v, lo, hi) in [
+            ("mass", self.mass, 0.1, 1e5),
+            ("iz", self.iz, 1e-3, 1e6),
+            ("lf", self.lf, 0.01, 20.0),
+            ("lr", self.lr, 0.01, 20.0),
+            ("cg_height", self.cg_height, 0.0, 10.0),
+            ("wheel_radius", self.wheel_radius, 0.01, 5.0),
+            ("track_width", self.track_width, 0.01, 10.0),
+            ("max_drive_force", self.max_drive_force, 0.0, 1e6),
+            ("max_brake_force", self.max_brake_force, 0.0, 1e6),
+            ("drag", self.drag, 0.0, 1e3),
+            ("rolling_resistance", self.rolling_resistance, 0.0, 1.0),
+            ("tyre_b", self.tyre_b, 0.01, 100.0),
+            ("tyre_c", self.tyre_c, 0.01, 10.0),
+            ("friction", self.friction, 0.01, 5.0),
+            ("roll_stiffness", self.roll_stiffness, 1e-3, 1e8),
+            ("roll_damping", self.roll_damping, 1e-3, 1e7),
+            ("low_speed", self.low_speed, 0.01, 20.0),
         ] {
-            check_positive(name, v)?;
-        }
-        for (name, v) in [
-            ("cg_height", self.cg_height),
-            ("max_drive_force", self.max_drive_force),
-            ("max_brake_force", self.max_brake_force),
-            ("drag", self.drag),
-            ("rolling_resistance", self.rolling_resistance),
-        ] {
-            check_non_negative(name, v)?;
+            check_range(name, v, lo, hi)?;
         }
         if !(self.max_steer > 0.0 && self.max_steer < 1.5) {
             return Err(Error::config("max_steer", format!("must be in (0, 1.5) rad, got {}", self.max_steer)));

@@ -2,9 +2,20 @@
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 
+/// The bounds every config is held to, so that no setting allocates without limit or runs
+/// without end.
+pub const MAX_SAMPLES: usize = 1 << 20;
+pub const MAX_HORIZON: usize = 10_000;
+/// K x T: the noise buffer is 8 bytes per sample-step (128 MiB at the bound).
+pub const MAX_SAMPLE_STEPS: usize = 1 << 24;
+pub const MAX_ITERATIONS: usize = 100;
+
+/// The most worker threads a config may ask for: 16 per core, at most 1024.
+pub fn max_threads() -> usize {
+    (16 * std::thread::available_parallelism().map_or(1, |n| n.get())).min(1024)
+}
+
 #[derive(Clone, Debug, PartialEq)]
-// The bindings expose the fields as attributes; the struct stays plain Rust without the feature.
-#[cfg_attr(feature = "python", pyo3::pyclass(get_all, set_all, from_py_object, module = "airl._core"))]
 pub struct MppiConfig {
     /// Sampled control sequences per iteration (K).
     pub num_samples: usize,
@@ -61,22 +72,35 @@ impl Default for MppiConfig {
 
 impl MppiConfig {
     pub fn validate(&self) -> Result<()> {
-        if self.num_samples == 0 {
-            return Err(Error::config("num_samples", "must be >= 1, got 0"));
+        for (name, v, max) in [
+            ("num_samples", self.num_samples, MAX_SAMPLES),
+            ("horizon", self.horizon, MAX_HORIZON),
+            ("iterations", self.iterations, MAX_ITERATIONS),
+        ] {
+            if !(1..=max).contains(&v) {
+                return Err(Error::config(name, format!("must be in 1..={max}, got {v}")));
+            }
         }
-        if self.horizon == 0 {
-            return Err(Error::config("horizon", "must be >= 1, got 0"));
+        if self.num_samples * self.horizon > MAX_SAMPLE_STEPS {
+            return Err(Error::config(
+                "num_samples * horizon",
+                format!("must be at most {MAX_SAMPLE_STEPS}, got {} ({} MiB of noise)", self.num_samples * self.horizon, self.num_samples * self.horizon * 8 >> 20),
+            ));
         }
-        if self.iterations == 0 {
-            return Err(Error::config("iterations", "must be >= 1, got 0"));
-        }
-        if self.num_samples.saturating_mul(self.horizon) > 1 << 28 {
-            return Err(Error::config("num_samples * horizon", "is too large (more than 2^28 sample-steps)"));
+        if self.num_threads > max_threads() {
+            return Err(Error::config("num_threads", format!("must be in 0..={} (16 per core; 0 = all cores), got {}", max_threads(), self.num_threads)));
         }
         check_positive("dt", self.dt)?;
+        if self.dt > 1.0 {
+            return Err(Error::config("dt", format!("must be at most 1 s, got {}", self.dt)));
+        }
+        // The weights divide by lambda: a subnormal one overflows them.
         check_positive("temperature", self.temperature)?;
         for (name, v) in [("noise_std[0]", self.noise_std[0]), ("noise_std[1]", self.noise_std[1])] {
             check_non_negative(name, v)?;
+            if v > 10.0 {
+                return Err(Error::config(name, format!("must be at most 10 (the controls span [-1, 1]), got {v}")));
+            }
         }
         let k = self.num_samples as f32;
         if !(self.target_ess == 0.0 || (self.target_ess > 0.0 && self.target_ess <= k)) {

@@ -77,6 +77,7 @@ impl Mppi {
     pub fn with_costs(config: MppiConfig, model: BicycleModel, camera: Option<Camera>, world_map: Option<Arc<WorldMap>>, costs: Vec<Box<dyn CostTerm>>) -> Result<Self> {
         config.validate()?;
         model.params().validate()?;
+        model.check_stable(config.dt)?;
         if camera.is_some() && world_map.is_some() {
             return Err(Error::Usage("give either a camera (image mode) or a world map (world mode), not both".into()));
         }

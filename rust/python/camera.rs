@@ -1,7 +1,7 @@
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 
-use super::convert::{floats, rows, to_numpy_bool, to_numpy_f64, vector_f64};
+use super::convert::{floats, opt, rows, to_numpy_bool, to_numpy_f64, vector_f64, Arg};
 use super::errors::value_error;
 use crate::camera::{Camera, Pinhole, IMAGE_HEIGHT, IMAGE_WIDTH, MAX_IMAGE_SIDE};
 
@@ -21,34 +21,36 @@ impl PyCamera {
     /// The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
     /// ground, downward pitch, leftward yaw.
     #[new]
-    #[pyo3(signature = (width = None, height = None, *, fx = None, fy = None, cx = None, cy = None,
-                        mount_x = None, mount_y = None, mount_height = None, pitch = None, yaw = None))]
+    #[pyo3(signature = (width: "int | None" = None, height: "int | None" = None, *, fx: "float | None" = None,
+                        fy: "float | None" = None, cx: "float | None" = None, cy: "float | None" = None,
+                        mount_x: "float | None" = None, mount_y: "float | None" = None, mount_height: "float | None" = None,
+                        pitch: "float | None" = None, yaw: "float | None" = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        width: Option<i64>,
-        height: Option<i64>,
-        fx: Option<f64>,
-        fy: Option<f64>,
-        cx: Option<f64>,
-        cy: Option<f64>,
-        mount_x: Option<f64>,
-        mount_y: Option<f64>,
-        mount_height: Option<f64>,
-        pitch: Option<f64>,
-        yaw: Option<f64>,
+        width: Option<&Bound<'_, PyAny>>,
+        height: Option<&Bound<'_, PyAny>>,
+        fx: Option<&Bound<'_, PyAny>>,
+        fy: Option<&Bound<'_, PyAny>>,
+        cx: Option<&Bound<'_, PyAny>>,
+        cy: Option<&Bound<'_, PyAny>>,
+        mount_x: Option<&Bound<'_, PyAny>>,
+        mount_y: Option<&Bound<'_, PyAny>>,
+        mount_height: Option<&Bound<'_, PyAny>>,
+        pitch: Option<&Bound<'_, PyAny>>,
+        yaw: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let (w, h) = image_size(width.unwrap_or(IMAGE_WIDTH.into()), height.unwrap_or(IMAGE_HEIGHT.into()))?;
+        let (w, h) = image_size(opt(width, "width", IMAGE_WIDTH)?, opt(height, "height", IMAGE_HEIGHT)?)?;
         let d = Pinhole::autorally(w, h);
         let pinhole = Pinhole {
-            fx: fx.unwrap_or(d.fx),
-            fy: fy.unwrap_or(d.fy),
-            cx: cx.unwrap_or(d.cx),
-            cy: cy.unwrap_or(d.cy),
-            x: mount_x.unwrap_or(d.x),
-            y: mount_y.unwrap_or(d.y),
-            height: mount_height.unwrap_or(d.height),
-            pitch: pitch.unwrap_or(d.pitch),
-            yaw: yaw.unwrap_or(d.yaw),
+            fx: opt(fx, "fx", d.fx)?,
+            fy: opt(fy, "fy", d.fy)?,
+            cx: opt(cx, "cx", d.cx)?,
+            cy: opt(cy, "cy", d.cy)?,
+            x: opt(mount_x, "mount_x", d.x)?,
+            y: opt(mount_y, "mount_y", d.y)?,
+            height: opt(mount_height, "mount_height", d.height)?,
+            pitch: opt(pitch, "pitch", d.pitch)?,
+            yaw: opt(yaw, "yaw", d.yaw)?,
         };
         Ok(Self { inner: Camera::pinhole(w, h, pinhole)? })
     }
@@ -56,7 +58,9 @@ impl PyCamera {
     /// A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
     /// pixels (col, row, 1): affine and top-down cameras included.
     #[staticmethod]
-    fn from_matrix(matrix: &Bound<'_, PyAny>, width: i64, height: i64) -> PyResult<Self> {
+    #[pyo3(signature = (matrix, width: "int", height: "int"))]
+    fn from_matrix(matrix: &Bound<'_, PyAny>, width: &Bound<'_, PyAny>, height: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (width, height) = (u32::arg(width, "width")?, u32::arg(height, "height")?);
         let (v, shape) = floats(matrix, "matrix")?;
         if shape != [3, 4] {
             return Err(value_error("matrix", "shape (3, 4)", format!("shape {shape:?}")));
@@ -77,15 +81,15 @@ impl PyCamera {
 
     /// The 3x4 projection matrix at zero roll.
     #[getter]
-    fn matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
-        self.matrix_with_roll(py, 0.0)
+    fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.matrix_with_roll(py, None)
     }
 
     /// The 3x4 projection matrix with the body rolled by `roll` rad.
-    #[pyo3(signature = (roll = 0.0))]
-    fn matrix_with_roll<'py>(&self, py: Python<'py>, roll: f64) -> Bound<'py, PyArrayDyn<f64>> {
-        let m = self.inner.matrix_with_roll(roll);
-        to_numpy_f64(py, &[3, 4], (0..3).flat_map(|r| (0..4).map(move |c| m[(r, c)])).collect())
+    #[pyo3(signature = (roll: "float" = None))]
+    fn matrix_with_roll<'py>(&self, py: Python<'py>, roll: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let m = self.inner.matrix_with_roll(opt(roll, "roll", 0.0)?);
+        Ok(to_numpy_f64(py, &[3, 4], (0..3).flat_map(|r| (0..4).map(move |c| m[(r, c)])).collect()))
     }
 
     /// Pinhole cameras: the intrinsic matrix K (3x3); None for a matrix camera.
@@ -112,11 +116,11 @@ impl PyCamera {
     /// frame when `pose = (x, y, yaw)` of the vehicle is given. Returns `(pixels (N, 2),
     /// valid (N,))`: valid means in front of the camera and inside the image; points behind
     /// the camera give NaN pixels.
-    #[pyo3(signature = (points, roll = 0.0, pose = None))]
-    fn project<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>, roll: f64, pose: Option<&Bound<'py, PyAny>>) -> PyResult<Pixels<'py>> {
+    #[pyo3(signature = (points, roll: "float" = None, pose = None))]
+    fn project<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>, roll: Option<&Bound<'py, PyAny>>, pose: Option<&Bound<'py, PyAny>>) -> PyResult<Pixels<'py>> {
         let (pts, _) = rows::<3>(points, "points")?;
         check_finite_f64("points", pts.as_flattened())?;
-        check_finite_f64("roll", &[roll])?;
+        let roll = opt(roll, "roll", 0.0)?;
         let out = match pose {
             None => self.inner.project(&pts, roll),
             Some(p) => {
@@ -132,11 +136,11 @@ impl PyCamera {
 
     /// Casts pixels (N, 2) as (col, row) to the ground plane. Returns `(points (N, 3), valid
     /// (N,))` in the vehicle frame; pixels above the horizon are not valid.
-    #[pyo3(signature = (pixels, roll = 0.0))]
-    fn ground_points<'py>(&self, py: Python<'py>, pixels: &Bound<'py, PyAny>, roll: f64) -> PyResult<Pixels<'py>> {
+    #[pyo3(signature = (pixels, roll: "float" = None))]
+    fn ground_points<'py>(&self, py: Python<'py>, pixels: &Bound<'py, PyAny>, roll: Option<&Bound<'py, PyAny>>) -> PyResult<Pixels<'py>> {
         let (px, _) = rows::<2>(pixels, "pixels")?;
         check_finite_f64("pixels", px.as_flattened())?;
-        check_finite_f64("roll", &[roll])?;
+        let roll = opt(roll, "roll", 0.0)?;
         let out = self.inner.ground_points(&px, roll);
         let n = out.len();
         let pts = out.iter().flat_map(|(g, _)| *g).collect();
@@ -154,12 +158,12 @@ impl PyCamera {
     }
 }
 
-fn image_size(width: i64, height: i64) -> PyResult<(u32, u32)> {
-    let side = 1..=i64::from(MAX_IMAGE_SIDE);
+fn image_size(width: u32, height: u32) -> PyResult<(u32, u32)> {
+    let side = 1..=MAX_IMAGE_SIDE;
     if !side.contains(&width) || !side.contains(&height) {
         return Err(value_error("image size", &format!("width and height in 1..={MAX_IMAGE_SIDE}"), format!("{width}x{height}")));
     }
-    Ok((width as u32, height as u32))
+    Ok((width, height))
 }
 
 fn check_finite_f64(what: &str, v: &[f64]) -> PyResult<()> {

@@ -161,3 +161,241 @@ pub fn model(kind: &str, params: VehicleParams) -> PyResult<BicycleModel> {
     }
     Ok(BicycleModel::from_name(kind, params)?)
 }
+
+/// A Python argument converted with an error that names it: ints refuse bools, floats and
+/// negative or out-of-range values; floats refuse strings, bools and non-finite values.
+pub trait Arg: Sized {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self>;
+}
+
+fn int_arg(obj: &Bound<'_, PyAny>, what: &str, max: u128) -> PyResult<u128> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() || !obj.is_instance_of::<pyo3::types::PyInt>() {
+        // numpy integers are ints too; anything else (floats, strings) is a type error
+        if let Ok(i) = obj.call_method0("__index__") {
+            if !obj.is_instance_of::<pyo3::types::PyBool>() {
+                return int_arg(&i, what, max);
+            }
+        }
+        return Err(type_error(what, "an int", describe(obj)));
+    }
+    let v: i128 = obj.extract().map_err(|_| value_error(what, &format!("an int in 0..={max}"), obj.repr().map(|r| r.to_string()).unwrap_or_default()))?;
+    if v < 0 || v as u128 > max {
+        return Err(value_error(what, &format!("an int in 0..={max}"), v));
+    }
+    Ok(v as u128)
+}
+
+impl Arg for usize {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        Ok(int_arg(obj, what, usize::MAX as u128)? as usize)
+    }
+}
+
+impl Arg for u64 {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        Ok(int_arg(obj, what, u64::MAX as u128)? as u64)
+    }
+}
+
+impl Arg for u32 {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        Ok(int_arg(obj, what, u32::MAX as u128)? as u32)
+    }
+}
+
+impl Arg for f64 {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        let number = obj.is_instance_of::<pyo3::types::PyFloat>() || obj.is_instance_of::<pyo3::types::PyInt>() || obj.hasattr("__float__")?;
+        if obj.is_instance_of::<pyo3::types::PyBool>() || obj.is_instance_of::<pyo3::types::PyString>() || !number
+            || obj.is_instance_of::<pyo3::types::PyComplex>()
+        {
+            return Err(type_error(what, "a real number", describe(obj)));
+        }
+        let v: f64 = obj.extract().map_err(|_| type_error(what, "a real number", describe(obj)))?;
+        if !v.is_finite() {
+            return Err(value_error(what, "a finite number", v));
+        }
+        Ok(v)
+    }
+}
+
+impl Arg for f32 {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        let v = f64::arg(obj, what)?;
+        if v.abs() > f32::MAX as f64 {
+            return Err(value_error(what, "a number within float32's range", v));
+        }
+        Ok(v as f32)
+    }
+}
+
+impl Arg for bool {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        if !obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(type_error(what, "True or False", describe(obj)));
+        }
+        obj.extract()
+    }
+}
+
+impl<const N: usize> Arg for [f32; N] {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        if obj.is_instance_of::<pyo3::types::PyString>() {
+            return Err(type_error(what, &format!("a sequence of {N} numbers"), describe(obj)));
+        }
+        let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
+            Ok(it) => it.collect::<PyResult<_>>()?,
+            Err(_) => return Err(type_error(what, &format!("a sequence of {N} numbers"), describe(obj))),
+        };
+        if items.len() != N {
+            return Err(value_error(what, &format!("{N} numbers"), format!("{} items", items.len())));
+        }
+        let mut out = [0.0f32; N];
+        for (i, item) in items.iter().enumerate() {
+            out[i] = f32::arg(item, &format!("{what}[{i}]"))?;
+        }
+        Ok(out)
+    }
+}
+
+/// A vehicle state `[x, y, yaw, roll, v_x, v_y, yaw_rate]`, finite and physical: positions
+/// within 10,000 km, angles within 1e6 rad, speeds and the yaw rate within 1000 (m/s, rad/s).
+/// Beyond that the f32 arithmetic of a step loses the car.
+pub fn state_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<crate::dynamics::State> {
+    let s: crate::dynamics::State = vector(obj, what)?;
+    check_state(&s, what)?;
+    Ok(s)
+}
+
+pub fn check_state(s: &crate::dynamics::State, what: &str) -> PyResult<()> {
+    crate::error::check_finite(what, s)?;
+    let limits = [1e7f32, 1e7, 1e6, 1e6, 1e3, 1e3, 1e3];
+    if let Some(i) = (0..7).find(|&i| s[i].abs() > limits[i]) {
+        return Err(value_error(&format!("{what}[{i}]"), &format!("a value within +-{:e}", limits[i]), s[i]));
+    }
+    Ok(())
+}
+
+/// A control `[throttle, steering]`, finite (the models clamp it to [-1, 1]).
+pub fn control_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<crate::dynamics::Control> {
+    let u = vector::<2>(obj, what)?;
+    crate::error::check_finite(what, &u)?;
+    Ok(u)
+}
+
+/// An optional argument: `default` when None (the core's), else converted with its name.
+pub fn opt<T: Arg>(obj: Option<&Bound<'_, PyAny>>, what: &str, default: T) -> PyResult<T> {
+    match obj {
+        None => Ok(default),
+        Some(o) if o.is_none() => Ok(default),
+        Some(o) => T::arg(o, what),
+    }
+}
+
+/// A plain-data core config as a Python class: a `PyX { inner, frozen }` wrapper with one
+/// validated getter and setter per field, a keyword constructor from the core's `Default`,
+/// `__eq__`, `__repr__` and `to_dict`. A frozen copy (what a controller hands out) refuses
+/// writes, so that changing it is never silently dropped.
+macro_rules! py_config {
+    ($(#[doc = $doc:literal])* $py:ident($core:ty) as $name:literal { $($(#[doc = $fdoc:literal])* $field:ident: $t:ty),+ $(,)? }
+     $(methods { $($extra:item)* })?) => {
+        $(#[doc = $doc])*
+        #[pyclass(name = $name, module = "airl._core", skip_from_py_object)]
+        #[derive(Clone)]
+        pub struct $py {
+            pub inner: $core,
+            pub frozen: bool,
+        }
+
+        impl $py {
+            pub fn new(inner: $core) -> Self {
+                Self { inner, frozen: false }
+            }
+
+            /// A read-only copy: what a controller's `config` or a model's `params` gives.
+            pub fn frozen(inner: $core) -> Self {
+                Self { inner, frozen: true }
+            }
+
+            fn check_writable(&self, field: &str) -> PyResult<()> {
+                if self.frozen {
+                    return Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                        "{}.{field}: this is a read-only copy of the settings in use; changing it would change nothing. Build a new {} instead",
+                        $name, $name
+                    )));
+                }
+                Ok(())
+            }
+
+            fn set_field(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+                match key {
+                    $(stringify!($field) => self.inner.$field = <$t as $crate::python::convert::Arg>::arg(value, stringify!($field))?,)+
+                    other => {
+                        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                            "{} has no field '{other}'; its fields are {}",
+                            $name,
+                            [$(stringify!($field)),+].join(", ")
+                        )))
+                    }
+                }
+                Ok(())
+            }
+        }
+
+        paste::paste! {
+            #[pymethods]
+            impl $py {
+                /// The defaults; any field can be given by keyword.
+                #[new]
+                #[pyo3(signature = (**kwargs))]
+                fn py_new(kwargs: Option<&Bound<'_, pyo3::types::PyDict>>) -> PyResult<Self> {
+                    let mut me = Self::new(<$core>::default());
+                    if let Some(kw) = kwargs {
+                        for (k, v) in kw.iter() {
+                            let key: String = k.extract()?;
+                            me.set_field(&key, &v)?;
+                        }
+                    }
+                    me.inner.validate()?;
+                    Ok(me)
+                }
+
+                $(
+                    $(#[doc = $fdoc])*
+                    #[getter]
+                    fn $field(&self) -> $t {
+                        self.inner.$field.clone()
+                    }
+
+                    #[setter($field)]
+                    fn [<set_ $field>](&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+                        self.check_writable(stringify!($field))?;
+                        let mut next = self.inner.clone();
+                        next.$field = <$t as $crate::python::convert::Arg>::arg(value, stringify!($field))?;
+                        next.validate()?;
+                        self.inner = next;
+                        Ok(())
+                    }
+                )+
+
+                /// Every field, by name.
+                fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+                    let d = pyo3::types::PyDict::new(py);
+                    $(d.set_item(stringify!($field), self.inner.$field.clone())?;)+
+                    Ok(d)
+                }
+
+                fn __repr__(&self) -> String {
+                    format!("{:?}", self.inner)
+                }
+
+                fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+                    other.cast::<Self>().map(|o| o.borrow().inner == self.inner).unwrap_or(false)
+                }
+
+                $($($extra)*)?
+            }
+        }
+    };
+}
+pub(crate) use py_config;

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-use super::convert::{image_f32, rows, to_numpy, vector};
+use super::convert::{image_f32, opt, rows, to_numpy, vector, Arg};
 use super::errors::value_error;
 use crate::costmap::{WorldMap, DEFAULT_OUTSIDE_VALUE};
 
@@ -20,9 +20,10 @@ pub struct PyWorldMap {
 #[pymethods]
 impl PyWorldMap {
     #[new]
-    #[pyo3(signature = (data, origin, resolution, outside_value = None))]
-    fn new(data: &Bound<'_, PyAny>, origin: &Bound<'_, PyAny>, resolution: f32, outside_value: Option<f32>) -> PyResult<Self> {
-        let outside_value = outside_value.unwrap_or(DEFAULT_OUTSIDE_VALUE);
+    #[pyo3(signature = (data, origin, resolution: "float", outside_value: "float | None" = None))]
+    fn new(data: &Bound<'_, PyAny>, origin: &Bound<'_, PyAny>, resolution: &Bound<'_, PyAny>, outside_value: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let outside_value = opt(outside_value, "outside_value", DEFAULT_OUTSIDE_VALUE)?;
+        let resolution = f32::arg(resolution, "resolution")?;
         let arr = image_f32(data, "world map data")?;
         let shape = arr.shape().to_vec();
         let values = arr.as_slice().map_err(|e| value_error("world map data", "a contiguous array", e))?.to_vec();

@@ -1,36 +1,59 @@
 use numpy::ndarray::Ix2;
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::convert::{self, floats, rows, to_numpy, vector, Wrap};
+use super::convert::{self, floats, opt, rows, to_numpy, Wrap};
 use super::errors::value_error;
 use crate::dynamics::{BicycleModel, Dynamics, Integrator, State, VehicleParams};
 
-#[pymethods]
-impl VehicleParams {
-    /// AutoRally-like defaults; any field can be given by keyword.
-    #[new]
-    #[pyo3(signature = (**kwargs))]
-    fn py_new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<Self>> {
-        let obj = Py::new(py, VehicleParams::default())?;
-        super::apply_kwargs(obj.bind(py).as_any(), kwargs)?;
-        obj.borrow(py).validate()?;
-        Ok(obj)
+convert::py_config! {
+    /// Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
+    /// Each is checked against a physical range; `wheelbase` is lf + lr.
+    PyVehicleParams(VehicleParams) as "VehicleParams" {
+        /// Mass (kg).
+        mass: f32,
+        /// Yaw moment of inertia (kg m^2).
+        iz: f32,
+        /// CG to front axle (m).
+        lf: f32,
+        /// CG to rear axle (m).
+        lr: f32,
+        /// CG height above the ground (m).
+        cg_height: f32,
+        /// Wheel radius (m).
+        wheel_radius: f32,
+        /// Track width (m).
+        track_width: f32,
+        /// Front wheel angle at steering = 1 (rad).
+        max_steer: f32,
+        /// Longitudinal force at throttle = 1 (N).
+        max_drive_force: f32,
+        /// Braking force at throttle = -1 (N).
+        max_brake_force: f32,
+        /// Aerodynamic drag: force = drag * v_x |v_x| (N s^2 / m^2).
+        drag: f32,
+        /// Rolling resistance coefficient: force = c * m * g.
+        rolling_resistance: f32,
+        /// Magic-formula stiffness factor B (1/rad).
+        tyre_b: f32,
+        /// Magic-formula shape factor C.
+        tyre_c: f32,
+        /// Tyre-road friction coefficient mu.
+        friction: f32,
+        /// Roll stiffness (N m / rad).
+        roll_stiffness: f32,
+        /// Roll damping (N m s / rad).
+        roll_damping: f32,
+        /// Below this forward speed (m/s) the dynamic model blends into the kinematic one.
+        low_speed: f32,
     }
-
-    #[getter(wheelbase)]
-    fn py_wheelbase(&self) -> f32 {
-        self.wheelbase()
-    }
-
-    fn __repr__(&self) -> String {
-        format!("{self:?}")
-    }
-
-    fn __eq__(&self, other: &Self) -> bool {
-        self == other
+    methods {
+        /// lf + lr (m).
+        #[getter]
+        fn wheelbase(&self) -> f32 {
+            self.inner.wheelbase()
+        }
     }
 }
 
@@ -44,14 +67,16 @@ pub struct PyBicycleModel {
 impl PyBicycleModel {
     #[new]
     #[pyo3(signature = (kind = "kinematic", params = None, integrator = None, substeps = None))]
-    fn new(kind: &str, params: Option<VehicleParams>, integrator: Option<Wrap<Integrator>>, substeps: Option<u32>) -> PyResult<Self> {
-        let mut model = convert::model(kind, params.unwrap_or_default())?;
+    fn new(kind: &str, params: Option<PyRef<'_, PyVehicleParams>>, integrator: Option<Wrap<Integrator>>, substeps: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let params = params.map_or_else(VehicleParams::default, |p| p.inner.clone());
+        let mut model = convert::model(kind, params)?;
         if let Some(Wrap(i)) = integrator {
             model = model.with_integrator(i);
         }
         if let Some(n) = substeps {
-            model = model.with_substeps(n)?;
+            model = model.with_substeps(convert::Arg::arg(n, "substeps")?)?;
         }
+        model.check_stable(crate::DT)?;
         Ok(Self { inner: model })
     }
 
@@ -60,9 +85,10 @@ impl PyBicycleModel {
         self.inner.name()
     }
 
+    /// A read-only copy of the parameters.
     #[getter]
-    fn params(&self) -> VehicleParams {
-        self.inner.params().clone()
+    fn params(&self) -> PyVehicleParams {
+        PyVehicleParams::frozen(self.inner.params().clone())
     }
 
     #[getter]
@@ -76,30 +102,30 @@ impl PyBicycleModel {
     }
 
     /// The state after one step of `dt` seconds.
-    #[pyo3(signature = (state, control, dt = None))]
-    fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: Option<f32>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let dt = dt.unwrap_or(crate::DT);
-        let s: State = vector(state, "state")?;
-        let u = vector::<2>(control, "control")?;
-        crate::error::check_finite("state", &s)?;
-        crate::error::check_finite("control", &u)?;
-        crate::error::check_positive("dt", dt)?;
-        Ok(to_numpy(py, numpy::ndarray::Ix1(7), self.inner.step(&s, &u, dt).to_vec()))
+    #[pyo3(signature = (state, control, dt: "float" = None))]
+    fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let dt = dt_arg(dt)?;
+        let s = convert::state_arg(state, "state")?;
+        let u = convert::control_arg(control, "control")?;
+        let next = self.inner.step(&s, &u, dt);
+        crate::error::check_finite("the stepped state", &next)?;
+        Ok(to_numpy(py, numpy::ndarray::Ix1(7), next.to_vec()))
     }
 
     /// The state derivative.
     fn derivative<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let s: State = vector(state, "state")?;
-        let u = vector::<2>(control, "control")?;
-        Ok(to_numpy(py, numpy::ndarray::Ix1(7), self.inner.derivative(&s, &u).to_vec()))
+        let s = convert::state_arg(state, "state")?;
+        let u = convert::control_arg(control, "control")?;
+        let d = self.inner.derivative(&s, &u);
+        crate::error::check_finite("the derivative", &d)?;
+        Ok(to_numpy(py, numpy::ndarray::Ix1(7), d.to_vec()))
     }
 
     /// Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
     /// `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
-    #[pyo3(signature = (states, controls, dt = None))]
-    fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: Option<f32>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let dt = dt.unwrap_or(crate::DT);
-        crate::error::check_positive("dt", dt)?;
+    #[pyo3(signature = (states, controls, dt: "float" = None))]
+    fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let dt = dt_arg(dt)?;
         let (s0, single) = rows::<7>(states, "states")?;
         let (u, shape) = floats(controls, "controls")?;
         let n = s0.len();
@@ -114,7 +140,7 @@ impl PyBicycleModel {
         let s0: Vec<State> = s0.iter().map(|r| std::array::from_fn(|i| r[i] as f32)).collect();
         let u: Vec<[f32; 2]> = u.chunks_exact(2).map(|c| [c[0] as f32, c[1] as f32]).collect();
         for s in &s0 {
-            crate::error::check_finite("states", s)?;
+            convert::check_state(s, "states")?;
         }
         crate::error::check_finite("controls", u.as_flattened())?;
         let model = &self.inner;
@@ -125,6 +151,7 @@ impl PyBicycleModel {
             }
             out.into_flattened()
         });
+        crate::error::check_finite("the rolled-out states", &out)?;
         let arr = to_numpy(py, Ix2(n * t, 7), out);
         let shape: Vec<usize> = if single { vec![t, 7] } else { vec![n, t, 7] };
         arr.reshape(shape)
@@ -133,4 +160,14 @@ impl PyBicycleModel {
     fn __repr__(&self) -> String {
         format!("BicycleModel('{}', integrator='{}', substeps={})", self.inner.name(), self.integrator(), self.inner.substeps())
     }
+}
+
+/// A step length: positive (a normal float) and at most 1 s; the core's DT by default.
+fn dt_arg(dt: Option<&Bound<'_, PyAny>>) -> PyResult<f32> {
+    let dt = opt(dt, "dt", crate::DT)?;
+    crate::error::check_positive("dt", dt)?;
+    if dt > 1.0 {
+        return Err(super::errors::value_error("dt", "at most 1 s", dt));
+    }
+    Ok(dt)
 }

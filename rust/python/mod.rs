@@ -27,7 +27,7 @@ mod _core {
     const __version__: &str = env!("CARGO_PKG_VERSION");
 
     #[pymodule_export]
-    use crate::dynamics::VehicleParams;
+    use super::dynamics::PyVehicleParams;
     #[pymodule_export]
     use super::dynamics::PyBicycleModel;
     #[pymodule_export]
@@ -35,7 +35,7 @@ mod _core {
     #[pymodule_export]
     use super::costmap::PyWorldMap;
     #[pymodule_export]
-    use crate::mppi::MppiConfig;
+    use super::mppi::PyMppiConfig;
     #[pymodule_export]
     use super::mppi::PyMppi;
     #[pymodule_export]
@@ -50,20 +50,4 @@ mod _core {
     use super::world::PyAppearance;
     #[pymodule_export]
     use super::world::PyRenderer;
-}
-
-/// Sets attributes from keyword arguments on a freshly built config object, so that
-/// `MppiConfig(num_samples=1024)` works and a misspelt name is a TypeError, not a no-op.
-fn apply_kwargs(obj: &Bound<'_, PyAny>, kwargs: Option<&Bound<'_, pyo3::types::PyDict>>) -> PyResult<()> {
-    if let Some(kw) = kwargs {
-        for (k, v) in kw.iter() {
-            let name: String = k.extract()?;
-            if !obj.hasattr(name.as_str())? || name.starts_with('_') {
-                let type_name = obj.get_type().name()?.to_string();
-                return Err(pyo3::exceptions::PyTypeError::new_err(format!("{type_name} has no field '{name}'")));
-            }
-            obj.setattr(name.as_str(), v)?;
-        }
-    }
-    Ok(())
 }

@@ -1,11 +1,12 @@
+use std::sync::Mutex;
+
 use numpy::ndarray::{Ix1, Ix2};
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
 use super::camera::PyCamera;
 use super::costmap::PyWorldMap;
-use super::convert::{image_f32, to_numpy, vector};
+use super::convert::{image_f32, state_arg, to_numpy};
 use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;
 use super::errors::value_error;
@@ -13,32 +14,58 @@ use crate::costmap::ImageCostmap;
 use crate::dynamics::{BicycleModel, State, VehicleParams};
 use crate::mppi::{Mppi, MppiConfig};
 
-#[pymethods]
-impl MppiConfig {
-    /// The paper's defaults; any field can be given by keyword.
-    #[new]
-    #[pyo3(signature = (**kwargs))]
-    fn py_new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<Self>> {
-        let obj = Py::new(py, MppiConfig::default())?;
-        super::apply_kwargs(obj.bind(py).as_any(), kwargs)?;
-        obj.borrow(py).validate()?;
-        Ok(obj)
-    }
-
-    fn __repr__(&self) -> String {
-        format!("{self:?}")
-    }
-
-    fn __eq__(&self, other: &Self) -> bool {
-        self == other
+super::convert::py_config! {
+    /// MPPI's optimiser settings, with the paper's defaults; any field can be given by keyword.
+    /// The cost terms carry their own parameters (`airl.costs`).
+    PyMppiConfig(MppiConfig) as "MppiConfig" {
+        /// Sampled control sequences per iteration (K).
+        num_samples: usize,
+        /// Steps per rollout (T).
+        horizon: usize,
+        /// Step length (s).
+        dt: f32,
+        /// Standard deviation of the control noise, [throttle, steering].
+        noise_std: [f32; 2],
+        /// Temperature lambda of the weights exp(-(S - min S) / lambda).
+        temperature: f32,
+        /// Optimisation iterations per control step.
+        iterations: usize,
+        /// Adapt lambda each iteration to this effective sample size (0: keep `temperature`).
+        target_ess: f32,
+        /// Plan from the state this many steps ahead (the actuation delay).
+        delay_steps: usize,
+        /// Share of rollouts that are pure noise around zero.
+        pure_noise_fraction: f32,
+        /// Lower bounds of [throttle, steering].
+        control_min: [f32; 2],
+        /// Upper bounds of [throttle, steering].
+        control_max: [f32; 2],
+        /// Seed of the noise: the same seed and inputs give bit-identical commands.
+        seed: u64,
+        /// Worker threads; 0 uses all cores. The result never depends on it.
+        num_threads: usize,
     }
 }
 
 /// MPPI. With a `camera` it plans in image space on a costmap given to every `command`; with
 /// a `world_map` it plans on the metric track map (the expert); with neither, on speed alone.
-#[pyclass(name = "Mppi", module = "airl._core")]
+///
+/// One `Mppi` may be shared by threads: calls are serialised by a lock (waited for without
+/// the GIL), so they run one at a time and property reads wait for a running command.
+#[pyclass(name = "Mppi", module = "airl._core", frozen)]
 pub struct PyMppi {
-    inner: Mppi,
+    inner: Mutex<Mppi>,
+}
+
+impl PyMppi {
+    /// The controller, locked; the wait happens without the GIL, so a command running on
+    /// another thread (which released it) can finish.
+    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Mppi) -> T + Send) -> PyResult<T> {
+        py.detach(|| {
+            let mut guard = self.inner.lock().map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("Mppi: an earlier call failed inside the controller; build a new one"))?;
+            Ok(f(&mut guard))
+        })
+    }
 }
 
 #[pymethods]
@@ -46,7 +73,7 @@ impl PyMppi {
     #[new]
     #[pyo3(signature = (config = None, model = None, camera = None, world_map = None, costs = None))]
     fn new(
-        config: Option<MppiConfig>,
+        config: Option<PyRef<'_, PyMppiConfig>>,
         model: Option<PyRef<'_, PyBicycleModel>>,
         camera: Option<PyRef<'_, PyCamera>>,
         world_map: Option<PyRef<'_, PyWorldMap>>,
@@ -57,119 +84,125 @@ impl PyMppi {
             None => BicycleModel::kinematic(VehicleParams::default())?,
         };
         let (camera, world_map) = (camera.map(|c| c.inner.clone()), world_map.map(|m| m.inner.clone()));
-        let config = config.unwrap_or_default();
+        let config = config.map_or_else(MppiConfig::default, |c| c.inner.clone());
         let inner = match costs {
             None => Mppi::new(config, model, camera, world_map)?,
             Some(list) => Mppi::with_costs(config, model, camera, world_map, cost_terms(list)?)?,
         };
-        Ok(Self { inner })
+        Ok(Self { inner: Mutex::new(inner) })
     }
 
     /// One control step: returns `[throttle, steering]` (float32). `state` is
     /// `[x, y, yaw, roll, v_x, v_y, yaw_rate]`; in image mode only roll, v_x, v_y and yaw rate
-    /// are read, and `costmap` (float32, (height, width) of the camera, C-contiguous) is
-    /// required. The GIL is released while it runs.
+    /// are read, and `costmap` (float32, (height, width) of the camera, C-contiguous, values
+    /// finite) is required. The costmap is copied (80 kB at 160x128) before the GIL is
+    /// released, so another Python thread may write it meanwhile.
     #[pyo3(signature = (state, costmap = None))]
-    fn command<'py>(&mut self, py: Python<'py>, state: &Bound<'py, PyAny>, costmap: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let s: State = vector(state, "state")?;
-        let u = match costmap {
-            None => {
-                let inner = &mut self.inner;
-                py.detach(|| inner.command(&s, None))?
-            }
+    fn command<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, costmap: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let s: State = state_arg(state, "state")?;
+        let pixels = match costmap {
+            None => None,
             Some(obj) => {
                 let arr = image_f32(obj, "costmap")?;
                 let (h, w) = (arr.shape()[0], arr.shape()[1]);
-                let data = arr.as_slice().map_err(|e| value_error("costmap", "a contiguous array", e))?;
-                let inner = &mut self.inner;
-                py.detach(|| {
-                    let map = ImageCostmap::new(data, w, h)?;
-                    inner.command(&s, Some(map))
-                })?
+                let data = arr.as_slice().map_err(|e| value_error("costmap", "a contiguous array", e))?.to_vec();
+                crate::error::check_finite("costmap", &data)?;
+                Some((data, w, h))
             }
         };
+        let u = self.with(py, |m| match &pixels {
+            None => m.command(&s, None),
+            Some((data, w, h)) => ImageCostmap::new(data, *w, *h).and_then(|map| m.command(&s, Some(map))),
+        })??;
+        crate::error::check_finite("the command", &u)?;
         Ok(to_numpy(py, Ix1(2), u.to_vec()))
     }
 
     /// Forgets the plan and the executed controls.
-    fn reset(&mut self) {
-        self.inner.reset()
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        self.with(py, |m| m.reset())
     }
 
     /// 'image', 'world' or 'speed'.
     #[getter]
-    fn mode(&self) -> &'static str {
-        if self.inner.camera().is_some() {
-            "image"
-        } else if self.inner.world_map().is_some() {
-            "world"
-        } else {
-            "speed"
-        }
+    fn mode(&self, py: Python<'_>) -> PyResult<&'static str> {
+        self.with(py, |m| {
+            if m.camera().is_some() {
+                "image"
+            } else if m.world_map().is_some() {
+                "world"
+            } else {
+                "speed"
+            }
+        })
+    }
+
+    /// A read-only copy of the settings in use (build a new `Mppi` to change them).
+    #[getter]
+    fn config(&self, py: Python<'_>) -> PyResult<PyMppiConfig> {
+        Ok(PyMppiConfig::frozen(self.with(py, |m| m.config().clone())?))
     }
 
     #[getter]
-    fn config(&self) -> MppiConfig {
-        self.inner.config().clone()
-    }
-
-    #[getter]
-    fn model(&self) -> PyBicycleModel {
-        PyBicycleModel { inner: self.inner.model().clone() }
+    fn model(&self, py: Python<'_>) -> PyResult<PyBicycleModel> {
+        Ok(PyBicycleModel { inner: self.with(py, |m| m.model().clone())? })
     }
 
     /// The current plan (T, 2), already shifted for the next step.
     #[getter]
-    fn plan<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f32>> {
-        let p = self.inner.plan();
-        to_numpy(py, Ix2(p.len(), 2), p.as_flattened().to_vec())
+    fn plan<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let p = self.with(py, |m| m.plan().to_vec())?;
+        Ok(to_numpy(py, Ix2(p.len(), 2), p.as_flattened().to_vec()))
     }
 
     /// The last command's plan rolled out without noise (T, 7): in the vehicle frame of the
     /// image pose in image mode, in the world frame otherwise. Empty before the first command.
     #[getter]
-    fn nominal_trajectory<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f32>> {
-        let n = self.inner.nominal_trajectory();
-        to_numpy(py, Ix2(n.len(), 7), n.as_flattened().to_vec())
+    fn nominal_trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let n = self.with(py, |m| m.nominal_trajectory().to_vec())?;
+        Ok(to_numpy(py, Ix2(n.len(), 7), n.as_flattened().to_vec()))
     }
 
     /// Image mode: the nominal trajectory as pixels (T, 2) of (col, row); NaN where a point
     /// falls outside the image. Empty in world mode.
     #[getter]
-    fn nominal_pixels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f32>> {
-        let px = self.inner.nominal_pixels();
+    fn nominal_pixels<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let px = self.with(py, |m| m.nominal_pixels().to_vec())?;
         let flat = px.iter().flat_map(|p| p.map_or([f32::NAN; 2], |(u, v)| [u, v])).collect();
-        to_numpy(py, Ix2(px.len(), 2), flat)
+        Ok(to_numpy(py, Ix2(px.len(), 2), flat))
     }
 
     /// Rollout costs S_k of the last iteration (K,).
     #[getter]
-    fn sample_costs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f32>> {
-        let c = self.inner.sample_costs();
-        to_numpy(py, Ix1(c.len()), c.to_vec())
+    fn sample_costs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let c = self.with(py, |m| m.sample_costs().to_vec())?;
+        Ok(to_numpy(py, Ix1(c.len()), c))
     }
 
     /// 1 / sum(w_k^2) of the last iteration: from 1 (one rollout dominates) to K.
     #[getter]
-    fn effective_sample_size(&self) -> f32 {
-        self.inner.effective_sample_size()
+    fn effective_sample_size(&self, py: Python<'_>) -> PyResult<f32> {
+        self.with(py, |m| m.effective_sample_size())
     }
 
     /// The temperature lambda of the last iteration: the config's, or the one chosen for
     /// `target_ess`.
     #[getter]
-    fn temperature(&self) -> f32 {
-        self.inner.temperature()
+    fn temperature(&self, py: Python<'_>) -> PyResult<f32> {
+        self.with(py, |m| m.temperature())
     }
 
     /// The names of the cost terms, in the order they are summed.
     #[getter]
-    fn cost_names(&self) -> Vec<&'static str> {
-        self.inner.costs().iter().map(|c| c.name()).collect()
+    fn cost_names(&self, py: Python<'_>) -> PyResult<Vec<&'static str>> {
+        self.with(py, |m| m.costs().iter().map(|c| c.name()).collect())
     }
 
-    fn __repr__(&self) -> String {
-        let c = self.inner.config();
-        format!("Mppi(mode='{}', model='{}', num_samples={}, horizon={}, dt={})", self.mode(), self.inner.model().name(), c.num_samples, c.horizon, c.dt)
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        self.with(py, |m| {
+            let c = m.config();
+            let mode = if m.camera().is_some() { "image" } else if m.world_map().is_some() { "world" } else { "speed" };
+            format!("Mppi(mode='{mode}', model='{}', num_samples={}, horizon={}, dt={})", m.model().name(), c.num_samples, c.horizon, c.dt)
+        })
     }
 }

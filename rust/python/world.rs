@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::camera::PyCamera;
 use super::costmap::PyWorldMap;
-use super::convert::{rows, to_numpy, vector, Wrap};
+use super::convert::{opt, rows, to_numpy, vector, Arg, Wrap};
 use super::errors::value_error;
 use crate::world::{self, render, Appearance, Border, Renderer, Surface, Track, TrackPoint};
 
@@ -25,12 +25,21 @@ impl PyTrack {
     /// A track through control points (M, 2) in metres, with a constant width (m), its look
     /// (default: A's) and its desired speed (default: the paper's off-road 5 m/s).
     #[new]
-    #[pyo3(signature = (points, closed = true, width = 3.0, name = "custom", *, appearance = None, desired_speed = None))]
-    fn new(points: &Bound<'_, PyAny>, closed: bool, width: f32, name: &str, appearance: Option<PyAppearance>, desired_speed: Option<f32>) -> PyResult<Self> {
+    #[pyo3(signature = (points, closed = true, width: "float" = None, name = "custom", *, appearance = None, desired_speed: "float | None" = None))]
+    fn new(
+        points: &Bound<'_, PyAny>,
+        closed: bool,
+        width: Option<&Bound<'_, PyAny>>,
+        name: &str,
+        appearance: Option<PyAppearance>,
+        desired_speed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let (pts, _) = rows::<2>(points, "points")?;
-        if !(width.is_finite() && width > 0.1) {
-            return Err(value_error("width", "a finite width above 0.1 m", width));
+        let width: f32 = opt(width, "width", world::RANDOM_WIDTH)?;
+        if !(width > 0.1 && width <= 100.0) {
+            return Err(value_error("width", "a width in (0.1, 100] m", width));
         }
+        let desired_speed: Option<f32> = desired_speed.filter(|d| !d.is_none()).map(|d| f32::arg(d, "desired_speed")).transpose()?;
         let mut track = Track::from_control_points(name, &pts, closed, |_| 0.5 * width)?;
         if let Some(a) = appearance {
             track.set_appearance(a.inner);
@@ -62,17 +71,10 @@ impl PyTrack {
     /// A random closed track from a seed (an int >= 0), of about `length` m (default 120) and
     /// `width` m (default 3), with its own random look.
     #[staticmethod]
-    #[pyo3(signature = (seed, length = None, width = None))]
-    fn random(seed: &Bound<'_, PyAny>, length: Option<f32>, width: Option<f32>) -> PyResult<Self> {
-        let (length, width) = (length.unwrap_or(world::RANDOM_LENGTH), width.unwrap_or(world::RANDOM_WIDTH));
-        if seed.is_instance_of::<pyo3::types::PyBool>() || !seed.is_instance_of::<pyo3::types::PyInt>() {
-            return Err(super::errors::type_error("seed", "an int", seed.get_type().name()?));
-        }
-        let seed: i128 = seed.extract()?;
-        if !(0..=u64::MAX as i128).contains(&seed) {
-            return Err(value_error("seed", "an int in [0, 2**64)", seed));
-        }
-        Ok(Self { inner: world::random(seed as u64, length, width)? })
+    #[pyo3(signature = (seed: "int", length: "float | None" = None, width: "float | None" = None))]
+    fn random(seed: &Bound<'_, PyAny>, length: Option<&Bound<'_, PyAny>>, width: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let (length, width) = (opt(length, "length", world::RANDOM_LENGTH)?, opt(width, "width", world::RANDOM_WIDTH)?);
+        Ok(Self { inner: world::random(u64::arg(seed, "seed")?, length, width)? })
     }
 
     #[getter]
@@ -150,8 +152,9 @@ impl PyTrack {
     }
 
     /// The metric costmap for the map-based expert (0 centre, 1 border, above 1 off track).
-    #[pyo3(signature = (resolution = 0.1, margin = 2.0))]
-    fn world_map(&self, py: Python<'_>, resolution: f32, margin: f32) -> PyResult<PyWorldMap> {
+    #[pyo3(signature = (resolution: "float" = None, margin: "float" = None))]
+    fn world_map(&self, py: Python<'_>, resolution: Option<&Bound<'_, PyAny>>, margin: Option<&Bound<'_, PyAny>>) -> PyResult<PyWorldMap> {
+        let (resolution, margin) = (opt(resolution, "resolution", 0.1)?, opt(margin, "margin", 2.0)?);
         let track = &self.inner;
         let map = py.detach(|| track.world_map(resolution, margin))?;
         Ok(PyWorldMap { inner: std::sync::Arc::new(map) })
@@ -179,8 +182,9 @@ impl PyAppearance {
 
     /// A random look from a seed (an int >= 0), for unseen tracks.
     #[staticmethod]
-    fn random(seed: u64) -> Self {
-        Self { inner: Appearance::random(seed) }
+    #[pyo3(signature = (seed: "int"))]
+    fn random(seed: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(Self { inner: Appearance::random(u64::arg(seed, "seed")?) })
     }
 
     /// All fields as a dict.
@@ -287,9 +291,10 @@ impl PyRenderer {
 
     /// The camera image (H, W, 3) uint8 and labels (H, W) uint8 seen from `pose = (x, y,
     /// yaw)` with body `roll`; `frame` seeds the camera noise.
-    #[pyo3(signature = (pose, roll = 0.0, frame = 0))]
-    fn render<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, roll: f32, frame: u64) -> PyResult<(Image<'py>, Image<'py>)> {
+    #[pyo3(signature = (pose, roll: "float" = None, frame: "int" = None))]
+    fn render<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, roll: Option<&Bound<'py, PyAny>>, frame: Option<&Bound<'py, PyAny>>) -> PyResult<(Image<'py>, Image<'py>)> {
         let pose = vector::<3>(pose, "pose")?;
+        let (roll, frame) = (opt(roll, "roll", 0.0f32)?, opt(frame, "frame", 0u64)?);
         let (w, h) = (self.inner.camera().width() as usize, self.inner.camera().height() as usize);
         let mut rgb = vec![0u8; w * h * 3];
         let mut labels = vec![0u8; w * h];
@@ -299,11 +304,18 @@ impl PyRenderer {
     }
 
     /// A top-down view of `size = (width, height)` pixels of `resolution` m around `centre`.
-    #[pyo3(signature = (centre, resolution = 0.1, size = (480, 480)))]
-    fn top_down<'py>(&self, py: Python<'py>, centre: &Bound<'py, PyAny>, resolution: f32, size: (usize, usize)) -> PyResult<Image<'py>> {
+    #[pyo3(signature = (centre, resolution: "float" = None, size: "tuple[int, int]" = None))]
+    fn top_down<'py>(&self, py: Python<'py>, centre: &Bound<'py, PyAny>, resolution: Option<&Bound<'py, PyAny>>, size: Option<&Bound<'py, PyAny>>) -> PyResult<Image<'py>> {
         let c = vector::<2>(centre, "centre")?;
-        let (w, h) = size;
-        if w == 0 || h == 0 || w * h > 16_000_000 {
+        let resolution = opt(resolution, "resolution", 0.1f32)?;
+        let [w, h] = match size {
+            None => [480, 480],
+            Some(s) => <[f32; 2]>::arg(s, "size").and_then(|_| {
+                let v: Vec<Bound<'_, PyAny>> = s.try_iter()?.collect::<PyResult<_>>()?;
+                Ok([usize::arg(&v[0], "size[0]")?, usize::arg(&v[1], "size[1]")?])
+            })?,
+        };
+        if w == 0 || h == 0 || w.checked_mul(h).is_none_or(|n| n > 16_000_000) {
             return Err(value_error("size", "between 1x1 and 16 megapixels", format!("{w}x{h}")));
         }
         let mut rgb = vec![0u8; w * h * 3];

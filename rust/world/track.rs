@@ -14,6 +14,12 @@ use crate::error::{Error, Result};
 /// The desired speed of a track without a record: the paper's off-road v_d (m/s).
 pub const DEFAULT_DESIRED_SPEED: f32 = super::presets::OFF_ROAD_SPEED;
 
+/// Bounds on a track, so that its samples and index stay within memory: 50 km of centre line
+/// is a million samples.
+pub const MAX_LENGTH: f64 = 50_000.0;
+pub const MAX_COORDINATE: f64 = 1e6;
+pub const MAX_CONTROL_POINTS: usize = 20_000;
+
 /// Spacing of the resampled centre line (m).
 const DS: f32 = 0.05;
 /// Cell size of the spatial index (m).
@@ -58,14 +64,22 @@ pub struct Track {
     index: Grid,
 }
 
-/// Centre-line samples bucketed by 1 m cells, for nearest-point queries.
+/// Centre-line samples bucketed by square cells (1 m, larger on a huge track so that the
+/// index stays within [`MAX_INDEX_CELLS`]), for nearest-point queries.
 #[derive(Clone, Debug)]
 struct Grid {
     origin: [f32; 2],
+    cell: f32,
     cols: usize,
     rows: usize,
     cells: Vec<Vec<u32>>,
 }
+
+/// The most cells of a track's index (a 1 km square at 1 m).
+const MAX_INDEX_CELLS: usize = 1_000_000;
+/// Points more than this many cells from the index are located by a scan in f64: exact at any
+/// distance, and no ring search that grows with it.
+const FAR_CELLS: f64 = 10_000.0;
 
 /// The box around `points`, each padded by `pad(i)` m: (lower, upper) corners.
 fn bounds(points: &[[f32; 2]], pad: impl Fn(usize) -> f32) -> ([f32; 2], [f32; 2]) {
@@ -83,48 +97,67 @@ fn bounds(points: &[[f32; 2]], pad: impl Fn(usize) -> f32) -> ([f32; 2], [f32; 2
 impl Grid {
     fn new(points: &[[f32; 2]]) -> Self {
         let (lo, hi) = bounds(points, |_| 0.0);
-        let cols = ((hi[0] - lo[0]) / CELL) as usize + 1;
-        let rows = ((hi[1] - lo[1]) / CELL) as usize + 1;
+        let (w, h) = ((hi[0] - lo[0]) as f64, (hi[1] - lo[1]) as f64);
+        let mut cell = CELL;
+        if (w / CELL as f64 + 1.0) * (h / CELL as f64 + 1.0) > MAX_INDEX_CELLS as f64 {
+            cell = ((w * h / MAX_INDEX_CELLS as f64).sqrt() * 1.01).max(w.max(h) / (MAX_INDEX_CELLS as f64 - 2.0)) as f32 + CELL;
+        }
+        let cols = ((hi[0] - lo[0]) / cell) as usize + 1;
+        let rows = ((hi[1] - lo[1]) / cell) as usize + 1;
         let mut cells = vec![Vec::new(); cols * rows];
         for (i, p) in points.iter().enumerate() {
-            let c = ((p[0] - lo[0]) / CELL) as usize;
-            let r = ((p[1] - lo[1]) / CELL) as usize;
+            let c = ((p[0] - lo[0]) / cell) as usize;
+            let r = ((p[1] - lo[1]) / cell) as usize;
             cells[r * cols + c].push(i as u32);
         }
-        Grid { origin: lo, cols, rows, cells }
+        Grid { origin: lo, cell, cols, rows, cells }
     }
 
-    /// Index of the sample nearest to `p`, searching rings of cells outwards.
-    fn nearest(&self, points: &[[f32; 2]], p: [f32; 2]) -> usize {
-        let c0 = ((p[0] - self.origin[0]) / CELL).floor() as i64;
-        let r0 = ((p[1] - self.origin[1]) / CELL).floor() as i64;
+    /// Index of the sample nearest to `p`, searching rings of cells outwards; `None` for a
+    /// point too far from the index for a ring search (`Track::locate` scans then).
+    fn nearest(&self, points: &[[f32; 2]], p: [f32; 2]) -> Option<usize> {
+        let fc = ((p[0] - self.origin[0]) / self.cell).floor() as f64;
+        let fr = ((p[1] - self.origin[1]) / self.cell).floor() as f64;
+        let beyond = |v: f64, n: usize| (-v).max(v - (n as f64 - 1.0)).max(0.0);
+        if !(beyond(fc, self.cols).max(beyond(fr, self.rows)) <= FAR_CELLS) {
+            return None;
+        }
+        let (c0, r0) = (fc as i64, fr as i64);
+        let (rows, cols) = (self.rows as i64, self.cols as i64);
         let (mut best, mut best_d2) = (0usize, f32::INFINITY);
-        let max_ring = (self.cols.max(self.rows) as i64) + c0.abs().max(r0.abs()) + 1;
+        let max_ring = rows.max(cols) + c0.abs().max(r0.abs()) + 1;
         for ring in 0..=max_ring {
             // Every point in ring k is at least (k - 1) cells away.
-            let reach = (ring - 1).max(0) as f32 * CELL;
+            let reach = (ring - 1).max(0) as f32 * self.cell;
             if best_d2.is_finite() && reach * reach > best_d2 {
                 break;
             }
-            for r in (r0 - ring)..=(r0 + ring) {
-                for c in (c0 - ring)..=(c0 + ring) {
-                    if (r - r0).abs() != ring && (c - c0).abs() != ring {
-                        continue; // inside the ring: already searched
+            let mut visit = |r: i64, c: i64| {
+                for &i in &self.cells[r as usize * self.cols + c as usize] {
+                    let q = points[i as usize];
+                    let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+                    if d2 < best_d2 {
+                        (best, best_d2) = (i as usize, d2);
                     }
-                    if r < 0 || c < 0 || r >= self.rows as i64 || c >= self.cols as i64 {
-                        continue;
+                }
+            };
+            // The ring's cells inside the grid, row by row and left to right: its top and
+            // bottom rows whole, the rows between at their two ends.
+            for r in (r0 - ring).max(0)..=(r0 + ring).min(rows - 1) {
+                if (r - r0).abs() == ring {
+                    for c in (c0 - ring).max(0)..=(c0 + ring).min(cols - 1) {
+                        visit(r, c);
                     }
-                    for &i in &self.cells[r as usize * self.cols + c as usize] {
-                        let q = points[i as usize];
-                        let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
-                        if d2 < best_d2 {
-                            (best, best_d2) = (i as usize, d2);
+                } else {
+                    for c in [c0 - ring, c0 + ring] {
+                        if (0..cols).contains(&c) {
+                            visit(r, c);
                         }
                     }
                 }
             }
         }
-        best
+        Some(best)
     }
 }
 
@@ -156,8 +189,11 @@ impl Track {
         if n < if closed { 3 } else { 2 } {
             return Err(Error::config("track", format!("needs at least {} control points, got {n}", if closed { 3 } else { 2 })));
         }
-        if control.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(Error::config("track", "control points must be finite"));
+        if control.iter().flatten().any(|v| !(v.is_finite() && v.abs() <= MAX_COORDINATE)) {
+            return Err(Error::config("track", format!("control points must be finite and within +-{MAX_COORDINATE} m")));
+        }
+        if n > MAX_CONTROL_POINTS {
+            return Err(Error::config("track", format!("at most {MAX_CONTROL_POINTS} control points, got {n}")));
         }
         // Dense spline samples.
         let at = |i: isize| -> [f64; 2] {
@@ -192,6 +228,9 @@ impl Track {
         let length = *cum.last().unwrap();
         if length < 1.0 {
             return Err(Error::config("track", format!("is too short ({length:.2} m)")));
+        }
+        if !(length <= MAX_LENGTH) {
+            return Err(Error::config("track", format!("is {length:.0} m long; at most {MAX_LENGTH} m (one centre-line sample per {DS} m)")));
         }
         let count = (length / DS as f64).round() as usize;
         let step = length / count as f64;
@@ -303,7 +342,9 @@ impl Track {
     /// segments beside it.
     pub fn locate(&self, p: [f32; 2]) -> TrackPoint {
         let m = self.centre.len();
-        let i = self.index.nearest(&self.centre, p);
+        let Some(i) = self.index.nearest(&self.centre, p) else {
+            return self.locate_far(p);
+        };
         // Project onto the segments before and after sample i; keep the closer foot.
         let mut best = (f32::INFINITY, 0.0f32, 0.0f32, i, 0.0f32); // (d2, along, lateral, i, frac)
         for (a, b) in [(i as isize - 1, i as isize), (i as isize, i as isize + 1)] {
@@ -338,6 +379,23 @@ impl Track {
         let s = if self.closed { s % self.length } else { s.min(self.length) };
         let half_width = self.half_width[a] + frac * (self.half_width[b] - self.half_width[a]);
         TrackPoint { s, lateral, half_width, heading: self.heading[a] }
+    }
+
+    /// `locate` for a point far from the track (or NaN): a scan of every sample and the
+    /// projection in f64, so that a point a light year away is reported as that far off the
+    /// track (lateral saturates at the largest f32), never on the centre line.
+    fn locate_far(&self, p: [f32; 2]) -> TrackPoint {
+        let m = self.centre.len();
+        let (px, py) = (p[0] as f64, p[1] as f64);
+        let d2 = |q: [f32; 2]| (q[0] as f64 - px).powi(2) + (q[1] as f64 - py).powi(2);
+        let i = (0..m).min_by(|&a, &b| d2(self.centre[a]).total_cmp(&d2(self.centre[b]))).unwrap_or(0);
+        let (a, b) = if self.closed || i + 1 < m { (i, (i + 1) % m) } else { (i - 1, i) };
+        let (pa, pb) = (self.centre[a], self.centre[b]);
+        let cross = (pb[0] - pa[0]) as f64 * (py - pa[1] as f64) - (pb[1] - pa[1]) as f64 * (px - pa[0] as f64);
+        // The distance to the nearest centre-line sample, on the side the point lies.
+        let dist = d2(self.centre[i]).sqrt();
+        let lateral = if dist.is_nan() { f32::MAX } else { (dist.min(f32::MAX as f64) as f32).copysign(cross as f32) };
+        TrackPoint { s: self.arc_length(i), lateral, half_width: self.half_width[i], heading: self.heading[i] }
     }
 
     /// The AutoRally world costmap on a grid of `resolution` m covering the track with
@@ -455,5 +513,31 @@ mod tests {
         assert!(Track::from_control_points("x", &[[0.0, 0.0], [1.0, 0.0]], true, |_| 1.0).is_err());
         assert!(Track::from_control_points("x", &circle(10.0, 8), true, |_| 0.0).is_err());
         assert!(Track::from_control_points("x", &[[0.0, f64::NAN], [1.0, 0.0], [2.0, 0.0]], false, |_| 1.0).is_err());
+    }
+
+    #[test]
+    fn huge_tracks_are_errors_and_far_points_are_far() {
+        let square = |k: f64| [[0.0, 0.0], [k, 0.0], [k, k], [0.0, k]];
+        // 100 km a side: longer than MAX_LENGTH, refused before anything is allocated.
+        assert!(Track::from_control_points("big", &square(1e5), true, |_| 1.5).is_err());
+        for k in [5e18, 5e298, f64::NAN] {
+            assert!(Track::from_control_points("big", &square(k), true, |_| 1.5).is_err(), "{k}");
+        }
+        // 10 km a side is allowed, with a coarser index within its bound.
+        let t = Track::from_control_points("big", &square(1e4), true, |_| 1.5).unwrap();
+        assert!(t.index.cols * t.index.rows <= MAX_INDEX_CELLS, "{} x {}", t.index.cols, t.index.rows);
+        for k in (0..t.centre().len()).step_by(9973) {
+            let c = t.centre()[k];
+            let on = t.locate([c[0] + 1.0, c[1]]);
+            assert!(on.lateral.abs() <= 1.01, "{k}: {on:?}");
+        }
+        let ring = Track::from_control_points("ring", &circle(10.0, 16), true, |_| 1.5).unwrap();
+        let t0 = std::time::Instant::now();
+        for (p, dist) in [([1e4f32, 1e4], 1.414e4), ([1e30, 0.0], 1e30), ([-3e38, 3e38], 4.2e38), ([2e3, 0.0], 1990.0)] {
+            let q = ring.locate(p);
+            assert!(q.lateral.is_finite() && q.lateral.abs() >= (dist as f32).min(f32::MAX) * 0.99, "{p:?}: {q:?}");
+            assert!(q.signed_distance() < -1000.0 && q.cost() > 100.0, "{p:?}: {q:?}");
+        }
+        assert!(t0.elapsed().as_secs_f32() < 1.0, "far points took {:?}", t0.elapsed());
     }
 }

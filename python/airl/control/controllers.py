@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from airl import settings
+from airl import _check, settings
 
 #: What a vision controller may read: the camera image and the car's own sensors.
 OBSERVATION_KEYS = ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")
@@ -84,15 +84,21 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None)
     image = np.asarray(obs["image"])
     if image.dtype != np.uint8 or image.shape != image_shape:
         raise ObservationError(f"observation['image']: expected uint8 {image_shape}, got {image.dtype} {image.shape}")
-    speeds = np.asarray(obs["wheel_speeds"], dtype=np.float64)
-    if speeds.shape != (4,):
-        raise ObservationError(f"observation['wheel_speeds']: expected 4 values, got shape {speeds.shape}")
-    for k in ("v_x", "v_y", "yaw_rate", "roll"):
-        v = np.asarray(obs[k], dtype=np.float64)
-        if v.size != 1 or not np.isfinite(v).all():
-            raise ObservationError(f"observation[{k!r}]: expected one finite number, got {obs[k]!r}")
-    if not np.isfinite(speeds).all():
-        raise ObservationError(f"observation['wheel_speeds']: not finite: {speeds}")
+    from airl.sim.env import OBSERVATION_LIMITS
+
+    units = {"wheel_speeds": "rad/s, FL FR RL RR", "v_x": "m/s", "v_y": "m/s", "yaw_rate": "rad/s", "roll": "rad"}
+    for k, size in (("wheel_speeds", 4), ("v_x", 1), ("v_y", 1), ("yaw_rate", 1), ("roll", 1)):
+        what = f"observation[{k!r}]"
+        expected = f"{size} real number{'s' if size > 1 else ''} in [-{OBSERVATION_LIMITS[k]:g}, {OBSERVATION_LIMITS[k]:g}] ({units[k]})"
+        try:
+            v = np.asarray(obs[k])
+        except Exception:  # an object numpy cannot take as an array at all
+            raise ObservationError(f"{what}: expected {expected}, got {obs[k]!r}") from None
+        if v.dtype.kind not in "iuf" or v.size != size or (size > 1 and v.shape != (size,)):
+            raise ObservationError(f"{what}: expected {expected}, got {obs[k]!r}")
+        v = v.astype(np.float64)
+        if not (np.isfinite(v).all() and (np.abs(v) <= OBSERVATION_LIMITS[k]).all()):
+            raise ObservationError(f"{what}: expected {expected}, got {obs[k]!r} (not finite, or beyond the limit)")
 
 
 def body_state(obs: Mapping) -> np.ndarray:
@@ -123,8 +129,10 @@ class ImageMppiController:
 
         if not callable(source) or not hasattr(source, "reset"):
             raise TypeError(f"source: expected a costmap source (callable with reset()), got {type(source).__name__}")
-        if (costmap_budget_ms is not None and not costmap_budget_ms > 0) or not hold_seconds >= 0:
-            raise ValueError("costmap_budget_ms must be > 0 (or None) and hold_seconds >= 0")
+        if costmap_budget_ms is not None:
+            costmap_budget_ms = _check.real(costmap_budget_ms, "costmap_budget_ms", 0.0, 1e9, lo_open=True)
+        hold_seconds = _check.real(hold_seconds, "hold_seconds", 0.0, 3600.0)
+        seed = _check.integer(seed, "seed", 0, 2**64 - 1)
         self.source, self.name = source, name
         self.privileged = bool(getattr(source, "privileged", False))
         self.costmap_budget_ms = None if costmap_budget_ms is None else float(costmap_budget_ms)
@@ -147,6 +155,7 @@ class ImageMppiController:
         """Forgets the plan, the costmap and the counts; with ``seed``, MPPI's noise starts
         anew from it (a run's seed)."""
         if seed is not None:
+            seed = _check.integer(seed, "seed", 0, 2**64 - 1)
             if self._fixed["config"] is not None:
                 raise ValueError("seed: this controller was given an mppi_config; set its seed there")
             self.seed, self.mppi = seed, self._mppi(seed)
@@ -221,8 +230,10 @@ class ExpertController:
     name = "expert"
 
     def __init__(self, track: Any, desired_speed: float | None = None, num_samples: int = 2048, seed: int = 0):
-        if track is None:
-            raise ValueError("track: the expert needs the track (it drives on the map)")
+        import airl
+
+        if not isinstance(track, airl.Track):
+            raise TypeError(f"track: the expert needs the airl.Track it drives on, got {type(track).__name__}")
         self.track, self.desired_speed, self.num_samples = track, desired_speed, num_samples
         self.reset(seed)
 
@@ -236,7 +247,10 @@ class ExpertController:
         self.stage_ms: dict[str, float] = {}
 
     def __call__(self, obs: Mapping, info: Mapping) -> np.ndarray:
+        from airl.control.sources import info_state
+
+        state = info_state(info, "the expert")
         t0 = time.perf_counter()
-        out = np.asarray(self.expert(info), np.float32)
+        out = np.asarray(self.expert({"state": state}), np.float32)
         self.stage_ms = {"mppi": (time.perf_counter() - t0) * 1e3}
         return out

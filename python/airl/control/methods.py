@@ -83,7 +83,13 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     (``ImageMppiController``'s for the image-space methods)."""
     from airl.control.controllers import ImageMppiController
 
+    import airl
+
     m, options = parse_method(method)
+    if isinstance(track, str):
+        track = airl.Track.named(track)
+    elif track is not None and not isinstance(track, airl.Track):
+        raise TypeError(f"track: expected an airl.Track or a track name, got {type(track).__name__}")
     if m.needs_track and track is None:
         raise ValueError(f"track: the method {m.name!r} needs the track")
     if desired_speed is None and track is not None:
@@ -92,8 +98,6 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
         if planner:
             raise ValueError(f"planner: {m.name!r} is not an image-space method")
         return m.controller(track=track, desired_speed=desired_speed, seed=seed, **options, **kwargs)
-    import airl
-
     camera = kwargs.pop("camera", None) or airl.Camera()
     source = m.source(track=track, camera=camera, **options)
     return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed,

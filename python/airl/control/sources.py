@@ -19,7 +19,21 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from airl import settings
+from airl import _check, settings
+
+
+def info_state(info: Mapping | None, who: str) -> np.ndarray:
+    """The true state in the simulator's ``info``, checked: a privileged source or controller
+    reads nothing else."""
+    if not isinstance(info, Mapping) or "state" not in info:
+        raise ValueError(f"info: {who} is privileged and reads info['state'] (the simulator's info dict), got {type(info).__name__}")
+    try:
+        state = np.asarray(info["state"], np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"info['state']: expected 7 finite numbers, got {info['state']!r}") from None
+    if state.shape != (7,) or not np.isfinite(state).all():
+        raise ValueError(f"info['state']: expected 7 finite numbers [x, y, yaw, roll, v_x, v_y, yaw_rate], got {info['state']!r}")
+    return state
 
 
 @runtime_checkable
@@ -36,10 +50,10 @@ class CostmapSource(Protocol):
 def _torch_threads(threads: int | None) -> None:
     # With 2 threads, torch's OpenMP workers keep spinning after each call and slow MPPI's own
     # threads on a 2-core machine (README "Speed"): the costmap networks default to one.
-    if threads:
+    if threads is not None:
         import torch
 
-        torch.set_num_threads(threads)
+        torch.set_num_threads(_check.threads(threads, "torch_threads"))
 
 
 class ExtractorSource:
@@ -122,9 +136,7 @@ class TrueCostmapSource:
         pass
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
-        if info is None:
-            raise ValueError("info: the true costmap is privileged and renders at info['state']")
-        state = np.asarray(info["state"], np.float64)
+        state = info_state(info, "the true costmap")
         labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
         return self._true_costmap(labels).astype(np.float32)
 
@@ -158,9 +170,7 @@ class RingCorridorSource:
         return off.reshape(self.camera.height, self.camera.width).astype(np.float32)
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
-        if info is None:
-            raise ValueError("info: the ring corridor is privileged and renders at info['state']")
-        return self.costmap(np.asarray(info["state"], np.float64))
+        return self.costmap(info_state(info, "the ring corridor"))
 
     def start(self, speed: float = 2.0) -> np.ndarray:
         """A state on the centre line, heading along it (counter-clockwise)."""

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from airl import IMAGE_HEIGHT, IMAGE_WIDTH, settings
+from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check, settings
 from airl.learning.network import DEPTHS, LAYERS, PanNet
 from airl.learning.pretrained import load_model
 
@@ -82,16 +82,16 @@ class CostmapExtractor:
             raise ValueError(f"reduce: expected 'mean' or 'max', got {reduce!r}")
         if binarize is not None and binarize not in BINARIZE:
             raise ValueError(f"binarize: expected one of {', '.join(BINARIZE)} or None, got {binarize!r}")
-        if len(out_size) != 2 or min(out_size) < 1:
-            raise ValueError(f"out_size: expected (width, height) > 0, got {out_size!r}")
-        if block_size < 3 or block_size % 2 == 0:
-            raise ValueError(f"block_size: expected an odd size >= 3, got {block_size}")
-        if not 0.0 <= threshold <= 1.0:
-            raise ValueError(f"threshold: expected a value in [0, 1], got {threshold}")
-        self.reduce, self.binarize, self.out_size = reduce, binarize, (int(out_size[0]), int(out_size[1]))
-        self.threshold, self.block_size, self.offset = float(threshold), int(block_size), float(offset)
-        if threads:
-            torch.set_num_threads(threads)
+        out_size = _check.size(out_size, "out_size", 4096)
+        block_size = _check.integer(block_size, "block_size", 3, 1023)
+        if block_size % 2 == 0:
+            raise ValueError(f"block_size: expected an odd size in [3, 1023], got {block_size}")
+        threshold = _check.real(threshold, "threshold", 0.0, 1.0)
+        offset = _check.real(offset, "offset", -255.0, 255.0)
+        self.reduce, self.binarize, self.out_size = reduce, binarize, out_size
+        self.threshold, self.block_size, self.offset = threshold, block_size, offset
+        if threads is not None:
+            torch.set_num_threads(_check.threads(threads))
         self.model.eval()
         if not self._generic:  # channels-last convs are faster on CPU; a foreign model is left as given
             self.model.to(memory_format=torch.channels_last)
@@ -104,6 +104,8 @@ class CostmapExtractor:
             arr = np.asarray(image)
             if arr.dtype != np.uint8:
                 raise TypeError(f"image: expected uint8 pixels (H, W, 3), got dtype {arr.dtype}")
+            if arr.ndim not in (3, 4) or arr.shape[-1] != 3:
+                raise ValueError(f"image: expected (H, W, 3) or (N, H, W, 3) uint8, got shape {arr.shape}")
             arr = torch.from_numpy(np.ascontiguousarray(arr))
         if arr.dtype != torch.uint8:
             raise TypeError(f"image: expected uint8 pixels (H, W, 3), got dtype {arr.dtype}")
@@ -111,7 +113,7 @@ class CostmapExtractor:
         if single:
             arr = arr[None]
         if arr.ndim != 4 or arr.shape[-1] != 3:
-            raise ValueError(f"image: expected (H, W, 3) or (N, H, W, 3) uint8, got shape {tuple(image.shape)}")
+            raise ValueError(f"image: expected (H, W, 3) or (N, H, W, 3) uint8, got shape {tuple(arr.shape)}")
         if self.image_shape is not None and tuple(arr.shape[1:]) != self.image_shape:
             h, w, _ = self.image_shape
             raise ValueError(f"image: the network takes {w}x{h} images, shape ({h}, {w}, 3); got {tuple(arr.shape[1:])}")

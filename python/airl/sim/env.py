@@ -30,6 +30,12 @@ def body_footprint(params: VehicleParams | None = None) -> dict:
     return {"footprint": (BODY_LENGTH, BODY_WIDTH), "footprint_offset": 0.5 * (p.lf - p.lr)}
 
 
+#: The observation's physical limits, far beyond what the car reaches (top speed 27 m/s):
+#: wheel speeds in rad/s (FL, FR, RL, RR), v_x and v_y in m/s, the yaw rate in rad/s and the
+#: roll in rad. The observation space and the vision controllers' check both use them.
+OBSERVATION_LIMITS = {"wheel_speeds": 1000.0, "v_x": 60.0, "v_y": 60.0, "yaw_rate": 50.0, "roll": np.pi / 2}
+
+
 def _scalar_box(limit: float) -> spaces.Box:
     return spaces.Box(-limit, limit, shape=(), dtype=np.float32)
 
@@ -94,12 +100,8 @@ class TrackEnv(gym.Env):
         self.observation_space = spaces.Dict(
             {
                 "image": spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8),
-                # Physical limits, far beyond what the car reaches (top speed 27 m/s).
-                "wheel_speeds": spaces.Box(-1000.0, 1000.0, shape=(4,), dtype=np.float32),
-                "v_x": _scalar_box(60.0),
-                "v_y": _scalar_box(60.0),
-                "yaw_rate": _scalar_box(50.0),
-                "roll": _scalar_box(np.pi / 2),
+                "wheel_speeds": spaces.Box(-OBSERVATION_LIMITS["wheel_speeds"], OBSERVATION_LIMITS["wheel_speeds"], shape=(4,), dtype=np.float32),
+                **{k: _scalar_box(OBSERVATION_LIMITS[k]) for k in ("v_x", "v_y", "yaw_rate", "roll")},
             }
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -140,7 +142,12 @@ class TrackEnv(gym.Env):
         return obs, self._info()
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float64)
+        if not hasattr(self, "_pending"):
+            raise gym.error.ResetNeeded("TrackEnv.step: call reset() first (gymnasium's order)")
+        try:
+            action = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action: expected [throttle, steering], two finite values, got {action!r}") from None
         if action.shape != (2,) or not np.all(np.isfinite(action)):
             raise ValueError(f"action: expected [throttle, steering], two finite values, got {action!r}")
         action = np.clip(action, -1.0, 1.0)

@@ -57,7 +57,7 @@ impl Renderer {
         let (ce, se) = (appearance.sun_elevation.cos(), appearance.sun_elevation.sin());
         let sun = [ca * ce, sa * ce, se];
         let shadow_reach = appearance.border_size / appearance.sun_elevation.tan().max(0.05);
-        let grid = SurfaceGrid::new(track, 3.0, 0.05);
+        let grid = SurfaceGrid::new(track, 3.0, 0.05)?;
         let far_ground = col4(scale(appearance.ground_colour, 255.0));
         let noise = noise_table(appearance.texture_seed as u32);
         let mut renderer = Renderer { grid, appearance, camera, sun, shadow_reach, sun_dir: [ca, sa], mips: Vec::new(), far_ground, noise };
@@ -314,7 +314,7 @@ impl Renderer {
     /// north (+y) up. Tubes are drawn as a dark band.
     pub fn top_down(&self, centre: [f32; 2], resolution: f32, width: usize, height: usize, rgb: &mut [u8]) -> Result<()> {
         crate::error::check_positive("resolution", resolution)?;
-        if rgb.len() != width * height * 3 {
+        if width.checked_mul(height).and_then(|n| n.checked_mul(3)) != Some(rgb.len()) {
             return Err(Error::shape("image buffer", format!("({height}, {width}, 3)"), format!("{} bytes", rgb.len())));
         }
         let light = col4(scale(self.appearance.tint, self.appearance.brightness));

@@ -8,6 +8,11 @@
 use rayon::prelude::*;
 
 use super::super::track::Track;
+use crate::error::{Error, Result};
+
+/// The most raster cells (with the baked colours, 8 bytes each: 400 MB), about a 1.4 km
+/// square at 5 cm.
+pub(super) const MAX_CELLS: usize = 50_000_000;
 
 /// The track rasterised for fast lookups: per 5 cm cell, the nearest centre-line sample
 /// within `band` m of the track (or none).
@@ -35,13 +40,19 @@ pub(super) struct Spot {
 }
 
 impl SurfaceGrid {
-    pub(super) fn new(track: &Track, band: f32, res: f32) -> Self {
+    pub(super) fn new(track: &Track, band: f32, res: f32) -> Result<Self> {
         let centre = track.centre().to_vec();
         let max_hw = track.half_widths().iter().copied().fold(0.0, f32::max);
         let reach = max_hw + band;
         let (lo, hi) = track.bounds(|_| reach);
-        let cols = ((hi[0] - lo[0]) / res) as usize + 2;
-        let rows = ((hi[1] - lo[1]) / res) as usize + 2;
+        let (fc, fr) = (((hi[0] - lo[0]) / res) as f64 + 2.0, ((hi[1] - lo[1]) / res) as f64 + 2.0);
+        if !(fc * fr <= MAX_CELLS as f64) {
+            return Err(Error::config(
+                "track",
+                format!("too large to render: its {res} m raster would take {:.0} cells ({:.1} GB with the baked colours); at most {MAX_CELLS}", fc * fr, fc * fr * 8.0 / 1e9),
+            ));
+        }
+        let (cols, rows) = (fc as usize, fr as usize);
         let mut by_y: Vec<u32> = (0..centre.len() as u32).collect();
         by_y.sort_by(|a, b| centre[*a as usize][1].total_cmp(&centre[*b as usize][1]));
         let ys: Vec<f32> = by_y.iter().map(|i| centre[*i as usize][1]).collect();
@@ -76,7 +87,7 @@ impl SurfaceGrid {
                 [centre[i][0], centre[i][1], h.cos(), h.sin(), track.arc_length(i), track.half_widths()[i]]
             })
             .collect();
-        SurfaceGrid { origin: lo, res, cols, rows, nearest, samples }
+        Ok(SurfaceGrid { origin: lo, res, cols, rows, nearest, samples })
     }
 
     #[inline]

@@ -64,7 +64,7 @@ fn the_camera_noise_table_has_unit_variance() {
 #[test]
 fn the_surface_raster_agrees_with_the_track() {
     let track = preset("A").unwrap();
-    let grid = SurfaceGrid::new(&track, 3.0, 0.05);
+    let grid = SurfaceGrid::new(&track, 3.0, 0.05).unwrap();
     for k in (0..track.centre().len()).step_by(97) {
         let c = track.centre()[k];
         let spot = grid.query(c[0], c[1]).unwrap();
