@@ -15,8 +15,10 @@ use crate::error::{Error, Result};
 /// The paper's image size (pixels): the camera, the networks and the costmap.
 pub const IMAGE_WIDTH: u32 = 160;
 pub const IMAGE_HEIGHT: u32 = 128;
-/// The largest image side a camera accepts, so that every pixel count fits comfortably.
+/// The largest image side a camera accepts, and the most pixels (a 2048 x 2048 image): a
+/// render, a costmap and the per-pixel rays stay within tens of MB.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
+pub const MAX_IMAGE_PIXELS: u64 = 1 << 22;
 
 /// The pinhole description a camera was built from, kept for display and for the Python API.
 #[derive(Clone, Debug, PartialEq)]
@@ -237,8 +239,11 @@ impl Camera {
 }
 
 fn check_size(width: u32, height: u32) -> Result<()> {
-    if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
-        return Err(Error::config("image size", format!("width and height must be in 1..={MAX_IMAGE_SIDE}, got {width}x{height}")));
+    if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE || width as u64 * height as u64 > MAX_IMAGE_PIXELS {
+        return Err(Error::config(
+            "image size",
+            format!("width and height must be in 1..={MAX_IMAGE_SIDE}, with at most {MAX_IMAGE_PIXELS} pixels, got {width}x{height}"),
+        ));
     }
     Ok(())
 }

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-pytest.importorskip("torch")
+import torch  # noqa: F401  (a hard dependency: a broken install fails here, never skips)
 
 from airl.control import (  # noqa: E402
     METHODS,

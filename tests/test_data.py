@@ -1,4 +1,5 @@
 import json
+import shutil
 import subprocess
 import sys
 
@@ -121,7 +122,7 @@ def test_dagger_hook_mixes_the_learner_in(tmp_path):
 
 
 def test_torch_dataset(tmp_path):
-    torch = pytest.importorskip("torch")
+    import torch
     from airl.data.torch_dataset import ExpertDataset
 
     w = DatasetWriter(tmp_path / "d", {})
@@ -159,3 +160,45 @@ def test_show_track_writes_a_figure(tmp_path):
     done = run_cli("show-track", "B", "--out", str(out), "--frames", "2")
     assert done.returncode == 0, done.stderr
     assert out.stat().st_size > 10_000
+
+
+def _fields(root):
+    r = DatasetReader(root)
+    return {k: r.field(k) for k in ("image", "state", "expert", "applied", "episode", "step", "seed")}
+
+
+def test_collect_resumed_or_repaired_equals_one_uninterrupted_run(tmp_path):
+    """Stopped mid-episode and extended, or with a shard truncated or deleted, the dataset
+    ends up frame for frame as one run that was never interrupted."""
+    kw = dict(tracks=["B"], num_samples=64, episode_seconds=1.0, shard_frames=16, progress=False)
+    collect(str(tmp_path / "whole"), frames=90, **kw)
+    whole = _fields(tmp_path / "whole")
+    collect(str(tmp_path / "cut"), frames=37, **kw)  # stops in the middle of an episode
+    collect(str(tmp_path / "cut"), frames=90, **kw)
+    for damage in ("truncate", "delete"):
+        root = tmp_path / damage
+        collect(str(root), frames=90, **kw)
+        victim = root / "shard-000002"
+        if damage == "truncate":
+            (victim / "image.npy").write_bytes((victim / "image.npy").read_bytes()[:999])
+        else:
+            shutil.rmtree(victim)
+        with pytest.raises(DatasetError, match="shard-000002"):
+            DatasetReader(root)
+        again = collect(str(root), frames=90, **kw)
+        assert again["new_frames"] == 90 - 32, again
+    for name in ("cut", "truncate", "delete"):
+        got = _fields(tmp_path / name)
+        for k, v in whole.items():
+            assert np.array_equal(got[k], v), f"{name}: {k} differs"
+
+
+@pytest.mark.parametrize("content", [b"\xff\xfe\x00garbage", b"[1, 2, 3]", b"[" * 200_000, b'{"format": "airl-dataset", "version": 1, "meta": {}, "shards": [{"name": "../other/shard-000000", "frames": 4}]}'])
+def test_a_damaged_manifest_is_a_dataset_error_with_its_path(tmp_path, content):
+    root = tmp_path / "d"
+    root.mkdir()
+    (root / "manifest.json").write_bytes(content)
+    with pytest.raises(DatasetError, match="manifest.json"):
+        DatasetReader(root)
+    with pytest.raises(DatasetError, match="manifest.json"):
+        DatasetWriter(root, {})

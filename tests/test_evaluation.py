@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-pytest.importorskip("torch")
+import torch  # noqa: F401
 
 from airl.evaluation import FIELDS, evaluate, plan, read_rows  # noqa: E402
 
@@ -73,7 +73,7 @@ def test_eval_extends_with_more_attempts_and_methods(tmp_path):
 
 
 def test_the_same_sweep_runs_on_a_local_ray_instance(tmp_path):
-    ray = pytest.importorskip("ray")
+    import ray
     specs = plan(["expert", "e2e"], ["B"], ["ccw"], attempts=1, laps=0.03)
     try:
         rows = evaluate(specs, tmp_path / "ray", ray_address="local", progress=False)

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-torch = pytest.importorskip("torch")
-pytest.importorskip("safetensors")
+import safetensors  # noqa: F401
+import torch
 
 from airl.learning import DEPTHS, LAYERS, CheckpointError, NetConfig, PanNet, load_checkpoint, save_checkpoint  # noqa: E402
 from airl.learning.costmap import BINARIZE, CostmapExtractor  # noqa: E402
@@ -212,6 +212,55 @@ def test_training_reduces_the_loss_and_resumes_exactly(tiny_dataset, tmp_path):
         train(config, tmp_path / "other", progress=False)
 
 
+class _Killed(BaseException):
+    """A simulated kill: not an Exception, so nothing on the way catches it."""
+
+
+def test_a_kill_at_any_step_of_an_epoch_commit_resumes_bit_identically(tiny_dataset, tmp_path, monkeypatch):
+    import airl.learning.checkpoint as checkpoint
+    import airl.learning.train as train_module
+    from airl.learning.train import TrainConfig, train
+
+    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=2)
+    real = checkpoint._write_atomic
+    calls: list[str] = []
+
+    def counting(path, data):
+        calls.append(path.name)
+        return real(path, data)
+
+    monkeypatch.setattr(checkpoint, "_write_atomic", counting)
+    monkeypatch.setattr(train_module, "_write_atomic", counting)
+    train(config, tmp_path / "whole", progress=False)
+    whole = load_checkpoint(tmp_path / "whole" / "last").state_dict()
+    # The writes of the second epoch's commit: from its checkpoint to the last one before
+    # the third epoch's.
+    first = calls.index("epoch-002.safetensors.tmp" if "epoch-002.safetensors.tmp" in calls else "epoch-002.safetensors")
+    last = calls.index("epoch-003.safetensors")
+    assert last - first >= 5, calls
+    for k in range(first, last + 1):
+        count = {"n": 0}
+
+        def killing(path, data, k=k, count=count):
+            if count["n"] == k:
+                raise _Killed(path.name)
+            count["n"] += 1
+            return real(path, data)
+
+        run = tmp_path / f"kill-{k}"
+        monkeypatch.setattr(checkpoint, "_write_atomic", killing)
+        monkeypatch.setattr(train_module, "_write_atomic", killing)
+        with pytest.raises(_Killed):
+            train(config, run, progress=False)
+        monkeypatch.setattr(checkpoint, "_write_atomic", real)
+        monkeypatch.setattr(train_module, "_write_atomic", real)
+        train(config, run, progress=False)
+        resumed = load_checkpoint(run / "last").state_dict()
+        for name, v in whole.items():
+            torch.testing.assert_close(resumed[name], v, rtol=0, atol=0, msg=f"killed at write {k} ({calls[k]}): {name}")
+        assert json.loads((run / "train_state.json").read_text())["epoch"] == 3
+
+
 def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):
     from airl.data.format import DatasetReader
     from airl.learning.train import TrainConfig, train
@@ -285,13 +334,49 @@ def test_acp_trains_on_ground_truth_costmaps_and_resumes(tiny_dataset, tmp_path)
     assert net(seq).shape == (2, 3, 128, 160)
     labels = ground_truth_costmaps(tiny_dataset, progress=False)
     assert labels.shape == (240, 128, 160) and set(np.unique(labels)) == {0, 1}
+    whole = train_acp(tiny_dataset, tmp_path / "whole", epochs=3, width=4, batch_size=8, progress=False)
+    bce = [h["train_bce"] for h in whole["history"]]
+    assert bce[0] > bce[1] > bce[2], bce  # it learns: the loss falls every epoch
     state = train_acp(tiny_dataset, tmp_path / "acp", epochs=1, width=4, batch_size=8, progress=False)
-    state = train_acp(tiny_dataset, tmp_path / "acp", epochs=2, width=4, batch_size=8, progress=False)
-    assert [h["epoch"] for h in state["history"]] == [1, 2]
+    state = train_acp(tiny_dataset, tmp_path / "acp", epochs=3, width=4, batch_size=8, progress=False)
+    assert [h["epoch"] for h in state["history"]] == [1, 2, 3]
     loaded = load_acp(tmp_path / "acp" / "acp")
     assert loaded.width == 4
+    # Cut after one epoch and resumed: the same weights as the run that was not cut.
+    for (k, a), b in zip(load_acp(tmp_path / "whole" / "acp").state_dict().items(), loaded.state_dict().values()):
+        torch.testing.assert_close(a, b, rtol=0, atol=0, msg=k)
+    assert [h["train_bce"] for h in state["history"]] == bce
     with pytest.raises(ValueError, match="other settings"):
         train_acp(tiny_dataset, tmp_path / "acp", epochs=2, width=8, progress=False)
     (tmp_path / "x.json").write_text('{"format": "airl-checkpoint"}')
     with pytest.raises(CheckpointError, match="not an ACP checkpoint"):
         load_acp(tmp_path / "x")
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"std": [0.25, 0.0, 0.25]},
+        {"speed_scale": float("nan")},
+        {"mean": [0.5, "x", 0.5]},
+        {"mean": [0.5]},
+        {"height": 2**20, "image_width": 2**20},
+        {"width": 1e9},
+        "not a dict",
+    ],
+)
+def test_checkpoint_values_are_validated(tmp_path, change):
+    save_checkpoint(tmp_path / "c", PanNet(NetConfig(width=0.125)))
+    meta = json.loads((tmp_path / "c.json").read_text())
+    meta["config"] = change if isinstance(change, str) else {**meta["config"], **change}
+    (tmp_path / "c.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="c.json"):
+        load_checkpoint(tmp_path / "c")
+
+
+def test_damaged_checkpoint_json_is_a_checkpoint_error(tmp_path):
+    save_checkpoint(tmp_path / "c", PanNet(NetConfig(width=0.125)))
+    for content in (b"[" * 200_000, b"\xff\xfe", b"[1, 2]"):
+        (tmp_path / "c.json").write_bytes(content)
+        with pytest.raises(CheckpointError, match="c.json"):
+            load_checkpoint(tmp_path / "c")

@@ -335,7 +335,8 @@ def test_terms_keep_their_settings_and_defaults():
         (lambda: ImageCrashCost(footprint=(1.0, -0.6)), "footprint width"),
         (lambda: ImageCrashCost(footprint=(float("nan"), 0.6)), "footprint"),
         (lambda: WorldMapCost(footprint=(1.0, float("inf"))), "footprint"),
-        (lambda: ImageCrashCost(footprint=(1.0, 0.6), footprint_offset=float("nan")), "footprint offset"),
+        (lambda: ImageCrashCost(footprint=(1.0, 0.6), footprint_offset=float("nan")), "footprint_offset"),
+        (lambda: ImageCrashCost(footprint=(1.0, 0.6), footprint_offset=500.0), "footprint offset"),
         (lambda: ImageCrashCost(memory=51), "memory"),
         (lambda: ImageCrashCost(outside_cost=-1.0), "outside_cost"),
         (lambda: SpeedCost(desired_speed=float("nan")), "desired_speed"),
@@ -353,7 +354,7 @@ def test_costs_must_be_a_list_of_terms():
         Mppi(camera=Camera(), costs=[SpeedCost(), "crash"])
     with pytest.raises(TypeError, match="costs"):
         Mppi(camera=Camera(), costs=3)
-    with pytest.raises((TypeError, OverflowError)):
+    with pytest.raises(ValueError, match="memory: expected an int in 0"):
         ImageCrashCost(memory=-1)
     with pytest.raises(TypeError):
         ImageCrashCost(footprint="big")
@@ -416,3 +417,41 @@ def test_the_kinematic_model_plans_alike_whatever_the_measured_slip_and_yaw_rate
 
     assert plan("kinematic", 0.0, 0.0) == plan("kinematic", 1.0, 1.5) == plan("kinematic", -1.0, -1.5)
     assert plan("dynamic", 0.0, 0.0) != plan("dynamic", 0.5, 1.5)
+
+
+def test_one_mppi_shared_by_threads_serialises_its_calls(camera):
+    """Four threads command one controller while a fifth reads its properties: every call
+    succeeds, and the commands are those of the same calls made one at a time."""
+    costmap = RingCorridorSource(camera).costmap(start_on_ring())
+    state = start_on_ring()
+
+    def fresh():
+        return Mppi(MppiConfig(num_samples=256, seed=4), camera=camera)
+
+    serial = fresh()
+    expected = [serial.command(state, costmap) for _ in range(40)]
+    shared, results, errors = fresh(), [], []
+
+    def commander():
+        try:
+            for _ in range(10):
+                results.append(shared.command(state, costmap))
+        except Exception as e:  # noqa: BLE001 - the test reports any
+            errors.append(e)
+
+    def reader():
+        try:
+            for _ in range(200):
+                shared.effective_sample_size, shared.plan, shared.config, shared.nominal_pixels  # noqa: B018
+        except Exception as e:  # noqa: BLE001
+            errors.append(e)
+
+    threads = [threading.Thread(target=commander) for _ in range(4)] + [threading.Thread(target=reader)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    assert not errors, errors[:3]
+    assert len(results) == 40
+    # Serialised: the same 40 commands in some order of calls; each call saw a whole plan.
+    assert sorted(map(tuple, results)) == sorted(map(tuple, expected))

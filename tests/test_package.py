@@ -22,7 +22,6 @@ def test_import_airl_does_not_import_torch():
 
 
 def test_learning_names_load_lazily_with_torch():
-    pytest.importorskip("torch")
     from airl.learning.costmap import CostmapExtractor
 
     assert airl.CostmapExtractor is CostmapExtractor
@@ -68,8 +67,10 @@ def test_stub_matches_the_extension(cls, name, is_property, names):
         return
     real = inspect.getattr_static(real_cls, name)
     if is_property:
-        assert hasattr(real, "__get__") and not isinstance(real, (staticmethod, classmethod))
+        # A property of the stub is an attribute of the class, not a method.
+        assert inspect.isdatadescriptor(real) and not callable(real), f"{cls}.{name} is not a property"
         return
+    assert callable(getattr(real_cls, name)) and not inspect.isdatadescriptor(real), f"{cls}.{name} is not a method"
     assert _real_names(getattr(real_cls, name)) == names
 
 

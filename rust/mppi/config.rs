@@ -84,7 +84,7 @@ impl MppiConfig {
         if self.num_samples * self.horizon > MAX_SAMPLE_STEPS {
             return Err(Error::config(
                 "num_samples * horizon",
-                format!("must be at most {MAX_SAMPLE_STEPS}, got {} ({} MiB of noise)", self.num_samples * self.horizon, self.num_samples * self.horizon * 8 >> 20),
+                format!("must be at most {MAX_SAMPLE_STEPS}, got {} ({} MiB of noise)", self.num_samples * self.horizon, (self.num_samples * self.horizon * 8) >> 20),
             ));
         }
         if self.num_threads > max_threads() {

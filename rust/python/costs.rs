@@ -4,16 +4,16 @@
 use pyo3::prelude::*;
 use pyo3::types::PySequence;
 
-use super::convert::vector;
+use super::convert::{opt, Arg};
 use super::errors::type_error;
 use crate::mppi::cost::{CostmapMemory, CostTerm, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
 
-fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<f32>) -> PyResult<Option<Footprint>> {
+fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
     match size {
         None => Ok(None),
         Some(obj) => {
-            let [length, width] = vector::<2>(obj, "footprint")?;
-            Ok(Some(Footprint::new(length, width, offset.unwrap_or(0.0))?))
+            let [length, width] = <[f32; 2]>::arg(obj, "footprint")?;
+            Ok(Some(Footprint::new(length, width, opt(offset, "footprint_offset", 0.0)?)?))
         }
     }
 }
@@ -31,10 +31,10 @@ pub struct PySpeedCost {
 #[pymethods]
 impl PySpeedCost {
     #[new]
-    #[pyo3(signature = (*, desired_speed = None, coeff = None))]
-    fn new(desired_speed: Option<f32>, coeff: Option<f32>) -> PyResult<Self> {
+    #[pyo3(signature = (*, desired_speed: "float | None" = None, coeff: "float | None" = None))]
+    fn new(desired_speed: Option<&Bound<'_, PyAny>>, coeff: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let d = SpeedCost::default();
-        let inner = SpeedCost { desired: desired_speed.unwrap_or(d.desired), coeff: coeff.unwrap_or(d.coeff) };
+        let inner = SpeedCost { desired: opt(desired_speed, "desired_speed", d.desired)?, coeff: opt(coeff, "coeff", d.coeff)? };
         inner.validate()?;
         Ok(Self { inner })
     }
@@ -64,25 +64,31 @@ pub struct PyImageCrashCost {
 #[pymethods]
 impl PyImageCrashCost {
     #[new]
-    #[pyo3(signature = (*, coeff = None, threshold = None, outside_cost = None, sticky = None, footprint = None, footprint_offset = None, memory = None))]
+    #[pyo3(signature = (*, coeff: "float | None" = None, threshold: "float | None" = None, outside_cost: "float | None" = None,
+                        sticky: "bool | None" = None, footprint: "tuple[float, float] | None" = None,
+                        footprint_offset: "float | None" = None, memory: "int | None" = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        coeff: Option<f32>,
-        threshold: Option<f32>,
-        outside_cost: Option<f32>,
-        sticky: Option<bool>,
+        coeff: Option<&Bound<'_, PyAny>>,
+        threshold: Option<&Bound<'_, PyAny>>,
+        outside_cost: Option<&Bound<'_, PyAny>>,
+        sticky: Option<&Bound<'_, PyAny>>,
         footprint: Option<&Bound<'_, PyAny>>,
-        footprint_offset: Option<f32>,
-        memory: Option<usize>,
+        footprint_offset: Option<&Bound<'_, PyAny>>,
+        memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = ImageCrashCost::default();
+        let memory = match memory {
+            None => d.memory,
+            Some(m) => CostmapMemory::new(usize::arg(m, "memory")?),
+        };
         let inner = ImageCrashCost {
-            coeff: coeff.unwrap_or(d.coeff),
-            threshold: threshold.unwrap_or(d.threshold),
-            outside_cost: outside_cost.unwrap_or(d.outside_cost),
-            sticky: sticky.unwrap_or(d.sticky),
+            coeff: opt(coeff, "coeff", d.coeff)?,
+            threshold: opt(threshold, "threshold", d.threshold)?,
+            outside_cost: opt(outside_cost, "outside_cost", d.outside_cost)?,
+            sticky: opt(sticky, "sticky", d.sticky)?,
             footprint: self::footprint(footprint, footprint_offset)?,
-            memory: memory.map_or(d.memory, CostmapMemory::new),
+            memory,
         };
         inner.validate()?;
         Ok(Self { inner })
@@ -143,21 +149,23 @@ pub struct PyWorldMapCost {
 #[pymethods]
 impl PyWorldMapCost {
     #[new]
-    #[pyo3(signature = (*, track_coeff = None, coeff = None, threshold = None, sticky = None, footprint = None, footprint_offset = None))]
+    #[pyo3(signature = (*, track_coeff: "float | None" = None, coeff: "float | None" = None, threshold: "float | None" = None,
+                        sticky: "bool | None" = None, footprint: "tuple[float, float] | None" = None,
+                        footprint_offset: "float | None" = None))]
     fn new(
-        track_coeff: Option<f32>,
-        coeff: Option<f32>,
-        threshold: Option<f32>,
-        sticky: Option<bool>,
+        track_coeff: Option<&Bound<'_, PyAny>>,
+        coeff: Option<&Bound<'_, PyAny>>,
+        threshold: Option<&Bound<'_, PyAny>>,
+        sticky: Option<&Bound<'_, PyAny>>,
         footprint: Option<&Bound<'_, PyAny>>,
-        footprint_offset: Option<f32>,
+        footprint_offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = WorldMapCost::default();
         let inner = WorldMapCost {
-            track_coeff: track_coeff.unwrap_or(d.track_coeff),
-            coeff: coeff.unwrap_or(d.coeff),
-            threshold: threshold.unwrap_or(d.threshold),
-            sticky: sticky.unwrap_or(d.sticky),
+            track_coeff: opt(track_coeff, "track_coeff", d.track_coeff)?,
+            coeff: opt(coeff, "coeff", d.coeff)?,
+            threshold: opt(threshold, "threshold", d.threshold)?,
+            sticky: opt(sticky, "sticky", d.sticky)?,
             footprint: self::footprint(footprint, footprint_offset)?,
         };
         inner.validate()?;

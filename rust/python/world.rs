@@ -315,7 +315,7 @@ impl PyRenderer {
                 Ok([usize::arg(&v[0], "size[0]")?, usize::arg(&v[1], "size[1]")?])
             })?,
         };
-        if w == 0 || h == 0 || w.checked_mul(h).is_none_or(|n| n > 16_000_000) {
+        if w == 0 || h == 0 || w.checked_mul(h).map_or(true, |n| n > 16_000_000) {
             return Err(value_error("size", "between 1x1 and 16 megapixels", format!("{w}x{h}")));
         }
         let mut rgb = vec![0u8; w * h * 3];

@@ -19,6 +19,8 @@ pub const DEFAULT_DESIRED_SPEED: f32 = super::presets::OFF_ROAD_SPEED;
 pub const MAX_LENGTH: f64 = 50_000.0;
 pub const MAX_COORDINATE: f64 = 1e6;
 pub const MAX_CONTROL_POINTS: usize = 20_000;
+/// The most cells of a world map (64 MiB of f32).
+pub const MAX_MAP_CELLS: usize = 1 << 24;
 
 /// Spacing of the resampled centre line (m).
 const DS: f32 = 0.05;
@@ -119,7 +121,8 @@ impl Grid {
         let fc = ((p[0] - self.origin[0]) / self.cell).floor() as f64;
         let fr = ((p[1] - self.origin[1]) / self.cell).floor() as f64;
         let beyond = |v: f64, n: usize| (-v).max(v - (n as f64 - 1.0)).max(0.0);
-        if !(beyond(fc, self.cols).max(beyond(fr, self.rows)) <= FAR_CELLS) {
+        let out = beyond(fc, self.cols).max(beyond(fr, self.rows));
+        if out.is_nan() || out > FAR_CELLS {
             return None;
         }
         let (c0, r0) = (fc as i64, fr as i64);
@@ -229,7 +232,7 @@ impl Track {
         if length < 1.0 {
             return Err(Error::config("track", format!("is too short ({length:.2} m)")));
         }
-        if !(length <= MAX_LENGTH) {
+        if length.is_nan() || length > MAX_LENGTH {
             return Err(Error::config("track", format!("is {length:.0} m long; at most {MAX_LENGTH} m (one centre-line sample per {DS} m)")));
         }
         let count = (length / DS as f64).round() as usize;
@@ -402,13 +405,16 @@ impl Track {
     /// `margin` m around it.
     pub fn world_map(&self, resolution: f32, margin: f32) -> Result<WorldMap> {
         crate::error::check_positive("resolution", resolution)?;
-        crate::error::check_non_negative("margin", margin)?;
+        crate::error::check_range("margin", margin, 0.0, 1000.0)?;
         let (lo, hi) = self.bounds(|i| self.half_width[i]);
         let origin = [lo[0] - margin, lo[1] - margin];
         let cols = ((hi[0] + margin - origin[0]) / resolution).ceil() as usize + 1;
         let rows = ((hi[1] + margin - origin[1]) / resolution).ceil() as usize + 1;
-        if cols.saturating_mul(rows) > 50_000_000 {
-            return Err(Error::config("world map", format!("{rows}x{cols} cells is too many; use a coarser resolution")));
+        if cols.saturating_mul(rows) > MAX_MAP_CELLS {
+            return Err(Error::config(
+                "world map",
+                format!("{rows}x{cols} cells is too many (at most {MAX_MAP_CELLS}, {} MB); use a coarser resolution", (MAX_MAP_CELLS * 4) >> 20),
+            ));
         }
         let mut data = vec![0.0f32; rows * cols];
         data.par_chunks_mut(cols).enumerate().for_each(|(j, row)| {

@@ -28,12 +28,12 @@ def info_state(info: Mapping | None, who: str) -> np.ndarray:
     if not isinstance(info, Mapping) or "state" not in info:
         raise ValueError(f"info: {who} is privileged and reads info['state'] (the simulator's info dict), got {type(info).__name__}")
     try:
-        state = np.asarray(info["state"], np.float64)
+        state = np.asarray(info["state"])
     except (TypeError, ValueError):
         raise ValueError(f"info['state']: expected 7 finite numbers, got {info['state']!r}") from None
-    if state.shape != (7,) or not np.isfinite(state).all():
+    if state.dtype.kind not in "iuf" or state.shape != (7,) or not np.isfinite(state.astype(np.float64)).all():
         raise ValueError(f"info['state']: expected 7 finite numbers [x, y, yaw, roll, v_x, v_y, yaw_rate], got {info['state']!r}")
-    return state
+    return state.astype(np.float64)
 
 
 @runtime_checkable

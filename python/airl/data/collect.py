@@ -61,6 +61,14 @@ def collect(
         "learner_share": learner_share,
     }
     writer = DatasetWriter(out, meta, shard_frames=shard_frames)
+    if writer.repaired and progress:
+        print(f"{out}: {len(writer.repaired)} damaged or missing shard(s) from {writer.repaired[0]} on are collected again", flush=True)
+    # Resuming, the last episode on disk is driven again from its start (it is deterministic
+    # for its seed) and its frames already stored are skipped: the dataset ends up frame for
+    # frame as if never interrupted.
+    resume = writer.last_frame()
+    if resume is not None:
+        writer.set_episodes(resume[0])
     envs = {name: TrackEnv(name) for name in dict.fromkeys(tracks)}
     experts = {}
     start_frames = writer.frames
@@ -69,6 +77,7 @@ def collect(
     try:
         while writer.frames < frames:
             episode = writer.new_episode()
+            skip = resume[1] if resume is not None and episode == resume[0] else -1
             name = tracks[episode % len(tracks)]
             env = envs[name]
             speed = desired_speed or env.track.desired_speed
@@ -86,20 +95,21 @@ def collect(
                 else:
                     applied = label + rng.normal(0.0, 1.0, 2).astype(np.float32) * np.asarray(noise, np.float32)
                 applied = np.clip(applied, -1.0, 1.0)
-                writer.append(
-                    image=obs["image"],
-                    wheel_speeds=obs["wheel_speeds"],
-                    state=info["state"].astype(np.float32),
-                    expert=label,
-                    applied=applied,
-                    episode=episode,
-                    step=step,
-                    track=name,
-                    seed=episode_seed,
-                )
-                bar.update(1)
-                if writer.frames >= frames:
-                    break
+                if step > skip:
+                    writer.append(
+                        image=obs["image"],
+                        wheel_speeds=obs["wheel_speeds"],
+                        state=info["state"].astype(np.float32),
+                        expert=label,
+                        applied=applied,
+                        episode=episode,
+                        step=step,
+                        track=name,
+                        seed=episode_seed,
+                    )
+                    bar.update(1)
+                    if writer.frames >= frames:
+                        break
                 obs, _, terminated, truncated, info = env.step(applied)
                 if terminated or truncated:
                     break

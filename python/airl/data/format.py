@@ -55,14 +55,25 @@ def _read_manifest(root: Path) -> dict[str, Any] | None:
     if not path.exists():
         return None
     try:
-        manifest = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise DatasetError(f"{path}: not a readable manifest ({e})") from e
-    if manifest.get("format") != FORMAT:
-        raise DatasetError(f"{path}: not an airl dataset (format {manifest.get('format')!r})")
+        manifest = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, ValueError, RecursionError) as e:  # JSON and Unicode errors are ValueErrors
+        raise DatasetError(f"{path}: not a readable manifest ({type(e).__name__}: {str(e)[:200]})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise DatasetError(f"{path}: not an airl dataset (format {manifest.get('format') if isinstance(manifest, dict) else None!r})")
     if manifest.get("version") != VERSION:
         raise DatasetError(f"{path}: format version {manifest.get('version')}, this airl reads {VERSION}")
+    shards, meta, episodes = manifest.get("shards"), manifest.get("meta"), manifest.get("episodes", 0)
+    if not isinstance(shards, list) or not isinstance(meta, dict) or not _is_count(episodes):
+        raise DatasetError(f"{path}: a damaged manifest (expected a list of shards, a dict of meta and a count of episodes)")
+    for i, shard in enumerate(shards):
+        # A shard is named by its place, so a manifest can never point outside its folder.
+        if not (isinstance(shard, dict) and shard.get("name") == f"shard-{i:06d}" and _is_count(shard.get("frames"))):
+            raise DatasetError(f"{path}: shard {i} is damaged ({str(shard)[:100]}); expected {{'name': 'shard-{i:06d}', 'frames': N}}")
     return manifest
+
+
+def _is_count(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 10**9
 
 
 def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
@@ -102,7 +113,35 @@ class DatasetWriter:
         for p in self.root.glob(".tmp-*"):
             shutil.rmtree(p, ignore_errors=True)
         self.manifest = manifest or {"format": FORMAT, "version": VERSION, "meta": meta, "shards": [], "episodes": 0}
+        # A damaged or missing shard, and every shard after it, is dropped: what they held is
+        # made again by the resumed run (``repaired`` names them).
+        self.repaired: list[str] = []
+        shards = self.manifest["shards"]
+        for i, shard in enumerate(shards):
+            problem = _shard_problem(self.root, shard)
+            if problem:
+                self.repaired = [s["name"] for s in shards[i:]]
+                self.manifest["shards"] = shards[:i]
+                break
+        known = {s["name"] for s in self.manifest["shards"]}
+        for p in self.root.glob("shard-*"):  # renamed into place but never committed, or dropped
+            if p.name not in known:
+                shutil.rmtree(p, ignore_errors=True)
+        if self.repaired:
+            _write_json_atomic(self.root / "manifest.json", self.manifest)
         self._buffer: dict[str, list] = {k: [] for k in FIELDS}
+
+    def last_frame(self) -> tuple[int, int] | None:
+        """(episode, step) of the last frame on disk, or None for an empty dataset: where a
+        resumed collection picks up."""
+        if not self.manifest["shards"]:
+            return None
+        shard = self.root / self.manifest["shards"][-1]["name"]
+        return int(np.load(shard / "episode.npy", mmap_mode="r")[-1]), int(np.load(shard / "step.npy", mmap_mode="r")[-1])
+
+    def set_episodes(self, n: int) -> None:
+        """Episodes started so far (a resumed collection redoes the last one)."""
+        self.manifest["episodes"] = int(n)
 
     @property
     def frames(self) -> int:
@@ -139,6 +178,7 @@ class DatasetWriter:
         tmp.mkdir()
         for k, dtype in FIELDS.items():
             np.save(tmp / f"{k}.npy", np.asarray(self._buffer[k], dtype=dtype))
+        shutil.rmtree(self.root / name, ignore_errors=True)  # a stray of an uncommitted run
         os.replace(tmp, self.root / name)
         self.manifest["shards"].append({"name": name, "frames": n})
         _write_json_atomic(self.root / "manifest.json", self.manifest)
@@ -146,6 +186,19 @@ class DatasetWriter:
 
     def close(self) -> None:
         self.flush()
+
+
+def _shard_problem(root: Path, shard: dict) -> str | None:
+    """What is wrong with a shard on disk (missing, truncated, other lengths or types), or None."""
+    for k, dtype in FIELDS.items():
+        path = root / shard["name"] / f"{k}.npy"
+        try:
+            arr = np.load(path, mmap_mode="r")
+        except (OSError, ValueError, EOFError) as e:
+            return f"{path}: unreadable or truncated ({e})"
+        if arr.ndim < 1 or len(arr) != shard["frames"] or arr.dtype != np.dtype(dtype):
+            return f"{path}: {len(arr) if arr.ndim else 0} frames of {arr.dtype}, the manifest says {shard['frames']} of {np.dtype(dtype)}"
+    return None
 
 
 class DatasetReader:
@@ -160,17 +213,10 @@ class DatasetReader:
         self.meta = manifest["meta"]
         self._shards = []
         for shard in manifest["shards"]:
-            arrays = {}
-            for k, dtype in FIELDS.items():
-                path = self.root / shard["name"] / f"{k}.npy"
-                try:
-                    arr = np.load(path, mmap_mode="r")
-                except (OSError, ValueError, EOFError) as e:
-                    raise DatasetError(f"{path}: unreadable or truncated ({e})") from e
-                if len(arr) != shard["frames"] or arr.dtype != np.dtype(dtype):
-                    raise DatasetError(f"{path}: {len(arr)} frames of {arr.dtype}, the manifest says {shard['frames']} of {np.dtype(dtype)}")
-                arrays[k] = arr
-            self._shards.append(arrays)
+            problem = _shard_problem(self.root, shard)
+            if problem:
+                raise DatasetError(f"{problem}; `airl collect` with the same settings re-collects it")
+            self._shards.append({k: np.load(self.root / shard["name"] / f"{k}.npy", mmap_mode="r") for k in FIELDS})
         self._starts = np.cumsum([0] + [s["frames"] for s in manifest["shards"]])
 
     def __len__(self) -> int:

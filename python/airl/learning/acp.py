@@ -113,8 +113,10 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
     net = AcpNet(width)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     if state["epoch"] > 0:
-        net.load_state_dict(load_tensors(out / "acp.safetensors"))
-        load_optimizer(opt, load_tensors(out / "acp_optimizer.safetensors"))
+        # The files the last commit named (older runs named none: the fixed names).
+        net.load_state_dict(load_tensors(out / state.get("weights", "acp.safetensors")))
+        load_optimizer(opt, load_tensors(out / state.get("optimizer", "acp_optimizer.safetensors")))
+        _acp_copies(out, state, width, config)
     idx = torch.arange(seq_len)
 
     def batch(s):
@@ -138,15 +140,29 @@ def train_acp(data: str | Path, out: str | Path, epochs: int = 4, seq_len: int =
         with torch.inference_mode():
             vl = [float(loss_fn(net(x), y)) for x, y in (batch(val_starts[k : k + 32]) for k in range(0, len(val_starts), 32))]
         rec = {"epoch": epoch + 1, "train_bce": float(np.mean(losses)), "val_bce": float(np.mean(vl)) if vl else float("nan"), "seconds": time.perf_counter() - t0}
-        state["history"].append(rec)
-        state["epoch"] = epoch + 1
-        save_tensors(out / "acp.safetensors", net.state_dict(), {"format": FORMAT})
-        save_tensors(out / "acp_optimizer.safetensors", optimizer_tensors(opt))
-        _write_atomic(out / "acp.json", json.dumps({"format": FORMAT, "width": width, "info": {**config, **rec}}, indent=1).encode())
+        # The epoch's own files, then the one record naming them (the commit), then the
+        # copies a resume rebuilds from it.
+        weights, optimizer = f"acp-epoch-{epoch + 1:03d}.safetensors", f"acp-optimizer-{epoch + 1:03d}.safetensors"
+        save_tensors(out / weights, net.state_dict(), {"format": FORMAT})
+        save_tensors(out / optimizer, optimizer_tensors(opt))
+        state = {**state, "history": state["history"] + [rec], "epoch": epoch + 1, "weights": weights, "optimizer": optimizer}
         _write_atomic(state_path, json.dumps(state, indent=1).encode())
+        _acp_copies(out, state, width, config)
         if progress:
             print(f"acp epoch {epoch + 1}/{epochs}: train BCE {rec['train_bce']:.4f}  val BCE {rec['val_bce']:.4f}  ({rec['seconds']:.0f} s)", flush=True)
     return state
+
+
+def _acp_copies(out: Path, state: dict, width: int, config: dict) -> None:
+    """``acp.safetensors`` plus ``acp.json`` as copies of the committed epoch; older epoch
+    files go."""
+    if "weights" not in state:
+        return
+    _write_atomic(out / "acp.safetensors", (out / state["weights"]).read_bytes())
+    _write_atomic(out / "acp.json", json.dumps({"format": FORMAT, "width": width, "info": {**config, **state["history"][-1]}}, indent=1).encode())
+    for old in [*out.glob("acp-epoch-*.safetensors"), *out.glob("acp-optimizer-*.safetensors"), out / "acp_optimizer.safetensors"]:
+        if old.name not in (state["weights"], state["optimizer"]):
+            old.unlink(missing_ok=True)
 
 
 def load_acp(path: str | Path) -> AcpNet:

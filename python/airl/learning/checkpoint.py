@@ -76,8 +76,10 @@ def read_meta(path: str | os.PathLike) -> dict[str, Any]:
         meta = json.loads(json_path.read_text())
     except FileNotFoundError as e:
         raise CheckpointError(f"{json_path}: missing (a checkpoint is a .safetensors file plus its .json config)") from e
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise CheckpointError(f"{json_path}: not valid JSON, truncated or corrupt ({e})") from e
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
+        raise CheckpointError(f"{json_path}: not valid JSON, truncated or corrupt ({type(e).__name__}: {str(e)[:200]})") from None
+    except OSError as e:
+        raise CheckpointError(f"{json_path}: unreadable ({e})") from e
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise CheckpointError(f"{json_path}: not an airl checkpoint (format {meta.get('format') if isinstance(meta, dict) else None!r})")
     if meta.get("version") != VERSION or meta.get("arch") != "pan2018":
@@ -92,7 +94,7 @@ def load_checkpoint(path: str | os.PathLike) -> PanNet:
     meta = read_meta(stem)
     try:
         config = NetConfig.from_dict(meta["config"])
-    except (KeyError, TypeError, ValueError) as e:
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
         raise CheckpointError(f"{stem.with_suffix('.json')}: bad network config ({e})") from e
     model = PanNet(config)
     tensors = load_tensors(stem.with_suffix(".safetensors"))
@@ -107,7 +109,11 @@ def load_checkpoint(path: str | os.PathLike) -> PanNet:
     if problems:
         more = f" (and {len(problems) - 5} more)" if len(problems) > 5 else ""
         raise CheckpointError(f"{stem.with_suffix('.safetensors')}: tensors do not match the config (width {config.width}): " + "; ".join(problems[:5]) + more)
-    model.load_state_dict({k: v.float() for k, v in tensors.items()})
+    weights = {k: v.float() for k, v in tensors.items()}
+    bad = [k for k, v in weights.items() if not torch.isfinite(v).all()]
+    if bad:
+        raise CheckpointError(f"{stem.with_suffix('.safetensors')}: non-finite weights in {bad[:3]}")
+    model.load_state_dict(weights)
     model.eval()
     model.info = meta.get("info", {})
     return model

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from airl import IMAGE_HEIGHT, IMAGE_WIDTH
+from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check
 
 #: The image layers in order; any can end a truncated forward pass.
 LAYERS = ("conv1", "conv2", "pool1", "conv3", "conv4", "pool2", "conv5", "conv6", "pool3")
@@ -43,10 +43,19 @@ class NetConfig:
     speed_scale: float = 0.02
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.width, (int, float)) and 0.0 < self.width <= 4.0):
-            raise ValueError(f"width: expected a multiplier in (0, 4], got {self.width!r}")
-        if self.height % 8 or self.image_width % 8 or self.height < 8 or self.image_width < 8:
+        _check.real(self.width, "width", 0.0, 4.0, lo_open=True)
+        # The image sizes bound the first fully connected layer (its inputs grow with them).
+        _check.integer(self.height, "height", 8, 1024)
+        _check.integer(self.image_width, "image_width", 8, 1024)
+        if self.height % 8 or self.image_width % 8:
             raise ValueError(f"image size: expected multiples of 8 (three 2x2 pools), got {self.image_width}x{self.height}")
+        for name in ("mean", "std"):
+            v = getattr(self, name)
+            if not (isinstance(v, tuple) and len(v) == 3):
+                raise ValueError(f"{name}: expected three numbers (R, G, B), got {v!r}")
+            for i, x in enumerate(v):
+                _check.real(x, f"{name}[{i}]", -10.0 if name == "mean" else 1e-6, 10.0)
+        _check.real(self.speed_scale, "speed_scale", 1e-6, 100.0)
 
     def channels(self, n: int) -> int:
         return max(1, round(n * self.width))
@@ -56,6 +65,8 @@ class NetConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "NetConfig":
+        if not isinstance(d, dict):
+            raise TypeError(f"network config: expected a dict, got {type(d).__name__}")
         known = set(cls.__dataclass_fields__)
         unknown = set(d) - known
         if unknown:
@@ -75,6 +86,8 @@ class PanNet(nn.Module):
 
     def __init__(self, config: NetConfig | None = None):
         super().__init__()
+        if config is not None and not isinstance(config, NetConfig):
+            raise TypeError(f"config: expected a NetConfig, got {type(config).__name__}")
         self.config = config = config or NetConfig()
         c = config.channels
         self.conv1 = nn.Conv2d(3, c(32), 3, padding=1)

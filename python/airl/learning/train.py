@@ -23,7 +23,16 @@ import torch
 from tqdm import tqdm
 
 from airl.data.format import DatasetReader
-from airl.learning.checkpoint import _write_atomic, load_checkpoint, load_optimizer, load_tensors, optimizer_tensors, save_checkpoint, save_tensors
+from airl.learning.checkpoint import (
+    _write_atomic,
+    load_checkpoint,
+    load_optimizer,
+    load_tensors,
+    optimizer_tensors,
+    read_meta,
+    save_checkpoint,
+    save_tensors,
+)
 from airl.learning.network import NetConfig, NetworkDriver, PanNet
 
 
@@ -143,6 +152,19 @@ def _plot_history(history: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def _conveniences(out: Path, model: PanNet, state: dict) -> None:
+    """What follows a commit and is rebuilt from it: ``last`` and ``best`` as copies of the
+    named epochs, the history, and no optimizer state but the committed one."""
+    save_checkpoint(out / "last", model, read_meta(out / state["weights"]).get("info", {}))
+    if state.get("best_weights"):
+        best = out / state["best_weights"]
+        save_checkpoint(out / "best", load_checkpoint(best), read_meta(best).get("info", {}))
+    _write_atomic(out / "history.json", json.dumps(state["history"], indent=1).encode())
+    for old in out.glob("optimizer*.safetensors"):
+        if old.name != state["optimizer"]:
+            old.unlink(missing_ok=True)
+
+
 def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, threads: int | None = None) -> dict:
     """Trains (or resumes) into the run folder ``out``; returns the history and paths."""
     out = Path(out)
@@ -165,10 +187,16 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
             raise ValueError(f"{out}: holds a run with other settings {diff} (was, now); use a new folder")
         start_epoch, history, best = state["epoch"], state["history"], state["best"]
         if start_epoch > 0:
-            model = load_checkpoint(out / "last")
+            # The files the last commit named: a kill after it left them whole, and a kill
+            # before it left the previous commit's, never a mix.
+            weights = state.get("weights", "last")
+            model = load_checkpoint(out / weights)
             opt = torch.optim.Adam(model.parameters(), lr=config.lr)
-            load_optimizer(opt, load_tensors(out / "optimizer.safetensors"))
-    _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": start_epoch, "history": history, "best": best}, indent=1).encode())
+            load_optimizer(opt, load_tensors(out / state.get("optimizer", "optimizer.safetensors")))
+            _conveniences(out, model, state)
+    else:
+        state = {"config": asdict(config), "epoch": 0, "history": [], "best": best}
+        _write_atomic(state_json, json.dumps(state, indent=1).encode())
     history = history[: start_epoch]
     total = config.total_epochs()
     frames = None
@@ -201,14 +229,17 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         rec = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_loss": val, "seconds": time.perf_counter() - t0, "frames": len(frames.images)}
         history.append(rec)
         info = {"epoch": epoch + 1, "train_loss": rec["train_loss"], "val_loss": val, "data": roots, "seed": config.seed}
-        save_checkpoint(out / f"epoch-{epoch + 1:03d}", model, info)
-        save_checkpoint(out / "last", model, info)
+        # The epoch's own files first, then one atomic record naming them: the commit.
+        weights, optimizer = f"epoch-{epoch + 1:03d}", f"optimizer-{epoch + 1:03d}.safetensors"
+        save_checkpoint(out / weights, model, info)
+        save_tensors(out / optimizer, optimizer_tensors(opt))
         if val < best or not math.isfinite(best):
             best = val if math.isfinite(val) else best
-            save_checkpoint(out / "best", model, info)
-        save_tensors(out / "optimizer.safetensors", optimizer_tensors(opt))
-        _write_atomic(state_json, json.dumps({"config": asdict(config), "epoch": epoch + 1, "history": history, "best": best}, indent=1).encode())
-        _write_atomic(out / "history.json", json.dumps(history, indent=1).encode())
+            state["best_weights"] = weights
+        state.update({"config": asdict(config), "epoch": epoch + 1, "history": history, "best": best, "weights": weights, "optimizer": optimizer})
+        _write_atomic(state_json, json.dumps(state, indent=1).encode())
+        # After the commit, only copies that a resume rebuilds from it.
+        _conveniences(out, model, state)
         if progress:
             print(f"epoch {epoch + 1}/{total}: train L1 {rec['train_loss']:.4f}  val L1 {val:.4f}  ({rec['seconds']:.0f} s)", flush=True)
     if history:

@@ -46,7 +46,8 @@ impl SurfaceGrid {
         let reach = max_hw + band;
         let (lo, hi) = track.bounds(|_| reach);
         let (fc, fr) = (((hi[0] - lo[0]) / res) as f64 + 2.0, ((hi[1] - lo[1]) / res) as f64 + 2.0);
-        if !(fc * fr <= MAX_CELLS as f64) {
+        let cells = fc * fr;
+        if cells.is_nan() || cells > MAX_CELLS as f64 {
             return Err(Error::config(
                 "track",
                 format!("too large to render: its {res} m raster would take {:.0} cells ({:.1} GB with the baked colours); at most {MAX_CELLS}", fc * fr, fc * fr * 8.0 / 1e9),
