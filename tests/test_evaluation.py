@@ -26,6 +26,11 @@ def test_eval_smoke_writes_csv_table_and_figures_and_resumes(tmp_path):
     strip = lambda r: {k: v for k, v in r.items() if not k.startswith("latency")}  # noqa: E731
     assert sorted(map(strip, again), key=key) == sorted(map(strip, rows), key=key)
     assert len(read_rows(tmp_path / "runs.csv")) == 6
+    # Killed while writing a row: the torn row is cut and run again.
+    text = (tmp_path / "runs.csv").read_text()
+    (tmp_path / "runs.csv").write_text(text[: len(text) - 25])
+    third = evaluate(specs, tmp_path, workers=1, progress=False)
+    assert sorted(map(strip, third), key=key) == sorted(map(strip, rows), key=key)
 
 
 def test_the_grid_is_methods_tracks_directions_attempts():

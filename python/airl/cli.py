@@ -294,7 +294,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted: what was written is kept; run the same command again to resume", file=sys.stderr)
         return 130
-    except (ValueError, TypeError, OSError) as e:
+    except (ValueError, TypeError, OSError, MemoryError) as e:
         print(f"airl {args.command}: error: {e}", file=sys.stderr)
         return 2
 

@@ -112,6 +112,17 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
             for a in range(attempts) for t in tracks for d in directions for m in methods]
 
 
+def _drop_torn_row(path: Path) -> None:
+    """A kill while a row was being written leaves it without its newline: cut it, so the
+    resumed sweep runs it again instead of reading half a row."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    data = path.read_bytes()
+    if not data.endswith(b"\n"):
+        with open(path, "r+b") as f:
+            f.truncate(data.rfind(b"\n") + 1)
+
+
 def read_rows(path: Path) -> list[dict]:
     if not path.exists():
         return []
@@ -119,11 +130,14 @@ def read_rows(path: Path) -> list[dict]:
         rows = list(csv.DictReader(f))
     if rows and list(rows[0]) != FIELDS:
         raise ValueError(f"{path}: a CSV with other columns; use a new --out folder")
-    for r in rows:
-        for k in ("distance", "progress", "seconds", "mean_cross_track", "max_cross_track", "latency_p50_ms", "latency_p99_ms"):
-            r[k] = float(r[k])
-        for k in ("attempt", "seed", "laps", "crashed", "faults", "safe_stops"):
-            r[k] = int(r[k])
+    for i, r in enumerate(rows):
+        try:
+            for k in ("distance", "progress", "seconds", "mean_cross_track", "max_cross_track", "latency_p50_ms", "latency_p99_ms"):
+                r[k] = float(r[k])
+            for k in ("attempt", "seed", "laps", "crashed", "faults", "safe_stops"):
+                r[k] = int(r[k])
+        except (TypeError, ValueError):
+            raise ValueError(f"{path}: row {i + 2} is damaged ({str(r)[:120]}); delete that line and run the same command again") from None
     return rows
 
 
@@ -135,6 +149,7 @@ def evaluate(specs: Sequence[RunSpec], out: str | os.PathLike, workers: int = 0,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "runs.csv"
+    _drop_torn_row(path)
     done = {(r["method"], r["track"], r["direction"], r["attempt"]) for r in read_rows(path)}
     todo = [s for s in specs if s.key not in done]
     new_file = not path.exists() or path.stat().st_size == 0
@@ -195,7 +210,12 @@ def write_config(out: Path, config: dict) -> None:
     """Refuses to resume into a folder made with other settings."""
     path = out / "eval.json"
     if path.exists():
-        old = json.loads(path.read_text())
+        try:
+            old = json.loads(path.read_bytes().decode("utf-8"))
+        except (ValueError, RecursionError) as e:
+            raise ValueError(f"{path}: damaged ({type(e).__name__}); use a new --out folder or restore it") from None
+        if not isinstance(old, dict):
+            raise ValueError(f"{path}: damaged (not a JSON object); use a new --out folder or restore it")
         # More attempts, methods or tracks extend an evaluation (the runs already written
         # stay valid); anything else must match.
         def extends(k: str, v: Any) -> bool:
