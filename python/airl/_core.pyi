@@ -56,12 +56,12 @@ class BicycleModel:
         """
         A read-only copy of the parameters.
         """
-    def rollout(self, /, states: Any, controls: Any, dt: "float" = None) -> Incomplete:
+    def rollout(self, /, states: Any, controls: Any, dt: "float | None" = None) -> Incomplete:
         """
         Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
         `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
         """
-    def step(self, /, state: Any, control: Any, dt: "float" = None) -> Incomplete:
+    def step(self, /, state: Any, control: Any, dt: "float | None" = None) -> Incomplete:
         """
         The state after one step of `dt` seconds.
         """
@@ -93,7 +93,7 @@ class Camera:
         A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
         pixels (col, row, 1): affine and top-down cameras included.
         """
-    def ground_points(self, /, pixels: Any, roll: "float" = None) -> tuple[Incomplete, Incomplete]:
+    def ground_points(self, /, pixels: Any, roll: "float | None" = None) -> tuple[Incomplete, Incomplete]:
         """
         Casts pixels (N, 2) as (col, row) to the ground plane. Returns `(points (N, 3), valid
         (N,))` in the vehicle frame; pixels above the horizon are not valid.
@@ -110,11 +110,11 @@ class Camera:
         """
         The 3x4 projection matrix at zero roll.
         """
-    def matrix_with_roll(self, /, roll: "float" = None) -> Incomplete:
+    def matrix_with_roll(self, /, roll: "float | None" = None) -> Incomplete:
         """
         The 3x4 projection matrix with the body rolled by `roll` rad.
         """
-    def project(self, /, points: Any, roll: "float" = None, pose: Any | None = None) -> tuple[Incomplete, Incomplete]:
+    def project(self, /, points: Any, roll: "float | None" = None, pose: Any | None = None) -> tuple[Incomplete, Incomplete]:
         """
         Projects points (N, 3) to pixels. Points are in the vehicle frame, or in the world
         frame when `pose = (x, y, yaw)` of the vehicle is given. Returns `(pixels (N, 2),
@@ -351,12 +351,12 @@ class Renderer:
     def appearance(self, /) -> Appearance: ...
     @property
     def camera(self, /) -> Camera: ...
-    def render(self, /, pose: Any, roll: "float" = None, frame: "int" = None) -> tuple[Incomplete, Incomplete]:
+    def render(self, /, pose: Any, roll: "float | None" = None, frame: "int | None" = None) -> tuple[Incomplete, Incomplete]:
         """
         The camera image (H, W, 3) uint8 and labels (H, W) uint8 seen from `pose = (x, y,
         yaw)` with body `roll`; `frame` seeds the camera noise.
         """
-    def top_down(self, /, centre: Any, resolution: "float" = None, size: "tuple[int, int]" = None) -> Incomplete:
+    def top_down(self, /, centre: Any, resolution: "float | None" = None, size: "tuple[int, int] | None" = None) -> Incomplete:
         """
         A top-down view of `size = (width, height)` pixels of `resolution` m around `centre`.
         """
@@ -381,7 +381,7 @@ class Track:
     desired speed. `Track.named("A")` (or `Track.preset("A")`) for the paper's tracks A-E,
     `Track.random(seed)` (or `Track.named("random:SEED")`) for unseen ones.
     """
-    def __new__(cls, /, points: Any, closed: bool = True, width: "float" = None, name: str = "custom", *, appearance: Appearance | None = None, desired_speed: "float | None" = None) -> Track:
+    def __new__(cls, /, points: Any, closed: bool = True, width: "float | None" = None, name: str = "custom", *, appearance: Appearance | None = None, desired_speed: "float | None" = None) -> Track:
         """
         A track through control points (M, 2) in metres, with a constant width (m), its look
         (default: A's) and its desired speed (default: the paper's off-road 5 m/s).
@@ -457,7 +457,7 @@ class Track:
         A random closed track from a seed (an int >= 0), of about `length` m (default 120) and
         `width` m (default 3), with its own random look.
         """
-    def world_map(self, /, resolution: "float" = None, margin: "float" = None) -> WorldMap:
+    def world_map(self, /, resolution: "float | None" = None, margin: "float | None" = None) -> WorldMap:
         """
         The metric costmap for the map-based expert (0 centre, 1 border, above 1 off track).
         """

@@ -86,7 +86,7 @@ impl PyCamera {
     }
 
     /// The 3x4 projection matrix with the body rolled by `roll` rad.
-    #[pyo3(signature = (roll: "float" = None))]
+    #[pyo3(signature = (roll: "float | None" = None))]
     fn matrix_with_roll<'py>(&self, py: Python<'py>, roll: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let m = self.inner.matrix_with_roll(opt(roll, "roll", 0.0)?);
         Ok(to_numpy_f64(py, &[3, 4], (0..3).flat_map(|r| (0..4).map(move |c| m[(r, c)])).collect()))
@@ -116,7 +116,7 @@ impl PyCamera {
     /// frame when `pose = (x, y, yaw)` of the vehicle is given. Returns `(pixels (N, 2),
     /// valid (N,))`: valid means in front of the camera and inside the image; points behind
     /// the camera give NaN pixels.
-    #[pyo3(signature = (points, roll: "float" = None, pose = None))]
+    #[pyo3(signature = (points, roll: "float | None" = None, pose = None))]
     fn project<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>, roll: Option<&Bound<'py, PyAny>>, pose: Option<&Bound<'py, PyAny>>) -> PyResult<Pixels<'py>> {
         let (pts, _) = rows::<3>(points, "points")?;
         check_finite_f64("points", pts.as_flattened())?;
@@ -136,7 +136,7 @@ impl PyCamera {
 
     /// Casts pixels (N, 2) as (col, row) to the ground plane. Returns `(points (N, 3), valid
     /// (N,))` in the vehicle frame; pixels above the horizon are not valid.
-    #[pyo3(signature = (pixels, roll: "float" = None))]
+    #[pyo3(signature = (pixels, roll: "float | None" = None))]
     fn ground_points<'py>(&self, py: Python<'py>, pixels: &Bound<'py, PyAny>, roll: Option<&Bound<'py, PyAny>>) -> PyResult<Pixels<'py>> {
         let (px, _) = rows::<2>(pixels, "pixels")?;
         check_finite_f64("pixels", px.as_flattened())?;

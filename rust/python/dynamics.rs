@@ -102,7 +102,7 @@ impl PyBicycleModel {
     }
 
     /// The state after one step of `dt` seconds.
-    #[pyo3(signature = (state, control, dt: "float" = None))]
+    #[pyo3(signature = (state, control, dt: "float | None" = None))]
     fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let dt = dt_arg(dt)?;
         let s = convert::state_arg(state, "state")?;
@@ -123,7 +123,7 @@ impl PyBicycleModel {
 
     /// Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
     /// `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
-    #[pyo3(signature = (states, controls, dt: "float" = None))]
+    #[pyo3(signature = (states, controls, dt: "float | None" = None))]
     fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let dt = dt_arg(dt)?;
         let (s0, single) = rows::<7>(states, "states")?;

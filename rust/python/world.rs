@@ -25,7 +25,7 @@ impl PyTrack {
     /// A track through control points (M, 2) in metres, with a constant width (m), its look
     /// (default: A's) and its desired speed (default: the paper's off-road 5 m/s).
     #[new]
-    #[pyo3(signature = (points, closed = true, width: "float" = None, name = "custom", *, appearance = None, desired_speed: "float | None" = None))]
+    #[pyo3(signature = (points, closed = true, width: "float | None" = None, name = "custom", *, appearance = None, desired_speed: "float | None" = None))]
     fn new(
         points: &Bound<'_, PyAny>,
         closed: bool,
@@ -152,7 +152,7 @@ impl PyTrack {
     }
 
     /// The metric costmap for the map-based expert (0 centre, 1 border, above 1 off track).
-    #[pyo3(signature = (resolution: "float" = None, margin: "float" = None))]
+    #[pyo3(signature = (resolution: "float | None" = None, margin: "float | None" = None))]
     fn world_map(&self, py: Python<'_>, resolution: Option<&Bound<'_, PyAny>>, margin: Option<&Bound<'_, PyAny>>) -> PyResult<PyWorldMap> {
         let (resolution, margin) = (opt(resolution, "resolution", 0.1)?, opt(margin, "margin", 2.0)?);
         let track = &self.inner;
@@ -291,7 +291,7 @@ impl PyRenderer {
 
     /// The camera image (H, W, 3) uint8 and labels (H, W) uint8 seen from `pose = (x, y,
     /// yaw)` with body `roll`; `frame` seeds the camera noise.
-    #[pyo3(signature = (pose, roll: "float" = None, frame: "int" = None))]
+    #[pyo3(signature = (pose, roll: "float | None" = None, frame: "int | None" = None))]
     fn render<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, roll: Option<&Bound<'py, PyAny>>, frame: Option<&Bound<'py, PyAny>>) -> PyResult<(Image<'py>, Image<'py>)> {
         let pose = vector::<3>(pose, "pose")?;
         let (roll, frame) = (opt(roll, "roll", 0.0f32)?, opt(frame, "frame", 0u64)?);
@@ -304,7 +304,7 @@ impl PyRenderer {
     }
 
     /// A top-down view of `size = (width, height)` pixels of `resolution` m around `centre`.
-    #[pyo3(signature = (centre, resolution: "float" = None, size: "tuple[int, int]" = None))]
+    #[pyo3(signature = (centre, resolution: "float | None" = None, size: "tuple[int, int] | None" = None))]
     fn top_down<'py>(&self, py: Python<'py>, centre: &Bound<'py, PyAny>, resolution: Option<&Bound<'py, PyAny>>, size: Option<&Bound<'py, PyAny>>) -> PyResult<Image<'py>> {
         let c = vector::<2>(centre, "centre")?;
         let resolution = opt(resolution, "resolution", 0.1f32)?;

@@ -68,7 +68,12 @@ class ObservationError(ValueError):
 
 def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None) -> None:
     """Refuses an observation that is incomplete, malformed, or carries more than the car's
-    own sensors; ``image_shape`` defaults to the camera's (IMAGE_HEIGHT, IMAGE_WIDTH, 3)."""
+    own sensors; ``image_shape`` defaults to the camera's (IMAGE_HEIGHT, IMAGE_WIDTH, 3).
+
+    The numbers must be real (not strings, bools or complex) and within the observation
+    space's limits (``airl.sim.env.OBSERVATION_LIMITS``): ``wheel_speeds`` four angular speeds
+    in rad/s ordered FL, FR, RL, RR; ``v_x`` and ``v_y`` in m/s (body frame); ``yaw_rate`` in
+    rad/s; ``roll`` in rad."""
     if image_shape is None:
         from airl import IMAGE_HEIGHT, IMAGE_WIDTH
 
