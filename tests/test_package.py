@@ -143,7 +143,8 @@ def test_the_rust_core_modules_point_down():
     for f in (rust / "world").glob("*.rs"):
         assert not uses(f) & {"mppi", "python"}, f"{f.name} reaches up into {uses(f) & {'mppi', 'python'}}"
     for f in [p for p in rust.rglob("*.rs") if "python" not in p.parts]:
-        assert "pyo3::" not in f.read_text().replace("cfg_attr(feature = \"python\", pyo3::", ""), f"{f} knows pyo3"
+        code = "\n".join(line for line in f.read_text().splitlines() if not line.lstrip().startswith("//"))
+        assert "pyo3" not in code, f"{f} knows pyo3"
 
 
 def test_every_frozen_setting_names_the_record_that_chose_it():
