@@ -1,8 +1,10 @@
 """`airl eval`: the grid, the outputs, resume, and bad input."""
 
+import csv
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import torch  # noqa: F401
@@ -152,3 +154,47 @@ def test_planner_overrides_are_typed_and_checked():
             parse_planner(bad)
     specs = plan(["oracle"], ["B"], ["ccw"], 1, 1.0, planner={"target_ess": 100.0})
     assert specs[0].planner == (("target_ess", 100.0),)
+
+
+def test_the_report_pairs_copies_with_their_originals():
+    from airl.evaluation.report import table
+
+    rows = [dict(method=m, track=t, direction="ccw", attempt=0, seed=0, distance=10.0, progress=10.0, laps=0, crashed=0, seconds=2.0,
+                 mean_cross_track=0.1, max_cross_track=0.2, latency_p50_ms=1.0, latency_p99_ms=2.0, faults=0, safe_stops=0)
+            for t in ("A", "B", "C", "D", "E") for m in ("airl", "expert")]
+    text = table(rows)
+    order = [line.split("|")[1].strip() for line in text.splitlines()[2:] if line.startswith("| ")]
+    assert order == ["A", "A", "E", "E", "B", "B", "D", "D", "C", "C"], order
+    assert "D is B's geometry in another look" in text and "E is A's geometry" in text
+    assert "population" in text and "max of runs" in text
+
+
+def test_the_costmap_score_is_one_for_the_truth_and_low_precision_for_all_ones(tmp_path):
+    import airl
+    from airl.evaluation.costmap_score import expert_frames, near_field, score
+
+    frames = expert_frames("B", 6)
+    labels = [f["labels"] for f in frames]
+    mask = near_field(airl.Camera())
+    from airl.sim.labels import true_costmap
+
+    truth = score([true_costmap(lab).astype(np.float32) for lab in labels], labels, mask)
+    assert truth["precision"] == 1.0 and truth["recall"] == 1.0 and truth["iou"] == 1.0
+    ones = score([np.ones_like(lab, np.float32) for lab in labels], labels, mask)
+    assert ones["recall"] == 1.0 and ones["precision"] < 0.5 and ones["cost_share"] == 1.0
+
+
+def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
+    out = tmp_path / "score"
+    done = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--methods", "airl", "oracle", "--tracks", "B",
+                           "--frames", "4", "--out", str(out), "--quiet"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    rows = list(csv.DictReader(open(out / "costmap_score.csv")))
+    assert {r["method"] for r in rows} == {"airl", "oracle"} and float([r for r in rows if r["method"] == "oracle"][0]["iou"]) == 1.0
+    assert (out / "costmap_score.png").stat().st_size > 1000
+    for bad, match in ((["--methods", "nope"], "unknown method"), (["--tracks", "Z"], "unknown track"), (["--frames", "0"], "frames"),
+                       (["--methods", "e2e"], "makes no costmap")):
+        target = tmp_path / f"bad-{bad[0][2:]}"
+        r = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--out", str(target), "--quiet", *bad], capture_output=True, text=True)
+        assert r.returncode == 2 and match in r.stderr, (bad, r.stderr)
+        assert not target.exists()

@@ -157,3 +157,24 @@ def test_names_of_surfaces_and_borders_are_listed_when_wrong():
     with pytest.raises(ValueError, match="surface: must be one of 'dirt', 'tarmac', got 'ice'"):
         Appearance.preset("A").replace(surface="ice")
     assert Appearance.preset("C").replace(border="none").to_dict()["border"] == "none"
+
+
+@pytest.mark.parametrize("copy", ["D", "E"])
+def test_d_and_e_are_their_originals_in_another_simulators_look(copy):
+    """At the same pose a frame of D (E) differs from B (A) by at least 25 grey levels on
+    average, and by at least 5 times the noise between two frames of B (A); the geometry and
+    the true labels are the same."""
+    c = Track.named(copy)
+    base = Track.named(c.copy_of)
+    assert np.array_equal(c.centre, base.centre)
+    rc, rb = Renderer(c), Renderer(base)
+    grey = lambda img: img.astype(np.float64).mean(axis=2)  # noqa: E731
+    diffs, noise = [], []
+    for k in range(0, len(base.centre), len(base.centre) // 8):
+        pose = (float(base.centre[k][0]), float(base.centre[k][1]), float(base.headings[k]))
+        (b1, lb), (b2, _), (f, lc) = rb.render(pose, frame=1), rb.render(pose, frame=2), rc.render(pose, frame=1)
+        diffs.append(np.abs(grey(b1) - grey(f)).mean())
+        noise.append(np.abs(grey(b1) - grey(b2)).mean())
+        assert np.array_equal(lb, lc)  # the true costmap does not depend on the look
+    assert min(diffs) >= 25.0, diffs
+    assert min(diffs) >= 5 * np.mean(noise), (diffs, noise)

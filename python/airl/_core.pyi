@@ -409,6 +409,12 @@ class Track:
     @property
     def closed(self, /) -> bool: ...
     @property
+    def copy_of(self, /) -> str | None:
+        """
+        The preset whose geometry this one shares under another look ("B" for D, "A" for E),
+        else None.
+        """
+    @property
     def desired_speed(self, /) -> float:
         """
         The desired speed v_d on this track (m/s): the preset's record, else 5 m/s.

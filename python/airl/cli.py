@@ -125,6 +125,17 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_costmap_score(args: argparse.Namespace) -> int:
+    from airl.evaluation.costmap_score import costmap_score
+
+    rows = costmap_score(args.methods, args.tracks, args.out, frames=args.frames, seed=args.seed, progress=not args.quiet)
+    print("method               track      precision  recall   IoU    cost share  border mass")
+    for r in rows:
+        print(f"{r['method']:20s} {r['track']:10s} {r['precision']:9.3f}  {r['recall']:6.3f}  {r['iou']:5.3f}  {r['cost_share']:10.3f}  {r['border_mass']:11.3f}")
+    print(f"wrote {args.out}/costmap_score.csv and costmap_score.png")
+    return 0
+
+
 def _cmd_train_acp(args: argparse.Namespace) -> int:
     from airl.learning.acp import train_acp
 
@@ -204,6 +215,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_eval)
+
+    p = sub.add_parser("costmap-score", help="score methods' costmaps against the true one, offline, along the expert's path")
+    p.add_argument("--methods", nargs="+", type=_method_name, default=["airl", "acp"], help="image-space methods (default airl acp)")
+    p.add_argument("--tracks", nargs="+", type=_track_name, default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
+    p.add_argument("--frames", type=int, default=200, help="frames per track, every 5th step of the expert's path (default 200)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="folder for costmap_score.csv and .png")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_costmap_score)
 
     p = sub.add_parser("collect", help="drive the map expert and record a dataset (resumable)",
                        description="Options left out take airl.data.collect.collect's defaults.")

@@ -85,6 +85,12 @@ impl PyTrack {
     fn closed(&self) -> bool {
         self.inner.closed()
     }
+    /// The preset whose geometry this one shares under another look ("B" for D, "A" for E),
+    /// else None.
+    #[getter]
+    fn copy_of(&self) -> Option<&'static str> {
+        world::record(self.inner.name()).ok().and_then(|r| r.copy_of)
+    }
     /// The desired speed v_d on this track (m/s): the preset's record, else 5 m/s.
     #[getter]
     fn desired_speed(&self) -> f32 {
@@ -204,6 +210,10 @@ impl PyAppearance {
         d.set_item("camera_noise", a.camera_noise)?;
         d.set_item("border_size", a.border_size)?;
         d.set_item("texture_seed", a.texture_seed)?;
+        d.set_item("sky_top", a.sky_top.to_vec())?;
+        d.set_item("sky_low", a.sky_low.to_vec())?;
+        d.set_item("tube_colour", a.tube_colour.to_vec())?;
+        d.set_item("line_colour", a.line_colour.to_vec())?;
         Ok(d)
     }
 
@@ -217,17 +227,21 @@ impl PyAppearance {
                 match key.as_str() {
                     "surface" => a.surface = v.extract::<Wrap<Surface>>()?.0,
                     "border" => a.border = v.extract::<Wrap<Border>>()?.0,
-                    "track_colour" => a.track_colour = v.extract()?,
-                    "ground_colour" => a.ground_colour = v.extract()?,
-                    "tint" => a.tint = v.extract()?,
-                    "sun_azimuth" => a.sun_azimuth = v.extract()?,
-                    "sun_elevation" => a.sun_elevation = v.extract()?,
-                    "brightness" => a.brightness = v.extract()?,
-                    "tree_shadows" => a.tree_shadows = v.extract()?,
-                    "flat" => a.flat = v.extract()?,
-                    "camera_noise" => a.camera_noise = v.extract()?,
-                    "border_size" => a.border_size = v.extract()?,
-                    "texture_seed" => a.texture_seed = v.extract()?,
+                    "track_colour" => a.track_colour = <[f32; 3]>::arg(&v, "track_colour")?,
+                    "ground_colour" => a.ground_colour = <[f32; 3]>::arg(&v, "ground_colour")?,
+                    "tint" => a.tint = <[f32; 3]>::arg(&v, "tint")?,
+                    "sun_azimuth" => a.sun_azimuth = f32::arg(&v, "sun_azimuth")?,
+                    "sun_elevation" => a.sun_elevation = f32::arg(&v, "sun_elevation")?,
+                    "brightness" => a.brightness = f32::arg(&v, "brightness")?,
+                    "tree_shadows" => a.tree_shadows = f32::arg(&v, "tree_shadows")?,
+                    "flat" => a.flat = bool::arg(&v, "flat")?,
+                    "camera_noise" => a.camera_noise = f32::arg(&v, "camera_noise")?,
+                    "border_size" => a.border_size = f32::arg(&v, "border_size")?,
+                    "texture_seed" => a.texture_seed = u64::arg(&v, "texture_seed")?,
+                    "sky_top" => a.sky_top = <[f32; 3]>::arg(&v, "sky_top")?,
+                    "sky_low" => a.sky_low = <[f32; 3]>::arg(&v, "sky_low")?,
+                    "tube_colour" => a.tube_colour = <[f32; 3]>::arg(&v, "tube_colour")?,
+                    "line_colour" => a.line_colour = <[f32; 3]>::arg(&v, "line_colour")?,
                     other => return Err(pyo3::exceptions::PyTypeError::new_err(format!("Appearance has no field '{other}'"))),
                 }
             }

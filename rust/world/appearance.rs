@@ -44,7 +44,19 @@ pub struct Appearance {
     pub border_size: f32,
     /// Seed of the texture pattern.
     pub texture_seed: u64,
+    /// The sky's colour at the top of the image and at the horizon.
+    pub sky_top: [f32; 3],
+    pub sky_low: [f32; 3],
+    /// The colour of the border tubes and of the border lines.
+    pub tube_colour: [f32; 3],
+    pub line_colour: [f32; 3],
 }
+
+/// The defaults of the sky and border colours (the real tracks' looks).
+pub const SKY_TOP: [f32; 3] = [0.45, 0.62, 0.85];
+pub const SKY_LOW: [f32; 3] = [0.80, 0.86, 0.92];
+pub const TUBE_COLOUR: [f32; 3] = [0.05, 0.05, 0.06];
+pub const LINE_COLOUR: [f32; 3] = [0.88, 0.88, 0.86];
 
 impl Appearance {
     /// The look of a preset track (its record in [`super::presets::RECORDS`]).
@@ -86,6 +98,10 @@ impl Appearance {
             camera_noise: 1.0 + 3.0 * u(),
             border_size: if border == Border::Lines { 0.04 + 0.06 * u() } else { 0.06 + 0.04 * u() },
             texture_seed: seed,
+            sky_top: SKY_TOP,
+            sky_low: SKY_LOW,
+            tube_colour: TUBE_COLOUR,
+            line_colour: LINE_COLOUR,
         }
     }
 
@@ -102,7 +118,7 @@ impl Appearance {
         if self.tree_shadows > 1.0 || self.sun_elevation > std::f32::consts::FRAC_PI_2 || self.border_size > 1.0 {
             return Err(Error::config("appearance", "tree_shadows <= 1, sun_elevation <= pi/2 and border_size <= 1 m"));
         }
-        let colours = self.track_colour.iter().chain(&self.ground_colour).chain(&self.tint);
+        let colours = self.track_colour.iter().chain(&self.ground_colour).chain(&self.tint).chain(&self.sky_top).chain(&self.sky_low).chain(&self.tube_colour).chain(&self.line_colour);
         if colours.clone().any(|c| !(0.0..=2.0).contains(c)) || !self.sun_azimuth.is_finite() {
             return Err(Error::config("appearance", "colours must be in [0, 2] and the sun azimuth finite"));
         }

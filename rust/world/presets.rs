@@ -7,8 +7,8 @@
 //! | A | complex closed loop (seeded) | 170 m | 3.0 m, varying | the real training track |
 //! | B | oval (stadium) | 70 m | 3.0 m | the real oval |
 //! | C | zigzag lane, open course | about 32 m | 1.6 m | the narrow tarmac lane |
-//! | D | B's shape | 70 m | 3.0 m | Gazebo copy of B |
-//! | E | A's shape | 170 m | 3.0 m | Gazebo copy of A |
+//! | D | B's shape | 70 m | 3.0 m | Gazebo copy of B: another simulator's look |
+//! | E | A's shape | 170 m | 3.0 m | Gazebo copy of A: another simulator's look |
 
 use super::appearance::{Appearance, Border, Surface};
 use super::track::Track;
@@ -34,6 +34,9 @@ pub struct Record {
     pub appearance: fn() -> Appearance,
     /// The desired speed v_d (m/s).
     pub desired_speed: f32,
+    /// The preset whose geometry this one copies under another look (D of B, E of A): the
+    /// runs that read no image (the expert's) are the same on both, by construction.
+    pub copy_of: Option<&'static str>,
 }
 
 impl Record {
@@ -52,11 +55,11 @@ impl Record {
 }
 
 pub const RECORDS: &[Record] = &[
-    Record { name: "A", summary: "the real training track", geometry: shape_a, appearance: look_a, desired_speed: OFF_ROAD_SPEED },
-    Record { name: "B", summary: "the real oval", geometry: shape_b, appearance: look_b, desired_speed: OFF_ROAD_SPEED },
-    Record { name: "C", summary: "the narrow tarmac lane, an open course", geometry: zigzag, appearance: look_c, desired_speed: ON_ROAD_SPEED },
-    Record { name: "D", summary: "the Gazebo copy of B", geometry: shape_b, appearance: look_d, desired_speed: OFF_ROAD_SPEED },
-    Record { name: "E", summary: "the Gazebo copy of A", geometry: shape_a, appearance: look_e, desired_speed: OFF_ROAD_SPEED },
+    Record { name: "A", summary: "the real training track", geometry: shape_a, appearance: look_a, desired_speed: OFF_ROAD_SPEED, copy_of: None },
+    Record { name: "B", summary: "the real oval", geometry: shape_b, appearance: look_b, desired_speed: OFF_ROAD_SPEED, copy_of: None },
+    Record { name: "C", summary: "the narrow tarmac lane, an open course", geometry: zigzag, appearance: look_c, desired_speed: ON_ROAD_SPEED, copy_of: None },
+    Record { name: "D", summary: "B in another simulator's look", geometry: shape_b, appearance: look_d, desired_speed: OFF_ROAD_SPEED, copy_of: Some("B") },
+    Record { name: "E", summary: "A in another simulator's look", geometry: shape_a, appearance: look_e, desired_speed: OFF_ROAD_SPEED, copy_of: Some("A") },
 ];
 
 /// The presets' names, in order.
@@ -115,6 +118,10 @@ fn look_a() -> Appearance {
         camera_noise: 3.0,
         border_size: 0.075,
         texture_seed: 11,
+        sky_top: super::appearance::SKY_TOP,
+        sky_low: super::appearance::SKY_LOW,
+        tube_colour: super::appearance::TUBE_COLOUR,
+        line_colour: super::appearance::LINE_COLOUR,
     }
 }
 
@@ -150,13 +157,42 @@ fn look_c() -> Appearance {
     }
 }
 
-/// Gazebo-style copies: flat colours, no shadows, no camera noise.
+/// D and E are B and A as another simulator draws them (the paper's Gazebo copies): the same
+/// geometry and border kind (so the true costmap is the same), under flat shading with no
+/// texture, shadows or camera noise, another palette, an overhead sun, a uniform sky and
+/// coloured tubes.
 fn look_d() -> Appearance {
-    Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..look_b() }
+    Appearance {
+        flat: true,
+        camera_noise: 0.0,
+        tree_shadows: 0.0,
+        track_colour: [0.80, 0.68, 0.47],
+        ground_colour: [0.30, 0.68, 0.22],
+        sun_azimuth: 0.0,
+        sun_elevation: 1.45,
+        brightness: 1.2,
+        sky_top: [0.58, 0.62, 0.68],
+        sky_low: [0.58, 0.62, 0.68],
+        tube_colour: [0.16, 0.20, 0.58],
+        ..look_b()
+    }
 }
 
 fn look_e() -> Appearance {
-    Appearance { flat: true, camera_noise: 0.0, tree_shadows: 0.0, ..look_a() }
+    Appearance {
+        flat: true,
+        camera_noise: 0.0,
+        tree_shadows: 0.0,
+        track_colour: [0.72, 0.43, 0.24],
+        ground_colour: [0.16, 0.50, 0.42],
+        sun_azimuth: 0.0,
+        sun_elevation: 1.45,
+        brightness: 1.15,
+        sky_top: [0.86, 0.86, 0.80],
+        sky_low: [0.86, 0.86, 0.80],
+        tube_colour: [0.58, 0.10, 0.08],
+        ..look_a()
+    }
 }
 
 /// A random closed track of about `length` m and `width` m, from `seed`. Deterministic; it
@@ -270,7 +306,7 @@ mod tests {
         fn square(name: &str) -> Result<Track> {
             Track::from_control_points(name, &[[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]], true, |_| 1.5)
         }
-        let record = Record { name: "S", summary: "a test square", geometry: square, appearance: look_c, desired_speed: 3.0 };
+        let record = Record { name: "S", summary: "a test square", geometry: square, appearance: look_c, desired_speed: 3.0, copy_of: None };
         let t = record.build().unwrap();
         assert_eq!((t.name(), t.desired_speed(), t.appearance().surface), ("S", 3.0, Surface::Tarmac));
     }

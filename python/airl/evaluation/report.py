@@ -28,19 +28,50 @@ def _laps(track: str, rs: Sequence[dict]) -> float:
     return float(np.mean([r["progress"] >= t.length - 0.1 for r in rs]))
 
 
+def _track_order(track: str) -> tuple:
+    """A track next to the one it copies (B, D; A, E), so the pairs read side by side."""
+    from airl import Track
+
+    try:
+        base = Track.named(track).copy_of
+    except ValueError:
+        base = None
+    return (base or track, base is not None, track)
+
+
 def table(rows: Sequence[dict]) -> str:
+    """The per-track, per-method means. The std is the population std over the runs; p50 is
+    the median of the runs' median latencies and p99 the largest of their p99s."""
     lines = [
-        "| track | method | runs | travel distance (m), mean ± std | laps, mean (C: finished) | crashed | mean / max cross-track (m) | controller p50 / p99 (ms) |",
+        "| track | method | runs | travel distance (m), mean ± std (population) | laps, mean (C: finished) | crashed | mean / max cross-track (m) | controller p50 (median of runs) / p99 (max of runs) (ms) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for (track, method), rs in sorted(_groups(rows).items()):
+    for (track, method), rs in sorted(_groups(rows).items(), key=lambda kv: (_track_order(kv[0][0]), kv[0][1])):
         d = np.array([r["distance"] for r in rs])
         lines.append(
             f"| {track} | {method} | {len(rs)} | {d.mean():.1f} ± {d.std():.1f} | {_laps(track, rs):.2f} | "
             f"{sum(r['crashed'] for r in rs)}/{len(rs)} | {np.mean([r['mean_cross_track'] for r in rs]):.2f} / {np.max([r['max_cross_track'] for r in rs]):.2f} | "
             f"{np.median([r['latency_p50_ms'] for r in rs]):.2f} / {np.max([r['latency_p99_ms'] for r in rs]):.2f} |"
         )
-    return "\n".join(lines) + "\n"
+    notes = _pair_notes({r["track"] for r in rows})
+    return "\n".join(lines) + "\n" + ("\n" + "\n".join(notes) + "\n" if notes else "")
+
+
+def _pair_notes(tracks: set) -> list[str]:
+    """Which rows of a copy equal its original's by construction: the starts' seeds do not
+    depend on the track, so the expert (which reads the map, never the image) drives a copy
+    exactly as its original, and the oracle too (the true costmap does not depend on the look)."""
+    from airl import Track
+
+    notes = []
+    for t in sorted(tracks):
+        try:
+            base = Track.named(t).copy_of
+        except ValueError:
+            continue
+        if base and base in tracks:
+            notes.append(f"{t} is {base}'s geometry in another look, met from the same starts: its expert and oracle rows equal {base}'s by construction; only the vision methods' rows are evidence of the look.")
+    return notes
 
 
 def bar_chart(rows: Sequence[dict], path: Path) -> None:

@@ -8,8 +8,6 @@ use super::noise::*;
 use super::Renderer;
 use crate::world::appearance::{Border, Surface};
 
-pub(super) const TUBE_COLOUR: [f32; 3] = [0.05, 0.05, 0.06];
-pub(super) const LINE_COLOUR: [f32; 3] = [0.88, 0.88, 0.86];
 pub(super) const LEAF_COLOUR: [f32; 3] = [0.62, 0.38, 0.15];
 
 /// One level of the baked ground colour: texel (i, j) averages 2^k x 2^k grid cells.
@@ -157,7 +155,7 @@ impl Renderer {
                 let w = a.border_size;
                 let centre = 0.5 * w + 0.02;
                 let cover = 1.0 - smoothstep(0.5 * w - 0.5 * fp, 0.5 * w + 0.5 * fp, (d - centre).abs());
-                colour = mix(colour, LINE_COLOUR, cover);
+                colour = mix(colour, a.line_colour, cover);
             }
             Border::Tubes if !a.flat => {
                 // The tubes' shadow, cast away from the sun: the ray from this point towards

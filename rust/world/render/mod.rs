@@ -21,7 +21,7 @@ use super::appearance::{Appearance, Border};
 use super::track::Track;
 use crate::camera::Camera;
 use crate::error::{Error, Result};
-use material::{col4, lerp4, Mip, TUBE_COLOUR};
+use material::{col4, lerp4, Mip};
 use noise::*;
 use surface::SurfaceGrid;
 
@@ -217,8 +217,7 @@ impl Renderer {
         let a = &self.appearance;
         let light = col4(scale(a.tint, a.brightness));
         let sky_light = a.brightness.min(1.2) * 255.0;
-        let sky_top = [0.45, 0.62, 0.85];
-        let sky_low = [0.80, 0.86, 0.92];
+        let (sky_top, sky_low) = (a.sky_top, a.sky_low);
         let haze_colour = col4(scale(mix(sky_low, sky_top, 0.2), 255.0));
         // The noise: one table, a new pixel permutation per frame (an odd stride is a
         // bijection modulo the table's power-of-two size, so no value repeats in a frame).
@@ -286,7 +285,7 @@ impl Renderer {
                             label = self.label(d_g);
                             if a.border == Border::Tubes {
                                 if let Some(shade) = self.tube_hit(cam, g, dist, d_g) {
-                                    colour = col4(scale(TUBE_COLOUR, 255.0 * if a.flat { 1.0 } else { shade }));
+                                    colour = col4(scale(a.tube_colour, 255.0 * if a.flat { 1.0 } else { shade }));
                                     label = LABEL_BORDER;
                                 }
                             }
@@ -318,7 +317,7 @@ impl Renderer {
             return Err(Error::shape("image buffer", format!("({height}, {width}, 3)"), format!("{} bytes", rgb.len())));
         }
         let light = col4(scale(self.appearance.tint, self.appearance.brightness));
-        let tube = col4(scale(TUBE_COLOUR, 255.0));
+        let tube = col4(scale(self.appearance.tube_colour, 255.0));
         rgb.par_chunks_mut(width * 3).enumerate().for_each(|(row, out)| {
             for col in 0..width {
                 let x = centre[0] + (col as f32 + 0.5 - 0.5 * width as f32) * resolution;

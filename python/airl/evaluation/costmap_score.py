@@ -1,0 +1,173 @@
+"""The offline costmap score (``airl costmap-score``): how good a method's costmap is, before
+any closed loop.
+
+Frames are rendered along the map expert's path on each track (the experiment's camera and
+noise). Each method's costmap source sees them in order (ACP's recurrent state runs on), and
+its binary costmap is compared with the true costmap (border or off-track, ACP's labels) in
+the near field the planner uses: ground points 0.5 to 6 m ahead of the car. Per method and
+track it reports precision, recall and IoU (summed over the frames), the share of the
+near field marked as cost, and the border mass (the share of the costmap's cost on border
+pixels; for AIRL also of its continuous heatmap). Minutes, not hours: a change to learning
+is judged here first, and the closed loop stays the verdict.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from airl import _check
+
+FIELDS = ["method", "track", "frames", "precision", "recall", "iou", "cost_share", "true_share", "border_mass", "heatmap_border_mass"]
+#: The near field, metres ahead of the CG along the ground.
+NEAR = (0.5, 6.0)
+
+
+def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
+    """Pixels (H, W) whose ground point lies ``near[0]`` to ``near[1]`` m ahead (at zero roll)."""
+    rows, cols = np.mgrid[0 : camera.height, 0 : camera.width]
+    ground, ok = camera.ground_points(np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1))
+    ahead = ok & (ground[:, 0] >= near[0]) & (ground[:, 0] <= near[1])
+    return ahead.reshape(camera.height, camera.width)
+
+
+def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5) -> list[dict]:
+    """``frames`` observations along the expert's path on a track (every ``every``-th step of
+    50 Hz, from the start line, counter-clockwise), each with the true labels and state."""
+    from airl.sim import MapExpert, TrackEnv, expert_config
+
+    env = TrackEnv(track_name, direction="ccw", start=0.0)
+    expert = MapExpert(env.track, expert_config(num_samples=512, seed=seed))
+    obs, info = env.reset(seed=seed)
+    out: list[dict] = []
+    step = 0
+    while len(out) < frames:
+        if step % every == 0:
+            state = info["state"]
+            labels = env.renderer.render(state[:3], roll=float(state[3]))[1]
+            out.append({"obs": {k: obs[k] for k in ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")}, "labels": labels,
+                        "info": {"state": state.copy()}})
+        obs, _, terminated, _, info = env.step(expert(info))
+        step += 1
+        if terminated:  # an open course's end: start again
+            obs, info = env.reset(seed=seed + step)
+    return out
+
+
+def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np.ndarray,
+          heatmaps: Sequence[np.ndarray] | None = None) -> dict[str, float]:
+    """Precision, recall and IoU of binary costmaps against the true costmap in ``mask``,
+    summed over the frames, with the cost shares and the border mass."""
+    from airl.sim.labels import BORDER, true_costmap
+
+    tp = fp = fn = cost = true = on_border = 0
+    for c, lab in zip(costmaps, labels):
+        pred, truth = (np.asarray(c) > 0.5) & mask, true_costmap(lab) & mask
+        tp += int((pred & truth).sum())
+        fp += int((pred & ~truth).sum())
+        fn += int((~pred & truth).sum())
+        cost += int(pred.sum())
+        true += int(truth.sum())
+        on_border += int((pred & (lab == BORDER)).sum())
+    n = int(mask.sum()) * len(costmaps)
+    out = {
+        "precision": tp / (tp + fp) if tp + fp else float("nan"),
+        "recall": tp / (tp + fn) if tp + fn else float("nan"),
+        "iou": tp / (tp + fp + fn) if tp + fp + fn else float("nan"),
+        "cost_share": cost / n if n else float("nan"),
+        "true_share": true / n if n else float("nan"),
+        "border_mass": on_border / cost if cost else float("nan"),
+        "heatmap_border_mass": float("nan"),
+    }
+    if heatmaps is not None:
+        mass = sum(float((h * mask).sum()) for h in heatmaps)
+        border = sum(float((h * mask * (lab == BORDER)).sum()) for h, lab in zip(heatmaps, labels))
+        out["heatmap_border_mass"] = border / mass if mass > 0 else float("nan")
+    return out
+
+
+def _source(spec: str, track: Any, camera: Any) -> tuple[Callable, Any]:
+    from airl.control.methods import parse_method
+
+    method, options = parse_method(spec)
+    if not method.image_space:
+        raise ValueError(f"methods: {spec!r} makes no costmap (an image-space method has a costmap source)")
+    return method.source(track=track, camera=camera, **options), method
+
+
+def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.PathLike, frames: int = 200, seed: int = 0,
+                  progress: bool = True) -> list[dict]:
+    """Scores each method's costmap on each track; writes ``costmap_score.csv`` and
+    ``costmap_score.png`` in ``out``. Every argument is checked before anything is written."""
+    from tqdm import tqdm
+
+    import airl
+
+    frames = _check.integer(frames, "frames", 1, 100_000)
+    if not methods or not tracks:
+        raise ValueError("methods and tracks: expected at least one of each")
+    from airl.control.methods import parse_method
+
+    for m in methods:
+        method, _ = parse_method(m)
+        if not method.image_space:
+            raise ValueError(f"methods: {m!r} makes no costmap; choose image-space methods (airl, acp, oracle, ...)")
+    for t in tracks:
+        airl.Track.named(t)
+    camera = airl.Camera()
+    mask = near_field(camera)
+    rows = []
+    bar = tqdm(total=len(methods) * len(tracks), unit="cell", desc="costmap score", disable=not progress)
+    for t in tracks:
+        track = airl.Track.named(t)
+        data = expert_frames(t, frames, seed)
+        labels = [f["labels"] for f in data]
+        for m in methods:
+            source, method = _source(m, track, camera)
+            source.reset()
+            maps, heats = [], []
+            extractor = getattr(source, "extractor", None)
+            for f in data:
+                maps.append(source(f["obs"], f["info"] if method.privileged else None))
+                if extractor is not None and hasattr(extractor, "heatmap"):
+                    heats.append(extractor.heatmap(f["obs"]["image"]))
+            rows.append({"method": m, "track": t, "frames": len(data), **score(maps, labels, mask, heats or None)})
+            bar.update(1)
+    bar.close()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "costmap_score.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
+    _figure(rows, out / "costmap_score.png")
+    return rows
+
+
+def _figure(rows: Sequence[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tracks = list(dict.fromkeys(r["track"] for r in rows))
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    fig, axes = plt.subplots(1, 3, figsize=(4 + 1.2 * len(tracks) * 3, 3.2), sharey=True)
+    width = 0.8 / max(1, len(methods))
+    for ax, key in zip(axes, ("precision", "recall", "iou")):
+        for k, m in enumerate(methods):
+            vals = [next((r[key] for r in rows if r["track"] == t and r["method"] == m), np.nan) for t in tracks]
+            ax.bar(np.arange(len(tracks)) + (k - (len(methods) - 1) / 2) * width, vals, width, label=m)
+        ax.set_xticks(np.arange(len(tracks)), tracks)
+        ax.set_title(f"{key} (near field {NEAR[0]}-{NEAR[1]} m)", fontsize=9)
+        ax.set_ylim(0, 1)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
