@@ -21,7 +21,7 @@ OUTCOME = ["seed", "distance", "progress", "laps", "crashed", "seconds", "mean_c
 
 def load(path: str) -> dict:
     with open(path, newline="") as f:
-        return {(r["method"], r["track"], r["direction"], r["attempt"]): r for r in csv.DictReader(f)}
+        return {(r["method"], r["track"], r.get("shift", "0"), r["direction"], r["attempt"]): r for r in csv.DictReader(f)}
 
 
 def main() -> int:

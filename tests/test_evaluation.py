@@ -198,3 +198,29 @@ def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
         r = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--out", str(target), "--quiet", *bad], capture_output=True, text=True)
         assert r.returncode == 2 and match in r.stderr, (bad, r.stderr)
         assert not target.exists()
+
+
+def test_the_shift_ladder_runs_and_reads_old_csvs(tmp_path):
+    specs = plan(["expert", "e2e"], ["B"], ["ccw"], attempts=1, laps=0.03, shifts=[0, 2])
+    assert {(s.shift, s.seed) for s in specs} == {(0, 0), (2, 0)}  # the same starts on every rung
+    rows = evaluate(specs, tmp_path, workers=1, progress=False)
+    by = {(r["method"], r["shift"]): r for r in rows}
+    # The expert reads the map, never the image: the same run at every shift.
+    assert by[("expert", 0)]["distance"] == by[("expert", 2)]["distance"]
+    assert "B (shift 2)" in (tmp_path / "table.md").read_text()
+    assert (tmp_path / "generalisation.png").stat().st_size > 5000
+    # An evaluation written before the ladder (no shift column) is read as shift 0 and extended.
+    old = tmp_path / "old"
+    old.mkdir()
+    lines = (tmp_path / "runs.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    i = header.index("shift")
+    keep = [",".join(c for j, c in enumerate(line.split(",")) if j != i) for line in lines if line.split(",")[i] in ("shift", "0")]
+    (old / "runs.csv").write_text("\n".join(keep) + "\n")
+    assert {r["shift"] for r in read_rows(old / "runs.csv")} == {0}
+    again = evaluate(specs, old, workers=1, progress=False)
+    assert len(again) == 4 and (old / "runs.csv").read_text().splitlines()[0].split(",")[2] == "shift"
+    with pytest.raises(ValueError, match="shift"):
+        plan(["expert"], ["B"], ["ccw"], attempts=1, laps=0.03, shifts=[9])
+    with pytest.raises(TypeError, match="shift"):
+        plan(["expert"], ["B"], ["ccw"], attempts=1, laps=0.03, shifts=[1.5])

@@ -171,3 +171,19 @@ def test_tracks_by_name_carry_their_records():
         airl.Track.named("random:x")
     with pytest.raises(ValueError, match="unknown track 'F'; expected one of A, B, C, D, E or random:SEED"):
         airl.Track.named("F")
+
+
+def test_a_shifted_env_is_deterministic_and_keeps_the_track():
+    import airl
+
+    a, b = TrackEnv("B", shift=3, shift_seed=1), TrackEnv("B", shift=3, shift_seed=1)
+    oa, _ = a.reset(seed=0)
+    ob, _ = b.reset(seed=0)
+    assert np.array_equal(oa["image"], ob["image"])
+    plain, _ = TrackEnv("B").reset(seed=0)
+    assert np.abs(oa["image"].astype(float) - plain["image"].astype(float)).mean() > 10
+    assert a.renderer.appearance.to_dict() == airl.Track.named("B").appearance.shifted(3, 1).to_dict()
+    with pytest.raises(ValueError, match="shift"):
+        TrackEnv("B", shift=7)
+    with pytest.raises(TypeError, match="shift"):
+        TrackEnv("B", shift="strong")

@@ -31,6 +31,12 @@ class Appearance:
         """
         A copy with some fields changed, by keyword (the names of `to_dict`).
         """
+    def shifted(self, /, shift: "int", seed: "int | None" = None) -> Appearance:
+        """
+        This look moved `shift` steps away from itself (0 unchanged, 4 strong, at most 6) along
+        ground, track and border colour, light, sun, sky, exposure, noise and blur; the
+        directions come from `seed`. The geometry and the true costmap never change.
+        """
     def to_dict(self, /) -> dict:
         """
         All fields as a dict.

@@ -112,12 +112,14 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     planner = parse_planner(args.planner)
     specs = plan(args.methods, args.tracks, args.directions, args.attempts, args.laps, seed=args.seed,
-                 threads=1 if (args.workers or 2) > 1 or args.ray else 2, planner=planner)
+                 threads=1 if (args.workers or 2) > 1 or args.ray else 2, planner=planner, shifts=args.shift)
     out = Path(args.out)
     config = {"methods": args.methods, "tracks": args.tracks, "directions": args.directions,
               "attempts": args.attempts, "laps": args.laps, "seed": args.seed}
     if planner:  # recorded only when given, so evaluations made before the option resume
         config["planner"] = planner
+    if args.shift != [0]:
+        config["shifts"] = args.shift
     write_config(out, config)
     rows = evaluate(specs, out, workers=args.workers, ray_address=args.ray, progress=not args.quiet)
     print((out / "table.md").read_text())
@@ -211,6 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE",
                    help="override the image-space planner's frozen settings (airl.settings.IMAGE_PLANNER) for this "
                         f"evaluation (tuning): {', '.join(f'{k}={v}' for k, v in IMAGE_PLANNER.items())}")
+    p.add_argument("--shift", nargs="+", type=int, default=[0], metavar="K",
+                   help="look shifts to run, 0-6 (0, the default, is each track's own look; 4 is strong): the generalisation ladder")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--ray", default=None, metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
     p.add_argument("--quiet", action="store_true")

@@ -193,6 +193,14 @@ impl PyAppearance {
         Ok(Self { inner: Appearance::random(u64::arg(seed, "seed")?) })
     }
 
+    /// This look moved `shift` steps away from itself (0 unchanged, 4 strong, at most 6) along
+    /// ground, track and border colour, light, sun, sky, exposure, noise and blur; the
+    /// directions come from `seed`. The geometry and the true costmap never change.
+    #[pyo3(signature = (shift: "int", seed: "int | None" = None))]
+    fn shifted(&self, shift: &Bound<'_, PyAny>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        Ok(Self { inner: self.inner.shifted(u32::arg(shift, "shift")?, opt(seed, "seed", 0u64)?)? })
+    }
+
     /// All fields as a dict.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let a = &self.inner;
@@ -214,6 +222,7 @@ impl PyAppearance {
         d.set_item("sky_low", a.sky_low.to_vec())?;
         d.set_item("tube_colour", a.tube_colour.to_vec())?;
         d.set_item("line_colour", a.line_colour.to_vec())?;
+        d.set_item("blur", a.blur)?;
         Ok(d)
     }
 
@@ -242,6 +251,7 @@ impl PyAppearance {
                     "sky_low" => a.sky_low = <[f32; 3]>::arg(&v, "sky_low")?,
                     "tube_colour" => a.tube_colour = <[f32; 3]>::arg(&v, "tube_colour")?,
                     "line_colour" => a.line_colour = <[f32; 3]>::arg(&v, "line_colour")?,
+                    "blur" => a.blur = f32::arg(&v, "blur")?,
                     other => return Err(pyo3::exceptions::PyTypeError::new_err(format!("Appearance has no field '{other}'"))),
                 }
             }

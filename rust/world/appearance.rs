@@ -50,7 +50,12 @@ pub struct Appearance {
     /// The colour of the border tubes and of the border lines.
     pub tube_colour: [f32; 3],
     pub line_colour: [f32; 3],
+    /// Camera blur: the share (0 to 1) of each pixel replaced by its 3x3 neighbourhood's mean.
+    pub blur: f32,
 }
+
+/// The strongest shift of [`Appearance::shifted`].
+pub const MAX_SHIFT: u32 = 6;
 
 /// The defaults of the sky and border colours (the real tracks' looks).
 pub const SKY_TOP: [f32; 3] = [0.45, 0.62, 0.85];
@@ -102,7 +107,51 @@ impl Appearance {
             sky_low: SKY_LOW,
             tube_colour: TUBE_COLOUR,
             line_colour: LINE_COLOUR,
+            blur: 0.0,
         }
+    }
+
+    /// This look moved away from itself by `shift` steps (0 = unchanged; 4 is strong, at most
+    /// [`MAX_SHIFT`]), along named axes: ground and track colour and texture, border colour,
+    /// light and sun, sky, camera exposure, noise and blur. The direction of each axis is
+    /// drawn from `seed` alone and its size grows with `shift`, so a larger shift moves
+    /// further the same way. Deterministic; the geometry and the border kind (so the true
+    /// costmap) never change.
+    pub fn shifted(&self, shift: u32, seed: u64) -> Result<Self> {
+        if shift > MAX_SHIFT {
+            return Err(Error::config("shift", format!("must be in 0..={MAX_SHIFT}, got {shift}")));
+        }
+        if shift == 0 {
+            return Ok(self.clone());
+        }
+        let s = shift as f32 / 4.0;
+        let mut state = seed ^ 0x7368_6966_745f_6c6f;
+        let mut u = || crate::rng::uniform_f32(&mut state);
+        let colour = |u: &mut dyn FnMut() -> f32| [0.1 + 0.8 * u(), 0.1 + 0.8 * u(), 0.1 + 0.8 * u()];
+        let (ground, track, tube, line, sky) = (colour(&mut u), colour(&mut u), colour(&mut u), colour(&mut u), colour(&mut u));
+        let towards = |a: [f32; 3], b: [f32; 3], t: f32| std::array::from_fn(|i| (a[i] + t.min(1.0) * (b[i] - a[i])).clamp(0.0, 2.0));
+        let (light_dir, sun_turn, warm) = (if u() < 0.5 { -1.0 } else { 1.0 }, u() - 0.5, u() - 0.5);
+        let mut a = self.clone();
+        // Ground and track colour, and their texture through the shadows.
+        a.ground_colour = towards(a.ground_colour, ground, 0.6 * s);
+        a.track_colour = towards(a.track_colour, track, 0.6 * s);
+        a.tree_shadows = (a.tree_shadows + 0.15 * s).min(1.0);
+        // Border colour (the kind stays: the true costmap must not change).
+        a.tube_colour = towards(a.tube_colour, tube, 0.6 * s);
+        a.line_colour = towards(a.line_colour, line, 0.6 * s);
+        // Light and sun, and the camera's exposure.
+        a.brightness = (a.brightness * (1.0 + light_dir * 0.25 * s)).clamp(0.2, 2.0);
+        a.sun_azimuth += sun_turn * 1.2 * s;
+        a.sun_elevation = (a.sun_elevation - 0.12 * s).clamp(0.1, std::f32::consts::FRAC_PI_2);
+        a.tint = towards(a.tint, [1.0 + 0.3 * warm, 1.0, 1.0 - 0.3 * warm], s);
+        // Sky.
+        a.sky_top = towards(a.sky_top, sky, 0.6 * s);
+        a.sky_low = towards(a.sky_low, sky, 0.6 * s);
+        // Camera noise and blur.
+        a.camera_noise += 3.0 * s;
+        a.blur = (a.blur + 0.25 * s).min(1.0);
+        a.validate()?;
+        Ok(a)
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -112,11 +161,12 @@ impl Appearance {
             ("tree_shadows", self.tree_shadows),
             ("border_size", self.border_size),
             ("sun_elevation", self.sun_elevation),
+            ("blur", self.blur),
         ] {
             check_non_negative(what, v)?;
         }
-        if self.tree_shadows > 1.0 || self.sun_elevation > std::f32::consts::FRAC_PI_2 || self.border_size > 1.0 {
-            return Err(Error::config("appearance", "tree_shadows <= 1, sun_elevation <= pi/2 and border_size <= 1 m"));
+        if self.tree_shadows > 1.0 || self.sun_elevation > std::f32::consts::FRAC_PI_2 || self.border_size > 1.0 || self.blur > 1.0 {
+            return Err(Error::config("appearance", "tree_shadows <= 1, sun_elevation <= pi/2, border_size <= 1 m and blur <= 1"));
         }
         let colours = self.track_colour.iter().chain(&self.ground_colour).chain(&self.tint).chain(&self.sky_top).chain(&self.sky_low).chain(&self.tube_colour).chain(&self.line_colour);
         if colours.clone().any(|c| !(0.0..=2.0).contains(c)) || !self.sun_azimuth.is_finite() {

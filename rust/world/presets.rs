@@ -122,6 +122,7 @@ fn look_a() -> Appearance {
         sky_low: super::appearance::SKY_LOW,
         tube_colour: super::appearance::TUBE_COLOUR,
         line_colour: super::appearance::LINE_COLOUR,
+        blur: 0.0,
     }
 }
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-FIELDS = ["method", "track", "direction", "attempt", "seed", "distance", "progress", "laps", "crashed",
+FIELDS = ["method", "track", "shift", "direction", "attempt", "seed", "distance", "progress", "laps", "crashed",
           "seconds", "mean_cross_track", "max_cross_track", "latency_p50_ms", "latency_p99_ms", "faults", "safe_stops"]
 
 
@@ -38,10 +38,12 @@ class RunSpec:
     threads: int = 1
     #: Overrides of the image-space planner's settings (``airl.settings.IMAGE_PLANNER``), as sorted items.
     planner: tuple = ()
+    #: The look's shift (``TrackEnv(shift=)``): 0 is the track's own look.
+    shift: int = 0
 
     @property
-    def key(self) -> tuple[str, str, str, int]:
-        return (self.method, self.track, self.direction, int(self.attempt))
+    def key(self) -> tuple[str, str, int, str, int]:
+        return (self.method, self.track, int(self.shift), self.direction, int(self.attempt))
 
 
 _CACHE: dict[Any, Any] = {}
@@ -78,12 +80,12 @@ def run_one(spec: RunSpec) -> dict:
     torch.set_num_threads(1)
     track = Track.named(spec.track)
     speed = track.desired_speed
-    env = TrackEnv(track, direction=spec.direction)
+    env = TrackEnv(track, direction=spec.direction, shift=spec.shift)
     controller = _controller(spec, track, speed)
     max_seconds = spec.laps * track.length / speed * 1.6 + 10.0
     r = drive(env, controller, laps=spec.laps, max_seconds=max_seconds, seed=spec.seed)
     return {
-        "method": spec.method, "track": spec.track, "direction": spec.direction, "attempt": spec.attempt, "seed": spec.seed,
+        "method": spec.method, "track": spec.track, "shift": spec.shift, "direction": spec.direction, "attempt": spec.attempt, "seed": spec.seed,
         "distance": round(r["distance"], 3), "progress": round(r["progress"], 3), "laps": r["laps"], "crashed": int(r["crashed"]),
         "seconds": round(r["seconds"], 2), "mean_cross_track": round(r["mean_cross_track"], 4), "max_cross_track": round(r["max_cross_track"], 4),
         "latency_p50_ms": round(r["latency_ms"]["total"]["p50"], 3), "latency_p99_ms": round(r["latency_ms"]["total"]["p99"], 3),
@@ -92,7 +94,7 @@ def run_one(spec: RunSpec) -> dict:
 
 
 def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str], attempts: int, laps: float, seed: int = 0, threads: int = 1,
-         planner: dict | None = None) -> list[RunSpec]:
+         planner: dict | None = None, shifts: Sequence[int] = (0,)) -> list[RunSpec]:
     from airl import Track
     from airl.control.methods import parse_method
 
@@ -105,11 +107,17 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
             raise ValueError(f"direction {d!r}: expected ccw or cw")
     if attempts < 1 or laps <= 0:
         raise ValueError("attempts must be >= 1 and laps > 0")
+    from airl import _check
+
+    shifts = [_check.integer(k, "shift", 0, 6) for k in shifts]
+    if not shifts:
+        raise ValueError("shift: expected at least one shift")
     # The same start seeds for every method: the methods meet the same starts. Attempts are
     # the outer loop, so a sweep stopped early leaves every cell with about as many runs.
     overrides = tuple(sorted((planner or {}).items()))
-    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads, overrides)
-            for a in range(attempts) for t in tracks for d in directions for m in methods]
+    # The starts do not depend on the shift either: every rung of the ladder meets them.
+    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads, overrides, k)
+            for a in range(attempts) for t in tracks for k in shifts for d in directions for m in methods]
 
 
 def _drop_torn_row(path: Path) -> None:
@@ -123,18 +131,41 @@ def _drop_torn_row(path: Path) -> None:
             f.truncate(data.rfind(b"\n") + 1)
 
 
+def _upgrade_header(path: Path) -> None:
+    """An evaluation written before the shift ladder gets the shift column (0), atomically."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    with open(path, newline="") as f:
+        header = next(csv.reader(f), [])
+    if header == FIELDS:
+        return
+    rows = read_rows(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=FIELDS)
+        writer.writeheader()
+        writer.writerows(rows)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
 def read_rows(path: Path) -> list[dict]:
     if not path.exists():
         return []
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    if rows and list(rows[0]) != FIELDS:
+    old = [f for f in FIELDS if f != "shift"]  # written before the shift ladder: all at shift 0
+    if rows and list(rows[0]) == old:
+        for r in rows:
+            r["shift"] = 0
+    elif rows and list(rows[0]) != FIELDS:
         raise ValueError(f"{path}: a CSV with other columns; use a new --out folder")
     for i, r in enumerate(rows):
         try:
             for k in ("distance", "progress", "seconds", "mean_cross_track", "max_cross_track", "latency_p50_ms", "latency_p99_ms"):
                 r[k] = float(r[k])
-            for k in ("attempt", "seed", "laps", "crashed", "faults", "safe_stops"):
+            for k in ("shift", "attempt", "seed", "laps", "crashed", "faults", "safe_stops"):
                 r[k] = int(r[k])
         except (TypeError, ValueError):
             raise ValueError(f"{path}: row {i + 2} is damaged ({str(r)[:120]}); delete that line and run the same command again") from None
@@ -150,7 +181,8 @@ def evaluate(specs: Sequence[RunSpec], out: str | os.PathLike, workers: int = 0,
     out.mkdir(parents=True, exist_ok=True)
     path = out / "runs.csv"
     _drop_torn_row(path)
-    done = {(r["method"], r["track"], r["direction"], r["attempt"]) for r in read_rows(path)}
+    _upgrade_header(path)
+    done = {(r["method"], r["track"], r["shift"], r["direction"], r["attempt"]) for r in read_rows(path)}
     todo = [s for s in specs if s.key not in done]
     new_file = not path.exists() or path.stat().st_size == 0
     with open(path, "a", newline="") as f:
@@ -173,7 +205,7 @@ def evaluate(specs: Sequence[RunSpec], out: str | os.PathLike, workers: int = 0,
             bar.close()
     rows = read_rows(path)
     keys = {s.key for s in specs}
-    rows = [r for r in rows if (r["method"], r["track"], r["direction"], r["attempt"]) in keys]
+    rows = [r for r in rows if (r["method"], r["track"], r["shift"], r["direction"], r["attempt"]) in keys]
     from airl.evaluation.report import write_report
 
     write_report(rows, out)

@@ -11,10 +11,15 @@ from typing import Sequence
 import numpy as np
 
 
+def _label(r: dict) -> str:
+    """A row's track, with its shift when the look was shifted."""
+    return r["track"] if not r.get("shift") else f"{r['track']} (shift {r['shift']})"
+
+
 def _groups(rows: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
     g: dict[tuple[str, str], list[dict]] = defaultdict(list)
     for r in rows:
-        g[(r["track"], r["method"])].append(r)
+        g[(_label(r), r["method"])].append(r)
     return g
 
 
@@ -22,21 +27,23 @@ def _laps(track: str, rs: Sequence[dict]) -> float:
     """Mean laps; on an open course (C) a run that reached the end counts as one."""
     from airl import Track
 
-    t = Track.named(track)
+    t = Track.named(rs[0]["track"])
     if t.closed:
         return float(np.mean([r["laps"] for r in rs]))
     return float(np.mean([r["progress"] >= t.length - 0.1 for r in rs]))
 
 
-def _track_order(track: str) -> tuple:
-    """A track next to the one it copies (B, D; A, E), so the pairs read side by side."""
+def _track_order(label: str) -> tuple:
+    """A track next to the one it copies (B, D; A, E), so the pairs read side by side; its
+    shifts after it, in order."""
     from airl import Track
 
+    track, _, shift = label.partition(" (shift ")
     try:
         base = Track.named(track).copy_of
     except ValueError:
         base = None
-    return (base or track, base is not None, track)
+    return (base or track, base is not None, track, int(shift.rstrip(")") or 0))
 
 
 def table(rows: Sequence[dict]) -> str:
@@ -53,7 +60,7 @@ def table(rows: Sequence[dict]) -> str:
             f"{sum(r['crashed'] for r in rs)}/{len(rs)} | {np.mean([r['mean_cross_track'] for r in rs]):.2f} / {np.max([r['max_cross_track'] for r in rs]):.2f} | "
             f"{np.median([r['latency_p50_ms'] for r in rs]):.2f} / {np.max([r['latency_p99_ms'] for r in rs]):.2f} |"
         )
-    notes = _pair_notes({r["track"] for r in rows})
+    notes = _pair_notes({r["track"] for r in rows if not r.get("shift")})
     return "\n".join(lines) + "\n" + ("\n" + "\n".join(notes) + "\n" if notes else "")
 
 
@@ -164,11 +171,39 @@ def _vision_costmap(spec: str) -> bool:
     return method.image_space and not method.privileged
 
 
+def generalisation_curve(rows: Sequence[dict], path: Path) -> None:
+    """Mean travel distance per method against the look's shift, one panel per track: the
+    generalisation curve that the paper's four tracks only sample."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tracks = sorted({r["track"] for r in rows})
+    methods = sorted({r["method"] for r in rows})
+    fig, axes = plt.subplots(1, len(tracks), figsize=(4.2 * len(tracks), 3.4), squeeze=False)
+    for ax, t in zip(axes[0], tracks):
+        for m in methods:
+            shifts = sorted({r["shift"] for r in rows if r["track"] == t and r["method"] == m})
+            means = [np.mean([r["distance"] for r in rows if r["track"] == t and r["method"] == m and r["shift"] == k]) for k in shifts]
+            ax.plot(shifts, means, "o-", label=m)
+        ax.set_title(f"track {t}", fontsize=9)
+        ax.set_xlabel("shift of the look")
+        ax.set_ylabel("average travel distance (m)")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def write_report(rows: Sequence[dict], out: Path) -> None:
     if not rows:
         return
     (out / "table.md").write_text(table(rows))
     bar_chart(rows, out / "travel_distance.png")
-    tracks = sorted({r["track"] for r in rows})
+    if len({r.get("shift", 0) for r in rows}) > 1:
+        generalisation_curve(rows, out / "generalisation.png")
+    tracks = sorted({r["track"] for r in rows if not r.get("shift")}) or sorted({r["track"] for r in rows})
     costmap_methods = sorted({r["method"] for r in rows if _vision_costmap(r["method"])}) or ["airl"]
     costmap_comparison(tracks, out / "costmaps.png", costmap_methods)

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from airl import DT, Appearance, BicycleModel, Camera, Renderer, Track, VehicleParams
+from airl import DT, Appearance, BicycleModel, Camera, Renderer, Track, VehicleParams, _check
 
 #: Body footprint (m): AutoRally's 1.0 x 0.6 m, centred between the axles.
 BODY_LENGTH, BODY_WIDTH = 1.0, 0.6
@@ -55,6 +55,9 @@ class TrackEnv(gym.Env):
         params: vehicle parameters of the true car.
         camera: the car's camera (AutoRally's at ``airl.IMAGE_WIDTH`` x ``IMAGE_HEIGHT`` by default).
         render_mode: "rgb_array" renders the camera image.
+        shift: moves the look away from its own by this many steps (0-6, 4 is strong):
+            ``Appearance.shifted``, for the generalisation ladder (``airl eval --shift``).
+        shift_seed: the directions of the shift.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -71,6 +74,8 @@ class TrackEnv(gym.Env):
         params: VehicleParams | None = None,
         camera: Camera | None = None,
         render_mode: str | None = None,
+        shift: int = 0,
+        shift_seed: int = 0,
     ):
         if isinstance(track, str):
             track = Track.named(track)
@@ -89,6 +94,11 @@ class TrackEnv(gym.Env):
             raise ValueError(f"actuation_delay: expected seconds in [0, 1], got {actuation_delay!r}")
         self.track = track
         self.camera = camera or Camera()
+        # A shifted look: the track's own (or the given one) moved `shift` steps away along
+        # named axes (Appearance.shifted); 0 is the look itself.
+        self.shift = _check.integer(shift, "shift", 0, 6)
+        if self.shift:
+            appearance = (appearance or track.appearance).shifted(self.shift, _check.integer(shift_seed, "shift_seed", 0, 2**64 - 1))
         self.renderer = Renderer(track, appearance, self.camera)
         self.model = BicycleModel("dynamic", params)
         self.params = self.model.params

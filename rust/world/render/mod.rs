@@ -306,6 +306,9 @@ impl Renderer {
                 }
             }
         });
+        if a.blur > 0.0 {
+            blur3(rgb, w, h, a.blur);
+        }
         Ok(())
     }
 
@@ -336,4 +339,26 @@ impl Renderer {
         });
         Ok(())
     }
+}
+
+/// Mixes each pixel with the mean of its 3x3 neighbourhood (clamped at the edges) by `amount`:
+/// the camera blur of a shifted look.
+fn blur3(rgb: &mut [u8], w: usize, h: usize, amount: f32) {
+    let src = rgb.to_vec();
+    rgb.par_chunks_mut(w * 3).enumerate().for_each(|(r, out)| {
+        for c in 0..w {
+            for ch in 0..3 {
+                let mut sum = 0u32;
+                for dr in [-1i64, 0, 1] {
+                    for dc in [-1i64, 0, 1] {
+                        let rr = (r as i64 + dr).clamp(0, h as i64 - 1) as usize;
+                        let cc = (c as i64 + dc).clamp(0, w as i64 - 1) as usize;
+                        sum += src[(rr * w + cc) * 3 + ch] as u32;
+                    }
+                }
+                let own = src[(r * w + c) * 3 + ch] as f32;
+                out[c * 3 + ch] = (own + amount * (sum as f32 / 9.0 - own) + 0.5).clamp(0.0, 255.0) as u8;
+            }
+        }
+    });
 }

@@ -75,3 +75,24 @@ fn the_surface_raster_agrees_with_the_track() {
     let (lo, _) = track.bounds(|_| 0.0);
     assert!(grid.query(lo[0] - 50.0, lo[1] - 50.0).is_none());
 }
+
+#[test]
+fn a_shifted_look_is_deterministic_moves_further_with_the_shift_and_keeps_the_labels() {
+    let track = preset("B").unwrap();
+    let cam = Camera::autorally(160, 128).unwrap();
+    let pose = on_centre_line(&track, 200);
+    let (base, labels) = frame(&Renderer::new(&track, track.appearance().clone(), cam.clone()).unwrap(), pose, 1);
+    let mut last = 0.0;
+    for k in 1..=crate::world::appearance::MAX_SHIFT {
+        let a = track.appearance().shifted(k, 3).unwrap();
+        assert_eq!(a, track.appearance().shifted(k, 3).unwrap());
+        let (img, lab) = frame(&Renderer::new(&track, a, cam.clone()).unwrap(), pose, 1);
+        assert_eq!(lab, labels, "shift {k} changed the true labels");
+        let diff = img.iter().zip(&base).map(|(a, b)| (*a as f32 - *b as f32).abs()).sum::<f32>() / img.len() as f32;
+        assert!(diff > last, "shift {k}: {diff} after {last}");
+        last = diff;
+    }
+    assert!(last > 30.0, "{last}");
+    assert_eq!(track.appearance().shifted(0, 3).unwrap(), *track.appearance());
+    assert!(track.appearance().shifted(crate::world::appearance::MAX_SHIFT + 1, 3).is_err());
+}
