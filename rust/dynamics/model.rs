@@ -42,7 +42,7 @@ macro_rules! models {
                     return Ok(model);
                 })+
                 let names: Vec<String> = Self::NAMES.iter().map(|n| format!("'{n}'")).collect();
-                Err(Error::config("kind", format!("expected one of {}, got '{name}'", names.join(", "))))
+                Err(Error::config("kind", format!("must be one of {}, got '{name}'", names.join(", "))))
             }
 
             pub fn params(&self) -> &VehicleParams {

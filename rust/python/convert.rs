@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray2, PyUntyped
 use pyo3::prelude::*;
 
 use super::errors::{type_error, value_error};
-use crate::dynamics::{BicycleModel, Integrator, VehicleParams};
+use crate::dynamics::Integrator;
 use crate::world::{Border, Surface};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
@@ -152,14 +152,6 @@ named_enum!("border", Border { Border::Tubes => "tubes", Border::Lines => "lines
 fn must_be_one_of(what: &str, names: &[&str], got: &str) -> PyErr {
     let names: Vec<String> = names.iter().map(|n| format!("'{n}'")).collect();
     pyo3::exceptions::PyValueError::new_err(format!("{what}: must be one of {}, got '{got}'", names.join(", ")))
-}
-
-/// A model by its registered name (`BicycleModel::NAMES`).
-pub fn model(kind: &str, params: VehicleParams) -> PyResult<BicycleModel> {
-    if !BicycleModel::NAMES.contains(&kind) {
-        return Err(must_be_one_of("kind", BicycleModel::NAMES, kind));
-    }
-    Ok(BicycleModel::from_name(kind, params)?)
 }
 
 /// A Python argument converted with an error that names it: ints refuse bools, floats and

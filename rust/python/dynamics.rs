@@ -69,14 +69,17 @@ impl PyBicycleModel {
     #[pyo3(signature = (kind = "kinematic", params = None, integrator = None, substeps = None))]
     fn new(kind: &str, params: Option<PyRef<'_, PyVehicleParams>>, integrator: Option<Wrap<Integrator>>, substeps: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let params = params.map_or_else(VehicleParams::default, |p| p.inner.clone());
-        let mut model = convert::model(kind, params)?;
+        let mut model = BicycleModel::from_name(kind, params)?; // refuses a diverging model
+        let changed = integrator.is_some() || substeps.is_some();
         if let Some(Wrap(i)) = integrator {
             model = model.with_integrator(i);
         }
         if let Some(n) = substeps {
             model = model.with_substeps(convert::Arg::arg(n, "substeps")?)?;
         }
-        model.check_stable(crate::DT)?;
+        if changed {
+            model.check_stable(crate::DT)?;
+        }
         Ok(Self { inner: model })
     }
 

@@ -17,9 +17,15 @@ from typing import Any, Mapping
 import numpy as np
 
 from airl import _check, settings
+from airl.sim.env import OBSERVATION_LIMITS
 
 #: What a vision controller may read: the camera image and the car's own sensors.
 OBSERVATION_KEYS = ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")
+
+
+def _planner(planner: Mapping | None) -> dict[str, Any]:
+    """The frozen IMAGE_PLANNER with ``planner``'s settings over it."""
+    return {**settings.IMAGE_PLANNER, **(planner or {})}
 
 
 def image_mppi_config(seed: int = 0, planner: Mapping | None = None, **kwargs: Any):
@@ -27,7 +33,7 @@ def image_mppi_config(seed: int = 0, planner: Mapping | None = None, **kwargs: A
     ``IMAGE_TEMPERATURE`` and ``IMAGE_PLANNER`` (or the ``planner`` settings given instead)."""
     import airl
 
-    p = {**settings.IMAGE_PLANNER, **(planner or {})}
+    p = _planner(planner)
     kwargs = {"temperature": settings.IMAGE_TEMPERATURE, "target_ess": p["target_ess"], "iterations": p["iterations"],
               "delay_steps": p["delay_steps"], **kwargs}
     return airl.MppiConfig(seed=seed, **kwargs)
@@ -40,7 +46,7 @@ def image_costs(desired_speed: float | None = None, planner: Mapping | None = No
     from airl.costs import ImageCrashCost, SpeedCost
     from airl.sim.env import body_footprint
 
-    p = {**settings.IMAGE_PLANNER, **(planner or {})}
+    p = _planner(planner)
     body = body_footprint() if p["footprint"] else {}
     speed = {} if desired_speed is None else {"desired_speed": desired_speed}
     return [SpeedCost(**speed), ImageCrashCost(outside_cost=settings.OUTSIDE_IMAGE_COST, memory=p["memory"], **body)]
@@ -51,7 +57,7 @@ def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, c
     """The image-space planner of AIRL, ACP and the oracle: one place for its settings."""
     import airl
 
-    p = {**settings.IMAGE_PLANNER, **(planner or {})}
+    p = _planner(planner)
     config = config or image_mppi_config(seed, planner, **config_changes)
     costs = costs if costs is not None else image_costs(desired_speed, planner)
     return airl.Mppi(config, model or airl.BicycleModel(p["model"]), camera=camera, costs=costs)
@@ -64,6 +70,17 @@ SAFE_STOP = np.array([-1.0, 0.0], np.float32)
 class ObservationError(ValueError):
     """An observation that is incomplete, malformed, or carries what a vision controller
     must not see."""
+
+
+#: The car's own sensors: (key, values, limit from the observation space, units).
+_SENSORS = tuple(
+    (k, size, OBSERVATION_LIMITS[k], units)
+    for k, size, units in (("wheel_speeds", 4, "rad/s, FL FR RL RR"), ("v_x", 1, "m/s"), ("v_y", 1, "m/s"), ("yaw_rate", 1, "rad/s"), ("roll", 1, "rad"))
+)
+
+
+def _expected(size: int, limit: float, units: str) -> str:
+    return f"{size} real number{'s' if size > 1 else ''} in [-{limit:g}, {limit:g}] ({units})"
 
 
 def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None) -> None:
@@ -89,21 +106,17 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None)
     image = np.asarray(obs["image"])
     if image.dtype != np.uint8 or image.shape != image_shape:
         raise ObservationError(f"observation['image']: expected uint8 {image_shape}, got {image.dtype} {image.shape}")
-    from airl.sim.env import OBSERVATION_LIMITS
-
-    units = {"wheel_speeds": "rad/s, FL FR RL RR", "v_x": "m/s", "v_y": "m/s", "yaw_rate": "rad/s", "roll": "rad"}
-    for k, size in (("wheel_speeds", 4), ("v_x", 1), ("v_y", 1), ("yaw_rate", 1), ("roll", 1)):
+    for k, size, limit, units in _SENSORS:
         what = f"observation[{k!r}]"
-        expected = f"{size} real number{'s' if size > 1 else ''} in [-{OBSERVATION_LIMITS[k]:g}, {OBSERVATION_LIMITS[k]:g}] ({units[k]})"
         try:
             v = np.asarray(obs[k])
         except Exception:  # an object numpy cannot take as an array at all
-            raise ObservationError(f"{what}: expected {expected}, got {obs[k]!r}") from None
+            raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r}") from None
         if v.dtype.kind not in "iuf" or v.size != size or (size > 1 and v.shape != (size,)):
-            raise ObservationError(f"{what}: expected {expected}, got {obs[k]!r}")
+            raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r}")
         v = v.astype(np.float64)
-        if not (np.isfinite(v).all() and (np.abs(v) <= OBSERVATION_LIMITS[k]).all()):
-            raise ObservationError(f"{what}: expected {expected}, got {obs[k]!r} (not finite, or beyond the limit)")
+        if not (np.isfinite(v).all() and (np.abs(v) <= limit).all()):
+            raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r} (not finite, or beyond the limit)")
 
 
 def body_state(obs: Mapping) -> np.ndarray:

@@ -5,10 +5,19 @@ costmap comparison figure (the paper's "costmap_comparison")."""
 from __future__ import annotations
 
 from collections import defaultdict
+from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+
+
+@lru_cache(maxsize=None)
+def _track(name: str):
+    """``Track.named``, once per name: the table asks each track several times."""
+    from airl import Track
+
+    return Track.named(name)
 
 
 def _label(r: dict) -> str:
@@ -25,9 +34,7 @@ def _groups(rows: Sequence[dict]) -> dict[tuple[str, str], list[dict]]:
 
 def _laps(track: str, rs: Sequence[dict]) -> float:
     """Mean laps; on an open course (C) a run that reached the end counts as one."""
-    from airl import Track
-
-    t = Track.named(rs[0]["track"])
+    t = _track(rs[0]["track"])
     if t.closed:
         return float(np.mean([r["laps"] for r in rs]))
     return float(np.mean([r["progress"] >= t.length - 0.1 for r in rs]))
@@ -36,11 +43,9 @@ def _laps(track: str, rs: Sequence[dict]) -> float:
 def _track_order(label: str) -> tuple:
     """A track next to the one it copies (B, D; A, E), so the pairs read side by side; its
     shifts after it, in order."""
-    from airl import Track
-
     track, _, shift = label.partition(" (shift ")
     try:
-        base = Track.named(track).copy_of
+        base = _track(track).copy_of
     except ValueError:
         base = None
     return (base or track, base is not None, track, int(shift.rstrip(")") or 0))
@@ -68,12 +73,10 @@ def _pair_notes(tracks: set) -> list[str]:
     """Which rows of a copy equal its original's by construction: the starts' seeds do not
     depend on the track, so the expert (which reads the map, never the image) drives a copy
     exactly as its original, and the oracle too (the true costmap does not depend on the look)."""
-    from airl import Track
-
     notes = []
     for t in sorted(tracks):
         try:
-            base = Track.named(t).copy_of
+            base = _track(t).copy_of
         except ValueError:
             continue
         if base and base in tracks:
@@ -115,7 +118,7 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from airl import Camera, Renderer, Track
+    from airl import Camera, Renderer
     from airl.control.methods import parse_method
     from airl.sim.labels import true_costmap
 
@@ -137,7 +140,7 @@ def costmap_comparison(tracks: Sequence[str], path: Path, methods: Sequence[str]
     cols = 2 + len(extractors)
     fig, ax = plt.subplots(len(tracks), cols, figsize=(2.4 * cols, 1.9 * len(tracks)), squeeze=False)
     for i, name in enumerate(tracks):
-        track = Track.named(name)
+        track = _track(name)
         renderer = Renderer(track, camera=camera)
         k = len(track.centre) // 4
         c, h = track.centre[k], track.headings[k]
