@@ -38,7 +38,9 @@ fn bench_pieces(c: &mut Criterion) {
     }
 
     let cam = Camera::autorally(160, 128).unwrap();
-    let data: Vec<f32> = (0..128 * 160).map(|i| ((i % 160) < 40) as u8 as f32).collect();
+    // A free costmap: the rollout never crashes, so every step is priced (a crashed rollout
+    // stops being priced, which would flatter the term).
+    let data = vec![0.0f32; 128 * 160];
     let ctx = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
     let term = ImageCrashCost::default();
     let body = ImageCrashCost { footprint: Some(Footprint::new(1.0, 0.6, 0.055).unwrap()), ..Default::default() };

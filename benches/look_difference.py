@@ -2,7 +2,7 @@
 line, the mean absolute grey-level difference between a frame of the copy and of its
 original, against the difference between two noise draws of the original.
 
-    python benches/look_difference.py > docs/look_difference.txt
+    python benches/look_difference.py > docs/results/look_difference.md
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ import airl
 
 def main() -> None:
     grey = lambda img: img.astype(np.float64).mean(axis=2)  # noqa: E731
-    print("copy  original  poses  grey diff mean (min)  noise between two frames  min diff / noise")
+    print("| copy | original | poses | grey-level difference, mean (min) | noise between two frames of the original | min difference / noise |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for copy in ("D", "E"):
         c = airl.Track.named(copy)
         base = airl.Track.named(c.copy_of)
@@ -25,7 +26,7 @@ def main() -> None:
             b1, b2, f = rb.render(pose, frame=1)[0], rb.render(pose, frame=2)[0], rc.render(pose, frame=1)[0]
             diffs.append(np.abs(grey(b1) - grey(f)).mean())
             noise.append(np.abs(grey(b1) - grey(b2)).mean())
-        print(f"{copy:4s}  {c.copy_of:8s}  {len(diffs):5d}  {np.mean(diffs):9.1f} ({np.min(diffs):.1f})  {np.mean(noise):24.2f}  {np.min(diffs) / np.mean(noise):16.1f}")
+        print(f"| {copy} | {c.copy_of} | {len(diffs)} | {np.mean(diffs):.1f} ({np.min(diffs):.1f}) | {np.mean(noise):.2f} | {np.min(diffs) / np.mean(noise):.1f} |")
 
 
 if __name__ == "__main__":

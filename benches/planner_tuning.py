@@ -7,7 +7,7 @@ track that no evaluation uses. The table goes to stdout and ``--markdown``.
         --variants point body body+ess100 body+ess400 body+iter2 body+delay1 body+memory10 body+dynamic
 
 Runs are kept per variant under ``--out``, so an interrupted sweep resumes.
-``--table-from docs/planner_tuning_runs.csv`` prints the table of the committed runs.
+``--table-from docs/results/planner_tuning_runs.csv`` prints the table of the committed runs.
 """
 
 from __future__ import annotations
@@ -65,15 +65,21 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=0)
     ap.add_argument("--markdown", help="also write the table here")
     ap.add_argument("--csv", help="also write every run, with its variant, here")
-    ap.add_argument("--table-from", help="print the table of a CSV written by --csv, and run nothing")
+    ap.add_argument("--table-from", nargs="+", help="print the table of CSVs written by --csv (a run in several keeps its last), "
+                    "write it to --markdown and the runs to --csv, and run nothing")
     args = ap.parse_args()
 
+    rows: list[dict] = []
     if args.table_from:
-        with open(args.table_from, newline="") as f:
-            print("\n".join(summary(list(csv.DictReader(f)))))
+        runs: dict[tuple, dict] = {}
+        for path in args.table_from:
+            with open(path, newline="") as f:
+                for r in csv.DictReader(f):
+                    runs[tuple(r[k] for k in ("method", "variant", "track", "direction", "attempt", "seed"))] = r
+        rows = list(runs.values())
+        _write(rows, args)
         return 0
 
-    rows: list[dict] = []
     for item in args.variants:
         name, _, spec = item.partition("=")
         spec = spec.replace(",", " ") if spec else VARIANTS[name]
@@ -84,6 +90,11 @@ def main() -> int:
         for r in evaluate(specs, out, workers=args.workers, progress=False):
             rows.append({**r, "variant": name, "planner": spec})
         print("\n".join(summary([r for r in rows if r["variant"] == name])), flush=True)
+    _write(rows, args)
+    return 0
+
+
+def _write(rows: list[dict], args: argparse.Namespace) -> None:
     text = "\n".join(summary(rows))
     print(text)
     if args.markdown:
@@ -93,7 +104,6 @@ def main() -> int:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-    return 0
 
 
 if __name__ == "__main__":

@@ -187,13 +187,18 @@ def test_the_costmap_score_is_one_for_the_truth_and_low_precision_for_all_ones(t
 def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
     out = tmp_path / "score"
     done = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--methods", "airl", "oracle", "--tracks", "B",
-                           "--frames", "4", "--out", str(out), "--quiet"], capture_output=True, text=True)
+                           "--frames", "4", "--shift", "0", "3", "--out", str(out), "--quiet"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader(open(out / "costmap_score.csv")))
-    assert {r["method"] for r in rows} == {"airl", "oracle"} and float([r for r in rows if r["method"] == "oracle"][0]["iou"]) == 1.0
+    assert {(r["method"], r["shift"]) for r in rows} == {("airl", "0"), ("airl", "3"), ("oracle", "0"), ("oracle", "3")}
+    # The truth does not depend on the look; AIRL's costmap does.
+    assert all(float(r["iou"]) == 1.0 for r in rows if r["method"] == "oracle")
+    airl = {r["shift"]: r for r in rows if r["method"] == "airl"}
+    assert airl["0"]["iou"] != airl["3"]["iou"]
     assert (out / "costmap_score.png").stat().st_size > 1000
     for bad, match in ((["--methods", "nope"], "unknown method"), (["--tracks", "Z"], "unknown track"), (["--frames", "0"], "frames"),
-                       (["--methods", "e2e"], "makes no costmap")):
+                       (["--methods", "e2e"], "makes no costmap"), (["--shift", "-1"], "shift"), (["--shift", "7"], "shift"),
+                       (["--shift", "1.5"], "invalid int"), (["--shift"], "expected at least one")):
         target = tmp_path / f"bad-{bad[0][2:]}"
         r = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--out", str(target), "--quiet", *bad], capture_output=True, text=True)
         assert r.returncode == 2 and match in r.stderr, (bad, r.stderr)

@@ -19,6 +19,10 @@ class Appearance:
     How a track looks: surface, border kind, lighting, camera noise. `Appearance.preset("C")`,
     then `.replace(border="none", ...)` for variants.
     """
+    MAX_SHIFT: Final[int]
+    """
+    The largest shift of a look (`shifted`, `airl eval --shift`).
+    """
     def __repr__(self, /) -> str: ...
     @staticmethod
     def preset(name: str) -> Appearance: ...

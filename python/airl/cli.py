@@ -74,6 +74,12 @@ def _cmd_heatmaps(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from airl import reproduce
+
+    return reproduce.main(args.names, args.list, args.quick, args.dry_run, args.root, args.fresh)
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
     import json
 
@@ -130,10 +136,10 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_costmap_score(args: argparse.Namespace) -> int:
     from airl.evaluation.costmap_score import costmap_score
 
-    rows = costmap_score(args.methods, args.tracks, args.out, frames=args.frames, seed=args.seed, progress=not args.quiet)
-    print("method               track      precision  recall   IoU    cost share  border mass")
+    rows = costmap_score(args.methods, args.tracks, args.out, frames=args.frames, seed=args.seed, progress=not args.quiet, shifts=args.shift)
+    print("method               track      shift  precision  recall   IoU    cost share  border mass")
     for r in rows:
-        print(f"{r['method']:20s} {r['track']:10s} {r['precision']:9.3f}  {r['recall']:6.3f}  {r['iou']:5.3f}  {r['cost_share']:10.3f}  {r['border_mass']:11.3f}")
+        print(f"{r['method']:20s} {r['track']:10s} {r['shift']:5d}  {r['precision']:9.3f}  {r['recall']:6.3f}  {r['iou']:5.3f}  {r['cost_share']:10.3f}  {r['border_mass']:11.3f}")
     print(f"wrote {args.out}/costmap_score.csv and costmap_score.png")
     return 0
 
@@ -224,6 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", nargs="+", type=_method_name, default=["airl", "acp"], help="image-space methods (default airl acp)")
     p.add_argument("--tracks", nargs="+", type=_track_name, default=["A", "B", "C", "D", "E"], help="presets or random:SEED")
     p.add_argument("--frames", type=int, default=200, help="frames per track, every 5th step of the expert's path (default 200)")
+    p.add_argument("--shift", nargs="+", type=int, default=[0], metavar="K",
+                   help="look shifts to score, 0-6 (default 0, each track's own look), as airl eval --shift")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="folder for costmap_score.csv and .png")
     p.add_argument("--quiet", action="store_true")
@@ -295,6 +303,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--binarize", default="positive", choices=["positive", "adaptive", "otsu", "fixed"])
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_heatmaps)
+
+    p = sub.add_parser("reproduce", help="list the README's tables and figures with their files and commands, or re-make them",
+                       description="Every table and figure of the README comes from a committed file under docs/results/. "
+                                   "--list prints each one's files and commands; NAME re-makes it in place (git diff shows what "
+                                   "changed); --quick runs a small version into results/quick/NAME/ and leaves docs/results alone.")
+    p.add_argument("names", nargs="*", metavar="NAME", help="figures to re-make (airl reproduce --list names them)")
+    p.add_argument("--list", action="store_true", help="print every figure, its files and its commands (the default without NAME)")
+    p.add_argument("--quick", action="store_true", help="a small version of each step, written to results/quick/NAME/")
+    p.add_argument("--dry-run", action="store_true", help="print the steps and run nothing")
+    p.add_argument("--fresh", action="store_true", help="delete the figure's intermediate runs first (run again, a figure resumes them)")
+    p.add_argument("--root", default=None, help="the repository (default: found from the working directory)")
+    p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("export", help="write a checkpoint as float16 weights (the bundled-weights format)")
     p.add_argument("checkpoint", help="a checkpoint (path stem, .safetensors or .json)")

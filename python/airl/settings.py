@@ -1,8 +1,8 @@
 """The frozen settings of the experiment, one place for each, with the tuning run that chose it.
 
-Everything here was chosen on tuning starts (``airl eval`` base seed 1, or attempts the
-experiment does not use) on the training track A and the tuning tracks ``random:100`` and
-``random:101``, then frozen for every test track. ``PROVENANCE`` names the record of each
+Everything here was chosen on tuning starts (``airl eval`` base seed 1) on the training
+track A and the tuning tracks ``random:100`` and ``random:101``, then frozen for every test
+track. ``PROVENANCE`` names the record of each
 choice; ``tests/test_package.py`` checks that every setting has one and that the record is
 committed. Torch-free, imported by the controllers, the experiment and the CLI alike.
 """
@@ -26,6 +26,8 @@ IMAGE_PLANNER: dict[str, Any] = {
     "delay_steps": 0,
     "memory": 0,          # earlier costmaps for points out of view
     "model": "kinematic",
+    "outside_cost": OUTSIDE_IMAGE_COST,   # per predicted point the camera cannot see
+    "temperature": IMAGE_TEMPERATURE,     # in force only where target_ess is 0
 }
 #: Per method, where its settings differ from ``IMAGE_PLANNER`` (chosen on its own tuning
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
@@ -34,11 +36,14 @@ METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False}}
 
 #: Which record chose each setting (a committed file, and where in it).
 PROVENANCE: dict[str, str] = {
-    "AIRL_LAYER": "docs/ablation_A.md and docs/ablation_A_runs.csv (README 'Layer and binarisation'): Track A, 20 runs per layer and rule",
-    "AIRL_BINARIZE": "docs/ablation_A.md and docs/ablation_A_runs.csv, the same ablation",
-    "OUTSIDE_IMAGE_COST": "README 'Choosing AIRL's costmap on Track A', 'Outside the image': Track A, 6 starts, 0 against 1.0",
-    "IMAGE_TEMPERATURE": "README 'Choosing AIRL's costmap on Track A': benches/temperature_sweep.py, Track A attempts 50-53",
-    "IMAGE_PLANNER": "docs/planner_tuning.md and docs/planner_tuning_runs.csv: base seed 1 on A, random:100, random:101",
+    "AIRL_LAYER": "docs/results/ablation.md and docs/results/ablation_runs.csv (airl reproduce ablation): Track A, tuning seed 1, "
+                  "attempts 0-9 each way, 20 runs per layer and rule, with IMAGE_PLANNER",
+    "AIRL_BINARIZE": "docs/results/ablation.md and docs/results/ablation_runs.csv, the same ablation",
+    "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
+                          "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
+    "IMAGE_TEMPERATURE": "docs/results/temperature.md and docs/results/temperature_runs.csv (airl reproduce temperature): Track A, "
+                         "tuning seed 1, attempts 0-3 each way, AIRL with target_ess 0; in force only where target_ess is 0",
+    "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101",
     "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body)",
     "EXPERIMENT_SEED": "fixed before any run: the experiment's starts",
     "TUNING_SEED": "fixed before any run: disjoint from the experiment's starts",

@@ -181,6 +181,10 @@ pub struct PyAppearance {
 
 #[pymethods]
 impl PyAppearance {
+    /// The largest shift of a look (`shifted`, `airl eval --shift`).
+    #[classattr]
+    const MAX_SHIFT: u32 = world::appearance::MAX_SHIFT;
+
     #[staticmethod]
     fn preset(name: &str) -> PyResult<Self> {
         Ok(Self { inner: Appearance::preset(name)? })

@@ -34,7 +34,7 @@ def image_mppi_config(seed: int = 0, planner: Mapping | None = None, **kwargs: A
     import airl
 
     p = _planner(planner)
-    kwargs = {"temperature": settings.IMAGE_TEMPERATURE, "target_ess": p["target_ess"], "iterations": p["iterations"],
+    kwargs = {"temperature": p["temperature"], "target_ess": p["target_ess"], "iterations": p["iterations"],
               "delay_steps": p["delay_steps"], **kwargs}
     return airl.MppiConfig(seed=seed, **kwargs)
 
@@ -49,7 +49,7 @@ def image_costs(desired_speed: float | None = None, planner: Mapping | None = No
     p = _planner(planner)
     body = body_footprint() if p["footprint"] else {}
     speed = {} if desired_speed is None else {"desired_speed": desired_speed}
-    return [SpeedCost(**speed), ImageCrashCost(outside_cost=settings.OUTSIDE_IMAGE_COST, memory=p["memory"], **body)]
+    return [SpeedCost(**speed), ImageCrashCost(outside_cost=p["outside_cost"], memory=p["memory"], **body)]
 
 
 def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, config: Any = None, costs: list | None = None,

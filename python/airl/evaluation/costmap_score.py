@@ -22,7 +22,7 @@ import numpy as np
 
 from airl import _check
 
-FIELDS = ["method", "track", "frames", "precision", "recall", "iou", "cost_share", "true_share", "border_mass", "heatmap_border_mass"]
+FIELDS = ["method", "track", "shift", "frames", "precision", "recall", "iou", "cost_share", "true_share", "border_mass", "heatmap_border_mass"]
 #: The near field, metres ahead of the CG along the ground.
 NEAR = (0.5, 6.0)
 
@@ -35,12 +35,13 @@ def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
     return ahead.reshape(camera.height, camera.width)
 
 
-def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5) -> list[dict]:
+def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0) -> list[dict]:
     """``frames`` observations along the expert's path on a track (every ``every``-th step of
-    50 Hz, from the start line, counter-clockwise), each with the true labels and state."""
+    50 Hz, from the start line, counter-clockwise), each with the true labels and state. The
+    expert reads the map, so every ``shift`` of the look meets the same poses."""
     from airl.sim import MapExpert, TrackEnv, expert_config
 
-    env = TrackEnv(track_name, direction="ccw", start=0.0)
+    env = TrackEnv(track_name, direction="ccw", start=0.0, shift=shift)
     expert = MapExpert(env.track, expert_config(num_samples=512, seed=seed))
     obs, info = env.reset(seed=seed)
     out: list[dict] = []
@@ -100,14 +101,18 @@ def _source(spec: str, track: Any, camera: Any) -> tuple[Callable, Any]:
 
 
 def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.PathLike, frames: int = 200, seed: int = 0,
-                  progress: bool = True) -> list[dict]:
-    """Scores each method's costmap on each track; writes ``costmap_score.csv`` and
-    ``costmap_score.png`` in ``out``. Every argument is checked before anything is written."""
+                  progress: bool = True, shifts: Sequence[int] = (0,)) -> list[dict]:
+    """Scores each method's costmap on each track and shift of its look (``airl eval
+    --shift``); writes ``costmap_score.csv`` and ``costmap_score.png`` in ``out``. Every
+    argument is checked before anything is written."""
     from tqdm import tqdm
 
     import airl
 
     frames = _check.integer(frames, "frames", 1, 100_000)
+    shifts = [_check.integer(k, "shift", 0, airl.Appearance.MAX_SHIFT) for k in shifts]
+    if not shifts:
+        raise ValueError("shift: expected at least one shift")
     if not methods or not tracks:
         raise ValueError("methods and tracks: expected at least one of each")
     from airl.control.methods import parse_method
@@ -121,10 +126,10 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
     camera = airl.Camera()
     mask = near_field(camera)
     rows = []
-    bar = tqdm(total=len(methods) * len(tracks), unit="cell", desc="costmap score", disable=not progress)
-    for t in tracks:
+    bar = tqdm(total=len(methods) * len(tracks) * len(shifts), unit="cell", desc="costmap score", disable=not progress)
+    for t, k in ((t, k) for t in tracks for k in shifts):
         track = airl.Track.named(t)
-        data = expert_frames(t, frames, seed)
+        data = expert_frames(t, frames, seed, shift=k)
         labels = [f["labels"] for f in data]
         for m in methods:
             source, method = _source(m, track, camera)
@@ -135,7 +140,7 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
                 maps.append(source(f["obs"], f["info"] if method.privileged else None))
                 if extractor is not None and hasattr(extractor, "heatmap"):
                     heats.append(extractor.heatmap(f["obs"]["image"]))
-            rows.append({"method": m, "track": t, "frames": len(data), **score(maps, labels, mask, heats or None)})
+            rows.append({"method": m, "track": t, "shift": k, "frames": len(data), **score(maps, labels, mask, heats or None)})
             bar.update(1)
     bar.close()
     out = Path(out)
@@ -155,15 +160,16 @@ def _figure(rows: Sequence[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tracks = list(dict.fromkeys(r["track"] for r in rows))
+    label = lambda r: r["track"] if not r["shift"] else f"{r['track']} shift {r['shift']}"  # noqa: E731
+    tracks = list(dict.fromkeys(label(r) for r in rows))
     methods = list(dict.fromkeys(r["method"] for r in rows))
     fig, axes = plt.subplots(1, 3, figsize=(4 + 1.2 * len(tracks) * 3, 3.2), sharey=True)
     width = 0.8 / max(1, len(methods))
     for ax, key in zip(axes, ("precision", "recall", "iou")):
         for k, m in enumerate(methods):
-            vals = [next((r[key] for r in rows if r["track"] == t and r["method"] == m), np.nan) for t in tracks]
+            vals = [next((r[key] for r in rows if label(r) == t and r["method"] == m), np.nan) for t in tracks]
             ax.bar(np.arange(len(tracks)) + (k - (len(methods) - 1) / 2) * width, vals, width, label=m)
-        ax.set_xticks(np.arange(len(tracks)), tracks)
+        ax.set_xticks(np.arange(len(tracks)), tracks, rotation=30 if len(tracks) > 8 else 0, fontsize=8)
         ax.set_title(f"{key} (near field {NEAR[0]}-{NEAR[1]} m)", fontsize=9)
         ax.set_ylim(0, 1)
         ax.grid(axis="y", alpha=0.3)

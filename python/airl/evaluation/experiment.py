@@ -95,7 +95,7 @@ def run_one(spec: RunSpec) -> dict:
 
 def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str], attempts: int, laps: float, seed: int = 0, threads: int = 1,
          planner: dict | None = None, shifts: Sequence[int] = (0,)) -> list[RunSpec]:
-    from airl import Track
+    from airl import Appearance, Track
     from airl.control.methods import parse_method
 
     for m in methods:
@@ -109,7 +109,7 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
         raise ValueError("attempts must be >= 1 and laps > 0")
     from airl import _check
 
-    shifts = [_check.integer(k, "shift", 0, 6) for k in shifts]
+    shifts = [_check.integer(k, "shift", 0, Appearance.MAX_SHIFT) for k in shifts]
     if not shifts:
         raise ValueError("shift: expected at least one shift")
     # The same start seeds for every method: the methods meet the same starts. Attempts are

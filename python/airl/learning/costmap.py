@@ -38,7 +38,7 @@ class CostmapExtractor:
       ``normalize`` then; the default scales uint8 to [0, 1]).
     - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
       paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``
-      (= pool3, AIRL's frozen layer, chosen on Track A).
+      (= pool3, AIRL's frozen layer, chosen on tuning starts of Track A).
     - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``.
     - ``binarize``:
       - ``"positive"``: 1 where the standardised heatmap is > 0, the paper's "activation > 0"

@@ -96,7 +96,7 @@ class TrackEnv(gym.Env):
         self.camera = camera or Camera()
         # A shifted look: the track's own (or the given one) moved `shift` steps away along
         # named axes (Appearance.shifted); 0 is the look itself.
-        self.shift = _check.integer(shift, "shift", 0, 6)
+        self.shift = _check.integer(shift, "shift", 0, Appearance.MAX_SHIFT)
         if self.shift:
             appearance = (appearance or track.appearance).shifted(self.shift, _check.integer(shift_seed, "shift_seed", 0, 2**64 - 1))
         self.renderer = Renderer(track, appearance, self.camera)

@@ -1,0 +1,354 @@
+"""Every table and figure the README shows: the committed file it comes from and the commands
+that make it (``airl reproduce``). Torch-free; a registry, like ``airl.control.methods``.
+
+A figure's files live under ``docs/results/`` (CSV, JSON, Markdown or text, with the PNGs in
+``docs/results/figures/``). ``airl reproduce NAME`` runs its steps from the repository root
+and writes the files in place, so ``git diff`` shows what changed; ``--quick`` runs a smaller
+version into ``results/quick/NAME/`` and never touches the committed files. Intermediate
+runs go to ``results/reproduce/NAME/``, so an interrupted figure resumes; ``--fresh``
+starts it over. A record made by code that no longer exists (an earlier planner) is listed
+with the commit that made it and is not re-run: its steps would make other runs today.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+#: Where the README's records live, relative to the repository root.
+RESULTS = "docs/results"
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One README table or figure. ``steps`` are shell-like command lines run from the
+    repository root; ``{out}`` is the folder of the committed files (``docs/results``, or the
+    quick run's own), ``{work}`` a scratch folder for intermediate runs. A step ``cp A B``
+    copies a file; ``CMD > FILE`` writes the command's standard output to FILE."""
+
+    name: str
+    summary: str
+    files: tuple[str, ...]
+    steps: tuple[str, ...] = ()
+    quick: tuple[str, ...] = ()
+    minutes: float = 0.0
+    made_at: str = ""  # a commit, for a record of earlier code that is not re-run
+    extra_files: tuple[str, ...] = field(default=())  # outside docs/results (the weights' own record)
+
+
+FIGURES: dict[str, Figure] = {}
+
+
+class StepFailed(RuntimeError):
+    """A step of a figure exited with a non-zero status."""
+
+
+def register(figure: Figure) -> Figure:
+    if figure.name in FIGURES:
+        raise ValueError(f"figure {figure.name!r} is registered twice")
+    FIGURES[figure.name] = figure
+    return figure
+
+
+_EVAL = "airl eval --out {work}/eval"
+_COLLECT = "airl collect --out data/A20k --tracks A --frames 20000 --seed 0"
+_COLLECT_QUICK = "airl collect --out {work}/data --tracks A --frames 2000 --seed 0"
+
+register(Figure(
+    "look-difference", "how far D and E look from B and A (grey levels against camera noise)",
+    ("look_difference.md",), ("python benches/look_difference.py > {out}/look_difference.md",),
+    ("python benches/look_difference.py > {out}/look_difference.md",), 0.2))
+register(Figure(
+    "bundled-weights", "the bundled E2E network: data, 20 epochs of training on Track A, its loss curve",
+    ("figures/training_loss_cpu_A.png",),
+    (_COLLECT, "airl train --data data/A20k --out runs/cpu-A20k --preset cpu --epochs 20 --seed 0 --threads 2",
+     "cp runs/cpu-A20k/loss.png {out}/figures/training_loss_cpu_A.png", "airl export runs/cpu-A20k/best"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --seed 0 --threads 2 --quiet",
+     "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A.png"),
+    36, extra_files=("python/airl/weights/pan-cpu-A.json",)))
+register(Figure(
+    "assumption1", "Assumption 1: the forward heatmap's border mass and costmap IoU over the training epochs",
+    ("assumption1.csv", "figures/assumption1.png", "figures/heatmap_grid.png"),
+    (_COLLECT, "airl train --data data/A20k --out runs/cpu-A20k --preset cpu --epochs 20 --seed 0 --threads 2",
+     "airl heatmaps --run runs/cpu-A20k --data data/A20k --out {work}/heatmaps",
+     "cp {work}/heatmaps/assumption1.csv {out}/assumption1.csv", "cp {work}/heatmaps/assumption1.png {out}/figures/assumption1.png",
+     "cp {work}/heatmaps/heatmap_grid.png {out}/figures/heatmap_grid.png"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --seed 0 --threads 2 --quiet",
+     "airl heatmaps --run {work}/run --data {work}/data --out {work}/heatmaps --frames 8 --quiet",
+     "cp {work}/heatmaps/assumption1.csv {out}/assumption1.csv", "cp {work}/heatmaps/assumption1.png {out}/figures/assumption1.png",
+     "cp {work}/heatmaps/heatmap_grid.png {out}/figures/heatmap_grid.png"),
+    38))
+register(Figure(
+    "forward-vs-lrp", "forward against LRP backward heatmaps: time per image and border mass, bundled network",
+    ("forward_vs_backward.json",),
+    (_COLLECT, "python benches/forward_vs_lrp.py --data data/A20k --out {out}/forward_vs_backward.json"),
+    (_COLLECT_QUICK, "python benches/forward_vs_lrp.py --data {work}/data --frames 4 --out {out}/forward_vs_backward.json"),
+    2))
+register(Figure(
+    "acp-weights", "the bundled ACP baseline, trained on Track A's labels", (),
+    (_COLLECT, "airl train-acp --data data/A20k --out runs/acp-A --epochs 3 --seed 0",
+     "cp runs/acp-A/acp.safetensors python/airl/weights/acp-A.safetensors", "cp runs/acp-A/acp.json python/airl/weights/acp-A.json"),
+    (_COLLECT_QUICK, "airl train-acp --data {work}/data --out {work}/acp --epochs 1 --seed 0"),
+    9, extra_files=("python/airl/weights/acp-A.json",)))
+_TUNE = "python benches/planner_tuning.py --out {work}/"
+register(Figure(
+    "planner-tuning", "the image planner's settings, chosen on tuning starts (base seed 1) of A, random:100 and random:101",
+    ("planner_tuning_table.md", "planner_tuning_runs.csv"),
+    (_TUNE + "oracle --methods oracle --attempts 4 --variants point body body+ess100 body+ess400 body+iter2 body+delay1 "
+     "body+memory10 body+dynamic --csv {work}/s1.csv",
+     _TUNE + "airl --methods airl --attempts 4 --variants point body point+ess100 point+ess400 point+iter2 point+delay1 "
+     "point+memory10 point+dynamic --csv {work}/s2.csv",
+     _TUNE + "oracle --methods oracle --tracks A random:100 random:101 --attempts 8 --variants body body+ess400 body+iter2 "
+     "body+iter2+ess400=footprint=1,iterations=2,target_ess=400 --csv {work}/s3.csv",
+     _TUNE + "airl --methods airl --tracks A --attempts 8 --variants point+iter2 point+ess400 "
+     "point+iter2+ess400=footprint=0,iterations=2,target_ess=400 point+iter2+delay1=footprint=0,iterations=2,delay_steps=1 "
+     "--csv {work}/s4.csv",
+     _TUNE + "acp --methods acp --tracks A --attempts 4 --variants point body body+ess400 --csv {work}/s5.csv",
+     "python benches/planner_tuning.py --table-from {work}/s1.csv {work}/s2.csv {work}/s3.csv {work}/s4.csv {work}/s5.csv "
+     "--csv {out}/planner_tuning_runs.csv --markdown {out}/planner_tuning_table.md"),
+    (_TUNE + "t --methods oracle airl --attempts 1 --variants point body+ess400 --csv {out}/planner_tuning_runs.csv "
+     "--markdown {out}/planner_tuning_table.md",),
+    45))
+register(Figure(
+    "ablation", "AIRL's layer and binarisation rule, chosen on tuning starts (base seed 1) of Track A",
+    ("ablation.md", "ablation_runs.csv"),
+    (_EVAL + " --tracks A --attempts 10 --laps 1 --seed 1 --methods " + " ".join(
+        f"airl:{layer}:{rule}" for layer in ("conv4", "conv6", "pool3") for rule in ("positive", "adaptive", "otsu")),
+     "cp {work}/eval/runs.csv {out}/ablation_runs.csv", "cp {work}/eval/table.md {out}/ablation.md"),
+    (_EVAL + " --tracks A --attempts 1 --laps 0.15 --seed 1 --methods airl:conv6:positive airl:pool3:positive",
+     "cp {work}/eval/runs.csv {out}/ablation_runs.csv", "cp {work}/eval/table.md {out}/ablation.md"),
+    11))
+register(Figure(
+    "outside-image", "the cost of predicted points outside the image (0, 1, 3), on tuning starts of Track A",
+    ("outside_image.md", "outside_image_runs.csv"),
+    ("python benches/planner_tuning.py --out {work} --methods airl acp --tracks A --attempts 10 --variants outside0=outside_cost=0 "
+     "outside1=outside_cost=1 outside3=outside_cost=3 --markdown {out}/outside_image.md --csv {out}/outside_image_runs.csv",),
+    ("python benches/planner_tuning.py --out {work} --methods airl --tracks A --attempts 1 --variants outside0=outside_cost=0 "
+     "outside1=outside_cost=1 --markdown {out}/outside_image.md --csv {out}/outside_image_runs.csv",),
+    11))
+register(Figure(
+    "temperature", "a fixed MPPI temperature (lambda 1, 3, 10, 30; target ESS off) for AIRL, on tuning starts of Track A",
+    ("temperature.md", "temperature_runs.csv"),
+    ("python benches/planner_tuning.py --out {work} --methods airl --tracks A --attempts 4 --variants "
+     + " ".join(f"lambda{t}=footprint=0,target_ess=0,temperature={t}" for t in (1, 3, 10, 30))
+     + " --markdown {out}/temperature.md --csv {out}/temperature_runs.csv",),
+    ("python benches/planner_tuning.py --out {work} --methods airl --tracks A --attempts 1 --variants "
+     "lambda1=footprint=0,target_ess=0,temperature=1 --markdown {out}/temperature.md --csv {out}/temperature_runs.csv",),
+    3))
+register(Figure(
+    "experiment", "the paper's experiment: five methods on A-E and random:7, 20 starts each way, one-lap cap",
+    ("eval_runs.csv", "eval_table.md", "figures/travel_distance.png", "figures/costmaps.png"),
+    (_EVAL + " --methods airl acp e2e expert oracle --tracks A B C D E random:7 --attempts 20 --laps 1",
+     "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
+     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance.png", "cp {work}/eval/costmaps.png {out}/figures/costmaps.png"),
+    (_EVAL + " --methods airl acp e2e expert oracle --tracks A B C D E random:7 --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
+     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance.png", "cp {work}/eval/costmaps.png {out}/figures/costmaps.png"),
+    70))
+register(Figure(
+    "clean-starts", "the experiment's Track A rows on the starts no setting was ever chosen on (attempts 10-19)",
+    ("eval_A_clean.md",),
+    ("python benches/subset_table.py {out}/eval_runs.csv --tracks A --first-attempt 10 --markdown {out}/eval_A_clean.md",),
+    ("python benches/subset_table.py docs/results/eval_runs.csv --tracks A --first-attempt 10 --markdown {out}/eval_A_clean.md",),
+    0.1))
+register(Figure(
+    "oracle-random", "the oracle on two more random tracks (random:8, random:9)",
+    ("eval_random_runs.csv", "eval_random_table.md"),
+    (_EVAL + " --methods oracle --tracks random:8 random:9 --attempts 20 --laps 1",
+     "cp {work}/eval/runs.csv {out}/eval_random_runs.csv", "cp {work}/eval/table.md {out}/eval_random_table.md"),
+    (_EVAL + " --methods oracle --tracks random:8 --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/eval_random_runs.csv", "cp {work}/eval/table.md {out}/eval_random_table.md"),
+    8))
+register(Figure(
+    "ladder", "the generalisation ladder: shifts 0-4 of the look on B and random:7, 10 starts each way",
+    ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),
+    (_EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
+     "cp {work}/eval/runs.csv {out}/ladder_runs.csv", "cp {work}/eval/table.md {out}/ladder_table.md",
+     "cp {work}/eval/generalisation.png {out}/figures/generalisation.png"),
+    (_EVAL + " --methods airl acp --tracks B --shift 0 4 --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/ladder_runs.csv", "cp {work}/eval/table.md {out}/ladder_table.md",
+     "cp {work}/eval/generalisation.png {out}/figures/generalisation.png"),
+    13))
+register(Figure(
+    "costmap-score", "the offline costmap score along the expert's path: precision, recall, IoU, border mass",
+    ("costmap_score.csv", "figures/costmap_score.png"),
+    ("airl costmap-score --methods airl acp oracle --tracks A B C D E random:7 --frames 200 --out {work}/score",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score.csv", "cp {work}/score/costmap_score.png {out}/figures/costmap_score.png"),
+    ("airl costmap-score --methods airl oracle --tracks B --frames 5 --out {work}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score.csv", "cp {work}/score/costmap_score.png {out}/figures/costmap_score.png"),
+    0.4))
+register(Figure(
+    "costmap-score-ladder", "the offline costmap score on B at shifts 0-4 of its look",
+    ("costmap_score_ladder.csv", "figures/costmap_score_ladder.png"),
+    ("airl costmap-score --methods airl acp oracle --tracks B --shift 0 1 2 3 4 --frames 200 --out {work}/score",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_ladder.csv",
+     "cp {work}/score/costmap_score.png {out}/figures/costmap_score_ladder.png"),
+    ("airl costmap-score --methods airl oracle --tracks B --shift 0 4 --frames 5 --out {work}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_ladder.csv",
+     "cp {work}/score/costmap_score.png {out}/figures/costmap_score_ladder.png"),
+    0.3))
+register(Figure(
+    "bench-mppi", "MPPI's command, criterion: image and world mode, kinematic and dynamic, footprint",
+    ("bench_mppi.txt",), ("bash benches/bench_mppi.sh {out}/bench_mppi.txt",),
+    ("bash benches/bench_mppi.sh {out}/bench_mppi.txt --quick",), 8))
+register(Figure(
+    "bench-dynamics", "each piece of a rollout alone, per sample-step (criterion)",
+    ("bench_dynamics_camera.txt",), ("cargo bench --bench dynamics_camera > {out}/bench_dynamics_camera.txt",),
+    ("cargo bench --bench dynamics_camera -- --quick > {out}/bench_dynamics_camera.txt",), 4))
+register(Figure(
+    "bench-render", "first-person frames per second on C, A and E (criterion)",
+    ("bench_render.txt",), ("cargo bench --bench render > {out}/bench_render.txt",),
+    ("cargo bench --bench render -- --quick > {out}/bench_render.txt",), 3))
+register(Figure(
+    "bench-python", "MPPI from Python, the methods' planners, and pytorch-mppi on the same problem",
+    ("bench_python.md",), ("python benches/bench_python.py --markdown {out}/bench_python.md",),
+    ("python benches/bench_python.py --repeats 3 --markdown {out}/bench_python.md",), 3))
+register(Figure(
+    "bench-costmap", "the costmap extractor, the network up to the layer, LRP and a training step",
+    ("bench_costmap.md",), ("python benches/bench_costmap.py --markdown {out}/bench_costmap.md",),
+    ("python benches/bench_costmap.py --calls 5 --markdown {out}/bench_costmap.md",), 3))
+register(Figure(
+    "latency", "the 50 Hz loop's controller latency per stage, AIRL and ACP on Track B",
+    ("latency_drive.md", "latency_drive_torch2.md"),
+    ("python benches/latency_drive.py --runs 3 --markdown {out}/latency_drive.md",
+     "python benches/latency_drive.py --methods airl --runs 2 --torch-threads 2 --markdown {out}/latency_drive_torch2.md"),
+    ("python benches/latency_drive.py --runs 1 --seconds 2 --markdown {out}/latency_drive.md",
+     "python benches/latency_drive.py --methods airl --runs 1 --seconds 2 --torch-threads 2 --markdown {out}/latency_drive_torch2.md"), 5))
+register(Figure(
+    "expert-laps", "the map expert: 10 laps of every preset in both directions",
+    ("expert_laps.md",), ("python benches/expert_laps.py --markdown {out}/expert_laps.md",),
+    ("python benches/expert_laps.py --laps 1 --samples 256 --markdown {out}/expert_laps.md",), 6))
+# Records of earlier code: the planner and the costmap settings before the tuning starts.
+register(Figure(
+    "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",
+    ("history/eval_runs_T10_point.csv", "history/eval_table_T10_point.md"), made_at="b8430b0"))
+register(Figure(
+    "history-experiment-T1", "the first experiment, at lambda 1, 16 runs per cell",
+    ("history/eval_runs_T1.csv", "history/eval_table_T1.md"), made_at="d99893a"))
+register(Figure(
+    "history-ablation", "the first layer and rule ablation, on the experiment's own starts (attempts 0-9, seed 0), lambda 10",
+    ("history/ablation_A.md", "history/ablation_A_runs.csv", "history/ablation_A_T1.md", "history/ablation_A_T1_runs.csv"),
+    made_at="d99893a"))
+register(Figure(
+    "spot-runs", "36 short runs on A, C and random:7 that a refactor must leave bit-identical (benches/compare_runs.py)",
+    ("spot_runs.csv",),
+    ("airl eval --out {work}/spot --methods airl acp e2e expert oracle airl:conv4:adaptive --tracks A C random:7 --attempts 1 --laps 0.15",
+     "cp {work}/spot/runs.csv {out}/spot_runs.csv"),
+    ("airl eval --out {work}/spot --methods expert --tracks C --attempts 1 --laps 0.15", "cp {work}/spot/runs.csv {out}/spot_runs.csv"),
+    2))
+
+
+def repo_root(start: str | os.PathLike | None = None) -> Path:
+    """The repository around ``start`` (the working directory by default): the nearest folder
+    holding ``docs/results`` and ``pyproject.toml``."""
+    here = Path(start or os.getcwd()).resolve()
+    for p in (here, *here.parents):
+        if (p / RESULTS).is_dir() and (p / "pyproject.toml").is_file():
+            return p
+    raise FileNotFoundError(f"no airl repository (a folder with {RESULTS}/ and pyproject.toml) at or above {here}")
+
+
+def paths(figure: Figure, root: Path) -> list[Path]:
+    """Every committed file of a figure."""
+    return [root / RESULTS / f for f in figure.files] + [root / f for f in figure.extra_files]
+
+
+def listing(root: Path) -> str:
+    lines = []
+    for f in FIGURES.values():
+        size = f"made at {f.made_at}, not re-run" if f.made_at else f"about {f.minutes:g} min"
+        lines.append(f"{f.name}: {f.summary} ({size})")
+        for p in paths(f, root):
+            lines.append(f"  file     {p.relative_to(root)}")
+        for s in f.steps:
+            lines.append(f"  command  {s.format(out=RESULTS, work='results/reproduce/' + f.name)}")
+    return "\n".join(lines)
+
+
+def _argv(step: str) -> tuple[list[str], str | None]:
+    words = shlex.split(step)
+    stdout = None
+    if ">" in words:
+        i = words.index(">")
+        if i != len(words) - 2:
+            raise ValueError(f"step {step!r}: '>' must come before the last word")
+        words, stdout = words[:i], words[i + 1]
+    if words[0] == "airl":
+        words = [sys.executable, "-m", "airl.cli", *words[1:]]
+    elif words[0] == "python":
+        words = [sys.executable, *words[1:]]
+    return words, stdout
+
+
+def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh: bool = False, echo=print) -> Path:
+    """Runs a figure's steps; returns the folder its files were written to. Its scratch folder
+    is kept, so running it again resumes its evaluations; ``fresh`` deletes it first (after a
+    change to the code, whose runs would otherwise be resumed, not redone)."""
+    if name not in FIGURES:
+        raise ValueError(f"figure {name!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+    f = FIGURES[name]
+    if f.made_at:
+        raise ValueError(f"figure {name!r} is a record of earlier code (commit {f.made_at}); today's code makes other runs, "
+                         f"so it is not re-run: git checkout {f.made_at} to see the code that made it")
+    steps = f.quick if quick else f.steps
+    if not steps:
+        raise ValueError(f"figure {name!r} has no {'quick ' if quick else ''}steps")
+    out = root / "results" / "quick" / name if quick else root / RESULTS
+    work = out / "work" if quick else root / "results" / "reproduce" / name
+    if fresh and not dry_run and work.exists():
+        echo(f"[{name}] removing {work.relative_to(root)}")
+        shutil.rmtree(work)
+    if not dry_run:
+        (out / "figures").mkdir(parents=True, exist_ok=True)
+        work.mkdir(parents=True, exist_ok=True)
+    for i, step in enumerate(steps, 1):
+        text = step.format(out=os.path.relpath(out, root), work=os.path.relpath(work, root))
+        echo(f"[{name} {i}/{len(steps)}] {text}")
+        if dry_run:
+            continue
+        argv, stdout = _argv(text)
+        t = time.perf_counter()
+        if argv[0] == "cp":
+            shutil.copyfile(root / argv[1], root / argv[2])
+            continue
+        # Standard output goes to a side file renamed on success: a failed step leaves the
+        # committed record as it was.
+        part = root / (stdout + ".part") if stdout else None
+        with open(part, "w") if part else open(os.devnull, "w") as sink:
+            done = subprocess.run(argv, cwd=root, stdout=sink if part else None)
+        if done.returncode != 0:
+            if part:
+                part.unlink(missing_ok=True)
+            raise StepFailed(f"step {i} of {name!r} failed with exit status {done.returncode}: {text}")
+        if part:
+            os.replace(part, root / stdout)
+        echo(f"[{name} {i}/{len(steps)}] done in {time.perf_counter() - t:.0f} s")
+    return out
+
+
+def main(names: Sequence[str], list_only: bool = False, quick: bool = False, dry_run: bool = False, root: str | None = None,
+         fresh: bool = False) -> int:
+    where = repo_root(root)
+    if list_only or not names:
+        print(listing(where))
+        return 0
+    for n in names:  # every name is checked before anything runs
+        if n not in FIGURES:
+            raise ValueError(f"figure {n!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+    for n in names:
+        try:
+            out = run(n, where, quick=quick, dry_run=dry_run, fresh=fresh)
+        except StepFailed as e:
+            print(f"airl reproduce: {e}", file=sys.stderr)
+            return 1
+        if not dry_run:
+            print(f"{n}: wrote under {out.relative_to(where)}/" if quick else
+                  f"{n}: wrote {', '.join(str(p.relative_to(where)) for p in paths(FIGURES[n], where))}")
+    return 0

@@ -1,0 +1,96 @@
+"""`airl reproduce`: every README table and figure has a committed file and a command."""
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from airl import reproduce
+
+REPO = Path(__file__).parents[1]
+
+
+def cli(*args, cwd=REPO):
+    return subprocess.run([sys.executable, "-m", "airl.cli", "reproduce", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_list_names_only_files_that_exist():
+    done = cli("--list")
+    assert done.returncode == 0, done.stderr
+    named = re.findall(r"^  file     (\S+)$", done.stdout, flags=re.M)
+    assert len(named) == sum(len(reproduce.paths(f, REPO)) for f in reproduce.FIGURES.values())
+    missing = [p for p in named if not (REPO / p).is_file()]
+    assert not missing, f"listed but not committed: {missing}"
+    for name in reproduce.FIGURES:
+        assert re.search(rf"^{re.escape(name)}: ", done.stdout, flags=re.M)
+
+
+def test_every_record_under_docs_results_belongs_to_a_figure():
+    owned = {p for f in reproduce.FIGURES.values() for p in reproduce.paths(f, REPO)}
+    orphans = sorted(str(p.relative_to(REPO)) for p in (REPO / reproduce.RESULTS).rglob("*") if p.is_file() and p not in owned)
+    assert not orphans, f"files no figure makes: {orphans}"
+
+
+def test_every_record_the_readme_names_is_committed_and_owned():
+    readme = (REPO / "README.md").read_text()
+    owned = {str(p.relative_to(REPO)) for f in reproduce.FIGURES.values() for p in reproduce.paths(f, REPO)}
+    cited = set(re.findall(r"docs/results/[\w./-]+\.(?:md|csv|json|txt|png)", readme))
+    assert cited, "the README cites no record"
+    assert not cited - owned, f"the README cites files no figure makes: {sorted(cited - owned)}"
+    # Each figure that is re-run writes its files: the steps name every one.
+    for f in reproduce.FIGURES.values():
+        if f.made_at:
+            continue
+        text = " ".join(f.steps)
+        for rel in f.files:
+            assert "{out}/" + rel in text, f"{f.name}: no step writes {rel}"
+
+
+def test_bad_names_and_records_of_earlier_code_are_refused_without_writing(tmp_path):
+    bad = cli("no-such-figure")
+    assert bad.returncode == 2 and "no-such-figure" in bad.stderr and "airl reproduce --list" in bad.stderr
+    old = cli("history-ablation", "--quick")
+    assert old.returncode == 2 and "earlier code" in old.stderr
+    assert not (REPO / "results" / "quick" / "history-ablation").exists()
+    # Outside a repository there is nothing to list or re-make.
+    lost = cli("--list", cwd=tmp_path)
+    assert lost.returncode == 2 and "no airl repository" in lost.stderr
+    with pytest.raises(ValueError, match="registered twice"):
+        reproduce.register(next(iter(reproduce.FIGURES.values())))
+
+
+def _skeleton(tmp_path, *files):
+    """A repository of just the files a figure's quick steps read."""
+    (tmp_path / reproduce.RESULTS).mkdir(parents=True)
+    shutil.copy(REPO / "pyproject.toml", tmp_path)
+    for f in files:
+        (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(REPO / f, tmp_path / f)
+    return tmp_path
+
+
+def test_quick_remakes_a_figure_beside_the_records_and_leaves_them_alone(tmp_path):
+    root = _skeleton(tmp_path, "benches/subset_table.py", "docs/results/eval_runs.csv")
+    before = (root / "docs/results/eval_runs.csv").read_bytes()
+    done = cli("clean-starts", "--quick", "--root", str(root))
+    assert done.returncode == 0, done.stderr
+    made = (root / "results/quick/clean-starts/eval_A_clean.md").read_text()
+    assert "attempts 10-19" in made and "| A | airl | 20 |" in made
+    assert sorted(p.name for p in (root / "docs/results").iterdir()) == ["eval_runs.csv"]
+    assert (root / "docs/results/eval_runs.csv").read_bytes() == before
+    # The committed table is what the same command makes from the committed runs.
+    assert made.replace("docs/results/eval_runs.csv", "X") == (REPO / "docs/results/eval_A_clean.md").read_text().replace(
+        "docs/results/eval_runs.csv", "X")
+
+
+def test_a_failing_step_stops_the_figure_with_its_status(tmp_path):
+    root = _skeleton(tmp_path)  # no benches/look_difference.py: the step fails
+    record = root / "docs/results/look_difference.md"
+    record.write_text("the committed record")
+    done = cli("look-difference", "--root", str(root))
+    assert done.returncode == 1 and "step 1 of 'look-difference' failed" in done.stderr
+    assert record.read_text() == "the committed record"  # a failed step leaves it as it was
+    assert sorted(p.name for p in record.parent.iterdir()) == ["figures", "look_difference.md"]
