@@ -114,6 +114,25 @@ impl Camera {
         Self::pinhole(width, height, Pinhole::autorally(width, height))
     }
 
+    /// A top-down camera over the ground: the vehicle's CG at pixel `origin_px` (col, row),
+    /// forward up the image and left to the left, `px_per_m` (forward, sideways) pixels per
+    /// metre; z is ignored, as on the ground. For a world drawn from above (a 2D simulator's
+    /// map around the car).
+    pub fn top_down(width: u32, height: u32, px_per_m: [f64; 2], origin_px: [f64; 2]) -> Result<Self> {
+        for (i, v) in px_per_m.iter().enumerate() {
+            if !(v.is_finite() && *v > 0.0 && *v <= 1e6) {
+                return Err(Error::config("px_per_m", format!("entry {i} must be in (0, 1e6] px/m, got {v}")));
+            }
+        }
+        if let Some(v) = origin_px.iter().find(|v| !(v.is_finite() && v.abs() <= 1e7)) {
+            return Err(Error::config("origin_px", format!("must be finite pixels within 1e7, got {v}")));
+        }
+        let [fwd, side] = px_per_m;
+        let [col, row] = origin_px;
+        // col = col0 - side * y, row = row0 - fwd * x: forward is up, left is left.
+        Self::from_matrix(width, height, [[0.0, -side, 0.0, col], [-fwd, 0.0, 0.0, row], [0.0, 0.0, 0.0, 1.0]])
+    }
+
     /// Any 3x4 projection matrix, row-major, from homogeneous vehicle-frame points to
     /// homogeneous pixels. The sign is normalised so that points in front have w > 0.
     pub fn from_matrix(width: u32, height: u32, rows: [[f64; 4]; 3]) -> Result<Self> {
@@ -366,6 +385,15 @@ mod tests {
         p.fx = -1.0;
         assert!(Camera::pinhole(160, 128, p).is_err());
         assert!(Camera::from_matrix(160, 128, [[f64::NAN; 4]; 3]).is_err());
+        // Top-down: 2 m ahead of the CG is 20 px up at 10 px/m; 1 m to the left is 10 px left.
+        let top = Camera::top_down(96, 96, [10.0, 10.0], [48.0, 80.0]).unwrap();
+        let px = top.project(&[[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.7]], 0.0);
+        assert!(px.iter().all(|p| p.2));
+        assert!((px[0].0 - 48.0).abs() < 1e-9 && (px[0].1 - 60.0).abs() < 1e-9);
+        assert!((px[1].0 - 38.0).abs() < 1e-9 && (px[1].1 - 80.0).abs() < 1e-9);
+        assert!((px[2].0 - 48.0).abs() < 1e-9 && (px[2].1 - 80.0).abs() < 1e-9, "z is ignored");
+        assert!(Camera::top_down(96, 96, [0.0, 10.0], [48.0, 80.0]).is_err());
+        assert!(Camera::top_down(96, 96, [10.0, 10.0], [f64::NAN, 80.0]).is_err());
         assert!(Camera::from_matrix(160, 128, [[0.0; 4]; 3]).is_err());
     }
 }

@@ -99,3 +99,19 @@ def test_world_projection_keeps_f64_precision_far_from_the_origin():
     c, s = np.cos(pose[2]), np.sin(pose[2])
     world = np.array([[pose[0] + c * 4.0 - s * 0.3, pose[1] + s * 4.0 + c * 0.3, 0.0]])
     np.testing.assert_allclose(cam.project(world, pose=pose)[0], cam.project(local)[0], atol=1e-3)
+
+
+def test_top_down_camera_maps_the_ground_from_above():
+    cam = Camera.top_down((10.0, 10.0), (48.0, 80.0), (96, 96))
+    assert (cam.width, cam.height) == (96, 96)
+    px, ok = cam.project(np.array([[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.5], [20.0, 0.0, 0.0]]))
+    assert ok.tolist() == [True, True, True, False]  # 20 m ahead is off the top of the image
+    assert np.allclose(px[:3], [[48, 60], [38, 80], [58, 80]])  # forward is up, left is left, z ignored
+    ground, valid = cam.ground_points(np.array([[48.5, 60.5]]))
+    assert valid.all() and np.allclose(ground[0, :2], [1.95, -0.05])  # and back
+    for bad in (((0.0, 10.0), (48, 80), (96, 96)), ((10, 10), (np.nan, 80), (96, 96)), ((10, 10), (48, 80), (96.5, 96)),
+                ((10, 10), (48, 80), (0, 96)), ((10, 10), (48, 80), (96,))):
+        with pytest.raises(ValueError):
+            Camera.top_down(*bad)
+    with pytest.raises(TypeError):
+        Camera.top_down("10", (48, 80), (96, 96))

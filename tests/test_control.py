@@ -147,6 +147,25 @@ def test_drive_cli_writes_a_video(tmp_path):
     assert bad.returncode != 0 and "unknown method 'nope'; choose from airl" in bad.stderr
 
 
+def test_drive_cli_set_changes_the_planner_and_writes_what_was_in_force(tmp_path):
+    import json
+
+    out = tmp_path / "oracle.gif"
+    done = subprocess.run([sys.executable, "-m", "airl.cli", "drive", "--track", "B", "--method", "oracle", "--seconds", "0.3",
+                           "--set", "mppi.num_samples=512", "footprint=0", "--video", str(out), "--quiet"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "settings: mppi.num_samples=512, footprint=False" in done.stdout
+    record = json.loads(out.with_suffix(".settings.json").read_text())["methods"]["oracle"]
+    assert record["mppi.num_samples"] == 512 and record["footprint"] is False and record["crash.coeff"] == 0.9
+    for bad, match in ((["nope=1"], "KEY one of footprint"), (["mppi.num_samples=many"], "not an int")):
+        r = subprocess.run([sys.executable, "-m", "airl.cli", "drive", "--method", "oracle", "--no-video", "--set", *bad],
+                           capture_output=True, text=True)
+        assert r.returncode == 2 and match in r.stderr, r.stderr
+    r = subprocess.run([sys.executable, "-m", "airl.cli", "drive", "--method", "e2e", "--no-video", "--set", "crash.coeff=1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "not an image-space method" in r.stderr
+
+
 def test_acp_controller_plans_on_its_own_costmap():
     from airl.control import AcpSource
 
@@ -240,3 +259,41 @@ def test_a_runs_seed_goes_through_the_controller():
     c.reset(seed=3)
     again = c(obs)
     assert c.seed == 3 and np.array_equal(first, again) and not np.array_equal(first, other)
+
+
+def test_make_controller_routes_each_argument_to_what_takes_it_and_refuses_the_rest():
+    import airl
+    from airl.control import make_controller
+    from airl.sim import TrackEnv
+    from airl.sim.labels import true_costmap
+
+    with pytest.raises(TypeError, match="num_threads: the method 'e2e' takes no such argument; it takes .*network"):
+        make_controller("e2e", num_threads=2)
+    with pytest.raises(TypeError, match="layer: the method 'acp' takes no such argument"):
+        make_controller("acp", layer="conv6")
+    with pytest.raises(TypeError, match="network: the method 'expert'"):
+        make_controller("expert", track="B", network="pretrained")
+    with pytest.raises(TypeError, match="model: the method 'e2e'"):  # model is the motion model's name, never the network's
+        make_controller("e2e", model="pretrained")
+    assert make_controller("expert", track="B", num_samples=256).num_samples == 256
+    # The oracle on a world without a project Track: the truth as a callable of info.
+    env = TrackEnv("B")
+    renderer = env.unwrapped.renderer
+    labels = lambda info: renderer.render(info["state"][:3], roll=float(info["state"][3]))[1]  # noqa: E731
+    by_track = make_controller("oracle", track="B", seed=3)
+    by_labels = make_controller("oracle", labels=labels, desired_speed=5.0, seed=3)
+    by_costmap = make_controller("oracle", costmap=lambda info: true_costmap(labels(info)), desired_speed=5.0, seed=3)
+    obs, info = env.reset(seed=0)
+    view = {k: obs[k] for k in ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")}
+    a, b, c = (ctl(view, info) for ctl in (by_track, by_labels, by_costmap))
+    assert np.array_equal(a, b) and np.array_equal(a, c) and by_costmap.faults == 0
+    with pytest.raises(ValueError, match="give exactly one"):
+        make_controller("oracle", track="B", costmap=lambda info: 0)
+    bad = make_controller("oracle", costmap=lambda info: np.zeros((3, 3)), desired_speed=5.0)
+    shape = (airl.Camera().height, airl.Camera().width)
+    with pytest.raises(ValueError, match=rf"costmap\(info\): expected finite numbers \(or booleans\) of shape \({shape[0]}, {shape[1]}\)"):
+        bad.source(view, info)
+    bad(view, info)  # in the loop, a costmap fault: held, then a safe stop
+    assert bad.faults == 1
+    with pytest.raises(TypeError, match="labels: expected a callable"):
+        make_controller("oracle", labels=np.zeros(shape))

@@ -82,3 +82,34 @@ def test_bad_models_raise():
         VehicleParams(mass=-1.0)
     with pytest.raises(TypeError, match="no field"):
         VehicleParams(wheel_base=0.5)
+
+
+def test_the_longitudinal_force_law_is_the_one_the_models_apply():
+    """A foreign car model can match the speed law: the force over the mass is the model's
+    acceleration (kinematic model, one Euler step of a straight-line run)."""
+    p = VehicleParams()
+    model = BicycleModel("kinematic", p)
+    for throttle, v in ((1.0, 0.0), (0.5, 5.0), (-1.0, 5.0), (0.0, 8.0)):
+        state = np.array([0, 0, 0, 0, v, 0, 0], np.float32)
+        nxt = model.step(state, np.array([throttle, 0.0], np.float32), dt=0.001)
+        accel = (nxt[4] - v) / 0.001
+        assert accel == pytest.approx(p.longitudinal_force(throttle, v) / p.mass, rel=2e-3, abs=2e-2), (throttle, v)
+    assert p.longitudinal_force(1.0, 0.0) == pytest.approx(p.max_drive_force)
+    assert p.longitudinal_force(-1.0, 0.0) == 0.0  # braking at rest never reverses
+    for bad, error in (((1.5, 0.0), ValueError), ((0.0, float("inf")), ValueError), (("full", 0.0), TypeError)):
+        with pytest.raises(error):
+            p.longitudinal_force(*bad)
+
+
+def test_the_foreign_world_example_drives_airl_through_the_public_api():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "examples" / "foreign_world.py"
+    spec = importlib.util.spec_from_file_location("foreign_world", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    r = example.run("airl", seconds=4.0)
+    assert not r["crashed"] and r["distance"] > 10.0, r
+    # It reaches the controller through the public API alone: nothing private is imported.
+    assert "import airl._" not in path.read_text() and "from airl._" not in path.read_text()

@@ -149,11 +149,59 @@ def test_planner_overrides_are_typed_and_checked():
 
     assert parse_planner(["footprint=0", "target_ess=200", "iterations=2", "model=dynamic"]) == {
         "footprint": False, "target_ess": 200.0, "iterations": 2, "model": "dynamic"}
-    for bad in (["speed=3"], ["footprint=maybe"], ["iterations=two"], ["target_ess"]):
-        with pytest.raises(ValueError, match="planner setting"):
+    for bad, match in ((["speed=3"], "KEY one of footprint"), (["footprint=maybe"], "not a bool"), (["iterations=two"], "not an int"),
+                       (["target_ess"], "expected KEY=VALUE"), (["mppi.noise_std=0.3"], "2 comma-separated numbers"),
+                       (["mppi.seed=3"], "KEY one of"), (["speed.desired_speed=fast"], "not a number")):
+        with pytest.raises(ValueError, match=match):
             parse_planner(bad)
-    specs = plan(["oracle"], ["B"], ["ccw"], 1, 1.0, planner={"target_ess": 100.0})
-    assert specs[0].planner == (("target_ess", 100.0),)
+    specs = plan(["oracle"], ["B"], ["ccw"], 1, 1.0, planner={"target_ess": 100.0, "mppi.noise_std": [0.3, 0.2]})
+    assert specs[0].planner == (("mppi.noise_std", (0.3, 0.2)), ("target_ess", 100.0))  # hashable: the cache's key
+    hash(specs[0])
+
+
+def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
+    from airl.control.controllers import image_costs
+    from airl.control.methods import make_controller, settings_in_force
+    from airl.settings import parse_settings, setting_names
+
+    given = parse_settings(["mppi.num_samples=256", "mppi.noise_std=0.2,0.1", "crash.coeff=0.5", "speed.coeff=2.5",
+                            "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "target_ess=100"])
+    c = make_controller("airl", planner=given, desired_speed=5.0)
+    cfg = c.mppi.config
+    assert cfg.num_samples == 256 and cfg.target_ess == 100.0 and np.allclose(cfg.noise_std, [0.2, 0.1])
+    assert (c.source.extractor.layer, c.source.extractor.binarize) == ("conv6", "otsu")
+    speed, crash = image_costs(5.0, c.planner)
+    assert np.isclose(speed.coeff, 2.5) and np.isclose(speed.desired_speed, 3.0)  # given, it wins over the track's
+    assert np.isclose(crash.coeff, 0.5) and crash.footprint is None  # AIRL's own: the CG
+    # Nothing given: the frozen values, read from the Rust defaults.
+    plain = make_controller("airl", desired_speed=5.0)
+    assert plain.mppi.config.num_samples == setting_names()["mppi.num_samples"] == 2048
+    assert plain.source.extractor.layer == "pool3"
+    force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
+    assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["footprint"] is False
+    assert "extractor.layer" not in settings_in_force("acp") and settings_in_force("e2e") == {}
+    for method, bad, match in (("acp", {"extractor.layer": "conv6"}, "no feature extractor"),
+                               ("airl:conv4:otsu", {"extractor.layer": "conv6"}, "already names it"),
+                               ("e2e", {"crash.coeff": 0.5}, "not an image-space method"),
+                               ("airl", {"nope": 1}, "unknown")):
+        with pytest.raises(ValueError, match=match):
+            make_controller(method, planner=bad, desired_speed=5.0)
+
+
+def test_eval_set_records_the_settings_and_refuses_other_ones(tmp_path):
+    import json
+
+    base = [sys.executable, "-m", "airl.cli", "eval", "--out", str(tmp_path), "--methods", "oracle", "expert", "--tracks", "B",
+            "--directions", "ccw", "--attempts", "1", "--laps", "0.02", "--workers", "1", "--quiet"]
+    done = subprocess.run([*base, "--set", "mppi.num_samples=512", "crash.coeff=0.8"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((tmp_path / "eval.json").read_text())["planner"] == {"mppi.num_samples": 512, "crash.coeff": 0.8}
+    record = json.loads((tmp_path / "settings.json").read_text())["methods"]
+    assert record["oracle"]["mppi.num_samples"] == 512 and record["oracle"]["footprint"] is True and record["expert"] == {}
+    other = subprocess.run([*base, "--set", "mppi.num_samples=256"], capture_output=True, text=True)
+    assert other.returncode == 2 and "other settings" in other.stderr
+    unknown = subprocess.run([*base[:5], str(tmp_path / "new"), *base[6:], "--set", "mppi.samples=5"], capture_output=True, text=True)
+    assert unknown.returncode == 2 and "mppi.num_samples" in unknown.stderr and not (tmp_path / "new").exists()
 
 
 def test_the_report_pairs_copies_with_their_originals():

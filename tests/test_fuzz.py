@@ -114,6 +114,7 @@ def test_fuzz_mppi_config(f1, v1, f2, v2):
 def test_fuzz_vehicle_params_and_models(field, value, kind, integrator, substeps):
     p = check(airl.VehicleParams, **{field: value})
     if p is not None:
+        check(p.longitudinal_force, integrator, substeps, finite=lambda f: f)
         m = check(airl.BicycleModel, kind, p)
         if m is not None:
             check(m.step, GOOD_STATE, [1.0, 1.0], finite=lambda s: s)

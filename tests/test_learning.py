@@ -380,3 +380,51 @@ def test_damaged_checkpoint_json_is_a_checkpoint_error(tmp_path):
         (tmp_path / "c.json").write_bytes(content)
         with pytest.raises(CheckpointError, match="c.json"):
             load_checkpoint(tmp_path / "c")
+
+
+def test_training_takes_the_image_size_from_the_data_and_refuses_a_mismatch_leaving_nothing(tmp_path):
+    """A 96x96 world: the network, its checkpoint and its costmap follow the data's size."""
+    import subprocess
+    import sys
+
+    from airl.data.format import DatasetWriter
+    from airl import CostmapExtractor
+    from airl.learning.checkpoint import load_checkpoint
+
+    def dataset(root, size):
+        w = DatasetWriter(root, {"world": "top-down", "size": list(size)})
+        rng = np.random.default_rng(0)
+        for _ in range(2):
+            e = w.new_episode()
+            for step in range(24):
+                w.append(image=rng.integers(0, 255, (*size, 3), dtype=np.uint8), wheel_speeds=np.full(4, 50.0, np.float32),
+                         state=np.full(7, np.nan, np.float32), expert=np.array([0.5, 0.1], np.float32),
+                         applied=np.array([0.5, 0.1], np.float32), episode=e, step=step, track="topdown", seed=0)
+        w.close()
+        return root
+
+    from airl.data import dataset_from_arrays
+
+    # Data from elsewhere: arrays alone, none of the simulator's own fields.
+    rng = np.random.default_rng(1)
+    small = dataset_from_arrays(tmp_path / "d96", rng.integers(0, 255, (48, 96, 96, 3), dtype=np.uint8), np.full((48, 4), 50.0),
+                                np.tile([0.5, 0.1], (48, 1)), episodes=np.repeat([0, 1], 24))
+    assert np.isnan(np.load(small / "shard-000000" / "state.npy")).all()
+    with pytest.raises(ValueError, match="commands"):
+        dataset_from_arrays(tmp_path / "bad", np.zeros((2, 8, 8, 3), np.uint8), np.zeros((2, 4)), np.full((2, 2), 3.0))
+    assert not (tmp_path / "bad").exists()
+    run = tmp_path / "run"
+    cli = [sys.executable, "-m", "airl.cli", "train", "--out", str(run), "--epochs", "1", "--batch-size", "8", "--quiet"]
+    done = subprocess.run([*cli, "--data", str(small)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    net = load_checkpoint(run / "last")
+    assert (net.config.height, net.config.image_width) == (96, 96)
+    costmap = CostmapExtractor(net)(np.zeros((96, 96, 3), np.uint8))
+    assert costmap.shape == (96, 96)  # the model's input size, not the camera's
+    other = dataset(tmp_path / "d64", (64, 96))
+    for args, match in ((["--data", str(small), "--image-size", "128", "160"], "the data's images are (96, 96)"),
+                        (["--data", str(small), str(other)], "different image sizes")):
+        target = tmp_path / "refused"
+        r = subprocess.run([*cli[:5], str(target), *cli[6:], *args], capture_output=True, text=True)
+        assert r.returncode == 2 and match in r.stderr, r.stderr
+        assert not target.exists()  # nothing left behind

@@ -455,3 +455,27 @@ def test_one_mppi_shared_by_threads_serialises_its_calls(camera):
     assert len(results) == 40
     # Serialised: the same 40 commands in some order of calls; each call saw a whole plan.
     assert sorted(map(tuple, results)) == sorted(map(tuple, expected))
+
+
+def test_the_ego_mask_lets_a_top_down_camera_see_its_own_car():
+    """From above the car's own pixels are cost in the costmap; without a mask every rollout
+    crashes from step 0 (the crash is sticky), with the ego mask the plan is free to go."""
+    cam = Camera.top_down((10.0, 10.0), (48.0, 80.0), (96, 96))
+    costmap = np.zeros((96, 96), np.float32)
+    costmap[74:86, 45:52] = 1.0  # the car, 1.2 x 0.7 m around its CG
+    ego = costmap > 0
+    state = np.array([0, 0, 0, 0, 3.0, 0, 0])
+    config = MppiConfig(num_samples=256, horizon=30)
+    T = config.horizon
+    blind = Mppi(config, camera=cam, costs=[ImageCrashCost()])  # the crash term alone
+    blind.command(state, costmap)
+    assert blind.sample_costs.min() >= 0.9 * T * 0.999  # every rollout crashed at its first step
+    masked = Mppi(config, camera=cam, costs=[ImageCrashCost(ego_mask=ego)])
+    masked.command(state, costmap)
+    assert masked.sample_costs.min() == 0.0  # the car's pixels no longer count
+    assert ImageCrashCost(ego_mask=ego).ego_mask.shape == (96, 96) and "ego_mask=(96, 96)" in repr(ImageCrashCost(ego_mask=ego))
+    with pytest.raises(ValueError, match="ego_mask"):
+        Mppi(config, camera=cam, costs=[ImageCrashCost(ego_mask=np.zeros((10, 10), bool))]).command(state, costmap)
+    for bad in (np.zeros(5), np.full((4, 4), 0.5)):
+        with pytest.raises(ValueError, match="ego_mask"):
+            ImageCrashCost(ego_mask=bad)

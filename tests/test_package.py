@@ -152,7 +152,7 @@ def test_every_frozen_setting_names_the_record_that_chose_it():
 
     from airl import settings
 
-    frozen = {n for n in vars(settings) if n.isupper() and n != "PROVENANCE"}
+    frozen = {n for n in vars(settings) if n.isupper() and n != "PROVENANCE" and not n.startswith("_")}  # _X: helpers
     assert frozen == set(settings.PROVENANCE), "a frozen setting without its provenance, or the other way round"
     repo = Path(__file__).parents[1]
     for name, record in settings.PROVENANCE.items():

@@ -83,6 +83,13 @@ class Camera:
     """
     A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
     projection matrix through `Camera.from_matrix`.
+
+    Pixels are continuous (col, row) coordinates with the origin at the top-left corner of the
+    image: pixel (i, j) covers [i, i + 1) x [j, j + 1) and its centre is (i + 0.5, j + 0.5). The
+    renderer casts each pixel's ray through its centre and a costmap lookup truncates to the
+    pixel that holds the point, so the two agree. (OpenCV puts pixel centres at integers: the
+    same numbers, read half a pixel apart.) The vehicle frame is x forward, y left, z up, at the
+    CG on the ground.
     """
     def __new__(cls, /, width: "int | None" = None, height: "int | None" = None, *, fx: "float | None" = None, fy: "float | None" = None, cx: "float | None" = None, cy: "float | None" = None, mount_x: "float | None" = None, mount_y: "float | None" = None, mount_height: "float | None" = None, pitch: "float | None" = None, yaw: "float | None" = None) -> Camera:
         """
@@ -100,8 +107,10 @@ class Camera:
     @staticmethod
     def from_matrix(matrix: Any, width: "int", height: "int") -> Camera:
         """
-        A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
-        pixels (col, row, 1): affine and top-down cameras included.
+        A camera from any 3x4 matrix `matrix` mapping homogeneous vehicle-frame points (x, y, z, 1)
+        to homogeneous pixels (col, row, 1), for an image of `width` x `height`: affine and
+        top-down cameras included (give a top-down camera a zero z column: the planner's points
+        lie on the ground). Pixels follow the class's convention (centres at +0.5).
         """
     def ground_points(self, /, pixels: Any, roll: "float | None" = None) -> tuple[Incomplete, Incomplete]:
         """
@@ -131,6 +140,15 @@ class Camera:
         valid (N,))`: valid means in front of the camera and inside the image; points behind
         the camera give NaN pixels.
         """
+    @staticmethod
+    def top_down(px_per_m: "tuple[float, float]", origin_px: "tuple[float, float]", size: "tuple[int, int]") -> Camera:
+        """
+        A top-down camera over the ground, for a world drawn from above: the car's CG at pixel
+        `origin_px = (col, row)`, forward up the image and left to the left, `px_per_m =
+        (forward, sideways)` pixels per metre, an image of `size = (width, height)`; z is
+        ignored, as on the ground. `Camera.top_down((10, 10), (48, 80), (96, 96))` sees 8 m
+        ahead and 4.8 m to each side of a car near the bottom of a 96 x 96 image.
+        """
     @property
     def width(self, /) -> int: ...
 
@@ -141,10 +159,15 @@ class ImageCrashCost:
     `footprint=(length, width)`) lands on a costmap pixel at or above `threshold`.
     """
     def __eq__(self, other: object, /) -> bool: ...
-    def __new__(cls, /, *, coeff: "float | None" = None, threshold: "float | None" = None, outside_cost: "float | None" = None, sticky: "bool | None" = None, footprint: "tuple[float, float] | None" = None, footprint_offset: "float | None" = None, memory: "int | None" = None) -> ImageCrashCost: ...
+    def __new__(cls, /, *, coeff: "float | None" = None, threshold: "float | None" = None, outside_cost: "float | None" = None, sticky: "bool | None" = None, footprint: "tuple[float, float] | None" = None, footprint_offset: "float | None" = None, memory: "int | None" = None, ego_mask: Any | None = None) -> ImageCrashCost: ...
     def __repr__(self, /) -> str: ...
     @property
     def coeff(self, /) -> float: ...
+    @property
+    def ego_mask(self, /) -> Incomplete | None:
+        """
+        The do-not-care pixels (H, W) of bool, or None: a checked point there is free.
+        """
     @property
     def footprint(self, /) -> tuple[float, float] | None:
         """
@@ -227,6 +250,13 @@ class Mppi:
     def sample_costs(self, /) -> Incomplete:
         """
         Rollout costs S_k of the last iteration (K,).
+        """
+    def sampled_rollouts(self, /, indices: "Sequence[int]") -> Incomplete:
+        """
+        The sampled rollouts `indices` (ints < K, at most K of them) of the last iteration,
+        (n, T, 7): re-rolled from the controls they were priced on, so they are the
+        trajectories behind `sample_costs`; in the frame of the image pose in image mode, as
+        `nominal_trajectory`. For drawing a subsample coloured by cost.
         """
     @property
     def temperature(self, /) -> float:
@@ -525,6 +555,14 @@ class VehicleParams:
         """
     @lf.setter
     def lf(self, /, value: Any) -> None: ...
+    def longitudinal_force(self, /, throttle: "float", v_x: "float") -> float:
+        """
+        The net longitudinal force (N) the models apply, for a foreign car model to match:
+        `max_drive_force * throttle` for throttle >= 0, else `max_brake_force * throttle *
+        s` (brakes, never reverses), minus `drag * v_x |v_x|` and `rolling_resistance *
+        mass * 9.81 * s`, where `s = v_x / sqrt(v_x^2 + 0.01)` is a smooth sign.
+        `throttle` in [-1, 1], `v_x` in m/s. The acceleration is this over `mass`.
+        """
     @property
     def low_speed(self, /) -> float:
         """

@@ -23,6 +23,20 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_import_bag(args: argparse.Namespace) -> int:
+    from airl.data.bag import BagTopics, import_bag
+
+    topics = BagTopics(image=args.image_topic, wheel_speeds=args.wheel_topic, commands=args.command_topic, state=args.state_topic,
+                       wheel_fields=tuple(args.wheel_fields), throttle_field=args.throttle_field, steering_field=args.steering_field)
+    size = (args.height, args.width) if args.height or args.width else None
+    if size and not (args.height and args.width):
+        raise ValueError("--height and --width: give both, or neither (the camera's size)")
+    given = _given(args, wheel_speed_units="wheel_speed_units", wheel_radius="wheel_radius", max_gap="max_gap", min_seconds="min_seconds")
+    r = import_bag(args.bags, args.out, topics, image_size=size, progress=not args.quiet, **given)
+    print(f"{r['out']}: {r['frames']} frames in {r['episodes']} episodes at 50 Hz ({len(r['notes'])} notes above)")
+    return 0
+
+
 def _cmd_show_track(args: argparse.Namespace) -> int:
     from airl.viz import show_track
 
@@ -44,7 +58,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from airl.learning.train import TrainConfig, train
 
     names = ("preset", "width", "epochs", "batch_size", "lr", "seed", "val_episodes", "dagger_rounds", "dagger_epochs",
-             "dagger_frames", "dagger_tracks", "mixing")
+             "dagger_frames", "dagger_tracks", "mixing", "image_size")
     config = TrainConfig(data=[str(d) for d in args.data], **_given(args, **{n: n for n in names}))
     result = train(config, args.out, progress=not args.quiet, threads=args.threads)
     if result["history"]:
@@ -96,10 +110,20 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     from airl.control import drive, make_controller
     from airl.sim import TrackEnv
 
+    from airl.control.methods import settings_in_force
+    from airl.settings import parse_settings
+
+    chosen = parse_settings(args.set)
     env = TrackEnv(args.track, direction=args.direction)
-    controller = make_controller(args.method, track=env.track, desired_speed=args.speed, seed=args.seed)
+    controller = make_controller(args.method, track=env.track, desired_speed=args.speed, seed=args.seed,
+                                 **({"planner": chosen} if chosen else {}))
     video = None if args.no_video else (args.video or f"drive_{args.method}_{args.track}.mp4")
-    r = drive(env, controller, laps=args.laps, max_seconds=args.seconds, seed=args.seed, video=video, progress=not args.quiet)
+    if chosen:
+        print("settings: " + ", ".join(f"{k}={v}" for k, v in chosen.items()) + " (the rest frozen: airl.settings)")
+    if video:
+        _write_settings(Path(video).with_suffix(".settings.json"), {args.method: settings_in_force(args.method, chosen)})
+    r = drive(env, controller, laps=args.laps, max_seconds=args.seconds, seed=args.seed, video=video, progress=not args.quiet,
+              record=args.record)
     print(
         f"{r['method']} on {r['track']} ({r['direction']}): {r['distance']:.1f} m in {r['seconds']:.1f} s, "
         f"laps {r['laps']}, {'crashed' if r['crashed'] else 'no crash'}, "
@@ -109,14 +133,28 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     print(f"latency: {lat}")
     if video:
         print(f"wrote {video}")
+    if args.record:
+        print(f"wrote {args.record} (open it with: rerun {args.record})")
     return 0
 
 
-def _cmd_eval(args: argparse.Namespace) -> int:
-    from airl.evaluation.experiment import evaluate, plan, write_config
-    from airl.settings import parse_planner
+def _write_settings(path: Path, by_method: dict) -> None:
+    import json
 
-    planner = parse_planner(args.planner)
+    from airl.settings import PROVENANCE
+
+    record = {"methods": by_method, "note": "every image-planner setting in force, per method (airl.settings); "
+              "methods that are not image-space planners have their own and show {}", "provenance": PROVENANCE}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=1) + "\n")
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from airl.control.methods import settings_in_force
+    from airl.evaluation.experiment import evaluate, plan, write_config
+    from airl.settings import parse_planner, parse_settings
+
+    planner = {**parse_planner(args.planner), **parse_settings(args.set)}
     specs = plan(args.methods, args.tracks, args.directions, args.attempts, args.laps, seed=args.seed,
                  threads=1 if (args.workers or 2) > 1 or args.ray else 2, planner=planner, shifts=args.shift)
     out = Path(args.out)
@@ -127,8 +165,19 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if args.shift != [0]:
         config["shifts"] = args.shift
     write_config(out, config)
+    # The settings in force, every key, per method (written after the config check passed).
+    _write_settings(out / "settings.json", {m: settings_in_force(m, planner) for m in args.methods})
+    if args.record_failures:
+        from airl.control.record import require_rerun
+
+        require_rerun()  # refuse before the sweep, not after it
     rows = evaluate(specs, out, workers=args.workers, ray_address=args.ray, progress=not args.quiet)
     print((out / "table.md").read_text())
+    if args.record_failures:
+        from airl.evaluation.experiment import record_failures
+
+        paths = record_failures(specs, rows, args.record_failures, progress=not args.quiet)
+        print(f"recorded {len(paths)} crashed runs in {args.record_failures} (open one with: rerun FILE.rrd)")
     print(f"{len(rows)} runs; wrote {out}/runs.csv, table.md, travel_distance.png, costmaps.png")
     return 0
 
@@ -187,8 +236,18 @@ def _methods_help() -> str:
     return "; ".join(f"{m.name}: {m.summary}" for m in METHODS.values())
 
 
+def _shown(value: object) -> str:
+    if value is None:
+        return "the track's"
+    return ",".join(map(str, value)) if isinstance(value, list) else str(value)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    from airl.settings import EXPERIMENT_SEED, IMAGE_PLANNER, TUNING_SEED
+    from airl.settings import EXPERIMENT_SEED, TUNING_SEED, setting_names
+
+    set_help = ("change a setting of the image-space planner, its cost terms or AIRL's extractor for this run; "
+                "unknown keys are refused. Keys and their values in force: "
+                + ", ".join(f"{k}={_shown(v)}" for k, v in setting_names().items()))
 
     parser = argparse.ArgumentParser(prog="airl", description="Approximate Inverse Reinforcement Learning: tools for the driving world.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -201,8 +260,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--direction", choices=["ccw", "cw", "random"], default="ccw")
     p.add_argument("--speed", type=float, default=None, help="desired speed, m/s (default: the track's, Track.desired_speed)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--video", default=None, help="MP4 or GIF path (default drive_<method>_<track>.mp4)")
+    p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help=set_help)
+    p.add_argument("--video", default=None, help="MP4 or GIF path (default drive_<method>_<track>.mp4); the settings in "
+                   "force go beside it as .settings.json")
     p.add_argument("--no-video", action="store_true")
+    p.add_argument("--record", metavar="RUN.rrd", default=None,
+                   help="also write a Rerun recording: camera, costmap, plan, sampled rollouts, the car on the track, state, "
+                        "commands, ESS and latency per step (needs airl[rerun])")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_drive)
 
@@ -216,9 +280,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--laps", type=float, default=1.0, help="lap cap per run (default 1)")
     p.add_argument("--seed", type=int, default=EXPERIMENT_SEED,
                    help=f"base seed of the starts (default {EXPERIMENT_SEED}, the experiment's; {TUNING_SEED} is kept for tuning)")
-    p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE",
-                   help="override the image-space planner's frozen settings (airl.settings.IMAGE_PLANNER) for this "
-                        f"evaluation (tuning): {', '.join(f'{k}={v}' for k, v in IMAGE_PLANNER.items())}")
+    p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
+                   help=set_help + ". Recorded in eval.json (an evaluation refuses to be extended with other settings); "
+                        "every setting in force goes to settings.json")
+    p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE", help="the same as --set (kept for older commands)")
+    p.add_argument("--record-failures", metavar="DIR", default=None,
+                   help="after the sweep, re-drive every crashed run with a Rerun recording into DIR (needs airl[rerun])")
     p.add_argument("--shift", nargs="+", type=int, default=[0], metavar="K",
                    help="look shifts to run, 0-6 (0, the default, is each track's own look; 4 is strong): the generalisation ladder")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
@@ -250,6 +317,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_collect)
 
+    from airl.data.bag import BagTopics
+
+    t = BagTopics()
+    p = sub.add_parser("import-bag", help="ROS 1 or ROS 2 bags to a dataset that airl train reads (needs airl[ros])",
+                       description="Reads the camera, wheel speeds and commands (and optionally the state) of ROS bags with "
+                                   "rosbags, resamples them to 50 Hz, resizes the images to the network's input and writes a "
+                                   "new dataset. The defaults are AutoRally's topics and fields. A gap splits a bag into "
+                                   "episodes (logged); nothing is left behind on an error. Options left out take "
+                                   "airl.data.bag.import_bag's defaults.")
+    p.add_argument("bags", nargs="+", metavar="BAG", help="ROS 1 .bag files or ROS 2 bag folders")
+    p.add_argument("--out", required=True, help="the new dataset folder (must not exist)")
+    p.add_argument("--image-topic", default=t.image, help=f"sensor_msgs Image or CompressedImage (default {t.image})")
+    p.add_argument("--wheel-topic", default=t.wheel_speeds, help=f"wheel speeds (default {t.wheel_speeds})")
+    p.add_argument("--wheel-fields", nargs=4, default=list(t.wheel_fields), metavar=("FL", "FR", "RL", "RR"),
+                   help=f"the wheel-speed fields, front-left, front-right, rear-left, rear-right (default {' '.join(t.wheel_fields)})")
+    p.add_argument("--wheel-speed-units", choices=["m/s", "rad/s"], help="m/s of the rim (AutoRally's, the default) or rad/s")
+    p.add_argument("--wheel-radius", type=float, default=None, help="m, for m/s -> rad/s (default VehicleParams().wheel_radius)")
+    p.add_argument("--command-topic", default=t.commands, help=f"the commands that label the frames (default {t.commands})")
+    p.add_argument("--throttle-field", default=t.throttle_field)
+    p.add_argument("--steering-field", default=t.steering_field)
+    p.add_argument("--state-topic", default=None, help="nav_msgs/Odometry for the state (default none: NaN)")
+    p.add_argument("--height", type=int, default=None, help="image height (default the camera's)")
+    p.add_argument("--width", type=int, default=None, help="image width (default the camera's)")
+    p.add_argument("--max-gap", type=float, help="s; a longer gap in any series splits the bag")
+    p.add_argument("--min-seconds", type=float, help="s; shorter pieces are skipped")
+    p.add_argument("--quiet", action="store_true", help="no log lines")
+    p.set_defaults(func=_cmd_import_bag)
+
     p = sub.add_parser("show-track", help="a figure of a track from above with first-person frames")
     p.add_argument("track", type=_track_name)
     p.add_argument("--out", help="PNG path (default track_<name>.png)")
@@ -279,6 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dagger-frames", type=int, help="frames collected per DAgger round")
     p.add_argument("--dagger-tracks", nargs="+", type=_track_name)
     p.add_argument("--mixing", type=float, help="DAgger: the expert's share of steps")
+    p.add_argument("--image-size", type=int, nargs=2, metavar=("HEIGHT", "WIDTH"),
+                   help="the network's input; checked against the data's before training (default: the data's)")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_train)

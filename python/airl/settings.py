@@ -53,31 +53,77 @@ PROVENANCE: dict[str, str] = {
 EXPERIMENT_SEED, TUNING_SEED = 0, 1
 
 
+#: MppiConfig fields that ``--set`` leaves to others: the planner's own keys above, and the
+#: seed and threads, which a run sets.
+_MPPI_ELSEWHERE = ("temperature", "target_ess", "iterations", "delay_steps", "seed", "num_threads")
+#: The image crash term's parameters that ``--set crash.KEY`` reaches; footprint, memory and
+#: outside_cost are the planner's keys, and the body's outline is the simulator's.
+_CRASH_KEYS = ("coeff", "threshold", "sticky")
+
+
+def setting_names() -> dict[str, Any]:
+    """Every key ``--set`` takes, with the value in force when it is not given:
+    ``IMAGE_PLANNER``'s keys as they are; ``mppi.FIELD`` for the other ``MppiConfig`` fields;
+    ``crash.KEY`` and ``speed.KEY`` for the cost terms' parameters; ``extractor.layer`` and
+    ``extractor.binarize`` for AIRL's costmap. The defaults are read from the Rust objects,
+    so none is written twice."""
+    from airl import _core
+
+    names: dict[str, Any] = dict(IMAGE_PLANNER)
+    names.update({f"mppi.{k}": v for k, v in _core.MppiConfig().to_dict().items() if k not in _MPPI_ELSEWHERE})
+    crash = _core.ImageCrashCost()
+    names.update({f"crash.{k}": getattr(crash, k) for k in _CRASH_KEYS})
+    speed = _core.SpeedCost()
+    names.update({"speed.coeff": speed.coeff, "speed.desired_speed": None})  # None: the track's own
+    names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE})
+    # The Rust side stores f32: show 0.9, not 0.8999999761581421.
+    short = lambda v: float(f"{v:.7g}") if isinstance(v, float) else [short(x) for x in v] if isinstance(v, list) else v  # noqa: E731
+    return {k: short(v) for k, v in names.items()}
+
+
 def planner_settings(method: str, overrides: dict | None = None) -> dict[str, Any]:
     """A method's image-planner settings: ``IMAGE_PLANNER``, the method's own, then
-    ``overrides`` (``airl eval --planner``). An unknown key is a ValueError."""
-    unknown = sorted(set(overrides or {}) - set(IMAGE_PLANNER))
+    ``overrides`` (``airl eval --set`` or ``--planner``). An unknown key is a ValueError."""
+    known = setting_names()
+    unknown = sorted(set(overrides or {}) - set(known))
     if unknown:
-        raise ValueError(f"planner: unknown settings {unknown}; expected keys among {', '.join(IMAGE_PLANNER)}")
+        raise ValueError(f"settings: unknown {unknown}; expected keys among {', '.join(known)}")
     return {**IMAGE_PLANNER, **METHOD_PLANNER.get(method, {}), **(overrides or {})}
 
 
-def parse_planner(items: Sequence[str]) -> dict:
-    """``["footprint=0", "target_ess=200"]`` -> overrides of ``IMAGE_PLANNER``, typed as its
-    values; an unknown key or a bad value is a ValueError."""
+def _typed(item: str, value: str, default: Any) -> Any:
+    kind = type(default)
+    try:
+        if kind is bool:
+            if value.lower() not in ("0", "1", "true", "false"):
+                raise ValueError(value)
+            return value.lower() in ("1", "true")
+        if kind is list:  # a pair of bounds or noise levels: "0.3,0.2"
+            parts = [float(v) for v in value.split(",")]
+            if len(parts) != len(default):
+                raise ValueError(value)
+            return parts
+        return float(value) if default is None else kind(value)
+    except ValueError:
+        name = kind.__name__
+        shape = f"{len(default)} comma-separated numbers" if kind is list else "a number" if default is None else \
+            f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+        raise ValueError(f"setting {item!r}: {value!r} is not {shape}") from None
+
+
+def parse_settings(items: Sequence[str]) -> dict:
+    """``["footprint=0", "mppi.num_samples=1024", "extractor.layer=conv6"]`` -> settings typed
+    as their defaults (``setting_names``); an unknown key lists the valid ones, a bad value
+    says what was expected. Both are ValueErrors."""
+    known = setting_names()
     out: dict = {}
     for item in items:
         key, sep, value = item.partition("=")
-        if not sep or key not in IMAGE_PLANNER:
-            raise ValueError(f"planner setting {item!r}: expected KEY=VALUE with KEY one of {', '.join(IMAGE_PLANNER)}")
-        kind = type(IMAGE_PLANNER[key])
-        try:
-            if kind is bool:
-                if value.lower() not in ("0", "1", "true", "false"):
-                    raise ValueError(value)
-                out[key] = value.lower() in ("1", "true")
-            else:
-                out[key] = kind(value)
-        except ValueError:
-            raise ValueError(f"planner setting {item!r}: {value!r} is not a {kind.__name__}") from None
+        if not sep or key not in known:
+            raise ValueError(f"setting {item!r}: expected KEY=VALUE with KEY one of {', '.join(known)}")
+        out[key] = _typed(item, value, known[key])
     return out
+
+
+#: ``airl eval --planner``, from before ``--set``: the same parser.
+parse_planner = parse_settings

@@ -23,7 +23,7 @@ use crate::dynamics::{BicycleModel, Control, Dynamics, Lanes, State, LANES, ROLL
 use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
 pub use config::MppiConfig;
-pub use cost::{CostContext, CostTerm, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
+pub use cost::{CostContext, CostTerm, EgoMask, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
 pub use sampler::NoiseSampler;
 
 /// Savitzky-Golay smoothing window (AutoRally), applied to the updated plan.
@@ -45,6 +45,8 @@ pub struct Mppi {
     step: u64,
     work: Work,
     // Diagnostics of the last call.
+    /// Where the last call's rollouts started (image mode: the camera pose's frame).
+    sampled_start: State,
     nominal: Vec<State>,
     nominal_pixels: Vec<Option<(f32, f32)>>,
 }
@@ -63,6 +65,8 @@ struct Work {
     ess: f32,
     /// The temperature the last iteration used (the fixed one, or the adapted one).
     temperature: f32,
+    /// The plan the last iteration sampled around: with `noise`, every rollout's controls.
+    sampled_plan: Vec<Control>,
 }
 
 impl Mppi {
@@ -113,7 +117,9 @@ impl Mppi {
                 group_costs: vec![[0.0; LANES]; k.div_ceil(LANES)],
                 ess: 0.0,
                 temperature: config.temperature,
+                sampled_plan: Vec::new(),
             },
+            sampled_start: [0.0; 7],
             nominal: Vec::new(),
             nominal_pixels: Vec::new(),
             config,
@@ -183,6 +189,33 @@ impl Mppi {
     pub fn nominal_pixels(&self) -> &[Option<(f32, f32)>] {
         &self.nominal_pixels
     }
+    /// The sampled rollouts `indices` of the last iteration of the last call, each T states
+    /// (in image mode, in the frame of the image pose), re-rolled from the controls they were
+    /// priced on (the sampled plan plus the applied noise); the scalar model agrees with the
+    /// lanes bit for bit, so these are the trajectories behind `sample_costs`.
+    pub fn sampled_rollouts(&self, indices: &[usize]) -> Result<Vec<Vec<State>>> {
+        let (k, t) = (self.config.num_samples, self.config.horizon);
+        if self.step == 0 {
+            return Err(Error::Usage("sampled_rollouts: no command yet".into()));
+        }
+        let mut out = Vec::with_capacity(indices.len());
+        let mut controls = vec![[0.0f32; 2]; t];
+        for &i in indices {
+            if i >= k {
+                return Err(Error::config("indices", format!("must be < num_samples = {k}, got {i}")));
+            }
+            let (group, lane) = (i / LANES, i % LANES);
+            for (s, u) in controls.iter_mut().enumerate() {
+                let e = &self.work.noise[group * t + s];
+                *u = [self.work.sampled_plan[s][0] + e[0][lane], self.work.sampled_plan[s][1] + e[1][lane]];
+            }
+            let mut states = vec![[0.0f32; 7]; t];
+            self.model.rollout(&self.sampled_start, &controls, self.config.dt, &mut states);
+            out.push(states);
+        }
+        Ok(out)
+    }
+
     /// Rollout costs S_k of the last iteration of the last call.
     pub fn sample_costs(&self) -> &[f32] {
         &self.work.costs
@@ -252,6 +285,7 @@ impl Mppi {
             }
         }
 
+        self.sampled_start = start;
         let plan = &mut self.work.plan;
         let u0 = plan[0];
         self.nominal.resize(self.config.horizon, [0.0; 7]);
@@ -296,7 +330,8 @@ impl Context<'_> {
         let (k, t) = (self.config.num_samples, self.config.horizon);
         let (lo, hi) = (self.config.control_min, self.config.control_max);
         let pure_from = k - ((k as f32 * self.config.pure_noise_fraction) as usize).min(k - 1);
-        let Work { plan, noise, costs, group_costs, ess, temperature } = work;
+        let Work { plan, noise, costs, group_costs, ess, temperature, sampled_plan } = work;
+        sampled_plan.clone_from(plan);
         let plan_now: &[Control] = plan;
         let (model, sampler, terms, start, context) = (self.model, self.sampler, self.terms, self.start, self.context);
         let dt = self.config.dt;

@@ -285,3 +285,26 @@ fn terms_of_the_wrong_mode_are_refused() {
     assert!(speed_only.add_cost(Box::new(WorldMapCost::default())).is_err());
     assert!(speed_only.add_cost(Box::new(SpeedCost::default())).is_ok());
 }
+
+#[test]
+fn sampled_rollouts_are_the_trajectories_behind_the_sample_costs() {
+    // Speed only: a rollout's cost is C_speed * sum (v_d - v_x)^2 over its states, so the
+    // re-rolled trajectories must reproduce every sample cost.
+    let speed = SpeedCost::default();
+    let mut mppi = Mppi::with_costs(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, None, vec![Box::new(speed.clone())]).unwrap();
+    assert!(mppi.sampled_rollouts(&[0]).is_err(), "no command yet");
+    let state = [0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0];
+    for _ in 0..3 {
+        mppi.command(&state, None).unwrap();
+    }
+    let k = mppi.config().num_samples;
+    let indices: Vec<usize> = (0..k).step_by(7).chain([k - 1]).collect();
+    let rollouts = mppi.sampled_rollouts(&indices).unwrap();
+    for (&i, states) in indices.iter().zip(&rollouts) {
+        assert_eq!(states.len(), mppi.config().horizon);
+        let cost: f32 = speed.coeff * states.iter().map(|s| (speed.desired - s[VX]).powi(2)).sum::<f32>();
+        let want = mppi.sample_costs()[i];
+        assert!((cost - want).abs() <= 1e-4 * want.abs().max(1.0), "rollout {i}: {cost} against {want}");
+    }
+    assert!(mppi.sampled_rollouts(&[k]).is_err());
+}

@@ -7,6 +7,13 @@ use crate::camera::{Camera, Pinhole, IMAGE_HEIGHT, IMAGE_WIDTH, MAX_IMAGE_SIDE};
 
 /// A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
 /// projection matrix through `Camera.from_matrix`.
+///
+/// Pixels are continuous (col, row) coordinates with the origin at the top-left corner of the
+/// image: pixel (i, j) covers [i, i + 1) x [j, j + 1) and its centre is (i + 0.5, j + 0.5). The
+/// renderer casts each pixel's ray through its centre and a costmap lookup truncates to the
+/// pixel that holds the point, so the two agree. (OpenCV puts pixel centres at integers: the
+/// same numbers, read half a pixel apart.) The vehicle frame is x forward, y left, z up, at the
+/// CG on the ground.
 #[pyclass(name = "Camera", module = "airl._core", frozen)]
 pub struct PyCamera {
     pub inner: Camera,
@@ -55,8 +62,10 @@ impl PyCamera {
         Ok(Self { inner: Camera::pinhole(w, h, pinhole)? })
     }
 
-    /// A camera from any 3x4 matrix mapping homogeneous vehicle-frame points to homogeneous
-    /// pixels (col, row, 1): affine and top-down cameras included.
+    /// A camera from any 3x4 matrix `matrix` mapping homogeneous vehicle-frame points (x, y, z, 1)
+    /// to homogeneous pixels (col, row, 1), for an image of `width` x `height`: affine and
+    /// top-down cameras included (give a top-down camera a zero z column: the planner's points
+    /// lie on the ground). Pixels follow the class's convention (centres at +0.5).
     #[staticmethod]
     #[pyo3(signature = (matrix, width: "int", height: "int"))]
     fn from_matrix(matrix: &Bound<'_, PyAny>, width: &Bound<'_, PyAny>, height: &Bound<'_, PyAny>) -> PyResult<Self> {
@@ -68,6 +77,24 @@ impl PyCamera {
         let (w, h) = image_size(width, height)?;
         let m = std::array::from_fn(|r| std::array::from_fn(|c| v[r * 4 + c]));
         Ok(Self { inner: Camera::from_matrix(w, h, m)? })
+    }
+
+    /// A top-down camera over the ground, for a world drawn from above: the car's CG at pixel
+    /// `origin_px = (col, row)`, forward up the image and left to the left, `px_per_m =
+    /// (forward, sideways)` pixels per metre, an image of `size = (width, height)`; z is
+    /// ignored, as on the ground. `Camera.top_down((10, 10), (48, 80), (96, 96))` sees 8 m
+    /// ahead and 4.8 m to each side of a car near the bottom of a 96 x 96 image.
+    #[staticmethod]
+    #[pyo3(signature = (px_per_m: "tuple[float, float]", origin_px: "tuple[float, float]", size: "tuple[int, int]"))]
+    fn top_down(px_per_m: &Bound<'_, PyAny>, origin_px: &Bound<'_, PyAny>, size: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let px_per_m = vector_f64::<2>(px_per_m, "px_per_m")?;
+        let origin_px = vector_f64::<2>(origin_px, "origin_px")?;
+        let (v, shape) = floats(size, "size")?;
+        if shape != [2] || v.iter().any(|x| x.fract() != 0.0 || !(1.0..=MAX_IMAGE_SIDE as f64).contains(x)) {
+            return Err(value_error("size", &format!("(width, height), whole numbers in 1..={MAX_IMAGE_SIDE}"), format!("{v:?}")));
+        }
+        let (w, h) = image_size(v[0] as u32, v[1] as u32)?;
+        Ok(Self { inner: Camera::top_down(w, h, px_per_m, origin_px)? })
     }
 
     #[getter]

@@ -4,9 +4,12 @@
 use pyo3::prelude::*;
 use pyo3::types::PySequence;
 
-use super::convert::{opt, Arg};
-use super::errors::type_error;
-use crate::mppi::cost::{CostmapMemory, CostTerm, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
+use numpy::ndarray::{Array, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyUntypedArrayMethods};
+
+use super::convert::{floats, opt, Arg};
+use super::errors::{type_error, value_error};
+use crate::mppi::cost::{CostmapMemory, CostTerm, EgoMask, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
 
 fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
     match size {
@@ -66,7 +69,7 @@ impl PyImageCrashCost {
     #[new]
     #[pyo3(signature = (*, coeff: "float | None" = None, threshold: "float | None" = None, outside_cost: "float | None" = None,
                         sticky: "bool | None" = None, footprint: "tuple[float, float] | None" = None,
-                        footprint_offset: "float | None" = None, memory: "int | None" = None))]
+                        footprint_offset: "float | None" = None, memory: "int | None" = None, ego_mask = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         coeff: Option<&Bound<'_, PyAny>>,
@@ -76,6 +79,7 @@ impl PyImageCrashCost {
         footprint: Option<&Bound<'_, PyAny>>,
         footprint_offset: Option<&Bound<'_, PyAny>>,
         memory: Option<&Bound<'_, PyAny>>,
+        ego_mask: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = ImageCrashCost::default();
         let memory = match memory {
@@ -89,6 +93,7 @@ impl PyImageCrashCost {
             sticky: opt(sticky, "sticky", d.sticky)?,
             footprint: self::footprint(footprint, footprint_offset)?,
             memory,
+            ego_mask: ego_mask.map(self::ego_mask).transpose()?,
         };
         inner.validate()?;
         Ok(Self { inner })
@@ -122,16 +127,22 @@ impl PyImageCrashCost {
     fn memory(&self) -> usize {
         self.inner.memory.capacity()
     }
+    /// The do-not-care pixels (H, W) of bool, or None: a checked point there is free.
+    #[getter]
+    fn ego_mask<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArrayDyn<bool>>> {
+        self.inner.ego_mask.as_ref().map(|m| Array::from_shape_vec(IxDyn(&[m.height, m.width]), m.pixels.to_vec()).expect("the mask's size").into_pyarray(py))
+    }
     fn __repr__(&self) -> String {
         let i = &self.inner;
         format!(
-            "ImageCrashCost(coeff={}, threshold={}, outside_cost={}, sticky={}, footprint={}, memory={})",
+            "ImageCrashCost(coeff={}, threshold={}, outside_cost={}, sticky={}, footprint={}, memory={}{})",
             i.coeff,
             i.threshold,
             i.outside_cost,
             if i.sticky { "True" } else { "False" },
             footprint_repr(&i.footprint),
-            i.memory.capacity()
+            i.memory.capacity(),
+            i.ego_mask.as_ref().map_or(String::new(), |m| format!(", ego_mask=({}, {})", m.height, m.width))
         )
     }
     fn __eq__(&self, other: &Self) -> bool {
@@ -230,4 +241,20 @@ pub fn cost_terms(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Box<dyn CostTerm>>> {
         }
     }
     Ok(out)
+}
+
+/// An (H, W) array of 0/1 or booleans: the do-not-care pixels.
+fn ego_mask(obj: &Bound<'_, PyAny>) -> PyResult<EgoMask> {
+    if let Ok(a) = obj.extract::<numpy::PyReadonlyArray2<'_, bool>>() {
+        let (h, w) = (a.shape()[0], a.shape()[1]);
+        return Ok(EgoMask::new(w, h, a.as_array().iter().copied().collect())?);
+    }
+    let (v, shape) = floats(obj, "ego_mask")?;
+    if shape.len() != 2 {
+        return Err(value_error("ego_mask", "an (H, W) array of booleans, as large as the costmap", format!("shape {shape:?}")));
+    }
+    if let Some(x) = v.iter().find(|x| **x != 0.0 && **x != 1.0) {
+        return Err(value_error("ego_mask", "booleans (0 or 1)", x));
+    }
+    Ok(EgoMask::new(shape[1], shape[0], v.iter().map(|x| *x == 1.0).collect())?)
 }

@@ -3,7 +3,7 @@ use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use super::convert::{self, floats, opt, rows, to_numpy, Wrap};
+use super::convert::{self, floats, opt, rows, to_numpy, Arg, Wrap};
 use super::errors::value_error;
 use crate::dynamics::{BicycleModel, Dynamics, Integrator, State, VehicleParams};
 
@@ -53,6 +53,24 @@ convert::py_config! {
         #[getter]
         fn wheelbase(&self) -> f32 {
             self.inner.wheelbase()
+        }
+
+        /// The net longitudinal force (N) the models apply, for a foreign car model to match:
+        /// `max_drive_force * throttle` for throttle >= 0, else `max_brake_force * throttle *
+        /// s` (brakes, never reverses), minus `drag * v_x |v_x|` and `rolling_resistance *
+        /// mass * 9.81 * s`, where `s = v_x / sqrt(v_x^2 + 0.01)` is a smooth sign.
+        /// `throttle` in [-1, 1], `v_x` in m/s. The acceleration is this over `mass`.
+        #[pyo3(signature = (throttle: "float", v_x: "float"))]
+        fn longitudinal_force(&self, throttle: &Bound<'_, PyAny>, v_x: &Bound<'_, PyAny>) -> PyResult<f32> {
+            let throttle = f32::arg(throttle, "throttle")?;
+            let v_x = f32::arg(v_x, "v_x")?;
+            if !(-1.0..=1.0).contains(&throttle) {
+                return Err(value_error("throttle", "a float in [-1, 1]", throttle));
+            }
+            if !(v_x.abs() <= 1e3) {
+                return Err(value_error("v_x", "a float in [-1000, 1000] m/s", v_x));
+            }
+            Ok(self.inner.longitudinal_force(throttle, v_x))
         }
     }
 }

@@ -1,15 +1,15 @@
 use std::sync::Mutex;
 
-use numpy::ndarray::{Ix1, Ix2};
+use numpy::ndarray::{Ix1, Ix2, Ix3};
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use super::camera::PyCamera;
 use super::costmap::PyWorldMap;
-use super::convert::{image_f32, state_arg, to_numpy};
+use super::convert::{image_f32, state_arg, to_numpy, Arg};
 use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;
-use super::errors::value_error;
+use super::errors::{type_error, value_error};
 use crate::costmap::ImageCostmap;
 use crate::dynamics::{BicycleModel, State, VehicleParams};
 use crate::mppi::{Mppi, MppiConfig};
@@ -170,6 +170,25 @@ impl PyMppi {
         let px = self.with(py, |m| m.nominal_pixels().to_vec())?;
         let flat = px.iter().flat_map(|p| p.map_or([f32::NAN; 2], |(u, v)| [u, v])).collect();
         Ok(to_numpy(py, Ix2(px.len(), 2), flat))
+    }
+
+    /// The sampled rollouts `indices` (ints < K, at most K of them) of the last iteration,
+    /// (n, T, 7): re-rolled from the controls they were priced on, so they are the
+    /// trajectories behind `sample_costs`; in the frame of the image pose in image mode, as
+    /// `nominal_trajectory`. For drawing a subsample coloured by cost.
+    #[pyo3(signature = (indices: "Sequence[int]"))]
+    fn sampled_rollouts<'py>(&self, py: Python<'py>, indices: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let mut picked = Vec::new();
+        let kind = indices.get_type().name()?;
+        for item in indices.try_iter().map_err(|_| type_error("indices", "a sequence of ints", &kind))? {
+            picked.push(usize::arg(&item?, "indices")?);
+            if picked.len() > 1 << 20 {
+                return Err(value_error("indices", "at most num_samples of them", "more"));
+            }
+        }
+        let (n, rollouts) = (picked.len(), self.with(py, |m| m.sampled_rollouts(&picked))??);
+        let t = rollouts.first().map_or(0, |r| r.len());
+        Ok(to_numpy(py, Ix3(n, t, 7), rollouts.into_iter().flatten().flatten().collect()))
     }
 
     /// Rollout costs S_k of the last iteration (K,).

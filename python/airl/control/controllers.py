@@ -5,6 +5,16 @@ an observation that carries the pose, the map or anything from the simulator's `
 refused, so that the experiment cannot be voided by accident. The map expert and the oracle
 are privileged (``privileged = True``): the drive loop gives them ``info``.
 
+The observation, for a simulator of one's own (``check_observation`` refuses anything else,
+naming the key; the limits are ``airl.sim.env.OBSERVATION_LIMITS``):
+
+- ``image``: uint8 RGB, (height, width, 3) of the camera (``airl.Camera()``: 128 x 160);
+- ``wheel_speeds``: 4 wheel angular speeds in rad/s, in the order front-left, front-right,
+  rear-left, rear-right (v_x / wheel_radius when rolling), within +-1000;
+- ``v_x``, ``v_y``: the body-frame velocity in m/s (forward, left), within +-60;
+- ``yaw_rate``: rad/s, counter-clockwise positive, within +-50;
+- ``roll``: rad, right side down positive (as in a left turn), within +-pi/2.
+
 The image-space methods are one ``ImageMppiController`` with another costmap source
 (``airl.control.sources``); ``airl.control.methods`` names them all.
 """
@@ -35,8 +45,14 @@ def image_mppi_config(seed: int = 0, planner: Mapping | None = None, **kwargs: A
 
     p = _planner(planner)
     kwargs = {"temperature": p["temperature"], "target_ess": p["target_ess"], "iterations": p["iterations"],
-              "delay_steps": p["delay_steps"], **kwargs}
+              "delay_steps": p["delay_steps"], **_group(p, "mppi"), **kwargs}
     return airl.MppiConfig(seed=seed, **kwargs)
+
+
+def _group(p: Mapping, prefix: str) -> dict[str, Any]:
+    """The ``--set PREFIX.KEY`` settings given, as keyword arguments; the rest keep the Rust
+    defaults."""
+    return {k[len(prefix) + 1 :]: v for k, v in p.items() if k.startswith(prefix + ".")}
 
 
 def image_costs(desired_speed: float | None = None, planner: Mapping | None = None) -> list:
@@ -49,7 +65,8 @@ def image_costs(desired_speed: float | None = None, planner: Mapping | None = No
     p = _planner(planner)
     body = body_footprint() if p["footprint"] else {}
     speed = {} if desired_speed is None else {"desired_speed": desired_speed}
-    return [SpeedCost(**speed), ImageCrashCost(outside_cost=p["outside_cost"], memory=p["memory"], **body)]
+    speed.update(_group(p, "speed"))  # speed.desired_speed, given, wins over the track's
+    return [SpeedCost(**speed), ImageCrashCost(outside_cost=p["outside_cost"], memory=p["memory"], **body, **_group(p, "crash"))]
 
 
 def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, config: Any = None, costs: list | None = None,
@@ -214,16 +231,22 @@ class ImageMppiController:
 
 
 class E2EController:
-    """The E2E IL baseline: the same trained network's own output."""
+    """The E2E IL baseline: the same trained network's own output (``network``: a PanNet, a
+    checkpoint or ``"pretrained"``; ``model`` elsewhere is always the motion model), on one
+    torch thread unless ``torch_threads`` says otherwise. Deterministic: a run's seed changes
+    nothing."""
 
     privileged = False
     name = "e2e"
 
-    def __init__(self, model: Any = "pretrained"):
+    def __init__(self, network: Any = "pretrained", torch_threads: int | None = 1):
+        from airl.control.sources import _torch_threads
         from airl.learning.network import NetworkDriver
         from airl.learning.pretrained import load_model
 
-        self.driver = NetworkDriver(load_model(model).eval())
+        # As the costmap sources: one torch thread unless told otherwise (None leaves torch's).
+        _torch_threads(torch_threads)
+        self.driver = NetworkDriver(load_model(network).eval())
         self.model = self.driver.model
         self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
         self.stage_ms: dict[str, float] = {}

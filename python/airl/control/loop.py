@@ -52,7 +52,7 @@ class DriveVideo:
         self.writer = imageio.get_writer(self.path, fps=fps, **kw)
         self.trail: list[np.ndarray] = []
 
-    def add(self, step: int, obs: dict, info: dict, controller: Any) -> None:
+    def add(self, step: int, obs: dict, info: dict, controller: Any, **_: Any) -> None:
         import cv2
 
         from airl.viz import follow_view
@@ -81,9 +81,11 @@ class DriveVideo:
 
 
 def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120.0, seed: int | None = 0,
-          video: str | Path | None = None, progress: bool = False, options: dict | None = None) -> dict:
+          video: str | Path | None = None, progress: bool = False, options: dict | None = None,
+          record: str | Path | None = None) -> dict:
     """Runs one episode until a crash, ``laps`` laps (or the end of an open course), or
-    ``max_seconds``. Returns distance, laps, crash, cross-track errors and latencies."""
+    ``max_seconds``. Returns distance, laps, crash, cross-track errors and latencies.
+    ``video`` writes an MP4 or GIF, ``record`` a Rerun recording (``airl.control.record``)."""
     from tqdm import tqdm
 
     base = env.unwrapped
@@ -91,7 +93,13 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
     base.renderer = timed
     obs, info = env.reset(seed=seed, options=options)
     controller.reset()
-    recorder = DriveVideo(video, timed._renderer) if video else None
+    recorders: list[Any] = []
+    if record:
+        from airl.control.record import RerunRecorder
+
+        recorders.append(RerunRecorder(record, base.track))
+    if video:
+        recorders.append(DriveVideo(video, timed._renderer))
     stages: dict[str, list[float]] = {"total": []}
     errors = []
     steps = int(max_seconds / DT)
@@ -106,8 +114,8 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
             stages["total"].append((time.perf_counter() - t0) * 1e3)
             for k, v in getattr(controller, "stage_ms", {}).items():
                 stages.setdefault(k, []).append(v)
-            if recorder:
-                recorder.add(step, obs, info, controller)
+            for recorder in recorders:
+                recorder.add(step, obs, info, controller, action=action, total_ms=stages["total"][-1])
             obs, _, terminated, truncated, info = env.step(action)
             errors.append(abs(info["cross_track_error"]))
             if step % 25 == 0:
@@ -118,7 +126,7 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
                 break
     finally:
         bar.close()
-        if recorder:
+        for recorder in recorders:
             recorder.close()
         base.renderer = timed._renderer
     latency = {k: percentiles(v) for k, v in stages.items()}
@@ -138,4 +146,5 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
         "faults": int(getattr(controller, "faults", 0)),
         "safe_stops": int(getattr(controller, "safe_stops", 0)),
         "video": str(video) if video else None,
+        "record": str(record) if record else None,
     }

@@ -14,6 +14,7 @@ layer and rule), given to its factory by keyword.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -79,8 +80,12 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
                     planner: dict | None = None, **kwargs: Any):
     """A controller by name (``METHODS``). ``desired_speed`` defaults to the track's (or the
     speed term's own default without a track); ``planner`` overrides the frozen image-planner
-    settings (image-space methods only); ``kwargs`` go to the controller
-    (``ImageMppiController``'s for the image-space methods)."""
+    settings (image-space methods only: ``airl.settings.setting_names``, as ``--set`` gives
+    them, ``extractor.*`` included). ``kwargs`` go to whichever takes them: the method's own
+    factory (E2E's ``network``, the expert's ``num_samples``), its costmap source (the oracle's
+    ``labels=`` or ``costmap=`` callable, for a world without a project ``Track``) or
+    ``ImageMppiController``; any other is a TypeError that lists what the method takes.
+    ``seed`` is every run's: E2E IL is deterministic, so it changes nothing there."""
     from airl.control.controllers import ImageMppiController
 
     import airl
@@ -90,18 +95,40 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
         track = airl.Track.named(track)
     elif track is not None and not isinstance(track, airl.Track):
         raise TypeError(f"track: expected an airl.Track or a track name, got {type(track).__name__}")
-    if m.needs_track and track is None:
+    own = _arguments(m.source or m.controller) - {"track", "camera", "desired_speed", "seed", *m.options}
+    planner_takes = _arguments(ImageMppiController) - {"source", "name", "desired_speed", "seed", "planner"} | {"camera"}
+    takes = own | (planner_takes if m.image_space else set())
+    unknown = sorted(set(kwargs) - takes)
+    if unknown:
+        raise TypeError(f"{unknown[0]}: the method {m.name!r} takes no such argument; it takes "
+                        f"{', '.join(sorted(takes | {'track', 'desired_speed', 'seed'} | ({'planner'} if m.image_space else set())))}")
+    source_kwargs = {k: kwargs.pop(k) for k in list(kwargs) if k in own}
+    if m.needs_track and track is None and not source_kwargs:
         raise ValueError(f"track: the method {m.name!r} needs the track")
     if desired_speed is None and track is not None:
         desired_speed = track.desired_speed
     if not m.image_space:
         if planner:
-            raise ValueError(f"planner: {m.name!r} is not an image-space method")
-        return m.controller(track=track, desired_speed=desired_speed, seed=seed, **options, **kwargs)
+            raise ValueError(f"settings {sorted(planner)}: {m.name!r} is not an image-space method; they set its planner")
+        return m.controller(track=track, desired_speed=desired_speed, seed=seed, **options, **source_kwargs)
     camera = kwargs.pop("camera", None) or airl.Camera()
-    source = m.source(track=track, camera=camera, **options)
-    return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed,
-                               planner=settings.planner_settings(m.name, planner), **kwargs)
+    chosen = settings.planner_settings(m.name, planner)
+    # extractor.layer and extractor.binarize go to the costmap source, as airl:LAYER:RULE does.
+    extractor = {k.split(".", 1)[1]: chosen.pop(k) for k in [k for k in chosen if k.startswith("extractor.")]}
+    if extractor:
+        takes = inspect.signature(m.source).parameters
+        if not all(k in takes for k in extractor):
+            raise ValueError(f"settings extractor.{', extractor.'.join(extractor)}: the method {m.name!r} has no feature extractor")
+        both = sorted(set(extractor) & {k for k, v in options.items() if v is not None})
+        if both:
+            raise ValueError(f"settings extractor.{both[0]}: {method!r} already names it; give it once")
+    source = m.source(track=track, camera=camera, **options, **extractor, **source_kwargs)
+    return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed, planner=chosen, **kwargs)
+
+
+def _arguments(fn: Callable) -> set[str]:
+    """The keyword arguments a factory or class takes."""
+    return {n for n, p in inspect.signature(fn).parameters.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
 
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None):
@@ -116,22 +143,22 @@ def _acp(track: Any, camera: Any):
     return AcpSource()
 
 
-def _oracle(track: Any, camera: Any):
+def _oracle(track: Any, camera: Any, labels: Callable | None = None, costmap: Callable | None = None):
     from airl.control.sources import TrueCostmapSource
 
-    return TrueCostmapSource(track, camera)
+    return TrueCostmapSource(track, camera, labels=labels, costmap=costmap)
 
 
-def _e2e(track: Any, desired_speed: Any, seed: int, model: Any = "pretrained"):
+def _e2e(track: Any, desired_speed: Any, seed: int, network: Any = "pretrained", torch_threads: int | None = 1):
     from airl.control.controllers import E2EController
 
-    return E2EController(model)
+    return E2EController(network, torch_threads=torch_threads)
 
 
-def _expert(track: Any, desired_speed: Any, seed: int, **kwargs: Any):
+def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None = None):
     from airl.control.controllers import ExpertController
 
-    return ExpertController(track, desired_speed=desired_speed, seed=seed, **kwargs)
+    return ExpertController(track, desired_speed=desired_speed, seed=seed, **({} if num_samples is None else {"num_samples": num_samples}))
 
 
 register(Method("airl", "the paper's method: image-space MPPI on the forward-heatmap costmap (bundled weights)",
@@ -142,3 +169,17 @@ register(Method("expert", "privileged: world-mode MPPI on the track map with the
                 needs_track=True, privileged=True))
 register(Method("oracle", "privileged: image-space MPPI on the true costmap at the true pose", source=_oracle,
                 needs_track=True, privileged=True))
+
+
+def settings_in_force(method: str, planner: dict | None = None) -> dict[str, Any]:
+    """Every setting a method runs with (``airl.settings.setting_names``, with the method's own
+    and ``planner`` over them), for the record beside the results; ``{}`` for a method that
+    is not an image-space planner."""
+    m, options = parse_method(method)
+    if not m.image_space:
+        return {}
+    chosen = {**settings.setting_names(), **settings.planner_settings(m.name, planner)}
+    chosen.update({f"extractor.{k}": v for k, v in options.items() if v is not None})
+    if "layer" not in inspect.signature(m.source).parameters:
+        chosen = {k: v for k, v in chosen.items() if not k.startswith("extractor.")}
+    return chosen

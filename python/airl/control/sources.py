@@ -15,7 +15,7 @@ A new source is one class here (or anywhere) and one ``register`` in
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Protocol, runtime_checkable
+from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -118,27 +118,54 @@ class AcpSource:
 
 
 class TrueCostmapSource:
-    """The simulator's true costmap (border or off-track, as ACP's labels), rendered at the
-    true pose in ``info``: what any costmap predictor could at best give the planner."""
+    """The true costmap (border or off-track, as ACP's labels) at the true pose in ``info``:
+    what any costmap predictor could at best give the planner.
+
+    On this project's world it renders the track's labels (``track``). On any other world,
+    give ``labels(info)`` (an image of ``Renderer``'s label codes, as large as the camera's)
+    or ``costmap(info)`` (the costmap itself: 1 = cost, 0 = drivable) instead, so the
+    oracle runs wherever the truth is known."""
 
     privileged = True
 
-    def __init__(self, track: Any, camera: Any = None):
+    def __init__(self, track: Any = None, camera: Any = None, labels: Callable | None = None, costmap: Callable | None = None):
         import airl
         from airl.sim.labels import true_costmap
 
-        if track is None:
-            raise ValueError("track: the true costmap needs the track (it renders the true labels)")
-        self._true_costmap = true_costmap
-        self.renderer = airl.Renderer(track, camera=camera or airl.Camera())
+        given = [n for n, v in (("track", track), ("labels", labels), ("costmap", costmap)) if v is not None]
+        if len(given) != 1:
+            raise ValueError(f"track, labels, costmap: give exactly one (the track to render, or a callable of info), got {given or 'none'}")
+        for name, fn in (("labels", labels), ("costmap", costmap)):
+            if fn is not None and not callable(fn):
+                raise TypeError(f"{name}: expected a callable of info, got {type(fn).__name__}")
+        self.camera = camera or airl.Camera()
+        self._true_costmap, self._labels, self._costmap = true_costmap, labels, costmap
+        self.renderer = airl.Renderer(track, camera=self.camera) if track is not None else None
 
     def reset(self) -> None:
         pass
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
-        state = info_state(info, "the true costmap")
-        labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
+        shape = (self.camera.height, self.camera.width)
+        if self._costmap is not None:
+            if info is None:
+                raise ValueError("info: the true costmap needs the simulator's info")
+            return _checked_map(self._costmap(info), shape, "costmap(info)").astype(np.float32)
+        if self._labels is not None:
+            if info is None:
+                raise ValueError("info: the true costmap needs the simulator's info")
+            labels = _checked_map(self._labels(info), shape, "labels(info)")
+        else:
+            state = info_state(info, "the true costmap")
+            labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
         return self._true_costmap(labels).astype(np.float32)
+
+
+def _checked_map(value: Any, shape: tuple[int, int], name: str) -> np.ndarray:
+    out = np.asarray(value)
+    if out.shape != shape or out.dtype.kind not in "biuf" or not np.isfinite(out).all():
+        raise ValueError(f"{name}: expected finite numbers (or booleans) of shape {shape}, got {out.dtype} {out.shape}")
+    return out
 
 
 class RingCorridorSource:

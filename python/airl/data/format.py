@@ -7,7 +7,7 @@ A dataset is a folder::
     shard-000000/
         image.npy           uint8   (N, H, W, 3)  camera images
         wheel_speeds.npy    float32 (N, 4)        rad/s, FL FR RL RR
-        state.npy           float32 (N, 7)        true state [x, y, yaw, roll, v_x, v_y, yaw_rate]
+        state.npy           float32 (N, 7)        true state [x, y, yaw, roll, v_x, v_y, yaw_rate] (NaN if unknown)
         expert.npy          float32 (N, 2)        the expert's [throttle, steering]: the label
         applied.npy         float32 (N, 2)        what was executed (noise, DAgger mixing)
         episode.npy         int64   (N,)          episode number
@@ -44,6 +44,10 @@ FIELDS = {
     "track": "<U16",
     "seed": np.int64,
 }
+
+
+#: What a frame from outside this project's simulator may leave out, and what is stored then.
+OPTIONAL: dict[str, Any] = {"state": np.full(7, np.nan, np.float32), "applied": None, "track": "", "seed": 0}
 
 
 class DatasetError(ValueError):
@@ -159,9 +163,18 @@ class DatasetWriter:
         return n
 
     def append(self, **frame: Any) -> None:
+        """One frame. ``image``, ``wheel_speeds``, ``expert``, ``episode`` and ``step`` are
+        required; the simulator's own fields are optional for data from elsewhere: ``state``
+        (NaN), ``applied`` (the label itself), ``track`` (``""``) and ``seed`` (0)."""
+        for k, default in OPTIONAL.items():
+            if k not in frame:
+                frame[k] = frame["expert"] if k == "applied" and "expert" in frame else default
         missing = set(FIELDS) - set(frame)
         if missing:
             raise ValueError(f"frame: missing fields {sorted(missing)}")
+        unknown = set(frame) - set(FIELDS)
+        if unknown:
+            raise ValueError(f"frame: unknown fields {sorted(unknown)}; the fields are {', '.join(FIELDS)}")
         for k in FIELDS:
             self._buffer[k].append(frame[k])
         if len(self._buffer["step"]) >= self.shard_frames:
@@ -235,3 +248,38 @@ class DatasetReader:
         if name not in FIELDS:
             raise KeyError(f"no field {name!r}; fields are {sorted(FIELDS)}")
         return np.concatenate([s[name] for s in self._shards]) if self._shards else np.empty((0,), FIELDS[name])
+
+
+def dataset_from_arrays(root: str | os.PathLike, images: Any, wheel_speeds: Any, commands: Any, episodes: Any = None,
+                        meta: dict[str, Any] | None = None, shard_frames: int = 500) -> Path:
+    """A new dataset from arrays of another simulator or a log, for ``airl train``: images
+    uint8 (N, H, W, 3), wheel speeds (N, 4) in rad/s (FL FR RL RR), the commands that label
+    them (N, 2) as [throttle, steering] in [-1, 1], and each frame's episode (N,) (default:
+    one episode; training holds out the last). The simulator's own fields are left out
+    (``OPTIONAL``). Every array is checked before anything is written."""
+    images, wheel_speeds, commands = np.asarray(images), np.asarray(wheel_speeds, np.float32), np.asarray(commands, np.float32)
+    n = len(images)
+    if images.dtype != np.uint8 or images.ndim != 4 or images.shape[-1] != 3 or n == 0:
+        raise ValueError(f"images: expected uint8 (N, H, W, 3) with N >= 1, got {images.dtype} {images.shape}")
+    for name, arr, width in (("wheel_speeds", wheel_speeds, 4), ("commands", commands, 2)):
+        if arr.shape != (n, width) or not np.isfinite(arr).all():
+            raise ValueError(f"{name}: expected finite numbers of shape ({n}, {width}), got {arr.shape}")
+    if np.abs(commands).max() > 1.0:
+        raise ValueError("commands: expected [throttle, steering] in [-1, 1]")
+    episodes = np.zeros(n, np.int64) if episodes is None else np.asarray(episodes)
+    if episodes.shape != (n,) or not np.issubdtype(episodes.dtype, np.integer) or (np.diff(episodes) < 0).any() or episodes.min() < 0:
+        raise ValueError(f"episodes: expected ({n},) non-negative ints in order, got {episodes.dtype} {episodes.shape}")
+    root = Path(root)
+    if root.exists():
+        raise DatasetError(f"{root}: exists; dataset_from_arrays writes a new dataset")
+    writer = DatasetWriter(root, {"source": "arrays", **(meta or {})}, shard_frames=shard_frames)
+    numbers: dict[int, int] = {}
+    step = 0
+    for i in range(n):
+        e = int(episodes[i])
+        if e not in numbers:
+            numbers[e], step = writer.new_episode(), 0
+        writer.append(image=images[i], wheel_speeds=wheel_speeds[i], expert=commands[i], episode=numbers[e], step=step)
+        step += 1
+    writer.close()
+    return root

@@ -36,7 +36,8 @@ class RunSpec:
     seed: int
     laps: float
     threads: int = 1
-    #: Overrides of the image-space planner's settings (``airl.settings.IMAGE_PLANNER``), as sorted items.
+    #: Overrides of the image-space planner's settings (``airl eval --set``:
+    #: ``airl.settings.setting_names``), as sorted items.
     planner: tuple = ()
     #: The look's shift (``TrackEnv(shift=)``): 0 is the track's own look.
     shift: int = 0
@@ -69,8 +70,8 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     return controller
 
 
-def run_one(spec: RunSpec) -> dict:
-    """One episode of one method; the row of the CSV."""
+def run_one(spec: RunSpec, record: str | Path | None = None) -> dict:
+    """One episode of one method; the row of the CSV. ``record``: also a Rerun recording."""
     import torch
 
     from airl import Track
@@ -83,7 +84,7 @@ def run_one(spec: RunSpec) -> dict:
     env = TrackEnv(track, direction=spec.direction, shift=spec.shift)
     controller = _controller(spec, track, speed)
     max_seconds = spec.laps * track.length / speed * 1.6 + 10.0
-    r = drive(env, controller, laps=spec.laps, max_seconds=max_seconds, seed=spec.seed)
+    r = drive(env, controller, laps=spec.laps, max_seconds=max_seconds, seed=spec.seed, record=record)
     return {
         "method": spec.method, "track": spec.track, "shift": spec.shift, "direction": spec.direction, "attempt": spec.attempt, "seed": spec.seed,
         "distance": round(r["distance"], 3), "progress": round(r["progress"], 3), "laps": r["laps"], "crashed": int(r["crashed"]),
@@ -114,7 +115,8 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
         raise ValueError("shift: expected at least one shift")
     # The same start seeds for every method: the methods meet the same starts. Attempts are
     # the outer loop, so a sweep stopped early leaves every cell with about as many runs.
-    overrides = tuple(sorted((planner or {}).items()))
+    # Sorted items, lists as tuples: the spec is hashable (the controller cache's key).
+    overrides = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in (planner or {}).items()))
     # The starts do not depend on the shift either: every rung of the ladder meets them.
     return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads, overrides, k)
             for a in range(attempts) for t in tracks for k in shifts for d in directions for m in methods]
@@ -264,3 +266,24 @@ def write_config(out: Path, config: dict) -> None:
         path.write_text(json.dumps(config, indent=1))
 
 
+
+
+def record_failures(specs: Sequence[RunSpec], rows: Sequence[dict], out: str | os.PathLike, progress: bool = True) -> list[Path]:
+    """Re-drives every crashed run with a Rerun recording (``airl eval --record-failures``):
+    a run is a function of its seed, so the recording is the run in the table (checked: the
+    re-driven distance must equal the row's). Returns the ``.rrd`` paths."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    by_key = {s.key: s for s in specs}
+    crashed = [r for r in rows if r["crashed"] and (r["method"], r["track"], int(r["shift"]), r["direction"], int(r["attempt"])) in by_key]
+    paths = []
+    for r in tqdm(crashed, desc="recording failures", unit="run", disable=not progress):
+        spec = by_key[(r["method"], r["track"], int(r["shift"]), r["direction"], int(r["attempt"]))]
+        name = f"{spec.method.replace(':', '-')}_{spec.track.replace(':', '-')}_s{spec.shift}_{spec.direction}_{spec.attempt}.rrd"
+        again = run_one(spec, record=out / name)
+        if abs(again["distance"] - float(r["distance"])) > 1e-3:
+            raise RuntimeError(f"{name}: the re-driven run went {again['distance']} m, the table says {r['distance']} m; "
+                               "was the evaluation made by other code?")
+        paths.append(out / name)
+    return paths

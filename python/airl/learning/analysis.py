@@ -110,7 +110,7 @@ def assumption1(run: str | Path, data: str | Path, out: str | Path, every: int =
             from airl.learning.network import PanNet
 
             torch.manual_seed(config.seed)  # as train() seeds the initial weights
-            model = PanNet(config.net_config()).eval()
+            model = PanNet(load_checkpoint(run / f"epoch-{chosen[0]:03d}").config).eval()  # the run's size
         else:
             model = load_checkpoint(run / f"epoch-{epoch:03d}")
         ex = CostmapExtractor(model, layer=layer, binarize=binarize)

@@ -47,7 +47,9 @@ class CostmapExtractor:
       - ``"otsu"``: Otsu's threshold;
       - ``"fixed"``: the [0, 1] heatmap > ``threshold``;
       - ``None``: no binarisation; the call returns the [0, 1] heatmap.
-    - ``out_size``: (width, height) of the costmap, the camera's image size for ``Mppi``.
+    - ``out_size``: (width, height) of the costmap, which must be the camera's image size for
+      ``Mppi``; by default a PanNet's input size (a 96x96 network gives a 96x96 costmap), else
+      the camera's.
     """
 
     def __init__(
@@ -56,7 +58,7 @@ class CostmapExtractor:
         layer: str = settings.AIRL_LAYER,
         reduce: str = "mean",
         binarize: str | None = settings.AIRL_BINARIZE,
-        out_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT),
+        out_size: tuple[int, int] | None = None,
         threshold: float = 0.5,
         block_size: int = 31,
         offset: float = 8.0,
@@ -82,6 +84,10 @@ class CostmapExtractor:
             raise ValueError(f"reduce: expected 'mean' or 'max', got {reduce!r}")
         if binarize is not None and binarize not in BINARIZE:
             raise ValueError(f"binarize: expected one of {', '.join(BINARIZE)} or None, got {binarize!r}")
+        # The costmap is as large as the image the network reads (MPPI needs the camera's size);
+        # a foreign module's input size is unknown, so it defaults to the camera's.
+        if out_size is None:
+            out_size = (self.image_shape[1], self.image_shape[0]) if self.image_shape else (IMAGE_WIDTH, IMAGE_HEIGHT)
         out_size = _check.size(out_size, "out_size", 4096)
         block_size = _check.integer(block_size, "block_size", 3, 1023)
         if block_size % 2 == 0:

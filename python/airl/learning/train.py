@@ -14,7 +14,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -55,8 +55,12 @@ class TrainConfig:
     dagger_frames: int = 5000
     dagger_tracks: list[str] = field(default_factory=lambda: ["A"])
     mixing: float = 0.6
+    #: The network's input (height, width); None takes the data's (checked before training).
+    image_size: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
+        if self.image_size is not None:
+            self.image_size = tuple(int(v) for v in self.image_size)  # JSON gives a list back
         for name in ("epochs", "batch_size", "dagger_epochs", "dagger_frames"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
@@ -69,11 +73,32 @@ class TrainConfig:
         if not self.data:
             raise ValueError("data: expected at least one dataset folder")
 
-    def net_config(self) -> NetConfig:
-        return NetConfig(width=self.width) if self.width is not None else NetConfig.preset(self.preset)
+    def net_config(self, image_size: tuple[int, int] | None = None) -> NetConfig:
+        """The network's config: the preset or width, at ``image_size`` (default this
+        config's, else the camera's)."""
+        net = NetConfig(width=self.width) if self.width is not None else NetConfig.preset(self.preset)
+        size = image_size or self.image_size
+        return replace(net, height=size[0], image_width=size[1]) if size else net
 
     def total_epochs(self) -> int:
         return self.epochs + self.dagger_rounds * self.dagger_epochs
+
+
+def data_image_size(roots: Sequence[str | os.PathLike]) -> tuple[int, int]:
+    """The (height, width) of the images of every dataset in ``roots``; a ValueError if one is
+    empty or they differ."""
+    sizes = {}
+    for root in roots:
+        reader = DatasetReader(root)
+        if len(reader) == 0:
+            raise ValueError(f"data {root}: holds no frames")
+        shape = tuple(reader[0]["image"].shape)
+        if len(shape) != 3 or shape[2] != 3:
+            raise ValueError(f"data {root}: images of shape {shape}, expected (height, width, 3)")
+        sizes[str(root)] = shape[:2]
+    if len(set(sizes.values())) > 1:
+        raise ValueError(f"data: datasets of different image sizes {sizes}; train on one size")
+    return next(iter(sizes.values()))
 
 
 class Frames:
@@ -171,18 +196,25 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
     state_json = out / "train_state.json"
     if out.exists() and any(out.iterdir()) and not state_json.exists():
         raise FileExistsError(f"{out}: exists with other content and holds no airl training run; choose a new folder")
+    # The network's input size comes from the data, checked before anything is written, so a
+    # refusal leaves no run folder behind.
+    size = data_image_size(config.data)
+    if config.image_size is not None and tuple(config.image_size) != size:
+        raise ValueError(f"image_size: {tuple(config.image_size)} (height, width), but the data's images are {size}")
+    net_config = config.net_config(size)
     out.mkdir(parents=True, exist_ok=True)
     if threads:
         torch.set_num_threads(threads)
     start_epoch, history, best = 0, [], math.inf
     torch.manual_seed(config.seed)  # the initial weights
-    model = PanNet(config.net_config())
+    model = PanNet(net_config)
     opt = torch.optim.Adam(model.parameters(), lr=config.lr)
     if state_json.exists():
         state = json.loads(state_json.read_text())
         # Without DAgger, more epochs extend a finished run; anything else must match.
         extendable = {"epochs"} if config.dagger_rounds == 0 else set()
-        diff = {k: (state["config"].get(k), v) for k, v in asdict(config).items() if state["config"].get(k) != v and k not in extendable}
+        now = json.loads(json.dumps(asdict(config)))  # as the state holds it (tuples are lists)
+        diff = {k: (state["config"].get(k), v) for k, v in now.items() if state["config"].get(k) != v and k not in extendable}
         if diff:
             raise ValueError(f"{out}: holds a run with other settings {diff} (was, now); use a new folder")
         start_epoch, history, best = state["epoch"], state["history"], state["best"]

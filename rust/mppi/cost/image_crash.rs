@@ -33,18 +33,44 @@ pub struct ImageCrashCost {
     /// Earlier costmaps for points out of view: `CostmapMemory::new(n)` keeps the last n
     /// (0: the current one alone, as in the paper).
     pub memory: CostmapMemory,
+    /// Do-not-care pixels (row-major, the costmap's size): a checked point there is free
+    /// whatever the costmap says. For a camera that sees the car itself (a top-down view),
+    /// whose pixels would otherwise make every rollout crash from its first step.
+    pub ego_mask: Option<EgoMask>,
+}
+
+/// The do-not-care pixels of [`ImageCrashCost::ego_mask`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct EgoMask {
+    pub width: usize,
+    pub height: usize,
+    pub pixels: std::sync::Arc<[bool]>,
+}
+
+impl EgoMask {
+    pub fn new(width: usize, height: usize, pixels: Vec<bool>) -> Result<Self> {
+        if width == 0 || height == 0 || width.checked_mul(height) != Some(pixels.len()) {
+            return Err(Error::config("ego_mask", format!("{} pixels for a {width} x {height} mask", pixels.len())));
+        }
+        Ok(Self { width, height, pixels: pixels.into() })
+    }
+
+    #[inline(always)]
+    fn ignores(&self, index: usize) -> bool {
+        self.pixels.get(index).copied().unwrap_or(false)
+    }
 }
 
 impl Default for ImageCrashCost {
     fn default() -> Self {
-        Self { coeff: 0.9, threshold: 0.5, outside_cost: 0.0, sticky: true, footprint: None, memory: CostmapMemory::new(0) }
+        Self { coeff: 0.9, threshold: 0.5, outside_cost: 0.0, sticky: true, footprint: None, memory: CostmapMemory::new(0), ego_mask: None }
     }
 }
 
 impl PartialEq for ImageCrashCost {
     fn eq(&self, other: &Self) -> bool {
-        (self.coeff, self.threshold, self.outside_cost, self.sticky, self.footprint, self.memory.capacity())
-            == (other.coeff, other.threshold, other.outside_cost, other.sticky, other.footprint, other.memory.capacity())
+        (self.coeff, self.threshold, self.outside_cost, self.sticky, self.footprint, self.memory.capacity(), &self.ego_mask)
+            == (other.coeff, other.threshold, other.outside_cost, other.sticky, other.footprint, other.memory.capacity(), &other.ego_mask)
     }
 }
 
@@ -71,6 +97,7 @@ struct Lookup<'a> {
     threshold: f32x8,
     share: f32x8,
     remember: bool,
+    ego: Option<&'a EgoMask>,
 }
 
 impl ImageCrashCost {
@@ -91,6 +118,13 @@ impl ImageCrashCost {
         let row = inside.select(v, zero).fast_trunc_int().round_float();
         let index = (row * k.stride + col).fast_trunc_int().to_array();
         let mut values: Lanes = std::array::from_fn(|l| k.data.get(index[l] as usize).copied().unwrap_or(0.0));
+        if let Some(ego) = k.ego {
+            for l in 0..LANES {
+                if ego.ignores(index[l] as usize) {
+                    values[l] = 0.0;
+                }
+            }
+        }
         let mut seen = inside;
         if k.remember && inside.to_bitmask() != (1 << LANES) - 1 {
             let (mask, xa, ya) = (inside.to_bitmask(), x.to_array(), y.to_array());
@@ -136,6 +170,12 @@ impl CostTerm for ImageCrashCost {
     }
 
     fn observe(&mut self, obs: &Observation<'_>) -> Result<()> {
+        if let (Some(map), Some(ego)) = (obs.context.costmap, &self.ego_mask) {
+            if (ego.width, ego.height) != (map.width(), map.height()) {
+                return Err(Error::shape("ego_mask", format!("({}, {}) to match the costmap", map.height(), map.width()),
+                                        format!("({}, {})", ego.height, ego.width)));
+            }
+        }
         if let (Some(map), Some(p)) = (obs.context.costmap, obs.context.projection) {
             self.memory.observe(map, p, obs.state, obs.dt);
         }
@@ -155,7 +195,12 @@ impl CostTerm for ImageCrashCost {
             let s = &states[t];
             let (mut hit, mut extra) = (false, 0.0);
             let mut price = |h: [f32; 3], x: f32, y: f32| {
-                let seen = homogeneous_pixel(&projection, h).and_then(|(u, v)| ctx.costmap.map(|m| m.at(u, v)));
+                let seen = homogeneous_pixel(&projection, h).and_then(|(u, v)| {
+                    ctx.costmap.map(|m| {
+                        let index = (v as usize).min(m.height() - 1) * m.width() + (u as usize).min(m.width() - 1);
+                        if self.ego_mask.as_ref().is_some_and(|e| e.ignores(index)) { 0.0 } else { m.at(u, v) }
+                    })
+                });
                 match seen.or_else(|| self.memory.lookup(x, y)) {
                     Some(v) => hit |= v >= self.threshold,
                     None => extra += share,
@@ -196,6 +241,7 @@ impl CostTerm for ImageCrashCost {
             threshold: f32x8::splat(self.threshold),
             share: f32x8::splat(self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32)),
             remember,
+            ego: self.ego_mask.as_ref(),
         };
         crash_sum_lanes(states.len(), self.coeff, self.sticky, true, |t, _| {
             let s = &states[t];

@@ -14,7 +14,7 @@ mod speed;
 mod world_map;
 
 pub use footprint::Footprint;
-pub use image_crash::ImageCrashCost;
+pub use image_crash::{EgoMask, ImageCrashCost};
 pub use memory::CostmapMemory;
 pub use speed::SpeedCost;
 pub use world_map::WorldMapCost;

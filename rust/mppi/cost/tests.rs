@@ -27,6 +27,11 @@ fn body() -> Footprint {
     Footprint::new(1.0, 0.6, 0.055).unwrap()
 }
 
+/// The left half of a 160 x 128 image, do-not-care.
+fn left_half_mask() -> EgoMask {
+    EgoMask::new(160, 128, (0..128 * 160).map(|i| i % 160 < 80).collect()).unwrap()
+}
+
 #[test]
 #[allow(clippy::needless_range_loop)]
 fn lane_costs_equal_scalar_costs() {
@@ -48,6 +53,7 @@ fn lane_costs_equal_scalar_costs() {
         Box::new(ImageCrashCost { outside_cost: 0.25, sticky: false, footprint: Some(body()), ..Default::default() }),
         Box::new(ImageCrashCost { outside_cost: 0.25, footprint: Some(body()), ..Default::default() }),
         Box::new(remembering),
+        Box::new(ImageCrashCost { footprint: Some(body()), ego_mask: Some(left_half_mask()), ..Default::default() }),
         Box::new(WorldMapCost { track_coeff: 0.5, sticky: false, ..Default::default() }),
         Box::new(WorldMapCost { track_coeff: 0.5, footprint: Some(body()), ..Default::default() }),
     ];
@@ -222,4 +228,22 @@ fn the_outline_is_the_rotated_body() {
         assert!((bx.abs() - 0.5).abs() < 1e-5 || (by.abs() - 0.3).abs() < 1e-5, "{bx} {by}");
         assert!(bx.abs() <= 0.5 + 1e-5 && by.abs() <= 0.3 + 1e-5);
     }
+}
+
+
+#[test]
+fn the_ego_mask_frees_its_pixels_and_must_match_the_costmap() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let ones = vec![1.0f32; 128 * 160];
+    let projection = cam.projection(0.0);
+    let ctx = CostContext { costmap: Some(ImageCostmap::new(&ones, 160, 128).unwrap()), projection: Some(projection), world_map: None };
+    let states: Vec<State> = (0..30).map(|t| at(1.0 + 0.1 * t as f32, 0.0, 5.0)).collect();
+    let plain = ImageCrashCost::default();
+    let everything = ImageCrashCost { ego_mask: Some(EgoMask::new(160, 128, vec![true; 128 * 160]).unwrap()), ..Default::default() };
+    assert!(plain.rollout_cost(&ctx, &states, &[[0.0; 2]; 30]) > 0.0, "all cost: a crash");
+    assert_eq!(everything.rollout_cost(&ctx, &states, &[[0.0; 2]; 30]), 0.0, "all masked: free");
+    let mut wrong = ImageCrashCost { ego_mask: Some(EgoMask::new(80, 64, vec![true; 80 * 64]).unwrap()), ..Default::default() };
+    assert!(wrong.observe(&Observation { context: ctx, state: &at(0.0, 0.0, 5.0), dt: 0.02 }).is_err());
+    assert!(EgoMask::new(160, 128, vec![true; 10]).is_err());
+    assert!(EgoMask::new(0, 128, vec![]).is_err());
 }
