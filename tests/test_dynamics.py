@@ -113,3 +113,29 @@ def test_the_foreign_world_example_drives_airl_through_the_public_api():
     assert not r["crashed"] and r["distance"] > 10.0, r
     # It reaches the controller through the public API alone: nothing private is imported.
     assert "import airl._" not in path.read_text() and "from airl._" not in path.read_text()
+
+
+def test_the_speed_law_fits_back_from_logged_driving():
+    """Drive the kinematic model with varied throttles, log v_x, and fit the law's four
+    parameters back: they are recovered, and data without braking cannot give the brake."""
+    from airl.fit import fit_speed_law
+
+    truth = VehicleParams(max_drive_force=95.0, max_brake_force=140.0, drag=0.4, rolling_resistance=0.03)
+    model = BicycleModel("kinematic", truth)
+    rng = np.random.default_rng(0)
+    dt, state, vs, us = 0.02, np.zeros(7, np.float32), [], []
+    for k in range(1500):
+        u = float(np.clip(np.sin(k / 60.0) + 0.3 * rng.standard_normal(), -1, 1))
+        vs.append(float(state[4]))
+        us.append(u)
+        state = model.step(state, np.array([u, 0.0], np.float32), dt=dt)
+    vs.append(float(state[4]))
+    fitted, info = fit_speed_law(vs, us + [0.0], dt=dt)
+    for name, want in (("max_drive_force", 95.0), ("max_brake_force", 140.0), ("drag", 0.4), ("rolling_resistance", 0.03)):
+        assert getattr(fitted, name) == pytest.approx(want, rel=0.05), name
+    assert info["rms"] < 0.1 and info["samples"] == 1500  # m/s^2: finite differences of an Euler-stepped log
+    assert fitted.mass == VehicleParams().mass  # only the law's parameters change
+    with pytest.raises(ValueError, match="max_brake_force: the data cannot determine it"):
+        fit_speed_law(np.linspace(0, 5, 50), np.full(50, 0.5), dt=dt)
+    with pytest.raises(ValueError, match="accel or dt"):
+        fit_speed_law(vs, us + [0.0])

@@ -165,10 +165,12 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     from airl.settings import parse_settings, setting_names
 
     given = parse_settings(["mppi.num_samples=256", "mppi.noise_std=0.2,0.1", "crash.coeff=0.5", "speed.coeff=2.5",
-                            "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "target_ess=100"])
+                            "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "target_ess=100",
+                            "mppi.actuator_lag=0.1"])
     c = make_controller("airl", planner=given, desired_speed=5.0)
     cfg = c.mppi.config
     assert cfg.num_samples == 256 and cfg.target_ess == 100.0 and np.allclose(cfg.noise_std, [0.2, 0.1])
+    assert np.isclose(cfg.actuator_lag, 0.1)
     assert (c.source.extractor.layer, c.source.extractor.binarize) == ("conv6", "otsu")
     speed, crash = image_costs(5.0, c.planner)
     assert np.isclose(speed.coeff, 2.5) and np.isclose(speed.desired_speed, 3.0)  # given, it wins over the track's

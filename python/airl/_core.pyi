@@ -254,9 +254,9 @@ class Mppi:
     def sampled_rollouts(self, /, indices: "Sequence[int]") -> Incomplete:
         """
         The sampled rollouts `indices` (ints < K, at most K of them) of the last iteration,
-        (n, T, 7): re-rolled from the controls they were priced on, so they are the
-        trajectories behind `sample_costs`; in the frame of the image pose in image mode, as
-        `nominal_trajectory`. For drawing a subsample coloured by cost.
+        (n, T, 7): re-rolled from the controls they were priced on, the trajectories behind
+        `sample_costs`; in the frame of the image pose in image mode, as
+        `nominal_trajectory` (to within float rounding). For drawing a subsample coloured by cost.
         """
     @property
     def temperature(self, /) -> float:
@@ -277,6 +277,13 @@ class MppiConfig:
         The defaults; any field can be given by keyword.
         """
     def __repr__(self, /) -> str: ...
+    @property
+    def actuator_lag(self, /) -> float:
+        """
+        The actuators' first-order lag (s; 0: none): rollouts apply the commands through it.
+        """
+    @actuator_lag.setter
+    def actuator_lag(self, /, value: Any) -> None: ...
     @property
     def control_max(self, /) -> list[float]:
         """

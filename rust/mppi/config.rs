@@ -48,6 +48,10 @@ pub struct MppiConfig {
     pub seed: u64,
     /// Worker threads; 0 uses rayon's global pool (all cores). The result never depends on it.
     pub num_threads: usize,
+    /// The actuators' first-order lag (s; 0: none, the paper's): rollouts apply the commands
+    /// through u_a += dt / (lag + dt) (u - u_a), from the last command sent. For a car whose
+    /// throttle and steering respond slowly.
+    pub actuator_lag: f32,
 }
 
 impl Default for MppiConfig {
@@ -66,6 +70,7 @@ impl Default for MppiConfig {
             control_max: [1.0, 1.0],
             seed: 0,
             num_threads: 0,
+            actuator_lag: 0.0,
         }
     }
 }
@@ -108,6 +113,9 @@ impl MppiConfig {
         }
         if self.delay_steps > self.horizon {
             return Err(Error::config("delay_steps", format!("must be in 0..=horizon ({}), got {}", self.horizon, self.delay_steps)));
+        }
+        if !(0.0..=10.0).contains(&self.actuator_lag) {
+            return Err(Error::config("actuator_lag", format!("must be in [0, 10] s, got {}", self.actuator_lag)));
         }
         if !(0.0..=1.0).contains(&self.pure_noise_fraction) {
             return Err(Error::config("pure_noise_fraction", format!("must be in [0, 1], got {}", self.pure_noise_fraction)));

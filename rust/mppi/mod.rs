@@ -45,8 +45,10 @@ pub struct Mppi {
     step: u64,
     work: Work,
     // Diagnostics of the last call.
-    /// Where the last call's rollouts started (image mode: the camera pose's frame).
+    /// Where the last call's rollouts started (image mode: the camera pose's frame), and the
+    /// command the actuators started from (the lag's).
     sampled_start: State,
+    sampled_from: Control,
     nominal: Vec<State>,
     nominal_pixels: Vec<Option<(f32, f32)>>,
 }
@@ -120,6 +122,7 @@ impl Mppi {
                 sampled_plan: Vec::new(),
             },
             sampled_start: [0.0; 7],
+            sampled_from: [0.0; 2],
             nominal: Vec::new(),
             nominal_pixels: Vec::new(),
             config,
@@ -191,8 +194,8 @@ impl Mppi {
     }
     /// The sampled rollouts `indices` of the last iteration of the last call, each T states
     /// (in image mode, in the frame of the image pose), re-rolled from the controls they were
-    /// priced on (the sampled plan plus the applied noise); the scalar model agrees with the
-    /// lanes bit for bit, so these are the trajectories behind `sample_costs`.
+    /// priced on (the sampled plan plus the applied noise, through the actuator lag): the
+    /// trajectories behind `sample_costs`, to within the rounding of plan + noise.
     pub fn sampled_rollouts(&self, indices: &[usize]) -> Result<Vec<Vec<State>>> {
         let (k, t) = (self.config.num_samples, self.config.horizon);
         if self.step == 0 {
@@ -210,7 +213,8 @@ impl Mppi {
                 *u = [self.work.sampled_plan[s][0] + e[0][lane], self.work.sampled_plan[s][1] + e[1][lane]];
             }
             let mut states = vec![[0.0f32; 7]; t];
-            self.model.rollout(&self.sampled_start, &controls, self.config.dt, &mut states);
+            let applied = lagged(&controls, self.sampled_from, lag_alpha(&self.config));
+            self.model.rollout(&self.sampled_start, &applied, self.config.dt, &mut states);
             out.push(states);
         }
         Ok(out)
@@ -286,10 +290,12 @@ impl Mppi {
         }
 
         self.sampled_start = start;
+        self.sampled_from = self.last_two()[1];
         let plan = &mut self.work.plan;
         let u0 = plan[0];
         self.nominal.resize(self.config.horizon, [0.0; 7]);
-        self.model.rollout(&start, plan, self.config.dt, &mut self.nominal);
+        let applied = lagged(plan, self.sampled_from, lag_alpha(&self.config));
+        self.model.rollout(&start, &applied, self.config.dt, &mut self.nominal);
         self.nominal_pixels = match context.projection {
             Some(p) => self.nominal.iter().map(|s| p.ground_pixel(s[0], s[1])).collect(),
             None => Vec::new(),
@@ -337,6 +343,8 @@ impl Context<'_> {
         let dt = self.config.dt;
         let step = self.step;
 
+        let alpha = lag_alpha(self.config);
+        let from = self.executed[1];
         noise
             .par_chunks_mut(t)
             .zip(group_costs.par_iter_mut())
@@ -345,6 +353,7 @@ impl Context<'_> {
             .for_each_init(
                 || (vec![[[0.0f32; LANES]; 7]; t], vec![[[0.0f32; LANES]; 2]; t]),
                 |(states, controls), (group, (noise, cost))| {
+                    let mut reached = [f32x8::splat(from[0]), f32x8::splat(from[1])];
                     let first = group * LANES;
                     sampler.fill_lanes(step, iteration, first as u64, noise);
                     if group == 0 {
@@ -366,7 +375,17 @@ impl Context<'_> {
                             noise[i][c] = (v - p).to_array();
                             controls[i][c] = v.to_array();
                         }
-                        model.step_lanes(&mut s, &controls[i], dt);
+                        if alpha < 1.0 {
+                            // The actuators lag: the car gets what they reached.
+                            let mut applied = [[0.0f32; LANES]; 2];
+                            for c in 0..2 {
+                                reached[c] += f32x8::splat(alpha) * (f32x8::from(controls[i][c]) - reached[c]);
+                                applied[c] = reached[c].to_array();
+                            }
+                            model.step_lanes(&mut s, &applied, dt);
+                        } else {
+                            model.step_lanes(&mut s, &controls[i], dt);
+                        }
                         states[i] = s;
                     }
                     let mut total = [0.0f32; LANES];
@@ -426,6 +445,29 @@ impl Context<'_> {
             u[1] = u[1].clamp(lo[1], hi[1]);
         }
     }
+}
+
+/// The lag's step dt / (lag + dt); 1 without a lag.
+fn lag_alpha(config: &MppiConfig) -> f32 {
+    if config.actuator_lag > 0.0 { config.dt / (config.actuator_lag + config.dt) } else { 1.0 }
+}
+
+/// The controls the actuators reach through the first-order lag, from `from`, as the lanes
+/// compute them (the same f32 operations, so the same bits).
+fn lagged(controls: &[Control], from: Control, alpha: f32) -> Vec<Control> {
+    if alpha >= 1.0 {
+        return controls.to_vec();
+    }
+    let mut reached = from;
+    controls
+        .iter()
+        .map(|u| {
+            for c in 0..2 {
+                reached[c] += alpha * (u[c] - reached[c]);
+            }
+            reached
+        })
+        .collect()
 }
 
 /// The effective sample size of the weights exp(-(S - min) / lambda).

@@ -291,20 +291,41 @@ fn sampled_rollouts_are_the_trajectories_behind_the_sample_costs() {
     // Speed only: a rollout's cost is C_speed * sum (v_d - v_x)^2 over its states, so the
     // re-rolled trajectories must reproduce every sample cost.
     let speed = SpeedCost::default();
-    let mut mppi = Mppi::with_costs(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, None, vec![Box::new(speed.clone())]).unwrap();
-    assert!(mppi.sampled_rollouts(&[0]).is_err(), "no command yet");
-    let state = [0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0];
-    for _ in 0..3 {
-        mppi.command(&state, None).unwrap();
+    for lag in [0.0, 0.15] {
+        let config = MppiConfig { actuator_lag: lag, ..small_config() };
+        let mut mppi = Mppi::with_costs(config, BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, None, vec![Box::new(speed.clone())]).unwrap();
+        assert!(mppi.sampled_rollouts(&[0]).is_err(), "no command yet");
+        let state = [0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0];
+        for _ in 0..3 {
+            mppi.command(&state, None).unwrap();
+        }
+        let k = mppi.config().num_samples;
+        let indices: Vec<usize> = (0..k).step_by(7).chain([k - 1]).collect();
+        let rollouts = mppi.sampled_rollouts(&indices).unwrap();
+        for (&i, states) in indices.iter().zip(&rollouts) {
+            assert_eq!(states.len(), mppi.config().horizon);
+            let cost: f32 = speed.coeff * states.iter().map(|s| (speed.desired - s[VX]).powi(2)).sum::<f32>();
+            let want = mppi.sample_costs()[i];
+            assert!((cost - want).abs() <= 1e-4 * want.abs().max(1.0), "lag {lag}, rollout {i}: {cost} against {want}");
+        }
+        assert!(mppi.sampled_rollouts(&[k]).is_err());
     }
-    let k = mppi.config().num_samples;
-    let indices: Vec<usize> = (0..k).step_by(7).chain([k - 1]).collect();
-    let rollouts = mppi.sampled_rollouts(&indices).unwrap();
-    for (&i, states) in indices.iter().zip(&rollouts) {
-        assert_eq!(states.len(), mppi.config().horizon);
-        let cost: f32 = speed.coeff * states.iter().map(|s| (speed.desired - s[VX]).powi(2)).sum::<f32>();
-        let want = mppi.sample_costs()[i];
-        assert!((cost - want).abs() <= 1e-4 * want.abs().max(1.0), "rollout {i}: {cost} against {want}");
-    }
-    assert!(mppi.sampled_rollouts(&[k]).is_err());
+}
+
+#[test]
+fn the_actuator_lag_slows_the_planned_response() {
+    // The first command from rest (the actuators at 0): through a lag of 0.3 s the planned
+    // trajectory gains speed more slowly than the same optimisation without one.
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let nominal_speed = |lag: f32| {
+        let config = MppiConfig { actuator_lag: lag, iterations: 10, ..small_config() };
+        let mut mppi = Mppi::with_costs(config, model.clone(), None, None, vec![Box::new(SpeedCost { desired: 8.0, ..Default::default() })]).unwrap();
+        mppi.command(&[0.0; 7], None).unwrap();
+        mppi.nominal_trajectory()[10][VX]
+    };
+    let (v_fast, v_slow) = (nominal_speed(0.0), nominal_speed(0.3));
+    assert!(v_fast > 0.5, "the plan presses the throttle: {v_fast} m/s after 10 steps");
+    assert!(v_slow < 0.8 * v_fast, "lagged {v_slow} m/s against {v_fast}");
+    assert!(MppiConfig { actuator_lag: -0.1, ..Default::default() }.validate().is_err());
+    assert!(MppiConfig { actuator_lag: f32::NAN, ..Default::default() }.validate().is_err());
 }

@@ -44,6 +44,8 @@ super::convert::py_config! {
         seed: u64,
         /// Worker threads; 0 uses all cores. The result never depends on it.
         num_threads: usize,
+        /// The actuators' first-order lag (s; 0: none): rollouts apply the commands through it.
+        actuator_lag: f32,
     }
 }
 
@@ -173,9 +175,9 @@ impl PyMppi {
     }
 
     /// The sampled rollouts `indices` (ints < K, at most K of them) of the last iteration,
-    /// (n, T, 7): re-rolled from the controls they were priced on, so they are the
-    /// trajectories behind `sample_costs`; in the frame of the image pose in image mode, as
-    /// `nominal_trajectory`. For drawing a subsample coloured by cost.
+    /// (n, T, 7): re-rolled from the controls they were priced on, the trajectories behind
+    /// `sample_costs`; in the frame of the image pose in image mode, as
+    /// `nominal_trajectory` (to within float rounding). For drawing a subsample coloured by cost.
     #[pyo3(signature = (indices: "Sequence[int]"))]
     fn sampled_rollouts<'py>(&self, py: Python<'py>, indices: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let mut picked = Vec::new();
