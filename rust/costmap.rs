@@ -37,8 +37,14 @@ impl<'a> ImageCostmap<'a> {
     /// Value of the pixel containing `(col, row)`. The caller guarantees it is inside.
     #[inline(always)]
     pub fn at(&self, col: f32, row: f32) -> f32 {
+        self.data[self.index(col, row)]
+    }
+
+    /// Row-major index of the pixel containing `(col, row)` (truncated, clamped to the image).
+    #[inline(always)]
+    pub fn index(&self, col: f32, row: f32) -> usize {
         let (c, r) = ((col as usize).min(self.width - 1), (row as usize).min(self.height - 1));
-        self.data[r * self.width + c]
+        r * self.width + c
     }
 }
 

@@ -160,40 +160,31 @@ fn look_c() -> Appearance {
 
 /// D and E are B and A as another simulator draws them (the paper's Gazebo copies): the same
 /// geometry and border kind (so the true costmap is the same), under flat shading with no
-/// texture, shadows or camera noise, another palette, an overhead sun, a uniform sky and
-/// coloured tubes.
-fn look_d() -> Appearance {
+/// texture, shadows or camera noise, an overhead sun, a uniform `sky`, and their own palette
+/// and tube colour.
+fn other_simulator(original: Appearance, track: [f32; 3], ground: [f32; 3], sky: [f32; 3], tubes: [f32; 3], brightness: f32) -> Appearance {
     Appearance {
         flat: true,
         camera_noise: 0.0,
         tree_shadows: 0.0,
-        track_colour: [0.80, 0.68, 0.47],
-        ground_colour: [0.30, 0.68, 0.22],
+        track_colour: track,
+        ground_colour: ground,
         sun_azimuth: 0.0,
         sun_elevation: 1.45,
-        brightness: 1.2,
-        sky_top: [0.58, 0.62, 0.68],
-        sky_low: [0.58, 0.62, 0.68],
-        tube_colour: [0.16, 0.20, 0.58],
-        ..look_b()
+        brightness,
+        sky_top: sky,
+        sky_low: sky,
+        tube_colour: tubes,
+        ..original
     }
 }
 
+fn look_d() -> Appearance {
+    other_simulator(look_b(), [0.80, 0.68, 0.47], [0.30, 0.68, 0.22], [0.58, 0.62, 0.68], [0.16, 0.20, 0.58], 1.2)
+}
+
 fn look_e() -> Appearance {
-    Appearance {
-        flat: true,
-        camera_noise: 0.0,
-        tree_shadows: 0.0,
-        track_colour: [0.72, 0.43, 0.24],
-        ground_colour: [0.16, 0.50, 0.42],
-        sun_azimuth: 0.0,
-        sun_elevation: 1.45,
-        brightness: 1.15,
-        sky_top: [0.86, 0.86, 0.80],
-        sky_low: [0.86, 0.86, 0.80],
-        tube_colour: [0.58, 0.10, 0.08],
-        ..look_a()
-    }
+    other_simulator(look_a(), [0.72, 0.43, 0.24], [0.16, 0.50, 0.42], [0.86, 0.86, 0.80], [0.58, 0.10, 0.08], 1.15)
 }
 
 /// A random closed track of about `length` m and `width` m, from `seed`. Deterministic; it

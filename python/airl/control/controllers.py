@@ -240,12 +240,12 @@ class E2EController:
     name = "e2e"
 
     def __init__(self, network: Any = "pretrained", torch_threads: int | None = 1):
-        from airl.control.sources import _torch_threads
+        from airl.control.sources import set_torch_threads
         from airl.learning.network import NetworkDriver
         from airl.learning.pretrained import load_model
 
         # As the costmap sources: one torch thread unless told otherwise (None leaves torch's).
-        _torch_threads(torch_threads)
+        set_torch_threads(torch_threads)
         self.driver = NetworkDriver(load_model(network).eval())
         self.model = self.driver.model
         self.image_shape = (self.model.config.height, self.model.config.image_width, 3)

@@ -116,8 +116,7 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     # extractor.layer and extractor.binarize go to the costmap source, as airl:LAYER:RULE does.
     extractor = {k.split(".", 1)[1]: chosen.pop(k) for k in [k for k in chosen if k.startswith("extractor.")]}
     if extractor:
-        takes = inspect.signature(m.source).parameters
-        if not all(k in takes for k in extractor):
+        if not set(extractor) <= _arguments(m.source):
             raise ValueError(f"settings extractor.{', extractor.'.join(extractor)}: the method {m.name!r} has no feature extractor")
         both = sorted(set(extractor) & {k for k, v in options.items() if v is not None})
         if both:
@@ -180,6 +179,6 @@ def settings_in_force(method: str, planner: dict | None = None) -> dict[str, Any
         return {}
     chosen = {**settings.setting_names(), **settings.planner_settings(m.name, planner)}
     chosen.update({f"extractor.{k}": v for k, v in options.items() if v is not None})
-    if "layer" not in inspect.signature(m.source).parameters:
+    if "layer" not in _arguments(m.source):
         chosen = {k: v for k, v in chosen.items() if not k.startswith("extractor.")}
     return chosen

@@ -47,7 +47,8 @@ class CostmapSource(Protocol):
     def reset(self) -> None: ...
 
 
-def _torch_threads(threads: int | None) -> None:
+def set_torch_threads(threads: int | None) -> None:
+    """torch's thread count for a network-driven controller; None leaves torch's own."""
     # With 2 threads, torch's OpenMP workers keep spinning after each call and slow MPPI's own
     # threads on a 2-core machine (README "Speed"): the costmap networks default to one.
     if threads is not None:
@@ -64,7 +65,7 @@ class ExtractorSource:
 
     def __init__(self, extractor: Any = None, layer: str | None = None, binarize: str | None = None,
                  torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None):
-        _torch_threads(torch_threads)
+        set_torch_threads(torch_threads)
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
@@ -97,7 +98,7 @@ class AcpSource:
 
         from airl.learning.acp import load_acp
 
-        _torch_threads(torch_threads)
+        set_torch_threads(torch_threads)
         if acp == "pretrained":
             from airl.learning.pretrained import weights_path
 
@@ -146,19 +147,16 @@ class TrueCostmapSource:
         pass
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
-        shape = (self.camera.height, self.camera.width)
-        if self._costmap is not None:
-            if info is None:
-                raise ValueError("info: the true costmap needs the simulator's info")
-            return _checked_map(self._costmap(info), shape, "costmap(info)").astype(np.float32)
-        if self._labels is not None:
-            if info is None:
-                raise ValueError("info: the true costmap needs the simulator's info")
-            labels = _checked_map(self._labels(info), shape, "labels(info)")
-        else:
+        if self.renderer is not None:
             state = info_state(info, "the true costmap")
             labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
-        return self._true_costmap(labels).astype(np.float32)
+            return self._true_costmap(labels).astype(np.float32)
+        if info is None:
+            raise ValueError("info: the true costmap needs the simulator's info")
+        shape = (self.camera.height, self.camera.width)
+        if self._costmap is not None:
+            return _checked_map(self._costmap(info), shape, "costmap(info)").astype(np.float32)
+        return self._true_costmap(_checked_map(self._labels(info), shape, "labels(info)")).astype(np.float32)
 
 
 def _checked_map(value: Any, shape: tuple[int, int], name: str) -> np.ndarray:

@@ -47,6 +47,11 @@ class RunSpec:
         return (self.method, self.track, int(self.shift), self.direction, int(self.attempt))
 
 
+def row_key(row: dict) -> tuple[str, str, int, str, int]:
+    """A CSV row's run, as ``RunSpec.key`` names it."""
+    return (row["method"], row["track"], int(row["shift"]), row["direction"], int(row["attempt"]))
+
+
 _CACHE: dict[Any, Any] = {}
 
 
@@ -184,7 +189,7 @@ def evaluate(specs: Sequence[RunSpec], out: str | os.PathLike, workers: int = 0,
     path = out / "runs.csv"
     _drop_torn_row(path)
     _upgrade_header(path)
-    done = {(r["method"], r["track"], r["shift"], r["direction"], r["attempt"]) for r in read_rows(path)}
+    done = {row_key(r) for r in read_rows(path)}
     todo = [s for s in specs if s.key not in done]
     new_file = not path.exists() or path.stat().st_size == 0
     with open(path, "a", newline="") as f:
@@ -276,10 +281,10 @@ def record_failures(specs: Sequence[RunSpec], rows: Sequence[dict], out: str | o
 
     out = Path(out)
     by_key = {s.key: s for s in specs}
-    crashed = [r for r in rows if r["crashed"] and (r["method"], r["track"], int(r["shift"]), r["direction"], int(r["attempt"])) in by_key]
+    crashed = [r for r in rows if r["crashed"] and row_key(r) in by_key]
     paths = []
     for r in tqdm(crashed, desc="recording failures", unit="run", disable=not progress):
-        spec = by_key[(r["method"], r["track"], int(r["shift"]), r["direction"], int(r["attempt"]))]
+        spec = by_key[row_key(r)]
         name = f"{spec.method.replace(':', '-')}_{spec.track.replace(':', '-')}_s{spec.shift}_{spec.direction}_{spec.attempt}.rrd"
         again = run_one(spec, record=out / name)
         if abs(again["distance"] - float(r["distance"])) > 1e-3:

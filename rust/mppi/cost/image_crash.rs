@@ -197,8 +197,8 @@ impl CostTerm for ImageCrashCost {
             let mut price = |h: [f32; 3], x: f32, y: f32| {
                 let seen = homogeneous_pixel(&projection, h).and_then(|(u, v)| {
                     ctx.costmap.map(|m| {
-                        let index = (v as usize).min(m.height() - 1) * m.width() + (u as usize).min(m.width() - 1);
-                        if self.ego_mask.as_ref().is_some_and(|e| e.ignores(index)) { 0.0 } else { m.at(u, v) }
+                        let i = m.index(u, v);
+                        if self.ego_mask.as_ref().is_some_and(|e| e.ignores(i)) { 0.0 } else { m.data()[i] }
                     })
                 });
                 match seen.or_else(|| self.memory.lookup(x, y)) {
