@@ -428,3 +428,98 @@ def test_training_takes_the_image_size_from_the_data_and_refuses_a_mismatch_leav
         r = subprocess.run([*cli[:5], str(target), *cli[6:], *args], capture_output=True, text=True)
         assert r.returncode == 2 and match in r.stderr, r.stderr
         assert not target.exists()  # nothing left behind
+
+
+def test_the_speed_input_width_is_a_setting_taken_from_the_data(tmp_path):
+    """A car with one speed sensor: the data, the network, its checkpoint and the controllers
+    follow the width; a mix of widths and a width out of bounds are refused, naming it."""
+    from airl.control.controllers import E2EController, ObservationError, check_observation
+    from airl.data import dataset_from_arrays
+    from airl.learning.train import TrainConfig, data_shapes, train
+
+    with pytest.raises(ValueError, match="speed_inputs"):
+        NetConfig(speed_inputs=0)
+    with pytest.raises(ValueError, match="speed_inputs"):
+        NetConfig(speed_inputs=65)
+    assert NetConfig.from_dict({k: v for k, v in NetConfig().to_dict().items() if k != "speed_inputs"}).speed_inputs == 4
+    net = PanNet(NetConfig(width=0.125, speed_inputs=1)).eval()
+    assert net.predict(torch.zeros(2, 3, 128, 160), torch.ones(2, 1)).shape == (2, 2)
+
+    rng = np.random.default_rng(0)
+    pics = rng.integers(0, 255, (32, 32, 32, 3), dtype=np.uint8)
+    one = dataset_from_arrays(tmp_path / "one", pics, np.full((32, 1), 40.0), np.tile([0.5, 0.0], (32, 1)), np.repeat([0, 1], 16))
+    four = dataset_from_arrays(tmp_path / "four", pics, np.full((32, 4), 40.0), np.tile([0.5, 0.0], (32, 1)), np.repeat([0, 1], 16))
+    with pytest.raises(ValueError, match="wheel_speeds"):
+        dataset_from_arrays(tmp_path / "wide", pics, np.zeros((32, 65)), np.zeros((32, 2)))
+    assert data_shapes([one]) == ((32, 32), 1)
+    with pytest.raises(ValueError, match="speed-input widths"):
+        data_shapes([one, four])
+    with pytest.raises(ValueError, match="DAgger"):
+        train(TrainConfig(data=[str(one)], epochs=1, dagger_rounds=1), tmp_path / "dagger", progress=False)
+    assert not (tmp_path / "dagger").exists()
+    train(TrainConfig(data=[str(one)], epochs=1, batch_size=8), tmp_path / "run", progress=False)
+    trained = load_checkpoint(tmp_path / "run" / "last")
+    assert trained.config.speed_inputs == 1 and trained.speed_fc.in_features == 1
+
+    e2e = E2EController(trained)
+    obs = {"image": pics[0], "wheel_speeds": np.array([40.0], np.float32), "v_x": 2.0, "v_y": 0.0, "yaw_rate": 0.0, "roll": 0.0}
+    assert e2e(obs).shape == (2,)
+    with pytest.raises(ObservationError, match="1 real number"):
+        e2e({**obs, "wheel_speeds": np.full(4, 40.0, np.float32)})
+    with pytest.raises(ObservationError, match="wheel_speeds"):
+        e2e({**obs, "wheel_speeds": np.float32(40.0)})  # a scalar is not a (1,) input
+    # A controller that reads no wheel speeds (image-space MPPI) takes any width up to the bound.
+    check_observation(obs, (32, 32, 3), speed_inputs=None)
+    with pytest.raises(ObservationError, match="1 to 64"):
+        check_observation({**obs, "wheel_speeds": np.zeros(65)}, (32, 32, 3), speed_inputs=None)
+
+
+def test_invert_and_the_cost_sign_from_demonstrations():
+    """``invert`` is 1 minus the costmap; ``cost_sign`` inverts exactly when the costmap marks
+    the free pixels ahead of the car as cost."""
+    from airl.learning.costmap import cost_sign
+
+    net, pics = small_net(), images(3)
+    plain = CostmapExtractor(net, layer="conv4", binarize="positive")
+    inverted = CostmapExtractor(net, layer="conv4", binarize="positive", invert=True)
+    maps = plain(pics)
+    np.testing.assert_array_equal(inverted(pics), 1.0 - maps)
+    assert "invert=True" in repr(inverted)
+    cost = maps.mean(0) > 0.5
+    assert cost.any() and (~cost).any()
+    assert cost_sign(plain, pics, cost) is True
+    assert cost_sign(plain, pics, ~cost) is False
+    with pytest.raises(TypeError, match="invert"):
+        CostmapExtractor(net, invert="yes")
+    with pytest.raises(ValueError, match="ahead"):
+        cost_sign(plain, pics, np.zeros((4, 4), bool))
+    with pytest.raises(ValueError, match="invert=False"):
+        cost_sign(inverted, pics, cost)
+
+
+def test_the_top_down_world_example_takes_its_own_world_through_the_whole_pipeline(tmp_path):
+    """A drawn ribbon road seen from above at 96x96, one speed input: collect, train, extract
+    and drive through the public API, seeded (a rerun resumes and gives the same report)."""
+    import importlib.util
+    from pathlib import Path
+
+    from airl.data import DatasetReader
+
+    path = Path(__file__).parents[1] / "examples" / "top_down_world.py"
+    spec = importlib.util.spec_from_file_location("top_down_world", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    args = dict(episodes=6, steps=150, epochs=2, seconds=6.0, tune_seconds=2.0,
+                candidates=(("conv4", "positive"), ("pool3", "positive")), progress=False)
+    report = example.run(tmp_path, **args)
+    assert DatasetReader(tmp_path / "data")[0]["wheel_speeds"].shape == (1,)
+    assert load_checkpoint(tmp_path / "run" / "best").config.speed_inputs == 1
+    assert report["costmap_shape"] == [96, 96] and isinstance(report["invert"], bool)
+    assert report["chosen"] in ("conv4:positive", "pool3:positive") and set(report["tuning"]) == {"conv4:positive", "pool3:positive"}
+    runs = report["runs"]
+    assert set(runs) == {"airl", "airl (frozen settings)", "e2e", "oracle"}
+    # The planner, the top-down camera and the ego mask drive the unseen ribbon on the truth.
+    assert not runs["oracle"]["crashed"] and runs["oracle"]["distance"] > 10.0, runs
+    assert all(r["distance"] > 0.0 for r in runs.values()), runs
+    assert example.run(tmp_path, **args) == report
+    assert "import airl._" not in path.read_text() and "from airl._" not in path.read_text()

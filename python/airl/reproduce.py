@@ -225,6 +225,14 @@ register(Figure(
     "expert-laps", "the map expert: 10 laps of every preset in both directions",
     ("expert_laps.md",), ("python benches/expert_laps.py --markdown {out}/expert_laps.md",),
     ("python benches/expert_laps.py --laps 1 --samples 256 --markdown {out}/expert_laps.md",), 6))
+register(Figure(
+    "top-down-world", "bring your own world: a drawn ribbon road, 96x96 top-down camera, collect, train, extract and drive",
+    ("top_down_world.json", "figures/top_down_world.png"),
+    ("python examples/top_down_world.py --out {work}/world --quiet", "cp {work}/world/report.json {out}/top_down_world.json",
+     "cp {work}/world/costmaps.png {out}/figures/top_down_world.png"),
+    ("python examples/top_down_world.py --out {work}/world --quiet --episodes 6 --steps 150 --epochs 2 --seconds 6 --tune-seconds 2",
+     "cp {work}/world/report.json {out}/top_down_world.json", "cp {work}/world/costmaps.png {out}/figures/top_down_world.png"),
+    2.5))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",

@@ -27,6 +27,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from airl import _check, settings
+from airl.data.format import MAX_SPEED_INPUTS
 from airl.sim.env import OBSERVATION_LIMITS
 
 #: What a vision controller may read: the camera image and the car's own sensors.
@@ -96,13 +97,15 @@ _SENSORS = tuple(
 )
 
 
-def _expected(size: int, limit: float, units: str) -> str:
-    return f"{size} real number{'s' if size > 1 else ''} in [-{limit:g}, {limit:g}] ({units})"
+def _expected(size: int | str, limit: float, units: str) -> str:
+    return f"{size} real number{'s' if isinstance(size, str) or size > 1 else ''} in [-{limit:g}, {limit:g}] ({units})"
 
 
-def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None) -> None:
+def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None, speed_inputs: int | None = 4) -> None:
     """Refuses an observation that is incomplete, malformed, or carries more than the car's
-    own sensors; ``image_shape`` defaults to the camera's (IMAGE_HEIGHT, IMAGE_WIDTH, 3).
+    own sensors; ``image_shape`` defaults to the camera's (IMAGE_HEIGHT, IMAGE_WIDTH, 3), and
+    ``speed_inputs`` is the width of ``wheel_speeds`` (a network's ``speed_inputs``; None
+    takes any width up to ``MAX_SPEED_INPUTS``, for a controller that does not read them).
 
     The numbers must be real (not strings, bools or complex) and within the observation
     space's limits (``airl.sim.env.OBSERVATION_LIMITS``): ``wheel_speeds`` four angular speeds
@@ -125,11 +128,18 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None)
         raise ObservationError(f"observation['image']: expected uint8 {image_shape}, got {image.dtype} {image.shape}")
     for k, size, limit, units in _SENSORS:
         what = f"observation[{k!r}]"
+        if k == "wheel_speeds" and speed_inputs != 4:
+            # Another car's speed input; None: any width (a controller that does not read it).
+            size, units = speed_inputs or f"1 to {MAX_SPEED_INPUTS}", "the car's speed input: wheel speeds in rad/s"
         try:
             v = np.asarray(obs[k])
         except Exception:  # an object numpy cannot take as an array at all
             raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r}") from None
-        if v.dtype.kind not in "iuf" or v.size != size or (size > 1 and v.shape != (size,)):
+        if isinstance(size, str):
+            ok = v.ndim == 1 and 1 <= v.size <= MAX_SPEED_INPUTS
+        else:
+            ok = v.size == size and (k != "wheel_speeds" and size == 1 or v.shape == (size,))
+        if v.dtype.kind not in "iuf" or not ok:
             raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r}")
         v = v.astype(np.float64)
         if not (np.isfinite(v).all() and (np.abs(v) <= limit).all()):
@@ -204,7 +214,8 @@ class ImageMppiController:
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
         if not self.privileged:
-            check_observation(obs, (self.camera.height, self.camera.width, 3))
+            # Image-space MPPI reads no wheel speeds: a foreign car's speed input may be any width.
+            check_observation(obs, (self.camera.height, self.camera.width, 3), speed_inputs=None)
             info = None  # a vision controller's source never sees the simulator's info
         t0 = time.perf_counter()
         try:
@@ -256,7 +267,7 @@ class E2EController:
         self.stage_ms = {}
 
     def __call__(self, obs: Mapping) -> np.ndarray:
-        check_observation(obs, self.image_shape)
+        check_observation(obs, self.image_shape, self.model.config.speed_inputs)
         t0 = time.perf_counter()
         out = self.driver(obs)
         self.stage_ms = {"network": (time.perf_counter() - t0) * 1e3}

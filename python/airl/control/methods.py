@@ -130,10 +130,11 @@ def _arguments(fn: Callable) -> set[str]:
     return {n for n, p in inspect.signature(fn).parameters.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
 
 
-def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None):
+def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, network: Any = "pretrained",
+          invert: bool = False):
     from airl.control.sources import ExtractorSource
 
-    return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width))
+    return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=network, invert=invert)
 
 
 def _acp(track: Any, camera: Any):

@@ -58,25 +58,28 @@ def set_torch_threads(threads: int | None) -> None:
 
 
 class ExtractorSource:
-    """AIRL's costmap: the forward heatmap of the imitation network (``CostmapExtractor``),
-    at the frozen layer and rule unless ``layer`` and ``binarize`` are given (the ablation)."""
+    """AIRL's costmap: the forward heatmap of the imitation network (``CostmapExtractor``) of
+    ``network`` (a PanNet, a checkpoint or ``"pretrained"``), at the frozen layer and rule
+    unless ``layer`` and ``binarize`` are given (the ablation), inverted with ``invert``; or a
+    ready ``extractor``."""
 
     privileged = False
 
     def __init__(self, extractor: Any = None, layer: str | None = None, binarize: str | None = None,
-                 torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None):
+                 torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None, network: Any = "pretrained",
+                 invert: bool = False):
         set_torch_threads(torch_threads)
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
-            extractor = CostmapExtractor("pretrained", layer=layer or settings.AIRL_LAYER,
-                                         binarize=binarize or settings.AIRL_BINARIZE)
+            extractor = CostmapExtractor(network, layer=layer or settings.AIRL_LAYER,
+                                         binarize=binarize or settings.AIRL_BINARIZE, invert=invert)
             # torch's first pass is several times slower (allocations, kernel choice): run it
             # now, or the first frame overruns the budget and the car starts on a safe stop.
             h, w = image_shape or extractor.image_shape[:2]
             extractor(np.zeros((h, w, 3), np.uint8))
-        elif layer is not None or binarize is not None:
-            raise ValueError("layer and binarize choose the bundled extractor; give them or an extractor, not both")
+        elif layer is not None or binarize is not None or invert or not (isinstance(network, str) and network == "pretrained"):
+            raise ValueError("network, layer, binarize and invert make the extractor; give them or an extractor, not both")
         self.extractor = extractor
 
     def reset(self) -> None:

@@ -6,7 +6,7 @@ A dataset is a folder::
                              "shards": [{"name": "shard-000000", "frames": 500}, ...]}
     shard-000000/
         image.npy           uint8   (N, H, W, 3)  camera images
-        wheel_speeds.npy    float32 (N, 4)        rad/s, FL FR RL RR
+        wheel_speeds.npy    float32 (N, k)        the speed input: rad/s, FL FR RL RR (k = 4, AutoRally)
         state.npy           float32 (N, 7)        true state [x, y, yaw, roll, v_x, v_y, yaw_rate] (NaN if unknown)
         expert.npy          float32 (N, 2)        the expert's [throttle, steering]: the label
         applied.npy         float32 (N, 2)        what was executed (noise, DAgger mixing)
@@ -33,6 +33,9 @@ from typing import Any
 import numpy as np
 
 FORMAT, VERSION = "airl-dataset", 1
+#: The widest speed input a dataset and a network may carry (AutoRally's is 4 wheel speeds).
+MAX_SPEED_INPUTS = 64
+
 FIELDS = {
     "image": np.uint8,
     "wheel_speeds": np.float32,
@@ -253,7 +256,8 @@ class DatasetReader:
 def dataset_from_arrays(root: str | os.PathLike, images: Any, wheel_speeds: Any, commands: Any, episodes: Any = None,
                         meta: dict[str, Any] | None = None, shard_frames: int = 500) -> Path:
     """A new dataset from arrays of another simulator or a log, for ``airl train``: images
-    uint8 (N, H, W, 3), wheel speeds (N, 4) in rad/s (FL FR RL RR), the commands that label
+    uint8 (N, H, W, 3), the speed input (N, k): AutoRally's wheel speeds (N, 4) in rad/s (FL FR
+    RL RR), or another car's k sensors (training takes k from the data), the commands that label
     them (N, 2) as [throttle, steering] in [-1, 1], and each frame's episode (N,) (default:
     one episode; training holds out the last). The simulator's own fields are left out
     (``OPTIONAL``). Every array is checked before anything is written."""
@@ -261,9 +265,10 @@ def dataset_from_arrays(root: str | os.PathLike, images: Any, wheel_speeds: Any,
     n = len(images)
     if images.dtype != np.uint8 or images.ndim != 4 or images.shape[-1] != 3 or n == 0:
         raise ValueError(f"images: expected uint8 (N, H, W, 3) with N >= 1, got {images.dtype} {images.shape}")
-    for name, arr, width in (("wheel_speeds", wheel_speeds, 4), ("commands", commands, 2)):
+    k = wheel_speeds.shape[1] if wheel_speeds.ndim == 2 and 1 <= wheel_speeds.shape[1] <= MAX_SPEED_INPUTS else "k"
+    for name, arr, width in (("wheel_speeds", wheel_speeds, k), ("commands", commands, 2)):
         if arr.shape != (n, width) or not np.isfinite(arr).all():
-            raise ValueError(f"{name}: expected finite numbers of shape ({n}, {width}), got {arr.shape}")
+            raise ValueError(f"{name}: expected finite numbers of shape ({n}, {width}){' with 1 <= k <= ' + str(MAX_SPEED_INPUTS) if width == 'k' else ''}, got {arr.shape}")
     if np.abs(commands).max() > 1.0:
         raise ValueError("commands: expected [throttle, steering] in [-1, 1]")
     episodes = np.zeros(n, np.int64) if episodes is None else np.asarray(episodes)

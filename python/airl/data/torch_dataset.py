@@ -13,7 +13,7 @@ from airl.data.format import DatasetReader
 class ExpertDataset(Dataset):
     """(image, wheel_speeds) -> expert [throttle, steering] pairs, memory-mapped.
 
-    Items are ``(image uint8 tensor (3, H, W), wheel_speeds float32 (4,), label float32 (2,))``;
+    Items are ``(image uint8 tensor (3, H, W), wheel_speeds float32 (k,) (4 for AutoRally), label float32 (2,))``;
     normalisation belongs to the model.
     """
 

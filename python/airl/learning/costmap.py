@@ -47,6 +47,9 @@ class CostmapExtractor:
       - ``"otsu"``: Otsu's threshold;
       - ``"fixed"``: the [0, 1] heatmap > ``threshold``;
       - ``None``: no binarisation; the call returns the [0, 1] heatmap.
+    - ``invert``: the costmap is 1 minus the map: for a network whose kernels respond to the
+      road it follows rather than to its boundaries (the paper's premise, which holds on this
+      project's tracks); ``airl.learning.costmap.cost_sign`` reads it off demonstrations.
     - ``out_size``: (width, height) of the costmap, which must be the camera's image size for
       ``Mppi``; by default a PanNet's input size (a 96x96 network gives a 96x96 costmap), else
       the camera's.
@@ -64,6 +67,7 @@ class CostmapExtractor:
         offset: float = 8.0,
         normalize: Callable[[torch.Tensor], torch.Tensor] | None = None,
         threads: int | None = None,
+        invert: bool = False,
     ):
         self.model = load_model(model_or_checkpoint)
         self.layer = DEPTHS.get(layer, layer)
@@ -94,7 +98,9 @@ class CostmapExtractor:
             raise ValueError(f"block_size: expected an odd size in [3, 1023], got {block_size}")
         threshold = _check.real(threshold, "threshold", 0.0, 1.0)
         offset = _check.real(offset, "offset", -255.0, 255.0)
-        self.reduce, self.binarize, self.out_size = reduce, binarize, out_size
+        if not isinstance(invert, (bool, np.bool_)):
+            raise TypeError(f"invert: expected a bool, got {type(invert).__name__}")
+        self.reduce, self.binarize, self.out_size, self.invert = reduce, binarize, out_size, bool(invert)
         self.threshold, self.block_size, self.offset = threshold, block_size, offset
         if threads is not None:
             torch.set_num_threads(_check.threads(threads))
@@ -197,7 +203,25 @@ class CostmapExtractor:
             m = self._resize(m)
             maps.append(self._unit(m) if self.binarize is None else self._binary(m))
         out = np.stack(maps).astype(np.float32, copy=False)
+        if self.invert:
+            out = 1.0 - out
         return out[0] if single else out
 
     def __repr__(self) -> str:
-        return f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size})"
+        return f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}{', invert=True' if self.invert else ''})"
+
+
+def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:
+    """Whether ``extractor``'s costmap must be inverted, read off demonstrations without
+    costmap labels: in the expert's own frames the pixels ``ahead`` (a bool (H, W) mask of the
+    car's next metre of road) are free. Returns True when the costmap marks most of them as
+    cost; give it to ``CostmapExtractor(invert=...)`` or ``make_controller("airl", invert=...)``."""
+    if extractor.invert:
+        raise ValueError("extractor: give one with invert=False; cost_sign says whether to invert it")
+    ahead = np.asarray(ahead)
+    if ahead.dtype != bool or ahead.shape != extractor.out_size[::-1] or not ahead.any():
+        raise ValueError(f"ahead: expected a bool mask of shape {extractor.out_size[::-1]} with at least one pixel, got {ahead.dtype} {ahead.shape}")
+    maps = extractor(np.asarray(images))
+    if maps.ndim == 2:
+        maps = maps[None]
+    return bool(maps[:, ahead].mean() > 0.5)

@@ -2,7 +2,8 @@
 code (``imitation_learning_autorally/scripts/nn.py``), with a width multiplier.
 
 Image branch: six 3x3 'same' convs with ReLU in three blocks, each block ending in a 2x2
-max-pool; then FC 512 (dropout 0.5) and FC 256 (dropout 0.25). Wheel-speed branch: FC 64.
+max-pool; then FC 512 (dropout 0.5) and FC 256 (dropout 0.25). Wheel-speed branch: FC 64
+(on AutoRally's 4 wheel speeds; ``NetConfig.speed_inputs`` sets the width for another car).
 Head: the two branches concatenated, FC 128 (dropout 0.25), FC 2, linear. No batch norm.
 
 Outputs are ``[throttle, steering]`` (the order of ``Mppi.command`` and the datasets; Pan's
@@ -19,6 +20,7 @@ import torch
 from torch import nn
 
 from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check
+from airl.data.format import MAX_SPEED_INPUTS
 
 #: The image layers in order; any can end a truncated forward pass.
 LAYERS = ("conv1", "conv2", "pool1", "conv3", "conv4", "pool2", "conv5", "conv6", "pool3")
@@ -41,6 +43,9 @@ class NetConfig:
     std: tuple[float, float, float] = (0.25, 0.25, 0.25)
     #: Wheel speeds (rad/s) are multiplied by this: about 1 at 5 m/s.
     speed_scale: float = 0.02
+    #: The width of the speed input: AutoRally's 4 wheel speeds (FL FR RL RR), or another
+    #: car's sensors (training takes it from the data).
+    speed_inputs: int = 4
 
     def __post_init__(self) -> None:
         _check.real(self.width, "width", 0.0, 4.0, lo_open=True)
@@ -56,6 +61,7 @@ class NetConfig:
             for i, x in enumerate(v):
                 _check.real(x, f"{name}[{i}]", -10.0 if name == "mean" else 1e-6, 10.0)
         _check.real(self.speed_scale, "speed_scale", 1e-6, 100.0)
+        _check.integer(self.speed_inputs, "speed_inputs", 1, MAX_SPEED_INPUTS)
 
     def channels(self, n: int) -> int:
         return max(1, round(n * self.width))
@@ -82,7 +88,8 @@ class NetConfig:
 
 
 class PanNet(nn.Module):
-    """Image (uint8 or normalised float, NCHW) plus 4 wheel speeds -> [throttle, steering]."""
+    """Image (uint8 or normalised float, NCHW) plus the speed input (N, ``speed_inputs``;
+    AutoRally's 4 wheel speeds) -> [throttle, steering]."""
 
     def __init__(self, config: NetConfig | None = None):
         super().__init__()
@@ -104,7 +111,7 @@ class PanNet(nn.Module):
         self.drop1 = nn.Dropout(0.5)
         self.fc2 = nn.Linear(c(512), c(256))
         self.drop2 = nn.Dropout(0.25)
-        self.speed_fc = nn.Linear(4, c(64))
+        self.speed_fc = nn.Linear(config.speed_inputs, c(64))
         self.fc3 = nn.Linear(c(256) + c(64), c(128))
         self.drop3 = nn.Dropout(0.25)
         self.out = nn.Linear(c(128), 2)

@@ -22,7 +22,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from airl.data.format import DatasetReader
+from airl import IMAGE_HEIGHT, IMAGE_WIDTH
+from airl.data.format import MAX_SPEED_INPUTS, DatasetReader
 from airl.learning.checkpoint import (
     _write_atomic,
     load_checkpoint,
@@ -73,10 +74,11 @@ class TrainConfig:
         if not self.data:
             raise ValueError("data: expected at least one dataset folder")
 
-    def net_config(self, image_size: tuple[int, int] | None = None) -> NetConfig:
+    def net_config(self, image_size: tuple[int, int] | None = None, speed_inputs: int = 4) -> NetConfig:
         """The network's config: the preset or width, at ``image_size`` (default this
-        config's, else the camera's)."""
+        config's, else the camera's) with ``speed_inputs`` speeds in."""
         net = NetConfig(width=self.width) if self.width is not None else NetConfig.preset(self.preset)
+        net = replace(net, speed_inputs=speed_inputs)
         size = image_size or self.image_size
         return replace(net, height=size[0], image_width=size[1]) if size else net
 
@@ -84,21 +86,26 @@ class TrainConfig:
         return self.epochs + self.dagger_rounds * self.dagger_epochs
 
 
-def data_image_size(roots: Sequence[str | os.PathLike]) -> tuple[int, int]:
-    """The (height, width) of the images of every dataset in ``roots``; a ValueError if one is
-    empty or they differ."""
-    sizes = {}
+def data_shapes(roots: Sequence[str | os.PathLike]) -> tuple[tuple[int, int], int]:
+    """The image (height, width) and the speed input's width of every dataset in ``roots``;
+    a ValueError if one is empty or they differ."""
+    shapes = {}
     for root in roots:
         reader = DatasetReader(root)
         if len(reader) == 0:
             raise ValueError(f"data {root}: holds no frames")
-        shape = tuple(reader[0]["image"].shape)
+        frame = reader[0]
+        shape, speeds = tuple(frame["image"].shape), tuple(frame["wheel_speeds"].shape)
         if len(shape) != 3 or shape[2] != 3:
             raise ValueError(f"data {root}: images of shape {shape}, expected (height, width, 3)")
-        sizes[str(root)] = shape[:2]
-    if len(set(sizes.values())) > 1:
-        raise ValueError(f"data: datasets of different image sizes {sizes}; train on one size")
-    return next(iter(sizes.values()))
+        if len(speeds) != 1 or not 1 <= speeds[0] <= MAX_SPEED_INPUTS:
+            raise ValueError(f"data {root}: speed inputs of shape {speeds}, expected (k,) with 1 <= k <= {MAX_SPEED_INPUTS}")
+        shapes[str(root)] = (shape[:2], speeds[0])
+    if len({s for s, _ in shapes.values()}) > 1:
+        raise ValueError(f"data: datasets of different image sizes { {r: s for r, (s, _) in shapes.items()} }; train on one size")
+    if len({k for _, k in shapes.values()}) > 1:
+        raise ValueError(f"data: datasets of different speed-input widths { {r: k for r, (_, k) in shapes.items()} }; train on one width")
+    return next(iter(shapes.values()))
 
 
 class Frames:
@@ -196,12 +203,15 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
     state_json = out / "train_state.json"
     if out.exists() and any(out.iterdir()) and not state_json.exists():
         raise FileExistsError(f"{out}: exists with other content and holds no airl training run; choose a new folder")
-    # The network's input size comes from the data, checked before anything is written, so a
+    # The network's input shapes come from the data, checked before anything is written, so a
     # refusal leaves no run folder behind.
-    size = data_image_size(config.data)
+    size, speed_inputs = data_shapes(config.data)
     if config.image_size is not None and tuple(config.image_size) != size:
         raise ValueError(f"image_size: {tuple(config.image_size)} (height, width), but the data's images are {size}")
-    net_config = config.net_config(size)
+    if config.dagger_rounds and (size, speed_inputs) != ((IMAGE_HEIGHT, IMAGE_WIDTH), 4):
+        raise ValueError(f"dagger_rounds: DAgger collects in this project's simulator (160x128 images, 4 wheel speeds), "
+                         f"but the data are {size[1]}x{size[0]} with {speed_inputs} speed inputs; train without DAgger")
+    net_config = config.net_config(size, speed_inputs)
     out.mkdir(parents=True, exist_ok=True)
     if threads:
         torch.set_num_threads(threads)
