@@ -1,19 +1,239 @@
 //! One arithmetic interface for a single rollout (`f32`) and for [`LANES`] rollouts at once
-//! (`wide::f32x8`, SIMD registers). The models and the fast trigonometry are written once,
-//! generic over [`Real`], so the batched path gives the very bits of the scalar path.
+//! ([`f32x8`]). The models, the cost terms and the fast trigonometry are written once, generic
+//! over [`Real`], so the batched path gives the very bits of the scalar path.
 //!
-//! `wide` picks SSE2 or AVX at compile time; on the baseline x86-64 target an f32x8 is two
-//! SSE registers.
+//! [`f32x8`] is eight plain `f32` lanes whose every operation is a loop over the lanes. The
+//! compiler turns those loops into whatever vector registers the enclosing function may use:
+//! two SSE registers in the baseline x86-64 build, one AVX register inside the functions that
+//! [`dispatch`] compiles with `#[target_feature(enable = "avx2,fma")]` (or AVX-512). So one
+//! `pip install .` carries every path and picks one at run time, as numpy does. No operation
+//! is fused (Rust never contracts `a * b + c`), so every path gives the same bits.
 
-use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Sub};
+use std::ops::{Add, AddAssign, BitAnd, BitAndAssign, BitOr, BitOrAssign, BitXor, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
-pub use wide::f32x8;
+mod dispatch;
+pub(crate) use dispatch::multiversion;
+pub use dispatch::{active, default_path, from_env, set_active, supported, Simd, ENV};
 
 /// Rollouts advance in groups of this many, one array per state component (structure of
 /// arrays), so that the per-step arithmetic runs on SIMD registers.
 pub const LANES: usize = 8;
 pub type Lanes = [f32; LANES];
 
+/// Eight `f32` lanes. A mask is an `f32x8` whose lanes are all ones or all zeros (bit
+/// patterns, as SIMD compares give them).
+#[allow(non_camel_case_types)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct f32x8([f32; LANES]);
+
+const TRUE: u32 = u32::MAX;
+
+impl f32x8 {
+    pub const ZERO: Self = Self([0.0; LANES]);
+    pub const ONE: Self = Self([1.0; LANES]);
+
+    #[inline(always)]
+    pub const fn splat(v: f32) -> Self {
+        Self([v; LANES])
+    }
+    #[inline(always)]
+    pub fn to_array(self) -> Lanes {
+        self.0
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        let mut out = [0.0; LANES];
+        for l in 0..LANES {
+            out[l] = f(self.0[l]);
+        }
+        Self(out)
+    }
+    #[inline(always)]
+    fn zip(self, other: Self, f: impl Fn(f32, f32) -> f32) -> Self {
+        let mut out = [0.0; LANES];
+        for l in 0..LANES {
+            out[l] = f(self.0[l], other.0[l]);
+        }
+        Self(out)
+    }
+    #[inline(always)]
+    fn bits(self, other: Self, f: impl Fn(u32, u32) -> u32) -> Self {
+        self.zip(other, |a, b| f32::from_bits(f(a.to_bits(), b.to_bits())))
+    }
+    #[inline(always)]
+    fn mask(self, other: Self, f: impl Fn(f32, f32) -> bool) -> Self {
+        self.zip(other, |a, b| f32::from_bits(if f(a, b) { TRUE } else { 0 }))
+    }
+    #[inline(always)]
+    pub fn simd_lt(self, other: Self) -> Self {
+        self.mask(other, |a, b| a < b)
+    }
+    #[inline(always)]
+    pub fn simd_gt(self, other: Self) -> Self {
+        self.mask(other, |a, b| a > b)
+    }
+    #[inline(always)]
+    pub fn simd_ge(self, other: Self) -> Self {
+        self.mask(other, |a, b| a >= b)
+    }
+    #[inline(always)]
+    pub fn simd_le(self, other: Self) -> Self {
+        self.mask(other, |a, b| a <= b)
+    }
+    #[inline(always)]
+    pub fn simd_eq(self, other: Self) -> Self {
+        self.mask(other, |a, b| a == b)
+    }
+    /// With `self` a mask: `a` where it is set, else `b` (a bitwise blend).
+    #[inline(always)]
+    pub fn select(self, a: Self, b: Self) -> Self {
+        let mut out = [0.0; LANES];
+        for l in 0..LANES {
+            let m = self.0[l].to_bits();
+            out[l] = f32::from_bits((a.0[l].to_bits() & m) | (b.0[l].to_bits() & !m));
+        }
+        Self(out)
+    }
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        self.map(f32::sqrt)
+    }
+    /// The lanes rounded towards zero as `i32` (`cvttps2dq`, where `as i32` would add the
+    /// saturation's scalar checks).
+    ///
+    /// # Safety
+    /// Every lane must be finite and within `i32`'s range.
+    #[inline(always)]
+    pub unsafe fn to_i32_in_range(self) -> [i32; LANES] {
+        // SAFETY: the caller's contract.
+        self.0.map(|v| unsafe { v.to_int_unchecked::<i32>() })
+    }
+    /// [`f32x8::to_i32_in_range`] back as floats: rounded towards zero (SSE2 has no vector
+    /// `trunc`).
+    ///
+    /// # Safety
+    /// As [`f32x8::to_i32_in_range`].
+    #[inline(always)]
+    pub unsafe fn trunc_in_range(self) -> Self {
+        // SAFETY: the caller's contract.
+        Self(unsafe { self.to_i32_in_range() }.map(|i| i as f32))
+    }
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        self.map(|v| f32::from_bits(v.to_bits() & !(1 << 31)))
+    }
+    /// The larger lane, as x86's `maxps` and `wide` give it: the other operand where `other`
+    /// is NaN, and `other` where `self` is NaN or the two are equal.
+    #[inline(always)]
+    pub fn max(self, other: Self) -> Self {
+        self.zip(other, |a, b| if b.is_nan() || a > b { a } else { b })
+    }
+    /// The smaller lane, with `max`'s NaN rule.
+    #[inline(always)]
+    pub fn min(self, other: Self) -> Self {
+        self.zip(other, |a, b| if b.is_nan() || a < b { a } else { b })
+    }
+    /// The lanes' sign bits, lane 0 in bit 0 (`movmskps`).
+    #[inline(always)]
+    pub fn to_bitmask(self) -> u32 {
+        let mut m = 0;
+        for l in 0..LANES {
+            m |= (self.0[l].to_bits() >> 31) << l;
+        }
+        m
+    }
+}
+
+impl From<Lanes> for f32x8 {
+    #[inline(always)]
+    fn from(l: Lanes) -> Self {
+        Self(l)
+    }
+}
+
+impl From<f32> for f32x8 {
+    #[inline(always)]
+    fn from(v: f32) -> Self {
+        Self::splat(v)
+    }
+}
+
+macro_rules! lanewise {
+    ($($trait:ident $method:ident $assign:ident $assign_method:ident $op:tt),*) => {$(
+        impl $trait for f32x8 {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                self.zip(other, |a, b| a $op b)
+            }
+        }
+        impl $assign for f32x8 {
+            #[inline(always)]
+            fn $assign_method(&mut self, other: Self) {
+                *self = *self $op other;
+            }
+        }
+    )*};
+}
+lanewise!(Add add AddAssign add_assign +, Sub sub SubAssign sub_assign -, Mul mul MulAssign mul_assign *);
+
+impl Div for f32x8 {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, other: Self) -> Self {
+        self.zip(other, |a, b| a / b)
+    }
+}
+
+impl Neg for f32x8 {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|v| -v)
+    }
+}
+
+impl BitAnd for f32x8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, other: Self) -> Self {
+        self.bits(other, |a, b| a & b)
+    }
+}
+impl BitOr for f32x8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, other: Self) -> Self {
+        self.bits(other, |a, b| a | b)
+    }
+}
+impl BitXor for f32x8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitxor(self, other: Self) -> Self {
+        self.bits(other, |a, b| a ^ b)
+    }
+}
+impl BitAndAssign for f32x8 {
+    #[inline(always)]
+    fn bitand_assign(&mut self, other: Self) {
+        *self = *self & other;
+    }
+}
+impl BitOrAssign for f32x8 {
+    #[inline(always)]
+    fn bitor_assign(&mut self, other: Self) {
+        *self = *self | other;
+    }
+}
+impl Not for f32x8 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        self.map(|v| f32::from_bits(!v.to_bits()))
+    }
+}
 
 const _: () = assert!(LANES == 8, "f32x8 holds LANES rollouts");
 

@@ -479,3 +479,51 @@ def test_the_ego_mask_lets_a_top_down_camera_see_its_own_car():
     for bad in (np.zeros(5), np.full((4, 4), 0.5)):
         with pytest.raises(ValueError, match="ego_mask"):
             ImageCrashCost(ego_mask=bad)
+
+
+_SIMD_SCRIPT = """
+import numpy as np, airl
+from airl.control.sources import RingCorridorSource
+from airl.costs import ImageCrashCost, SpeedCost
+ring = RingCorridorSource()
+costs = [SpeedCost(), ImageCrashCost(footprint=(1.0, 0.6), memory=5)]
+m = airl.Mppi(airl.MppiConfig(seed=3, num_samples=512), airl.BicycleModel("dynamic"), camera=ring.camera, costs=costs)
+s, out = ring.start(2.0), []
+for _ in range(4):
+    u = m.command(s, ring.costmap(s))
+    out.append(np.asarray(m.plan, np.float32).tobytes().hex() + np.float32(m.effective_sample_size).tobytes().hex())
+    s = airl.BicycleModel("dynamic").step(s, u)
+print(airl.build_info()["simd"], m.simd, "|".join(out))
+"""
+
+
+def test_every_simd_path_gives_the_same_commands_and_a_bad_path_is_refused_at_import():
+    """One build carries every SIMD path; AIRL_SIMD forces one. Each path this CPU has gives
+    the very bits of the baseline (no operation is fused); an unknown or unsupported one fails
+    the import with a ValueError naming the paths this CPU supports, never an illegal
+    instruction."""
+    import os
+    import subprocess
+    import sys
+
+    import airl
+
+    info = airl.build_info()
+    assert info["simd"] in info["simd_supported"] and "baseline" in info["simd_supported"]
+    assert set(info) >= {"version", "arch", "simd", "simd_supported"}
+
+    def run(path):
+        env = {**os.environ, "AIRL_SIMD": path}
+        return subprocess.run([sys.executable, "-c", _SIMD_SCRIPT], capture_output=True, text=True, env=env)
+
+    outputs = {}
+    for path in info["simd_supported"]:
+        done = run(path)
+        assert done.returncode == 0, done.stderr
+        used, mppi_path, bits = done.stdout.split()
+        assert used == mppi_path == path
+        outputs[path] = bits
+    assert len(set(outputs.values())) == 1, "the paths differ"
+    for bad in ("sse9", *({"baseline", "avx2", "avx512"} - set(info["simd_supported"]))):
+        done = run(bad)
+        assert done.returncode != 0 and "ValueError" in done.stderr and "baseline" in done.stderr, done.stderr

@@ -31,6 +31,7 @@ from airl._core import (
     VehicleParams,
     WorldMap,
     __version__,
+    build_info,
 )
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "VehicleParams",
     "WorldMap",
     "__version__",
+    "build_info",
     "pretrained",
 ]
 

@@ -5,9 +5,6 @@ constant and `maturin generate-stubs` writes `_core.pyi` from it.
 
 from _typeshed import Incomplete
 from typing import Any, Final, final
-
-__all__ = ["DT", "IMAGE_HEIGHT", "IMAGE_WIDTH", "__version__", "Appearance", "BicycleModel", "Camera", "ImageCrashCost", "Mppi", "MppiConfig", "Renderer", "SpeedCost", "Track", "VehicleParams", "WorldMap", "WorldMapCost"]
-
 DT: Final[float]
 IMAGE_HEIGHT: Final[int]
 IMAGE_WIDTH: Final[int]
@@ -257,6 +254,11 @@ class Mppi:
         (n, T, 7): re-rolled from the controls they were priced on, the trajectories behind
         `sample_costs`; in the frame of the image pose in image mode, as
         `nominal_trajectory` (to within float rounding). For drawing a subsample coloured by cost.
+        """
+    @property
+    def simd(self, /) -> str:
+        """
+        The SIMD path its rollouts run on (`airl.build_info()["simd"]`, the process's).
         """
     @property
     def temperature(self, /) -> float:
@@ -714,3 +716,12 @@ class WorldMapCost:
     def threshold(self, /) -> float: ...
     @property
     def track_coeff(self, /) -> float: ...
+
+def build_info() -> dict:
+    """
+    What this build runs on: `{"version", "arch", "simd", "simd_supported"}`. `simd` is the
+    path of the rollout kernels, chosen at import from the CPU (AVX2 where it has it, else the
+    baseline) or forced by the environment variable `AIRL_SIMD`; every path gives the same bits.
+    """
+
+def __getattr__(name: str) -> Incomplete: ...

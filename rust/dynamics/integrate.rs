@@ -90,7 +90,7 @@ pub(crate) trait GenericModel {
         for _ in 0..n {
             x = match self.integrator_t() {
                 Integrator::SemiImplicitEuler => self.euler_t(&x, &u, h),
-                Integrator::Rk4 => rk4(|q: &[T; 7]| self.derivative_t(q, &u), &x, h),
+                Integrator::Rk4 => rk4(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, &u), &x, h),
             };
             self.constrain_t(&mut x, &u);
         }
@@ -99,7 +99,7 @@ pub(crate) trait GenericModel {
 
     #[inline(always)]
     fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], h: f32) -> [T; 7] {
-        semi_implicit_euler(|q: &[T; 7]| self.derivative_t(q, u), |q: &mut [T; 7]| self.constrain_t(q, u), s, h)
+        semi_implicit_euler(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, u), #[inline(always)] |q: &mut [T; 7]| self.constrain_t(q, u), s, h)
     }
 
     /// Eight rollouts at once through the same generic step.

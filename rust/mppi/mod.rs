@@ -15,7 +15,7 @@ pub mod sampler;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use wide::f32x8;
+use crate::simd::{f32x8, multiversion, Simd};
 
 use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
@@ -51,6 +51,8 @@ pub struct Mppi {
     sampled_from: Control,
     nominal: Vec<State>,
     nominal_pixels: Vec<Option<(f32, f32)>>,
+    /// The SIMD path of this controller's rollouts; None follows `simd::active()`.
+    simd: Option<Simd>,
 }
 
 /// What one optimisation iteration reads and writes, reused across calls.
@@ -125,6 +127,7 @@ impl Mppi {
             sampled_from: [0.0; 2],
             nominal: Vec::new(),
             nominal_pixels: Vec::new(),
+            simd: None,
             config,
             model,
             camera,
@@ -132,6 +135,24 @@ impl Mppi {
             costs,
             pool,
         })
+    }
+
+    /// The SIMD path this controller's rollouts run on (every path gives the same bits).
+    pub fn simd(&self) -> Simd {
+        self.simd.unwrap_or_else(crate::simd::active)
+    }
+
+    /// Runs this controller on another SIMD path (None: the process's, `simd::active()`); a
+    /// path the CPU lacks is refused.
+    pub fn set_simd(&mut self, simd: Option<Simd>) -> Result<()> {
+        if let Some(s) = simd {
+            if !s.is_supported() {
+                return Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", s.name(),
+                    crate::simd::supported().iter().map(|s| s.name()).collect::<Vec<_>>().join(", "))));
+            }
+        }
+        self.simd = simd;
+        Ok(())
     }
 
     pub fn config(&self) -> &MppiConfig {
@@ -280,6 +301,7 @@ impl Mppi {
             start: &start,
             terms: &terms,
             context: &context,
+            simd: self.simd(),
         };
         let work = &mut self.work;
         for iteration in 0..self.config.iterations as u64 {
@@ -327,6 +349,7 @@ struct Context<'a> {
     start: &'a State,
     terms: &'a [&'a dyn CostTerm],
     context: &'a CostContext<'a>,
+    simd: Simd,
 }
 
 impl Context<'_> {
@@ -345,6 +368,8 @@ impl Context<'_> {
 
         let alpha = lag_alpha(self.config);
         let from = self.executed[1];
+        let simd = self.simd;
+        let rollouts = Rollouts { model, sampler, terms, start, context, plan_now, lo, hi, pure_from, alpha, from, dt, step, iteration, simd };
         noise
             .par_chunks_mut(t)
             .zip(group_costs.par_iter_mut())
@@ -353,50 +378,11 @@ impl Context<'_> {
             .for_each_init(
                 || (vec![[[0.0f32; LANES]; 7]; t], vec![[[0.0f32; LANES]; 2]; t]),
                 |(states, controls), (group, (noise, cost))| {
-                    let mut reached = [f32x8::splat(from[0]), f32x8::splat(from[1])];
-                    let first = group * LANES;
-                    sampler.fill_lanes(step, iteration, first as u64, noise);
-                    if group == 0 {
-                        // Rollout 0 follows the plan itself.
-                        noise.iter_mut().for_each(|e| {
-                            e[0][0] = 0.0;
-                            e[1][0] = 0.0;
-                        });
-                    }
-                    // 1 for lanes sampled around the plan, 0 for pure-noise lanes.
-                    let on_plan = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| (first + l < pure_from) as u8 as f32));
-                    let mut s: [Lanes; 7] = std::array::from_fn(|i| [start[i]; LANES]);
-                    for i in 0..t {
-                        for c in 0..2 {
-                            let p = f32x8::splat(plan_now[i][c]);
-                            let eps = f32x8::from(noise[i][c]);
-                            let v = (on_plan * p + eps).max(f32x8::splat(lo[c])).min(f32x8::splat(hi[c]));
-                            // The update moves the plan towards what was actually applied.
-                            noise[i][c] = (v - p).to_array();
-                            controls[i][c] = v.to_array();
-                        }
-                        if alpha < 1.0 {
-                            // The actuators lag: the car gets what they reached.
-                            let mut applied = [[0.0f32; LANES]; 2];
-                            for c in 0..2 {
-                                reached[c] += f32x8::splat(alpha) * (f32x8::from(controls[i][c]) - reached[c]);
-                                applied[c] = reached[c].to_array();
-                            }
-                            model.step_lanes(&mut s, &applied, dt);
-                        } else {
-                            model.step_lanes(&mut s, &controls[i], dt);
-                        }
-                        states[i] = s;
-                    }
-                    let mut total = [0.0f32; LANES];
-                    for term in terms {
-                        let c = term.rollout_cost_lanes(context, states, controls);
-                        for l in 0..LANES {
-                            total[l] += c[l];
-                        }
-                    }
-                    // A NaN cost (a diverging rollout) must never win.
-                    *cost = total.map(|v| if v.is_finite() { v } else { f32::MAX });
+                    let r = &rollouts;
+                    multiversion!(simd, fn(r: &Rollouts<'_>, group: usize, noise: &mut [[Lanes; 2]], cost: &mut Lanes,
+                                           states: &mut [[Lanes; 7]], controls: &mut [[Lanes; 2]]) -> () {
+                        r.group(group, noise, cost, states, controls)
+                    })
                 },
             );
         for (dst, src) in costs.iter_mut().zip(group_costs.iter().flatten()) {
@@ -444,6 +430,78 @@ impl Context<'_> {
             u[0] = u[0].clamp(lo[0], hi[0]);
             u[1] = u[1].clamp(lo[1], hi[1]);
         }
+    }
+}
+
+/// What the rollouts of one iteration read: everything but the group's own buffers.
+struct Rollouts<'a> {
+    model: &'a BicycleModel,
+    sampler: &'a NoiseSampler,
+    terms: &'a [&'a dyn CostTerm],
+    start: &'a State,
+    context: &'a CostContext<'a>,
+    plan_now: &'a [Control],
+    lo: Control,
+    hi: Control,
+    pure_from: usize,
+    alpha: f32,
+    from: Control,
+    dt: f32,
+    step: u64,
+    iteration: u64,
+    simd: Simd,
+}
+
+impl Rollouts<'_> {
+    /// One group of LANES rollouts: noise, clamped controls, the model, the cost terms. The
+    /// hot loop: compiled once per SIMD path (`multiversion!`), with all it calls inlined.
+    #[inline(always)]
+    fn group(&self, group: usize, noise: &mut [[Lanes; 2]], cost: &mut Lanes, states: &mut [[Lanes; 7]], controls: &mut [[Lanes; 2]]) {
+        let (t, lo, hi) = (noise.len(), self.lo, self.hi);
+        let mut reached = [f32x8::splat(self.from[0]), f32x8::splat(self.from[1])];
+        let first = group * LANES;
+        self.sampler.fill_lanes(self.step, self.iteration, first as u64, noise);
+        if group == 0 {
+            // Rollout 0 follows the plan itself.
+            noise.iter_mut().for_each(|e| {
+                e[0][0] = 0.0;
+                e[1][0] = 0.0;
+            });
+        }
+        // 1 for lanes sampled around the plan, 0 for pure-noise lanes.
+        let on_plan = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| (first + l < self.pure_from) as u8 as f32));
+        let mut s: [Lanes; 7] = std::array::from_fn(|i| [self.start[i]; LANES]);
+        for i in 0..t {
+            for c in 0..2 {
+                let p = f32x8::splat(self.plan_now[i][c]);
+                let eps = f32x8::from(noise[i][c]);
+                let v = (on_plan * p + eps).max(f32x8::splat(lo[c])).min(f32x8::splat(hi[c]));
+                // The update moves the plan towards what was actually applied.
+                noise[i][c] = (v - p).to_array();
+                controls[i][c] = v.to_array();
+            }
+            if self.alpha < 1.0 {
+                // The actuators lag: the car gets what they reached.
+                let mut applied = [[0.0f32; LANES]; 2];
+                for c in 0..2 {
+                    reached[c] += f32x8::splat(self.alpha) * (f32x8::from(controls[i][c]) - reached[c]);
+                    applied[c] = reached[c].to_array();
+                }
+                self.model.step_lanes(&mut s, &applied, self.dt);
+            } else {
+                self.model.step_lanes(&mut s, &controls[i], self.dt);
+            }
+            states[i] = s;
+        }
+        let mut total = [0.0f32; LANES];
+        for term in self.terms {
+            let c = term.rollout_cost_lanes_on(self.simd, self.context, states, controls);
+            for l in 0..LANES {
+                total[l] += c[l];
+            }
+        }
+        // A NaN cost (a diverging rollout) must never win.
+        *cost = total.map(|v| if v.is_finite() { v } else { f32::MAX });
     }
 }
 

@@ -6,10 +6,9 @@
 //! stream is exactly rand_xoshiro's `Xoshiro128PlusPlus` (tested against it); rand's own
 //! generators and `StandardNormal` are scalar and cost more than the whole rollout step.
 
-use wide::{f32x8, i32x8, u32x8};
-
 use crate::rng::splitmix64;
 use crate::dynamics::{Lanes, LANES};
+use crate::simd::f32x8;
 
 /// SplitMix64's finaliser alone: decorrelates nearby counters.
 #[inline]
@@ -18,9 +17,57 @@ fn mix(z: u64) -> u64 {
     splitmix64(&mut s)
 }
 
-#[inline(always)]
-fn rotl(x: u32x8, k: u32) -> u32x8 {
-    (x << k) | (x >> (32 - k))
+/// Eight `u32` lanes: the generators' words (wrapping arithmetic, as xoshiro wants).
+#[allow(non_camel_case_types)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct u32x8([u32; LANES]);
+
+impl u32x8 {
+    #[inline(always)]
+    pub fn to_array(self) -> [u32; LANES] {
+        self.0
+    }
+    #[inline(always)]
+    fn zip(self, other: Self, f: impl Fn(u32, u32) -> u32) -> Self {
+        let mut out = [0; LANES];
+        for l in 0..LANES {
+            out[l] = f(self.0[l], other.0[l]);
+        }
+        Self(out)
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(u32) -> u32) -> Self {
+        let mut out = [0; LANES];
+        for l in 0..LANES {
+            out[l] = f(self.0[l]);
+        }
+        Self(out)
+    }
+    #[inline(always)]
+    fn wrapping_add(self, other: Self) -> Self {
+        self.zip(other, u32::wrapping_add)
+    }
+    #[inline(always)]
+    fn rotl(self, k: u32) -> Self {
+        self.map(|x| x.rotate_left(k))
+    }
+    /// The top 24 bits as an exact float in [0, 2^24).
+    #[inline(always)]
+    fn top24(self) -> f32x8 {
+        let mut out = [0.0; LANES];
+        for l in 0..LANES {
+            out[l] = (self.0[l] >> 8) as i32 as f32;
+        }
+        f32x8::from(out)
+    }
+}
+
+impl std::ops::BitXorAssign for u32x8 {
+    #[inline(always)]
+    fn bitxor_assign(&mut self, other: Self) {
+        *self = self.zip(other, |a, b| a ^ b);
+    }
 }
 
 /// [`LANES`] independent xoshiro128++ generators, one per SIMD lane.
@@ -41,7 +88,7 @@ impl LaneRng {
                 words[2 * pair + 1][l] = (x >> 32) as u32;
             }
         }
-        Self { s: words.map(u32x8::from) }
+        Self { s: words.map(u32x8) }
     }
 
     /// The raw state of one lane, as rand_xoshiro's `from_seed` reads it.
@@ -56,14 +103,14 @@ impl LaneRng {
     #[inline(always)]
     pub fn next_u32(&mut self) -> u32x8 {
         let [s0, s1, s2, s3] = &mut self.s;
-        let out = rotl(*s0 + *s3, 7) + *s0;
-        let t = *s1 << 9u32;
+        let out = s0.wrapping_add(*s3).rotl(7).wrapping_add(*s0);
+        let t = s1.map(|x| x << 9);
         *s2 ^= *s0;
         *s3 ^= *s1;
         *s1 ^= *s2;
         *s0 ^= *s3;
         *s2 ^= t;
-        *s3 = rotl(*s3, 11);
+        *s3 = s3.rotl(11);
         out
     }
 
@@ -72,14 +119,89 @@ impl LaneRng {
     #[inline(always)]
     pub fn next_normal_pair(&mut self) -> (f32x8, f32x8) {
         let unit = f32x8::splat(1.0 / 16_777_216.0); // 2^-24
-        let to_f32 = |x: u32x8| bytemuck::cast::<u32x8, i32x8>(x >> 8u32).round_float();
         // u1 in (0, 1), never 0; u2 in [0, 1).
-        let u1 = (to_f32(self.next_u32()) + f32x8::splat(0.5)) * unit;
-        let u2 = to_f32(self.next_u32()) * unit;
-        let r = (f32x8::splat(-2.0) * u1.ln()).sqrt();
-        let (s, c) = (f32x8::splat(std::f32::consts::TAU) * u2).sin_cos();
+        let u1 = (self.next_u32().top24() + f32x8::splat(0.5)) * unit;
+        let u2 = self.next_u32().top24() * unit;
+        let r = (f32x8::splat(-2.0) * ln_unit(u1)).sqrt();
+        let (s, c) = sin_cos_turn(f32x8::splat(std::f32::consts::TAU) * u2);
         (r * c, r * s)
     }
+}
+
+// The Box-Muller transform's ln and sin_cos: `wide`'s (Agner Fog's vector class library, as
+// `wide` 1.7 computes them without FMA), written out on `f32x8` so that they run on every SIMD
+// path and give the noise the project has always drawn. They are exact copies on the
+// sampler's inputs only; a test compares all 2^24 of each with `wide`.
+
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f32) -> f32x8 {
+    let mut out = [0.0; LANES];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    f32x8::from(out)
+}
+
+#[inline(always)]
+fn bits(x: f32x8, f: impl Fn(u32) -> u32) -> f32x8 {
+    let a = x.to_array();
+    lanes(|l| f32::from_bits(f(a[l].to_bits())))
+}
+
+#[allow(clippy::excessive_precision)] // `wide`'s constants, digit for digit
+/// ln x for the sampler's u1: positive, normal and finite (`wide`'s special cases for zero,
+/// subnormals, infinities and NaN are left out; they never occur here).
+#[inline(always)]
+fn ln_unit(x1: f32x8) -> f32x8 {
+    let c = f32x8::splat;
+    let (p0, p1, p2) = (c(3.3333331174E-1), c(-2.4999993993E-1), c(2.0000714765E-1));
+    let (p3, p4, p5) = (c(-1.6668057665E-1), c(1.4249322787E-1), c(-1.2420140846E-1));
+    let (p6, p7, p8) = (c(1.1676998740E-1), c(-1.1514610310E-1), c(7.0376836292E-2));
+    let (ln2_hi, ln2_lo, half, one) = (c(0.693359375), c(-2.12194440e-4), c(0.5), f32x8::ONE);
+    // The mantissa in [0.5, 1) and the exponent, from the bits.
+    let x = bits(x1, |b| (b & 0x007F_FFFF) | 0x3F00_0000);
+    let e = bits(x1, |b| (b >> 23) | 0x4B00_0000) - c(8_388_608.0 + 127.0);
+    let mask = x.simd_gt(c(std::f32::consts::SQRT_2 * 0.5));
+    let x = (!mask).select(x + x, x);
+    let fe = mask.select(e + one, e);
+    let x = x - one;
+    // polynomial_8!(x, p0 .. p8), its additions in `wide`'s order.
+    let (x2, x4) = (x * x, x * x * (x * x));
+    let x8 = x4 * x4;
+    let res = x4 * (x2 * (p7 * x + p6) + (x * p5 + p4)) + (x8 * p8 + (x2 * (x * p3 + p2) + (x * p1 + p0)));
+    let res = x2 * x * res;
+    let res = fe * ln2_lo + res;
+    let res = res + (x - x2 * half);
+    fe * ln2_hi + res
+}
+
+#[allow(clippy::excessive_precision)]
+/// (sin x, cos x) for the sampler's angles, 0 <= x < 2 pi (`wide`'s range reduction, whose
+/// quadrant is exact below 2^22; its overflow and NaN cases never occur here).
+#[inline(always)]
+fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
+    let c = f32x8::splat;
+    let (dp1, dp2, dp3) = (c(0.78515625_f32 * 2.0), c(2.4187564849853515625E-4_f32 * 2.0), c(3.77489497744594108E-8_f32 * 2.0));
+    let (s0, s1, s2) = (c(-1.6666654611E-1), c(8.3321608736E-3), c(-1.9515295891E-4));
+    let (c0, c1, c2) = (c(4.166664568298827E-2), c(-1.388731625493765E-3), c(2.443315711809948E-5));
+    let xa = x.abs();
+    // The quadrant: round to nearest even (cvtps2dq), exact as an integer below 2^22.
+    let y = (xa * c(2.0 / std::f32::consts::PI) + c(12_582_912.0)) - c(12_582_912.0);
+    // SAFETY: 0 <= y <= 4, an integer.
+    let q: [i32; LANES] = y.to_array().map(|v| unsafe { v.to_int_unchecked::<i32>() });
+    let r = xa - y * dp1;
+    let r = r - y * dp2;
+    let r = r - y * dp3;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let s = (r4 * s2 + (r2 * s1 + s0)) * (r * r2) + r;
+    let cs = (r4 * c2 + (r2 * c1 + c0)) * (r2 * r2) + (f32x8::ONE - c(0.5) * r2);
+    let swap = lanes(|l| f32::from_bits(if q[l] & 1 != 0 { u32::MAX } else { 0 }));
+    let sin = swap.select(cs, s);
+    let xs = x.to_array();
+    let sin_sign = lanes(|l| f32::from_bits((((q[l] << 30) as u32) ^ xs[l].to_bits()) & 0x8000_0000));
+    let cos_sign = lanes(|l| f32::from_bits((((q[l] + 1) & 2) << 30) as u32));
+    (sin ^ sin_sign, swap.select(s, cs) ^ cos_sign)
 }
 
 #[derive(Clone, Debug)]
@@ -132,6 +254,27 @@ mod tests {
             let x = lanes.next_u32().to_array();
             for (l, r) in reference.iter_mut().enumerate() {
                 assert_eq!(x[l], r.next_u32());
+            }
+        }
+    }
+
+    /// The Box-Muller transform's ln and sin_cos give `wide`'s bits on every input the
+    /// sampler makes: all 2^24 values of u1 and of u2.
+    #[test]
+    fn ln_and_sin_cos_are_wides_on_every_sampler_input() {
+        let unit = 1.0 / 16_777_216.0f32;
+        for chunk in 0..(1u32 << 24) / LANES as u32 {
+            let k: [f32; LANES] = std::array::from_fn(|l| ((chunk * LANES as u32 + l as u32) as i32) as f32);
+            let u1: [f32; LANES] = k.map(|v| (v + 0.5) * unit);
+            let angle: [f32; LANES] = k.map(|v| std::f32::consts::TAU * (v * unit));
+            let ours = ln_unit(f32x8::from(u1)).to_array();
+            let theirs = wide::f32x8::from(u1).ln().to_array();
+            let (s, c) = sin_cos_turn(f32x8::from(angle));
+            let (ws, wc) = wide::f32x8::from(angle).sin_cos();
+            for l in 0..LANES {
+                assert_eq!(ours[l].to_bits(), theirs[l].to_bits(), "ln({})", u1[l]);
+                assert_eq!(s.to_array()[l].to_bits(), ws.to_array()[l].to_bits(), "sin({})", angle[l]);
+                assert_eq!(c.to_array()[l].to_bits(), wc.to_array()[l].to_bits(), "cos({})", angle[l]);
             }
         }
     }

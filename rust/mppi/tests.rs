@@ -109,8 +109,14 @@ fn image_mode_keeps_the_car_in_a_ring_corridor() {
 }
 
 fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
+    commands_with(threads, image_mode, None, true)
+}
+
+/// Five steps of commands, plans, sample sizes and cost sums, on a SIMD path (None: the
+/// process's) with the dynamic or the kinematic model.
+fn commands_with(threads: usize, image_mode: bool, simd: Option<crate::simd::Simd>, dynamic: bool) -> Vec<Control> {
     let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, ..Default::default() };
-    let model = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+    let model = if dynamic { BicycleModel::dynamic(VehicleParams::default()) } else { BicycleModel::kinematic(VehicleParams::default()) }.unwrap();
     let cam = Camera::autorally(160, 128).unwrap();
     let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
     let body = Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap());
@@ -120,6 +126,7 @@ fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
         vec![Box::new(SpeedCost::default()), Box::new(WorldMapCost { footprint: body, track_coeff: 1.0, ..Default::default() })]
     };
     let mut mppi = Mppi::with_costs(config, model.clone(), camera, map, costs).unwrap();
+    mppi.set_simd(simd).unwrap();
     let mut s = start_on_ring();
     let mut out = Vec::new();
     for _ in 0..5 {
@@ -146,6 +153,40 @@ fn same_seed_gives_bit_identical_commands_with_1_or_2_threads() {
         assert_eq!(bits(&one), bits(&two));
         assert_eq!(bits(&one), bits(&commands_with_threads(1, image_mode)));
     }
+}
+
+/// Every SIMD path this CPU has gives the baseline's bits: no operation is fused, so the
+/// tolerance is zero. Both models, both modes, the footprint and the costmap memory.
+#[test]
+fn every_simd_path_gives_the_baseline_bits() {
+    use crate::simd::Simd;
+    let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
+    assert!(crate::simd::supported().contains(&Simd::Baseline));
+    for image_mode in [false, true] {
+        for dynamic in [false, true] {
+            let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), dynamic));
+            for simd in crate::simd::supported() {
+                assert_eq!(bits(&commands_with(2, image_mode, Some(simd), dynamic)), baseline, "{simd:?}, image {image_mode}, dynamic {dynamic}");
+            }
+        }
+    }
+}
+
+#[test]
+fn an_unknown_or_unsupported_simd_path_is_refused_naming_the_supported_ones() {
+    use crate::simd::Simd;
+    let err = Simd::parse("sse9").unwrap_err().to_string();
+    assert!(err.contains("unknown") && err.contains("baseline"), "{err}");
+    assert_eq!(Simd::parse(" AVX2 ").ok(), Simd::Avx2.is_supported().then_some(Simd::Avx2));
+    let (mut mppi, _) = image_mppi(small_config());
+    for simd in Simd::ALL {
+        assert_eq!(mppi.set_simd(Some(simd)).is_ok(), simd.is_supported(), "{simd:?}");
+        if !simd.is_supported() {
+            assert!(Simd::parse(simd.name()).unwrap_err().to_string().contains("not supported"));
+        }
+    }
+    mppi.set_simd(None).unwrap();
+    assert_eq!(mppi.simd(), crate::simd::active());
 }
 
 #[test]

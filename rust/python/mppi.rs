@@ -200,6 +200,12 @@ impl PyMppi {
         Ok(to_numpy(py, Ix1(c.len()), c))
     }
 
+    /// The SIMD path its rollouts run on (`airl.build_info()["simd"]`, the process's).
+    #[getter]
+    fn simd(&self, py: Python<'_>) -> PyResult<&'static str> {
+        self.with(py, |m| m.simd().name())
+    }
+
     /// 1 / sum(w_k^2) of the last iteration: from 1 (one rollout dominates) to K.
     #[getter]
     fn effective_sample_size(&self, py: Python<'_>) -> PyResult<f32> {

@@ -1,11 +1,11 @@
 //! Image mode: predicted positions, relative to the pose at which the image was taken, go
 //! through the camera into the costmap; a high-cost pixel is a crash.
 
-use wide::f32x8;
+use crate::simd::f32x8;
 
 use super::memory::MAX_MEMORY;
 use super::footprint;
-use super::{crash_sum, crash_sum_lanes, CostContext, CostTerm, CostmapMemory, Footprint, Mode, Observation};
+use super::{crash_sum, crash_sum_lanes, lanes_on_every_path, CostContext, CostTerm, CostmapMemory, Footprint, Mode, Observation};
 use crate::camera::Projection;
 use crate::dynamics::{Control, Lanes, State, LANES, X, Y, YAW};
 use crate::error::{check_non_negative, Error, Result};
@@ -114,9 +114,12 @@ impl ImageCrashCost {
         // The gather is eight scalar loads, at pixel (0, 0) for lanes out of view. The flat
         // index is made in the vector unit, floored by truncation (u, v >= 0): exact in f32
         // below 2^24 pixels, which `rollout_cost_lanes` checks.
-        let col = inside.select(u, zero).fast_trunc_int().round_float();
-        let row = inside.select(v, zero).fast_trunc_int().round_float();
-        let index = (row * k.stride + col).fast_trunc_int().to_array();
+        // SAFETY: lanes out of view are 0; in view, 0 <= u < width and 0 <= v < height (so
+        // neither is NaN), and row * stride + col < 2^24.
+        let (col, row) = unsafe { (inside.select(u, zero).trunc_in_range(), inside.select(v, zero).trunc_in_range()) };
+        // black_box keeps the index arithmetic in the vector unit: left alone, the compiler
+        // would redo it lane by lane for the loads below.
+        let index = std::hint::black_box(unsafe { (row * k.stride + col).to_i32_in_range() });
         let mut values: Lanes = std::array::from_fn(|l| k.data.get(index[l] as usize).copied().unwrap_or(0.0));
         if let Some(ego) = k.ego {
             for l in 0..LANES {
@@ -223,8 +226,12 @@ impl CostTerm for ImageCrashCost {
         })
     }
 
-    #[inline]
-    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+    lanes_on_every_path!(ImageCrashCost);
+}
+
+impl ImageCrashCost {
+    #[inline(always)]
+    fn lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
         let (Some(projection), Some(costmap)) = (ctx.projection, ctx.costmap) else { return [0.0; LANES] };
         let rows = projection.rows.map(|r| r.map(f32x8::splat));
         let [a, b, c] = rows;
@@ -243,15 +250,9 @@ impl CostTerm for ImageCrashCost {
             remember,
             ego: self.ego_mask.as_ref(),
         };
-        crash_sum_lanes(states.len(), self.coeff, self.sticky, true, |t, _| {
+        crash_sum_lanes(states.len(), self.coeff, self.sticky, true, #[inline(always)] |t, _| {
             let s = &states[t];
             let (x0, y0) = (f32x8::from(s[X]), f32x8::from(s[Y]));
-            let (mut hit, mut extra) = (zero, zero);
-            let mut price = |hp: [f32x8; 3], x: f32x8, y: f32x8| {
-                let (h, e) = self.price_lanes(&lookup, hp, x, y);
-                hit |= h;
-                extra += e;
-            };
             let base = [a[0] * x0 + a[1] * y0 + a[3], b[0] * x0 + b[1] * y0 + b[3], c[0] * x0 + c[1] * y0 + c[3]];
             match &self.footprint {
                 Some(f) => {
@@ -260,13 +261,19 @@ impl CostTerm for ImageCrashCost {
                     let pixels = f.outline(base, fwd, left);
                     // Ground positions only for the memory's lookups.
                     let ground = if remember { f.outline([x0, y0], [cs, sn], [-sn, cs]) } else { [[zero; 2]; footprint::OUTLINE] };
+                    let (mut hit, mut extra) = (zero, zero);
                     for (hp, g) in pixels.iter().zip(&ground) {
-                        price(*hp, g[0], g[1]);
+                        let (h, e) = self.price_lanes(&lookup, *hp, g[0], g[1]);
+                        hit |= h;
+                        extra += e;
                     }
+                    (hit, extra)
                 }
-                None => price(base, x0, y0),
+                None => {
+                    let (hit, extra) = self.price_lanes(&lookup, base, x0, y0);
+                    (zero | hit, zero + extra)
+                }
             }
-            (hit, extra)
         })
     }
 }

@@ -19,7 +19,7 @@ pub use memory::CostmapMemory;
 pub use speed::SpeedCost;
 pub use world_map::WorldMapCost;
 
-use wide::f32x8;
+use crate::simd::{f32x8, Simd};
 
 use crate::camera::Projection;
 use crate::costmap::{ImageCostmap, WorldMap};
@@ -87,7 +87,34 @@ pub trait CostTerm: Send + Sync + std::fmt::Debug {
     fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
         scalar_lanes(self, ctx, states, controls)
     }
+
+    /// [`CostTerm::rollout_cost_lanes`] compiled for the SIMD path `simd`, which the optimiser
+    /// calls. The default runs the baseline code; the built-in terms override it with
+    /// `multiversion!` (a speed-up only: every path gives the same bits).
+    fn rollout_cost_lanes_on(&self, simd: Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+        let _ = simd;
+        self.rollout_cost_lanes(ctx, states, controls)
+    }
 }
+
+/// The `rollout_cost_lanes` and `rollout_cost_lanes_on` of a built-in term whose inherent
+/// `#[inline(always)] fn lanes(&self, ctx, states, controls) -> Lanes` holds the vector loop.
+macro_rules! lanes_on_every_path {
+    ($term:ty) => {
+        #[inline]
+        fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+            self.lanes(ctx, states, controls)
+        }
+
+        fn rollout_cost_lanes_on(&self, simd: $crate::simd::Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+            let term = self;
+            $crate::simd::multiversion!(simd, fn(term: &$term, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+                term.lanes(ctx, states, controls)
+            })
+        }
+    };
+}
+pub(crate) use lanes_on_every_path;
 
 /// [`CostTerm::rollout_cost`] lane by lane.
 pub(crate) fn scalar_lanes<C: CostTerm + ?Sized>(term: &C, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {

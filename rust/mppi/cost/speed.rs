@@ -1,8 +1,8 @@
 //! C_speed (v_d - v_x)^2 at every step: the paper's speed term.
 
-use wide::f32x8;
+use crate::simd::f32x8;
 
-use super::{CostContext, CostTerm};
+use super::{lanes_on_every_path, CostContext, CostTerm};
 use crate::dynamics::{Control, Lanes, State, VX};
 use crate::error::{Error, Result};
 
@@ -40,8 +40,12 @@ impl CostTerm for SpeedCost {
         self.coeff * states.iter().map(|s| (self.desired - s[VX]).powi(2)).sum::<f32>()
     }
 
-    #[inline]
-    fn rollout_cost_lanes(&self, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+    lanes_on_every_path!(SpeedCost);
+}
+
+impl SpeedCost {
+    #[inline(always)]
+    fn lanes(&self, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let desired = f32x8::splat(self.desired);
         let mut sum = f32x8::ZERO;
         for s in states {

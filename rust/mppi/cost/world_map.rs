@@ -1,9 +1,9 @@
 //! World mode: the metric track map (0 centre line, 1 border, above 1 off the track), for the
 //! expert that knows the map.
 
-use wide::f32x8;
+use crate::simd::f32x8;
 
-use super::{crash_sum, crash_sum_lanes, CostContext, CostTerm, Footprint, Mode};
+use super::{crash_sum, crash_sum_lanes, lanes_on_every_path, CostContext, CostTerm, Footprint, Mode};
 use crate::dynamics::{Control, Lanes, State, LANES, X, Y, YAW};
 use crate::error::{check_non_negative, Result};
 use crate::math;
@@ -69,10 +69,14 @@ impl CostTerm for WorldMapCost {
         })
     }
 
-    #[inline]
-    fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+    lanes_on_every_path!(WorldMapCost);
+}
+
+impl WorldMapCost {
+    #[inline(always)]
+    fn lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let Some(map) = ctx.world_map else { return [0.0; LANES] };
-        crash_sum_lanes(states.len(), self.coeff, self.sticky, false, |t, _| {
+        crash_sum_lanes(states.len(), self.coeff, self.sticky, false, #[inline(always)] |t, _| {
             let s = &states[t];
             // Bilinear lookups stay scalar; the sums are vectorised.
             let v = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| map.value(s[X][l], s[Y][l])));

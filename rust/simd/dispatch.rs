@@ -1,0 +1,150 @@
+//! Which SIMD path the rollout kernels run on. One build carries them all; the path is chosen
+//! once from the CPU ([`default_path`]), or forced with the environment variable
+//! `AIRL_SIMD` (`baseline`, `avx2`, `avx512`) or [`set_active`], for tests and benchmarks.
+//! A path the CPU lacks is refused, so an illegal instruction can never run.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+
+use crate::error::{Error, Result};
+
+/// The environment variable that forces a path.
+pub const ENV: &str = "AIRL_SIMD";
+
+/// A SIMD path. `Baseline` is the build's own target: SSE2 on x86-64, NEON on aarch64.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Simd {
+    Baseline,
+    /// AVX2 and FMA (x86-64-v3). FMA is enabled but never used for a product and a sum, so
+    /// that the bits stay the baseline's.
+    Avx2,
+    /// AVX-512 F and VL on top of AVX2 (x86-64-v4 without BW and DQ), on eight lanes.
+    Avx512,
+}
+
+impl Simd {
+    pub const ALL: [Simd; 3] = [Simd::Baseline, Simd::Avx2, Simd::Avx512];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Baseline => "baseline",
+            Simd::Avx2 => "avx2",
+            Simd::Avx512 => "avx512",
+        }
+    }
+
+    /// A path by name; an unknown or unsupported one is refused with the paths this CPU has.
+    pub fn parse(name: &str) -> Result<Simd> {
+        let simd = Simd::ALL.into_iter().find(|s| s.name() == name.trim().to_ascii_lowercase());
+        match simd {
+            Some(s) if s.is_supported() => Ok(s),
+            Some(s) => Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", s.name(), names()))),
+            None => Err(Error::config("simd", format!("unknown path {name:?}; this CPU supports {}", names()))),
+        }
+    }
+
+    /// Whether this CPU can run the path.
+    pub fn is_supported(self) -> bool {
+        match self {
+            Simd::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => {
+                Simd::Avx2.is_supported() && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// The paths this CPU supports, narrowest first.
+pub fn supported() -> Vec<Simd> {
+    Simd::ALL.into_iter().filter(|s| s.is_supported()).collect()
+}
+
+fn names() -> String {
+    supported().iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
+}
+
+const UNSET: u8 = u8::MAX;
+static ACTIVE: AtomicU8 = AtomicU8::new(UNSET);
+
+/// The path a CPU runs unless told otherwise: AVX2 where it has it, else the baseline.
+/// AVX-512 is offered but never the default: on eight lanes it gains nothing over AVX2 and
+/// lost on the footprint and the dynamic model (`docs/results/bench_mppi.txt`).
+pub fn default_path() -> Simd {
+    if Simd::Avx2.is_supported() {
+        Simd::Avx2
+    } else {
+        Simd::Baseline
+    }
+}
+
+/// The path in use: `AIRL_SIMD` if it names a supported one, else [`default_path`]. (The
+/// Python module refuses a bad `AIRL_SIMD` at import, through [`from_env`].)
+pub fn active() -> Simd {
+    match ACTIVE.load(Ordering::Relaxed) {
+        UNSET => {
+            let simd = from_env().ok().flatten().unwrap_or_else(default_path);
+            ACTIVE.store(simd as u8, Ordering::Relaxed);
+            simd
+        }
+        v => Simd::ALL[v as usize],
+    }
+}
+
+/// Forces a path for the whole process; one the CPU lacks is refused.
+pub fn set_active(simd: Simd) -> Result<()> {
+    if !simd.is_supported() {
+        return Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", simd.name(), names())));
+    }
+    ACTIVE.store(simd as u8, Ordering::Relaxed);
+    Ok(())
+}
+
+/// The path `AIRL_SIMD` forces: None when it is unset or empty, an error when it names an
+/// unknown or unsupported path.
+pub fn from_env() -> Result<Option<Simd>> {
+    match std::env::var(ENV) {
+        Ok(v) if !v.trim().is_empty() => Simd::parse(&v).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// Calls a function compiled once per path and runs the copy of the `simd` path:
+///
+/// ```ignore
+/// multiversion!(simd, fn(term: &SpeedCost, states: &[[Lanes; 7]]) -> Lanes { term.lanes(states) })
+/// ```
+///
+/// The arguments are named after variables in scope, which are passed. Everything the body
+/// calls must be `#[inline(always)]` to be compiled for the path too (a call that is not
+/// inlined runs the baseline code: still correct, only slower).
+macro_rules! multiversion {
+    ($simd:expr, fn($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {{
+        #[inline(always)]
+        fn baseline($($arg: $ty),*) -> $ret $body
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn avx2($($arg: $ty),*) -> $ret {
+            baseline($($arg),*)
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+        unsafe fn avx512($($arg: $ty),*) -> $ret {
+            baseline($($arg),*)
+        }
+        let simd: $crate::simd::Simd = $simd;
+        // Checked at every call (a cached CPUID bit), so no caller can run a path the CPU lacks.
+        match if simd.is_supported() { simd } else { $crate::simd::Simd::Baseline } {
+            // SAFETY: the path's features were found on this CPU, just above.
+            #[cfg(target_arch = "x86_64")]
+            $crate::simd::Simd::Avx2 => unsafe { avx2($($arg),*) },
+            #[cfg(target_arch = "x86_64")]
+            $crate::simd::Simd::Avx512 => unsafe { avx512($($arg),*) },
+            _ => baseline($($arg),*),
+        }
+    }};
+}
+pub(crate) use multiversion;
