@@ -5,7 +5,7 @@
 //! [`f32x8`] is eight plain `f32` lanes whose every operation is a loop over the lanes. The
 //! compiler turns those loops into whatever vector registers the enclosing function may use:
 //! two SSE registers in the baseline x86-64 build, one AVX register inside the functions that
-//! [`dispatch`] compiles with `#[target_feature(enable = "avx2,fma")]` (or AVX-512). So one
+//! [`dispatch`] compiles with `#[target_feature(enable = "avx2,fma")]`. So one
 //! `pip install .` carries every path and picks one at run time, as numpy does. No operation
 //! is fused (Rust never contracts `a * b + c`), so every path gives the same bits.
 
@@ -20,39 +20,58 @@ pub use dispatch::{active, default_path, from_env, set_active, supported, Simd, 
 pub const LANES: usize = 8;
 pub type Lanes = [f32; LANES];
 
-/// Eight `f32` lanes. A mask is an `f32x8` whose lanes are all ones or all zeros (bit
+/// Two groups of lanes side by side: the rollout loop advances this many at once, so that
+/// the two groups' independent chains of dependent operations interleave (one group's step
+/// is mostly latency: each operation waits for the one before).
+pub const WIDE: usize = 2 * LANES;
+pub type WideLanes = [f32; WIDE];
+
+/// `N` plain `f32` lanes. A mask is an `F32s` whose lanes are all ones or all zeros (bit
 /// patterns, as SIMD compares give them).
-#[allow(non_camel_case_types)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
-pub struct f32x8([f32; LANES]);
+pub struct F32s<const N: usize>([f32; N]);
+
+/// [`LANES`] lanes: one group of rollouts.
+#[allow(non_camel_case_types)]
+pub type f32x8 = F32s<LANES>;
+/// [`WIDE`] lanes: two groups of rollouts in one register pair.
+#[allow(non_camel_case_types)]
+pub type f32x16 = F32s<WIDE>;
+
+impl<const N: usize> Default for F32s<N> {
+    #[inline(always)]
+    fn default() -> Self {
+        Self([0.0; N])
+    }
+}
 
 const TRUE: u32 = u32::MAX;
 
-impl f32x8 {
-    pub const ZERO: Self = Self([0.0; LANES]);
-    pub const ONE: Self = Self([1.0; LANES]);
+impl<const N: usize> F32s<N> {
+    pub const ZERO: Self = Self([0.0; N]);
+    pub const ONE: Self = Self([1.0; N]);
 
     #[inline(always)]
     pub const fn splat(v: f32) -> Self {
-        Self([v; LANES])
+        Self([v; N])
     }
     #[inline(always)]
-    pub fn to_array(self) -> Lanes {
+    pub fn to_array(self) -> [f32; N] {
         self.0
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
-        let mut out = [0.0; LANES];
-        for l in 0..LANES {
+        let mut out = [0.0; N];
+        for l in 0..N {
             out[l] = f(self.0[l]);
         }
         Self(out)
     }
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(f32, f32) -> f32) -> Self {
-        let mut out = [0.0; LANES];
-        for l in 0..LANES {
+        let mut out = [0.0; N];
+        for l in 0..N {
             out[l] = f(self.0[l], other.0[l]);
         }
         Self(out)
@@ -88,8 +107,8 @@ impl f32x8 {
     /// With `self` a mask: `a` where it is set, else `b` (a bitwise blend).
     #[inline(always)]
     pub fn select(self, a: Self, b: Self) -> Self {
-        let mut out = [0.0; LANES];
-        for l in 0..LANES {
+        let mut out = [0.0; N];
+        for l in 0..N {
             let m = self.0[l].to_bits();
             out[l] = f32::from_bits((a.0[l].to_bits() & m) | (b.0[l].to_bits() & !m));
         }
@@ -105,7 +124,7 @@ impl f32x8 {
     /// # Safety
     /// Every lane must be finite and within `i32`'s range.
     #[inline(always)]
-    pub unsafe fn to_i32_in_range(self) -> [i32; LANES] {
+    pub unsafe fn to_i32_in_range(self) -> [i32; N] {
         // SAFETY: the caller's contract.
         self.0.map(|v| unsafe { v.to_int_unchecked::<i32>() })
     }
@@ -138,21 +157,43 @@ impl f32x8 {
     #[inline(always)]
     pub fn to_bitmask(self) -> u32 {
         let mut m = 0;
-        for l in 0..LANES {
+        for l in 0..N {
             m |= (self.0[l].to_bits() >> 31) << l;
         }
         m
     }
 }
 
-impl From<Lanes> for f32x8 {
+impl f32x16 {
+    /// Two groups side by side: `a`'s lanes, then `b`'s.
     #[inline(always)]
-    fn from(l: Lanes) -> Self {
+    pub fn concat(a: f32x8, b: f32x8) -> Self {
+        let mut out = [0.0; WIDE];
+        for l in 0..LANES {
+            out[l] = a.0[l];
+            out[LANES + l] = b.0[l];
+        }
+        Self(out)
+    }
+    /// Group `g`'s lanes (0 or 1).
+    #[inline(always)]
+    pub fn half(self, g: usize) -> Lanes {
+        let mut out = [0.0; LANES];
+        for l in 0..LANES {
+            out[l] = self.0[g * LANES + l];
+        }
+        out
+    }
+}
+
+impl<const N: usize> From<[f32; N]> for F32s<N> {
+    #[inline(always)]
+    fn from(l: [f32; N]) -> Self {
         Self(l)
     }
 }
 
-impl From<f32> for f32x8 {
+impl<const N: usize> From<f32> for F32s<N> {
     #[inline(always)]
     fn from(v: f32) -> Self {
         Self::splat(v)
@@ -161,14 +202,14 @@ impl From<f32> for f32x8 {
 
 macro_rules! lanewise {
     ($($trait:ident $method:ident $assign:ident $assign_method:ident $op:tt),*) => {$(
-        impl $trait for f32x8 {
+        impl<const N: usize> $trait for F32s<N> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, other: Self) -> Self {
                 self.zip(other, |a, b| a $op b)
             }
         }
-        impl $assign for f32x8 {
+        impl<const N: usize> $assign for F32s<N> {
             #[inline(always)]
             fn $assign_method(&mut self, other: Self) {
                 *self = *self $op other;
@@ -178,7 +219,7 @@ macro_rules! lanewise {
 }
 lanewise!(Add add AddAssign add_assign +, Sub sub SubAssign sub_assign -, Mul mul MulAssign mul_assign *);
 
-impl Div for f32x8 {
+impl<const N: usize> Div for F32s<N> {
     type Output = Self;
     #[inline(always)]
     fn div(self, other: Self) -> Self {
@@ -186,7 +227,7 @@ impl Div for f32x8 {
     }
 }
 
-impl Neg for f32x8 {
+impl<const N: usize> Neg for F32s<N> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
@@ -194,40 +235,40 @@ impl Neg for f32x8 {
     }
 }
 
-impl BitAnd for f32x8 {
+impl<const N: usize> BitAnd for F32s<N> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, other: Self) -> Self {
         self.bits(other, |a, b| a & b)
     }
 }
-impl BitOr for f32x8 {
+impl<const N: usize> BitOr for F32s<N> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, other: Self) -> Self {
         self.bits(other, |a, b| a | b)
     }
 }
-impl BitXor for f32x8 {
+impl<const N: usize> BitXor for F32s<N> {
     type Output = Self;
     #[inline(always)]
     fn bitxor(self, other: Self) -> Self {
         self.bits(other, |a, b| a ^ b)
     }
 }
-impl BitAndAssign for f32x8 {
+impl<const N: usize> BitAndAssign for F32s<N> {
     #[inline(always)]
     fn bitand_assign(&mut self, other: Self) {
         *self = *self & other;
     }
 }
-impl BitOrAssign for f32x8 {
+impl<const N: usize> BitOrAssign for F32s<N> {
     #[inline(always)]
     fn bitor_assign(&mut self, other: Self) {
         *self = *self | other;
     }
 }
-impl Not for f32x8 {
+impl<const N: usize> Not for F32s<N> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
@@ -235,7 +276,7 @@ impl Not for f32x8 {
     }
 }
 
-const _: () = assert!(LANES == 8, "f32x8 holds LANES rollouts");
+const _: () = assert!(LANES == 8 && WIDE <= 32, "f32x8 holds LANES rollouts; a bitmask holds WIDE");
 
 /// What the models need of a number: IEEE arithmetic, comparisons and selects.
 pub trait Real:
@@ -312,19 +353,19 @@ impl Real for f32 {
     }
 }
 
-impl Real for f32x8 {
-    type Mask = f32x8;
+impl<const N: usize> Real for F32s<N> {
+    type Mask = Self;
     #[inline(always)]
     fn splat(v: f32) -> Self {
-        f32x8::splat(v)
+        Self::splat(v)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        f32x8::sqrt(self)
+        F32s::sqrt(self)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        f32x8::abs(self)
+        F32s::abs(self)
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
@@ -354,14 +395,4 @@ impl Real for f32x8 {
     fn select(mask: Self, a: Self, b: Self) -> Self {
         mask.select(a, b)
     }
-}
-
-#[inline(always)]
-pub fn load(l: &Lanes) -> f32x8 {
-    f32x8::from(*l)
-}
-
-#[inline(always)]
-pub fn store(v: f32x8) -> Lanes {
-    v.to_array()
 }

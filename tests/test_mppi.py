@@ -524,6 +524,7 @@ def test_every_simd_path_gives_the_same_commands_and_a_bad_path_is_refused_at_im
         assert used == mppi_path == path
         outputs[path] = bits
     assert len(set(outputs.values())) == 1, "the paths differ"
-    for bad in ("sse9", *({"baseline", "avx2", "avx512"} - set(info["simd_supported"]))):
+    # An unknown path (there is no AVX-512 one), and a known one this CPU lacks.
+    for bad in ("sse9", "avx512", *({"baseline", "avx2"} - set(info["simd_supported"]))):
         done = run(bad)
         assert done.returncode != 0 and "ValueError" in done.stderr and "baseline" in done.stderr, done.stderr

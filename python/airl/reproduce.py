@@ -199,6 +199,10 @@ register(Figure(
     ("bench_mppi.txt",), ("bash benches/bench_mppi.sh {out}/bench_mppi.txt",),
     ("bash benches/bench_mppi.sh {out}/bench_mppi.txt --quick",), 8))
 register(Figure(
+    "kernel-loop", "the rollout loop's instructions per sample-step, per cycle, and its share of the vector ports' peak (needs perf)",
+    ("kernel_loop.md",), ("python benches/kernel_loop.py --markdown {out}/kernel_loop.md",),
+    ("python benches/kernel_loop.py --calls 200 --markdown {out}/kernel_loop.md",), 1))
+register(Figure(
     "bench-dynamics", "each piece of a rollout alone, per sample-step (criterion)",
     ("bench_dynamics_camera.txt",), ("cargo bench --bench dynamics_camera > {out}/bench_dynamics_camera.txt",),
     ("cargo bench --bench dynamics_camera -- --quick > {out}/bench_dynamics_camera.txt",), 4))

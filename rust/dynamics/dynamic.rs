@@ -1,12 +1,12 @@
 //! The dynamic bicycle.
 
-use super::integrate::{clamp_control, dynamics_via_generic, pose_rates, GenericModel, Integrator};
+use super::integrate::{clamp_control, dynamics_via_generic, pose_rates, GenericModel, Integrator, Steering};
 use super::params::{VehicleParams, GRAVITY};
 use super::state::*;
 use super::{Dynamics, ModelKind};
 use crate::error::Result;
 use crate::math;
-use crate::simd::{Lanes, Real};
+use crate::simd::Real;
 
 /// Dynamic bicycle with a simplified magic-formula tyre, F_y = mu F_z sin(C atan(B alpha)),
 /// static axle loads, and the drive force at the CG. Below `low_speed` it blends into the
@@ -23,12 +23,15 @@ pub struct DynamicBicycle {
 const KINEMATIC_RELAXATION: f32 = 0.05;
 
 impl GenericModel for DynamicBicycle {
+    fn params_t(&self) -> &VehicleParams {
+        &self.params
+    }
+
     #[inline(always)]
-    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7] {
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7] {
         let p = &self.params;
         let c = T::splat;
-        let delta = u[STEERING] * c(p.max_steer);
-        let (sd, cd) = math::sin_cos(delta);
+        let (delta, sd, cd) = (steer.delta, steer.sin, steer.cos);
         let fx = p.longitudinal_force_t(u[THROTTLE], s[VX]);
         let (vx, vy, r) = (s[VX], s[VY], s[YAW_RATE]);
 
@@ -36,9 +39,14 @@ impl GenericModel for DynamicBicycle {
         let alpha_f = delta - math::atan((vy + c(p.lf) * r) / vx_safe);
         let alpha_r = -math::atan((vy - c(p.lr) * r) / vx_safe);
         let l = p.wheelbase();
-        let tyre = |alpha: T, fz: f32| c(p.friction * fz) * math::sin_cos(c(p.tyre_c) * math::atan(c(p.tyre_b) * alpha)).0;
-        let fy_f = tyre(alpha_f, p.mass * GRAVITY * p.lr / l);
-        let fy_r = tyre(alpha_r, p.mass * GRAVITY * p.lf / l);
+        // Local functions, not closures: a closure the compiler leaves out of line runs on the
+        // baseline SIMD path.
+        #[inline(always)]
+        fn tyre<T: Real>(p: &VehicleParams, alpha: T, fz: f32) -> T {
+            T::splat(p.friction * fz) * math::sin_cos(T::splat(p.tyre_c) * math::atan(T::splat(p.tyre_b) * alpha)).0
+        }
+        let fy_f = tyre(p, alpha_f, p.mass * GRAVITY * p.lr / l);
+        let fy_r = tyre(p, alpha_r, p.mass * GRAVITY * p.lf / l);
 
         let inv_m = c(1.0 / p.mass);
         let ay_dyn = (fy_r + fy_f * cd) * inv_m;
@@ -47,7 +55,7 @@ impl GenericModel for DynamicBicycle {
         let dr_dyn = (c(p.lf) * fy_f * cd - c(p.lr) * fy_r) / c(p.iz);
 
         // Kinematic limit: v_y and yaw rate relax towards the no-slip values.
-        let kappa = sd / cd / c(l);
+        let kappa = steer.curvature;
         let dvx_kin = fx * inv_m;
         let inv_tau = c(1.0 / KINEMATIC_RELAXATION);
         let dvy_kin = (c(p.lr) * kappa * vx - vy) * inv_tau;
@@ -56,16 +64,19 @@ impl GenericModel for DynamicBicycle {
 
         let half_low = c(0.5 * p.low_speed);
         let w = ((vx - half_low) / half_low).max(c(0.0)).min(c(1.0));
-        let mix = |dyn_: T, kin: T| kin + w * (dyn_ - kin);
+        #[inline(always)]
+        fn blend<T: Real>(w: T, dyn_: T, kin: T) -> T {
+            kin + w * (dyn_ - kin)
+        }
         let (dx, dy) = pose_rates(s);
         [
             dx,
             dy,
             r,
-            p.roll_rate_t(s[ROLL], mix(ay_dyn, ay_kin)),
-            mix(dvx_dyn, dvx_kin),
-            mix(dvy_dyn, dvy_kin),
-            mix(dr_dyn, dr_kin),
+            p.roll_rate_t(s[ROLL], blend(w, ay_dyn, ay_kin)),
+            blend(w, dvx_dyn, dvx_kin),
+            blend(w, dvy_dyn, dvy_kin),
+            blend(w, dr_dyn, dr_kin),
         ]
     }
 

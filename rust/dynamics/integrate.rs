@@ -1,9 +1,10 @@
 //! Integration: the integrators, the public [`Dynamics`] trait that steps any model, and the
 //! generic code the built-in models share between one lane (`f32`) and eight (`f32x8`).
 
+use super::params::VehicleParams;
 use super::state::*;
 use crate::math;
-use crate::simd::{self, f32x8, Lanes, Real, LANES};
+use crate::simd::{F32s, Lanes, Real, WideLanes, LANES, WIDE};
 
 /// How a model integrates its derivative over one fixed step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,6 +64,20 @@ pub trait Dynamics: Send + Sync {
         }
     }
 
+    /// Advances [`WIDE`] states at once, as [`Dynamics::step_lanes`] does for [`LANES`]: two
+    /// groups side by side, so that their steps interleave. The default steps each group.
+    #[inline]
+    fn step_wide(&self, s: &mut [WideLanes; 7], u: &[WideLanes; 2], dt: f32) {
+        for half in 0..WIDE / LANES {
+            let part = |x: &WideLanes| -> Lanes { std::array::from_fn(|l| x[half * LANES + l]) };
+            let mut sh: [Lanes; 7] = std::array::from_fn(|i| part(&s[i]));
+            self.step_lanes(&mut sh, &[part(&u[0]), part(&u[1])], dt);
+            for i in 0..7 {
+                s[i][half * LANES..(half + 1) * LANES].copy_from_slice(&sh[i]);
+            }
+        }
+    }
+
     /// Rolls `controls` out from `s0`; `out[t]` is the state after `t + 1` steps.
     fn rollout(&self, s0: &State, controls: &[Control], dt: f32, out: &mut [State]) {
         let mut s = *s0;
@@ -73,43 +88,82 @@ pub trait Dynamics: Send + Sync {
     }
 }
 
+/// What a step's control fixes for every derivative evaluation within it: the front wheel
+/// angle, its sine and cosine, and the no-slip curvature tan(delta) / L. Computed once per
+/// step rather than once per evaluation (RK4 makes four), with the same operations, so the
+/// same bits.
+#[derive(Clone, Copy)]
+pub(crate) struct Steering<T> {
+    pub delta: T,
+    pub sin: T,
+    pub cos: T,
+    pub curvature: T,
+}
+
+impl<T: Real> Steering<T> {
+    /// For a clamped steering command in [-1, 1].
+    #[inline(always)]
+    pub fn new(p: &VehicleParams, steer: T) -> Self {
+        let delta = steer * T::splat(p.max_steer);
+        let (sin, cos) = math::sin_cos(delta);
+        Self { delta, sin, cos, curvature: sin / cos / T::splat(p.wheelbase()) }
+    }
+}
+
 /// The built-in models, written once for one lane (`f32`) or eight (`f32x8`).
 pub(crate) trait GenericModel {
-    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7];
+    fn params_t(&self) -> &VehicleParams;
+    /// The derivative under the clamped control `u`, whose steering terms are `steer`.
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7];
     /// Re-imposes algebraic relations (the kinematic model's v_y and yaw rate).
-    fn constrain_t<T: Real>(&self, _s: &mut [T; 7], _u: &[T; 2]) {}
+    fn constrain_t<T: Real>(&self, _s: &mut [T; 7], _steer: &Steering<T>) {}
     fn integrator_t(&self) -> Integrator;
     fn substeps_t(&self) -> u32;
 
     #[inline(always)]
     fn step_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
         let u = clamp_control(u);
+        let steer = Steering::new(self.params_t(), u[STEERING]);
         let n = self.substeps_t().max(1);
         let h = dt / n as f32;
         let mut x = *s;
         for _ in 0..n {
             x = match self.integrator_t() {
-                Integrator::SemiImplicitEuler => self.euler_t(&x, &u, h),
-                Integrator::Rk4 => rk4(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, &u), &x, h),
+                // The semi-implicit step leaves the state constrained.
+                Integrator::SemiImplicitEuler => self.euler_t(&x, &u, &steer, h),
+                Integrator::Rk4 => {
+                    let mut x = rk4(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, &u, &steer), &x, h);
+                    self.constrain_t(&mut x, &steer);
+                    x
+                }
             };
-            self.constrain_t(&mut x, &u);
         }
         x
     }
 
     #[inline(always)]
-    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], h: f32) -> [T; 7] {
-        semi_implicit_euler(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, u), #[inline(always)] |q: &mut [T; 7]| self.constrain_t(q, u), s, h)
+    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>, h: f32) -> [T; 7] {
+        semi_implicit_euler(
+            #[inline(always)]
+            |q: &[T; 7]| self.derivative_t(q, u, steer),
+            #[inline(always)]
+            |q: &mut [T; 7]| self.constrain_t(q, steer),
+            s,
+            h,
+        )
     }
 
-    /// Eight rollouts at once through the same generic step.
+    /// `N` rollouts at once through the same generic step: eight (`step_lanes`) or sixteen
+    /// (`step_wide`).
     #[inline(always)]
-    fn step_lanes_t(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
-        let sv: [f32x8; 7] = std::array::from_fn(|i| simd::load(&s[i]));
-        let uv = [simd::load(&u[0]), simd::load(&u[1])];
-        let n = self.step_t(&sv, &uv, dt);
+    fn step_simd_t<const N: usize>(&self, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
+        let mut sv = [F32s::<N>::ZERO; 7];
         for i in 0..7 {
-            s[i] = simd::store(n[i]);
+            sv[i] = F32s::from(s[i]);
+        }
+        let n = self.step_t(&sv, &[F32s::from(u[0]), F32s::from(u[1])], dt);
+        for i in 0..7 {
+            s[i] = n[i].to_array();
         }
     }
 }
@@ -142,13 +196,26 @@ pub(crate) fn semi_implicit_euler<T: Real>(f: impl Fn(&[T; 7]) -> [T; 7], constr
 /// Classical RK4 of `f` over one step `h`.
 #[inline(always)]
 pub(crate) fn rk4<T: Real, const N: usize>(f: impl Fn(&[T; N]) -> [T; N], s: &[T; N], h: f32) -> [T; N] {
-    let add = |a: &[T; N], k: &[T; N], c: f32| -> [T; N] { std::array::from_fn(|i| a[i] + T::splat(c) * k[i]) };
+    // Loops, not `array::from_fn`: a closure the compiler leaves out of line would run on the
+    // baseline SIMD path.
+    #[inline(always)]
+    fn add<T: Real, const N: usize>(a: &[T; N], k: &[T; N], c: f32) -> [T; N] {
+        let mut out = *a;
+        for i in 0..N {
+            out[i] = a[i] + T::splat(c) * k[i];
+        }
+        out
+    }
     let k1 = f(s);
     let k2 = f(&add(s, &k1, 0.5 * h));
     let k3 = f(&add(s, &k2, 0.5 * h));
     let k4 = f(&add(s, &k3, h));
     let (two, sixth) = (T::splat(2.0), T::splat(h / 6.0));
-    std::array::from_fn(|i| s[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]))
+    let mut out = *s;
+    for i in 0..N {
+        out[i] = s[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
+    }
+    out
 }
 
 #[inline(always)]
@@ -170,11 +237,12 @@ macro_rules! dynamics_via_generic {
         impl Dynamics for $model {
             #[inline]
             fn derivative(&self, s: &State, u: &Control) -> State {
-                self.derivative_t(s, &clamp_control(u))
+                let u = clamp_control(u);
+                self.derivative_t(s, &u, &Steering::new(self.params_t(), u[STEERING]))
             }
             #[inline]
             fn constrain(&self, s: &mut State, u: &Control) {
-                self.constrain_t(s, &clamp_control(u))
+                self.constrain_t(s, &Steering::new(self.params_t(), clamp_control(u)[STEERING]))
             }
             fn integrator(&self) -> Integrator {
                 self.integrator_t()
@@ -187,8 +255,12 @@ macro_rules! dynamics_via_generic {
                 self.step_t(s, u, dt)
             }
             #[inline(always)]
-            fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
-                self.step_lanes_t(s, u, dt)
+            fn step_lanes(&self, s: &mut [$crate::simd::Lanes; 7], u: &[$crate::simd::Lanes; 2], dt: f32) {
+                self.step_simd_t(s, u, dt)
+            }
+            #[inline(always)]
+            fn step_wide(&self, s: &mut [$crate::simd::WideLanes; 7], u: &[$crate::simd::WideLanes; 2], dt: f32) {
+                self.step_simd_t(s, u, dt)
             }
         }
     };

@@ -1,12 +1,12 @@
 //! The kinematic bicycle.
 
-use super::integrate::{clamp_control, dynamics_via_generic, GenericModel, Integrator};
+use super::integrate::{clamp_control, dynamics_via_generic, GenericModel, Integrator, Steering};
 use super::params::VehicleParams;
 use super::state::*;
 use super::{Dynamics, ModelKind};
 use crate::error::{Error, Result};
 use crate::math;
-use crate::simd::{Lanes, Real};
+use crate::simd::Real;
 
 /// Kinematic bicycle: no tyre slip. Yaw rate v_x tan(delta) / L and v_y = lr * yaw rate
 /// (the CG's velocity for a rear axle that rolls without side slip), so the rear axle follows
@@ -17,18 +17,15 @@ pub struct KinematicBicycle {
     pub integrator: Integrator,
 }
 
-impl KinematicBicycle {
-    #[inline(always)]
-    fn curvature<T: Real>(&self, steer: T) -> T {
-        math::tan(steer * T::splat(self.params.max_steer)) / T::splat(self.params.wheelbase())
-    }
-}
-
 impl GenericModel for KinematicBicycle {
+    fn params_t(&self) -> &VehicleParams {
+        &self.params
+    }
+
     #[inline(always)]
-    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2]) -> [T; 7] {
+    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7] {
         let p = &self.params;
-        let kappa = self.curvature(u[STEERING]);
+        let kappa = steer.curvature;
         let ax = p.longitudinal_force_t(u[THROTTLE], s[VX]) / T::splat(p.mass);
         let r = s[VX] * kappa;
         let vy = T::splat(p.lr) * r;
@@ -45,8 +42,8 @@ impl GenericModel for KinematicBicycle {
     }
 
     #[inline(always)]
-    fn constrain_t<T: Real>(&self, s: &mut [T; 7], u: &[T; 2]) {
-        s[YAW_RATE] = s[VX] * self.curvature(u[STEERING]);
+    fn constrain_t<T: Real>(&self, s: &mut [T; 7], steer: &Steering<T>) {
+        s[YAW_RATE] = s[VX] * steer.curvature;
         s[VY] = T::splat(self.params.lr) * s[YAW_RATE];
     }
 
@@ -58,13 +55,14 @@ impl GenericModel for KinematicBicycle {
         1
     }
 
-    /// The semi-implicit Euler step written out, so that the hot loop computes the curvature
-    /// and the heading's sine and cosine once: the same scheme as [`GenericModel::euler_t`].
+    /// The semi-implicit Euler step written out, so that the hot loop computes the heading's
+    /// sine and cosine once: the same scheme as [`GenericModel::euler_t`], its result
+    /// constrained (v_y and the yaw rate from the new v_x).
     #[inline(always)]
-    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
+    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>, dt: f32) -> [T; 7] {
         let p = &self.params;
         let (h, half) = (T::splat(dt), T::splat(0.5));
-        let kappa = self.curvature(u[STEERING]);
+        let kappa = steer.curvature;
         let vx0 = s[VX];
         let r0 = vx0 * kappa;
         let vx1 = vx0 + h * (p.longitudinal_force_t(u[THROTTLE], vx0) / T::splat(p.mass));

@@ -2,6 +2,7 @@
 
 use super::{DynamicBicycle, Dynamics, Integrator, KinematicBicycle, Lanes, VehicleParams};
 use super::state::{Control, State};
+use crate::simd::WideLanes;
 use crate::error::{Error, Result};
 
 /// The most internal substeps per step a model may take.
@@ -90,6 +91,10 @@ macro_rules! models {
             #[inline(always)]
             fn step_lanes(&self, s: &mut [Lanes; 7], u: &[Lanes; 2], dt: f32) {
                 match self { $(BicycleModel::$variant(m) => m.step_lanes(s, u, dt)),+ }
+            }
+            #[inline(always)]
+            fn step_wide(&self, s: &mut [WideLanes; 7], u: &[WideLanes; 2], dt: f32) {
+                match self { $(BicycleModel::$variant(m) => m.step_wide(s, u, dt)),+ }
             }
         }
     };

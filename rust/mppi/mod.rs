@@ -15,7 +15,7 @@ pub mod sampler;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use crate::simd::{f32x8, multiversion, Simd};
+use crate::simd::{f32x16, f32x8, multiversion, Simd, WideLanes, WIDE};
 
 use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
@@ -145,13 +145,7 @@ impl Mppi {
     /// Runs this controller on another SIMD path (None: the process's, `simd::active()`); a
     /// path the CPU lacks is refused.
     pub fn set_simd(&mut self, simd: Option<Simd>) -> Result<()> {
-        if let Some(s) = simd {
-            if !s.is_supported() {
-                return Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", s.name(),
-                    crate::simd::supported().iter().map(|s| s.name()).collect::<Vec<_>>().join(", "))));
-            }
-        }
-        self.simd = simd;
+        self.simd = simd.map(Simd::check).transpose()?;
         Ok(())
     }
 
@@ -370,18 +364,17 @@ impl Context<'_> {
         let from = self.executed[1];
         let simd = self.simd;
         let rollouts = Rollouts { model, sampler, terms, start, context, plan_now, lo, hi, pure_from, alpha, from, dt, step, iteration, simd };
+        // Two groups per task, side by side in the lanes (`Rollouts::pair`).
         noise
-            .par_chunks_mut(t)
-            .zip(group_costs.par_iter_mut())
+            .par_chunks_mut(PAIR * t)
+            .zip(group_costs.par_chunks_mut(PAIR))
             .enumerate()
-            .with_min_len(2)
             .for_each_init(
-                || (vec![[[0.0f32; LANES]; 7]; t], vec![[[0.0f32; LANES]; 2]; t]),
-                |(states, controls), (group, (noise, cost))| {
+                || Scratch::new(t),
+                |scratch, (pair, (noise, cost))| {
                     let r = &rollouts;
-                    multiversion!(simd, fn(r: &Rollouts<'_>, group: usize, noise: &mut [[Lanes; 2]], cost: &mut Lanes,
-                                           states: &mut [[Lanes; 7]], controls: &mut [[Lanes; 2]]) -> () {
-                        r.group(group, noise, cost, states, controls)
+                    multiversion!(simd, fn(r: &Rollouts<'_>, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
+                        r.pair(pair, noise, cost, scratch)
                     })
                 },
             );
@@ -452,56 +445,93 @@ struct Rollouts<'a> {
     simd: Simd,
 }
 
-impl Rollouts<'_> {
-    /// One group of LANES rollouts: noise, clamped controls, the model, the cost terms. The
-    /// hot loop: compiled once per SIMD path (`multiversion!`), with all it calls inlined.
-    #[inline(always)]
-    fn group(&self, group: usize, noise: &mut [[Lanes; 2]], cost: &mut Lanes, states: &mut [[Lanes; 7]], controls: &mut [[Lanes; 2]]) {
-        let (t, lo, hi) = (noise.len(), self.lo, self.hi);
-        let mut reached = [f32x8::splat(self.from[0]), f32x8::splat(self.from[1])];
-        let first = group * LANES;
-        self.sampler.fill_lanes(self.step, self.iteration, first as u64, noise);
-        if group == 0 {
-            // Rollout 0 follows the plan itself.
-            noise.iter_mut().for_each(|e| {
-                e[0][0] = 0.0;
-                e[1][0] = 0.0;
-            });
+/// Groups per rollout task: [`WIDE`] lanes.
+const PAIR: usize = WIDE / LANES;
+const _: () = assert!(PAIR == 2, "Rollouts::pair draws two groups' noise");
+
+/// One rayon worker's buffers for a pair of groups: each group's states and controls, as the
+/// cost terms read them, and the noise of the spare group beside a lone last one.
+struct Scratch {
+    states: [Vec<[Lanes; 7]>; PAIR],
+    controls: [Vec<[Lanes; 2]>; PAIR],
+    spare: Vec<[Lanes; 2]>,
+}
+
+impl Scratch {
+    fn new(t: usize) -> Self {
+        Self {
+            states: std::array::from_fn(|_| vec![[[0.0; LANES]; 7]; t]),
+            controls: std::array::from_fn(|_| vec![[[0.0; LANES]; 2]; t]),
+            spare: vec![[[0.0; LANES]; 2]; t],
         }
+    }
+}
+
+impl Rollouts<'_> {
+    /// Two groups of LANES rollouts side by side (the last may be alone, beside a spare group
+    /// whose rollouts are dropped): noise, clamped controls, the model, the cost terms. Each
+    /// lane computes what it would alone, so the bits do not depend on the pairing. The hot
+    /// loop: compiled once per SIMD path (`multiversion!`), with all it calls inlined.
+    #[inline(always)]
+    fn pair(&self, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
+        let (lo, hi) = (self.lo, self.hi);
+        let t = self.plan_now.len();
+        let Scratch { states, controls, spare } = scratch;
+        let (na, nb) = if cost.len() == PAIR { noise.split_at_mut(t) } else { (noise, &mut spare[..]) };
+        let noise = [na, nb];
+        let first = pair * WIDE;
+        let group_rng = |g: usize| self.sampler.lanes(self.step, self.iteration, (first + g * LANES) as u64);
+        let mut rng = [group_rng(0), group_rng(1)];
+        let mut reached = [f32x16::splat(self.from[0]), f32x16::splat(self.from[1])];
         // 1 for lanes sampled around the plan, 0 for pure-noise lanes.
-        let on_plan = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| (first + l < self.pure_from) as u8 as f32));
-        let mut s: [Lanes; 7] = std::array::from_fn(|i| [self.start[i]; LANES]);
+        let on_plan = f32x16::from(std::array::from_fn::<f32, WIDE, _>(|l| (first + l < self.pure_from) as u8 as f32));
+        let mut s: [WideLanes; 7] = std::array::from_fn(|i| [self.start[i]; WIDE]);
         for i in 0..t {
+            // The noise is drawn in the loop, so that its independent arithmetic fills the
+            // gaps of the model's dependent chain. (No closures here: one the compiler leaves
+            // out of line runs on the baseline path.)
+            let drawn = [self.sampler.draw(&mut rng[0]), self.sampler.draw(&mut rng[1])];
+            let mut u = [[0.0f32; WIDE]; 2];
             for c in 0..2 {
-                let p = f32x8::splat(self.plan_now[i][c]);
-                let eps = f32x8::from(noise[i][c]);
-                let v = (on_plan * p + eps).max(f32x8::splat(lo[c])).min(f32x8::splat(hi[c]));
+                let mut eps = f32x16::concat(drawn[0][c], drawn[1][c]).to_array();
+                if pair == 0 {
+                    // Rollout 0 follows the plan itself.
+                    eps[0] = 0.0;
+                }
+                let p = f32x16::splat(self.plan_now[i][c]);
+                let v = (on_plan * p + f32x16::from(eps)).max(f32x16::splat(lo[c])).min(f32x16::splat(hi[c]));
                 // The update moves the plan towards what was actually applied.
-                noise[i][c] = (v - p).to_array();
-                controls[i][c] = v.to_array();
+                for g in 0..PAIR {
+                    noise[g][i][c] = (v - p).half(g);
+                    controls[g][i][c] = v.half(g);
+                }
+                u[c] = v.to_array();
             }
             if self.alpha < 1.0 {
                 // The actuators lag: the car gets what they reached.
-                let mut applied = [[0.0f32; LANES]; 2];
                 for c in 0..2 {
-                    reached[c] += f32x8::splat(self.alpha) * (f32x8::from(controls[i][c]) - reached[c]);
-                    applied[c] = reached[c].to_array();
+                    reached[c] += f32x16::splat(self.alpha) * (f32x16::from(u[c]) - reached[c]);
+                    u[c] = reached[c].to_array();
                 }
-                self.model.step_lanes(&mut s, &applied, self.dt);
-            } else {
-                self.model.step_lanes(&mut s, &controls[i], self.dt);
             }
-            states[i] = s;
-        }
-        let mut total = [0.0f32; LANES];
-        for term in self.terms {
-            let c = term.rollout_cost_lanes_on(self.simd, self.context, states, controls);
-            for l in 0..LANES {
-                total[l] += c[l];
+            self.model.step_wide(&mut s, &u, self.dt);
+            for g in 0..PAIR {
+                for k in 0..7 {
+                    states[g][i][k] = f32x16::from(s[k]).half(g);
+                }
             }
         }
-        // A NaN cost (a diverging rollout) must never win.
-        *cost = total.map(|v| if v.is_finite() { v } else { f32::MAX });
+        for (g, cost) in cost.iter_mut().enumerate() {
+            let mut total = [0.0f32; LANES];
+            for term in self.terms {
+                let c = term.rollout_cost_lanes_on(self.simd, self.context, &states[g], &controls[g]);
+                for l in 0..LANES {
+                    total[l] += c[l];
+                }
+            }
+            // A NaN cost (a diverging rollout) must never win.
+            *cost = total.map(|v| if v.is_finite() { v } else { f32::MAX });
+        }
     }
 }
 

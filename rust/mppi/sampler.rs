@@ -70,10 +70,30 @@ impl std::ops::BitXorAssign for u32x8 {
     }
 }
 
+/// Storage the compiler keeps whole in one vector register (or two) from one time step to the
+/// next: an array of lanes carried around a loop is split into scalars, and put together
+/// again with an insert per lane at every step.
+#[cfg(target_arch = "x86_64")]
+type Word = std::arch::x86_64::__m256i;
+#[cfg(not(target_arch = "x86_64"))]
+type Word = [u32; LANES];
+
+#[inline(always)]
+fn word(v: u32x8) -> Word {
+    // SAFETY: both are 32 bytes of plain integers, every bit pattern valid.
+    unsafe { std::mem::transmute::<[u32; LANES], Word>(v.0) }
+}
+
+#[inline(always)]
+fn lanes_of(w: Word) -> u32x8 {
+    // SAFETY: as in `word`.
+    u32x8(unsafe { std::mem::transmute::<Word, [u32; LANES]>(w) })
+}
+
 /// [`LANES`] independent xoshiro128++ generators, one per SIMD lane.
 #[derive(Clone, Debug)]
 pub struct LaneRng {
-    s: [u32x8; 4],
+    s: [Word; 4],
 }
 
 impl LaneRng {
@@ -88,29 +108,31 @@ impl LaneRng {
                 words[2 * pair + 1][l] = (x >> 32) as u32;
             }
         }
-        Self { s: words.map(u32x8) }
+        Self { s: words.map(|w| word(u32x8(w))) }
     }
 
     /// The raw state of one lane, as rand_xoshiro's `from_seed` reads it.
     pub fn lane_seed(&self, lane: usize) -> [u8; 16] {
         let mut seed = [0u8; 16];
-        for (i, word) in self.s.iter().enumerate() {
-            seed[4 * i..4 * i + 4].copy_from_slice(&word.to_array()[lane].to_le_bytes());
+        for (i, w) in self.s.iter().enumerate() {
+            seed[4 * i..4 * i + 4].copy_from_slice(&lanes_of(*w).to_array()[lane].to_le_bytes());
         }
         seed
     }
 
     #[inline(always)]
     pub fn next_u32(&mut self) -> u32x8 {
-        let [s0, s1, s2, s3] = &mut self.s;
-        let out = s0.wrapping_add(*s3).rotl(7).wrapping_add(*s0);
+        let [w0, w1, w2, w3] = self.s;
+        let (mut s0, mut s1, mut s2, mut s3) = (lanes_of(w0), lanes_of(w1), lanes_of(w2), lanes_of(w3));
+        let out = s0.wrapping_add(s3).rotl(7).wrapping_add(s0);
         let t = s1.map(|x| x << 9);
-        *s2 ^= *s0;
-        *s3 ^= *s1;
-        *s1 ^= *s2;
-        *s0 ^= *s3;
-        *s2 ^= t;
-        *s3 = s3.rotl(11);
+        s2 ^= s0;
+        s3 ^= s1;
+        s1 ^= s2;
+        s0 ^= s3;
+        s2 ^= t;
+        s3 = s3.rotl(11);
+        self.s = [word(s0), word(s1), word(s2), word(s3)];
         out
     }
 
@@ -187,8 +209,6 @@ fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
     let xa = x.abs();
     // The quadrant: round to nearest even (cvtps2dq), exact as an integer below 2^22.
     let y = (xa * c(2.0 / std::f32::consts::PI) + c(12_582_912.0)) - c(12_582_912.0);
-    // SAFETY: 0 <= y <= 4, an integer.
-    let q: [i32; LANES] = y.to_array().map(|v| unsafe { v.to_int_unchecked::<i32>() });
     let r = xa - y * dp1;
     let r = r - y * dp2;
     let r = r - y * dp3;
@@ -196,12 +216,20 @@ fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
     let r4 = r2 * r2;
     let s = (r4 * s2 + (r2 * s1 + s0)) * (r * r2) + r;
     let cs = (r4 * c2 + (r2 * c1 + c0)) * (r2 * r2) + (f32x8::ONE - c(0.5) * r2);
-    let swap = lanes(|l| f32::from_bits(if q[l] & 1 != 0 { u32::MAX } else { 0 }));
+    // The quadrant's masks and signs, as `wide`'s integer lanes compute them (plain loops over
+    // the lanes, which the compiler keeps in vector registers).
+    let (ya, xs) = (y.to_array(), x.to_array());
+    let (mut swap, mut sin_sign, mut cos_sign) = ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
+    for l in 0..LANES {
+        // SAFETY: 0 <= y <= 4, an integer.
+        let q = unsafe { ya[l].to_int_unchecked::<i32>() };
+        swap[l] = f32::from_bits(((q & 1) as u32).wrapping_neg());
+        sin_sign[l] = f32::from_bits((((q << 30) as u32) ^ xs[l].to_bits()) & 0x8000_0000);
+        cos_sign[l] = f32::from_bits((((q + 1) & 2) << 30) as u32);
+    }
+    let swap = f32x8::from(swap);
     let sin = swap.select(cs, s);
-    let xs = x.to_array();
-    let sin_sign = lanes(|l| f32::from_bits((((q[l] << 30) as u32) ^ xs[l].to_bits()) & 0x8000_0000));
-    let cos_sign = lanes(|l| f32::from_bits((((q[l] + 1) & 2) << 30) as u32));
-    (sin ^ sin_sign, swap.select(s, cs) ^ cos_sign)
+    (sin ^ f32x8::from(sin_sign), swap.select(s, cs) ^ f32x8::from(cos_sign))
 }
 
 #[derive(Clone, Debug)]
@@ -221,15 +249,27 @@ impl NoiseSampler {
         mix(mix(mix(self.seed ^ 0x5851_f42d_4c95_7f2d) ^ step) ^ ((iteration << 32) | sample))
     }
 
-    /// Fills `out[t] = [throttle lanes, steering lanes]` for samples `first .. first + LANES`,
-    /// scaled by the per-control standard deviations.
+    /// The generators of samples `first .. first + LANES`.
+    #[inline(always)]
+    pub fn lanes(&self, step: u64, iteration: u64, first: u64) -> LaneRng {
+        LaneRng::from_keys(std::array::from_fn(|l| self.key(step, iteration, first + l as u64)))
+    }
+
+    /// The next time step's [throttle, steering] noise of one group, scaled by the per-control
+    /// standard deviations.
+    #[inline(always)]
+    pub fn draw(&self, rng: &mut LaneRng) -> [f32x8; 2] {
+        let (a, b) = rng.next_normal_pair();
+        [a * f32x8::splat(self.std[0]), b * f32x8::splat(self.std[1])]
+    }
+
+    /// Fills `out[t] = [throttle lanes, steering lanes]` for samples `first .. first + LANES`:
+    /// what [`NoiseSampler::draw`] gives step after step.
     #[inline(always)]
     pub fn fill_lanes(&self, step: u64, iteration: u64, first: u64, out: &mut [[Lanes; 2]]) {
-        let mut rng = LaneRng::from_keys(std::array::from_fn(|l| self.key(step, iteration, first + l as u64)));
-        let (sa, sb) = (f32x8::splat(self.std[0]), f32x8::splat(self.std[1]));
+        let mut rng = self.lanes(step, iteration, first);
         for e in out.iter_mut() {
-            let (a, b) = rng.next_normal_pair();
-            *e = [(a * sa).to_array(), (b * sb).to_array()];
+            *e = self.draw(&mut rng).map(f32x8::to_array);
         }
     }
 }

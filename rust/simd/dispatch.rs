@@ -1,6 +1,6 @@
 //! Which SIMD path the rollout kernels run on. One build carries them all; the path is chosen
 //! once from the CPU ([`default_path`]), or forced with the environment variable
-//! `AIRL_SIMD` (`baseline`, `avx2`, `avx512`) or [`set_active`], for tests and benchmarks.
+//! `AIRL_SIMD` (`baseline`, `avx2`) or [`set_active`], for tests and benchmarks.
 //! A path the CPU lacks is refused, so an illegal instruction can never run.
 
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -17,18 +17,17 @@ pub enum Simd {
     /// AVX2 and FMA (x86-64-v3). FMA is enabled but never used for a product and a sum, so
     /// that the bits stay the baseline's.
     Avx2,
-    /// AVX-512 F and VL on top of AVX2 (x86-64-v4 without BW and DQ), on eight lanes.
-    Avx512,
 }
+// No AVX-512 path: built and measured, it was slower than AVX2 on every kernel here, and the
+// compiler left the dynamic model's sixteen lanes scalar on it (README, "Speed").
 
 impl Simd {
-    pub const ALL: [Simd; 3] = [Simd::Baseline, Simd::Avx2, Simd::Avx512];
+    pub const ALL: [Simd; 2] = [Simd::Baseline, Simd::Avx2];
 
     pub fn name(self) -> &'static str {
         match self {
             Simd::Baseline => "baseline",
             Simd::Avx2 => "avx2",
-            Simd::Avx512 => "avx512",
         }
     }
 
@@ -36,9 +35,17 @@ impl Simd {
     pub fn parse(name: &str) -> Result<Simd> {
         let simd = Simd::ALL.into_iter().find(|s| s.name() == name.trim().to_ascii_lowercase());
         match simd {
-            Some(s) if s.is_supported() => Ok(s),
-            Some(s) => Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", s.name(), names()))),
+            Some(s) => s.check(),
             None => Err(Error::config("simd", format!("unknown path {name:?}; this CPU supports {}", names()))),
+        }
+    }
+
+    /// The path itself if this CPU can run it, else the error that names the ones it can.
+    pub fn check(self) -> Result<Simd> {
+        if self.is_supported() {
+            Ok(self)
+        } else {
+            Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", self.name(), names())))
         }
     }
 
@@ -48,10 +55,6 @@ impl Simd {
             Simd::Baseline => true,
             #[cfg(target_arch = "x86_64")]
             Simd::Avx2 => std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
-            #[cfg(target_arch = "x86_64")]
-            Simd::Avx512 => {
-                Simd::Avx2.is_supported() && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl")
-            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -71,8 +74,6 @@ const UNSET: u8 = u8::MAX;
 static ACTIVE: AtomicU8 = AtomicU8::new(UNSET);
 
 /// The path a CPU runs unless told otherwise: AVX2 where it has it, else the baseline.
-/// AVX-512 is offered but never the default: on eight lanes it gains nothing over AVX2 and
-/// lost on the footprint and the dynamic model (`docs/results/bench_mppi.txt`).
 pub fn default_path() -> Simd {
     if Simd::Avx2.is_supported() {
         Simd::Avx2
@@ -96,10 +97,7 @@ pub fn active() -> Simd {
 
 /// Forces a path for the whole process; one the CPU lacks is refused.
 pub fn set_active(simd: Simd) -> Result<()> {
-    if !simd.is_supported() {
-        return Err(Error::config("simd", format!("{:?} is not supported by this CPU; it supports {}", simd.name(), names())));
-    }
-    ACTIVE.store(simd as u8, Ordering::Relaxed);
+    ACTIVE.store(simd.check()? as u8, Ordering::Relaxed);
     Ok(())
 }
 
@@ -130,19 +128,12 @@ macro_rules! multiversion {
         unsafe fn avx2($($arg: $ty),*) -> $ret {
             baseline($($arg),*)
         }
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-        unsafe fn avx512($($arg: $ty),*) -> $ret {
-            baseline($($arg),*)
-        }
         let simd: $crate::simd::Simd = $simd;
         // Checked at every call (a cached CPUID bit), so no caller can run a path the CPU lacks.
         match if simd.is_supported() { simd } else { $crate::simd::Simd::Baseline } {
             // SAFETY: the path's features were found on this CPU, just above.
             #[cfg(target_arch = "x86_64")]
             $crate::simd::Simd::Avx2 => unsafe { avx2($($arg),*) },
-            #[cfg(target_arch = "x86_64")]
-            $crate::simd::Simd::Avx512 => unsafe { avx512($($arg),*) },
             _ => baseline($($arg),*),
         }
     }};

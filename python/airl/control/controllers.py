@@ -97,8 +97,9 @@ _SENSORS = tuple(
 )
 
 
-def _expected(size: int | str, limit: float, units: str) -> str:
-    return f"{size} real number{'s' if isinstance(size, str) or size > 1 else ''} in [-{limit:g}, {limit:g}] ({units})"
+def _expected(sizes: range, limit: float, units: str) -> str:
+    count = f"{sizes[0]}" if len(sizes) == 1 else f"{sizes[0]} to {sizes[-1]}"
+    return f"{count} real number{'s' if sizes[-1] > 1 else ''} in [-{limit:g}, {limit:g}] ({units})"
 
 
 def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None, speed_inputs: int | None = 4) -> None:
@@ -128,22 +129,22 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None,
         raise ObservationError(f"observation['image']: expected uint8 {image_shape}, got {image.dtype} {image.shape}")
     for k, size, limit, units in _SENSORS:
         what = f"observation[{k!r}]"
+        sizes = range(size, size + 1)
         if k == "wheel_speeds" and speed_inputs != 4:
             # Another car's speed input; None: any width (a controller that does not read it).
-            size, units = speed_inputs or f"1 to {MAX_SPEED_INPUTS}", "the car's speed input: wheel speeds in rad/s"
+            sizes = range(1, MAX_SPEED_INPUTS + 1) if speed_inputs is None else range(speed_inputs, speed_inputs + 1)
+            units = "the car's speed input: wheel speeds in rad/s"
         try:
             v = np.asarray(obs[k])
         except Exception:  # an object numpy cannot take as an array at all
-            raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r}") from None
-        if isinstance(size, str):
-            ok = v.ndim == 1 and 1 <= v.size <= MAX_SPEED_INPUTS
-        else:
-            ok = v.size == size and (k != "wheel_speeds" and size == 1 or v.shape == (size,))
+            raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r}") from None
+        # A vector is one axis; a scalar may come as a 0-d or one-element array.
+        ok = v.ndim == 1 and v.size in sizes if k == "wheel_speeds" else v.size == 1
         if v.dtype.kind not in "iuf" or not ok:
-            raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r}")
+            raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r}")
         v = v.astype(np.float64)
         if not (np.isfinite(v).all() and (np.abs(v) <= limit).all()):
-            raise ObservationError(f"{what}: expected {_expected(size, limit, units)}, got {obs[k]!r} (not finite, or beyond the limit)")
+            raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r} (not finite, or beyond the limit)")
 
 
 def body_state(obs: Mapping) -> np.ndarray:
