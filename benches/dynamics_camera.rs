@@ -1,10 +1,12 @@
-//! The pieces of one MPPI rollout, each measured alone on one group of LANES rollouts over
-//! the T = 60 horizon: noise, dynamics, the image-space crash cost. Throughput is in
-//! sample-steps, comparable with the whole `command` in benches/mppi.rs.
+//! The pieces of one MPPI rollout, each measured alone over the T = 60 horizon: the noise and
+//! the image-space crash cost on one group of LANES rollouts, the models on two groups side
+//! by side as MPPI steps them. Throughput is in sample-steps, comparable with the whole
+//! `command` in benches/mppi.rs. These calls run the baseline path (they are not dispatched).
 
 use airl::camera::Camera;
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
+use airl::simd::{WideLanes, WIDE};
 use airl::mppi::{CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler};
 use std::hint::black_box;
 
@@ -21,21 +23,26 @@ fn bench_pieces(c: &mut Criterion) {
     group.bench_function("noise_fill", |b| b.iter(|| sampler.fill_lanes(1, 0, black_box(8), &mut noise)));
 
     let controls: Vec<[Lanes; 2]> = (0..T).map(|t| [[0.5; LANES], [((t as f32) * 0.1).sin(); LANES]]).collect();
+    // The models as MPPI steps them: two groups side by side (`step_wide`), on this crate's
+    // baseline path (these calls are not dispatched).
+    group.throughput(Throughput::Elements((T * WIDE) as u64));
+    let wide: Vec<[WideLanes; 2]> = (0..T).map(|t| [[0.5; WIDE], [((t as f32) * 0.1).sin(); WIDE]]).collect();
     for (name, model) in [
         ("kinematic_step", BicycleModel::kinematic(VehicleParams::default()).unwrap()),
         ("dynamic_step", BicycleModel::dynamic(VehicleParams::default()).unwrap()),
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {
-                let mut s = [[0.0f32; LANES]; 7];
-                s[VX] = [5.0; LANES];
-                for u in &controls {
-                    model.step_lanes(&mut s, u, 0.02);
+                let mut s = [[0.0f32; WIDE]; 7];
+                s[VX] = [5.0; WIDE];
+                for u in &wide {
+                    model.step_wide(&mut s, u, 0.02);
                 }
                 black_box(s)
             })
         });
     }
+    group.throughput(Throughput::Elements((T * LANES) as u64));
 
     let cam = Camera::autorally(160, 128).unwrap();
     // A free costmap: the rollout never crashes, so every step is priced (a crashed rollout

@@ -140,24 +140,26 @@ def main() -> int:
     ap.add_argument("--markdown")
     args = ap.parse_args()
     ghz = args.ghz or _ghz()
-    lanes = 16  # two groups of 8 per trip (Rollouts::pair)
+    trip, width = 16, 8  # a trip: two groups of 8 rollouts, one time step; 8 lanes a register
     lines = [f"{_cpu()}, {ghz:.2f} GHz nominal; image mode, K={K}, T={T}, 2 threads, SIMD path {args.simd}; "
              f"`python benches/kernel_loop.py --simd {args.simd}` ({time.strftime('%Y-%m-%d')})", "",
-             "| model | command (ms) | loop share of samples | instructions per trip (16 sample-steps) | per sample-step: instructions / vector f32 / loads and stores | cycles per sample-step (loop) | instructions per cycle | of the vector ports' peak |",
+             "| model | command (ms) | the loop's share of the samples | instructions per trip (16 sample-steps) | f32 lane-operations per sample-step | cycles per trip | instructions per cycle | vector ports busy (of 3) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    by_kind: dict[str, collections.Counter] = {}
     for model in args.models:
         ins, share, seconds = annotate(model, args.calls if model == "kinematic" else max(args.calls // 5, 100), args.simd)
         path = hot_path(ins)
         kinds = collections.Counter(kind(op, arg) for _, _, op, arg in path)
         n = len(path)
-        cycles = seconds * share * 2 * ghz * 1e9 / (K * T)  # both cores, the loop's share
-        ipc = n / lanes / cycles
-        vec = kinds["vector f32"] + kinds["vector int/shuffle"]  # what needs a vector port
-        peak = vec / lanes / cycles / VECTOR_PORTS
-        mem = kinds["load/store"] + kinds["constant load"]
-        lines.append(f"| {model} | {seconds * 1e3:.3f} | {share:.0%} | {n} | {n / lanes:.1f} / {kinds['vector f32'] / lanes:.1f} / {mem / lanes:.1f} | "
-                     f"{cycles:.1f} | {ipc:.2f} | {peak:.0%} |")
+        cycles = seconds * share * 2 * ghz * 1e9 / (K * T / trip)  # both cores, the loop's share
+        vector = kinds["vector f32"] + kinds["vector int/shuffle"]  # what needs a vector port
+        flops = kinds["vector f32"] * width / trip
+        lines.append(f"| {model} | {seconds * 1e3:.3f} | {share:.0%} | {n} | {flops:.0f} | {cycles:.0f} | {n / cycles:.2f} | {vector / cycles / VECTOR_PORTS:.0%} |")
         print(lines[-1], "   ", dict(kinds), flush=True)
+        by_kind[model] = kinds
+    names = sorted({k for c in by_kind.values() for k in c})
+    lines += ["", "Instructions per trip by kind:", "", "| model | " + " | ".join(names) + " |", "| --- |" + " --- |" * len(names)]
+    lines += [f"| {m} | " + " | ".join(str(c[k]) for k in names) + " |" for m, c in by_kind.items()]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.markdown:

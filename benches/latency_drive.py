@@ -3,19 +3,20 @@
 loop", Speed). Run it on a quiet machine: the target is p99 10 ms for the controller call.
 
     python benches/latency_drive.py --runs 3 --markdown docs/results/latency_drive.md
+    python benches/latency_drive.py --runs 3 --load 1 --markdown docs/results/latency_drive_load.md
+
+``--load N`` runs N busy processes beside the loop (a core's worth of other work each).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import platform
 from pathlib import Path
 
 
 def main() -> int:
-    from airl.control import drive, make_controller
-    from airl.sim import TrackEnv
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--methods", nargs="+", default=["airl", "acp"])
     ap.add_argument("--track", default="B")
@@ -23,10 +24,33 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per run (default 30: a lap of B at 5 m/s is 14)")
     ap.add_argument("--torch-threads", type=int, default=None,
                     help="torch threads, set after the controller is built (default: the sources' own, 1)")
+    ap.add_argument("--load", type=int, default=0, help="busy processes beside the loop (default 0: a quiet machine)")
     ap.add_argument("--markdown", help="also write the table here")
     args = ap.parse_args()
+    if not 0 <= args.load <= 64:
+        ap.error(f"--load: expected 0 to 64 processes, got {args.load}")
+    busy = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(args.load)]
+    for p in busy:
+        p.start()
+    try:
+        return _run(args)
+    finally:
+        for p in busy:
+            p.terminate()
+
+
+def _spin() -> None:
+    while True:
+        pass
+
+
+def _run(args: argparse.Namespace) -> int:
+    from airl.control import drive, make_controller
+    from airl.sim import TrackEnv
+
     threads = f"{args.torch_threads} torch threads" if args.torch_threads else "1 torch thread (the sources' default)"
-    lines = [f"{_cpu()}; one lap of {args.track} (or {args.seconds:g} s), seeds 0..{args.runs - 1}; {threads}; ms",
+    load = f"; {args.load} busy process{'es' if args.load > 1 else ''} beside it" if args.load else ""
+    lines = [f"{_cpu()}; one lap of {args.track} (or {args.seconds:g} s), seeds 0..{args.runs - 1}; {threads}{load}; ms",
              "", "| method | run | distance (m) | total p50 / p99 | costmap p50 / p99 | MPPI p50 / p99 |", "| --- | --- | --- | --- | --- | --- |"]
     print("\n".join(lines), flush=True)
     for method in args.methods:

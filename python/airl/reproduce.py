@@ -220,11 +220,13 @@ register(Figure(
     ("python benches/bench_costmap.py --calls 5 --markdown {out}/bench_costmap.md",), 3))
 register(Figure(
     "latency", "the 50 Hz loop's controller latency per stage, AIRL and ACP on Track B",
-    ("latency_drive.md", "latency_drive_torch2.md"),
+    ("latency_drive.md", "latency_drive_torch2.md", "latency_drive_load.md"),
     ("python benches/latency_drive.py --runs 3 --markdown {out}/latency_drive.md",
-     "python benches/latency_drive.py --methods airl --runs 2 --torch-threads 2 --markdown {out}/latency_drive_torch2.md"),
+     "python benches/latency_drive.py --methods airl --runs 3 --torch-threads 2 --markdown {out}/latency_drive_torch2.md",
+     "python benches/latency_drive.py --runs 3 --load 1 --markdown {out}/latency_drive_load.md"),
     ("python benches/latency_drive.py --runs 1 --seconds 2 --markdown {out}/latency_drive.md",
-     "python benches/latency_drive.py --methods airl --runs 1 --seconds 2 --torch-threads 2 --markdown {out}/latency_drive_torch2.md"), 5))
+     "python benches/latency_drive.py --methods airl --runs 1 --seconds 2 --torch-threads 2 --markdown {out}/latency_drive_torch2.md",
+     "python benches/latency_drive.py --methods airl --runs 1 --seconds 2 --load 1 --markdown {out}/latency_drive_load.md"), 5))
 register(Figure(
     "expert-laps", "the map expert: 10 laps of every preset in both directions",
     ("expert_laps.md",), ("python benches/expert_laps.py --markdown {out}/expert_laps.md",),
