@@ -245,6 +245,8 @@ def test_fuzz_costmap_extractor(layer, binarize, size, image):
     check(CostmapExtractor, net, offset=size, binarize="adaptive")
     check(CostmapExtractor, net, threads=size)
     check(CostmapExtractor, net, threshold=layer)
+    check(CostmapExtractor, net, invert=size)
+    check(CostmapExtractor, net, invert="auto", ahead=image)
     ex = CostmapExtractor(net)
     check(ex, image)
     check(ex.heatmap, image)

@@ -83,7 +83,7 @@ def test_binary_costmaps_are_exactly_zero_or_one(rule):
     costmap = extractor(images(1)[0])
     assert costmap.dtype == np.float32 and costmap.shape == (128, 160)
     assert set(np.unique(costmap)) <= {0.0, 1.0}
-    assert 0.0 < costmap.mean() < 1.0
+    assert 0.0 < costmap.mean() < 1.0 or (rule == "literal" and costmap.mean() > 0.5)  # after a ReLU most pixels are > 0
     batch = extractor(images(3))
     assert batch.shape == (3, 128, 160)
     np.testing.assert_array_equal(batch[0], extractor(images(3)[0]))
@@ -270,6 +270,23 @@ def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):
     dagger = DatasetReader(tmp_path / "run" / "dagger-0")
     assert len(dagger) == 60 and dagger.meta["learner_share"] == pytest.approx(0.4)
     assert result["history"][-1]["frames"] == 240 + 60
+    # The learner (the net after the first epoch) drove about 40 % of the steps, and every
+    # frame is labelled by the expert, never by the learner.
+    learner = load_checkpoint(tmp_path / "run" / "epoch-001")
+    pred = learner.predict(torch.from_numpy(dagger.field("image")), torch.from_numpy(dagger.field("wheel_speeds"))).numpy()
+    applied, expert = dagger.field("applied"), dagger.field("expert")
+    driven = np.abs(applied - pred).max(axis=1) < 1e-6
+    assert 8 <= driven.sum() <= 40, driven.sum()
+    assert (np.abs(expert - pred).max(axis=1)[driven] > 1e-4).all()
+    # Rounds may follow a finished run without any: the same run as one asked for at once.
+    train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32), tmp_path / "later", progress=False)
+    train(config, tmp_path / "later", progress=False)
+    for (k, va), vb in zip(load_checkpoint(tmp_path / "run" / "last").state_dict().items(),
+                           load_checkpoint(tmp_path / "later" / "last").state_dict().values()):
+        torch.testing.assert_close(va, vb, rtol=0, atol=0, msg=k)
+    with pytest.raises(ValueError, match="other settings"):  # but not once a round has run
+        train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32, dagger_rounds=2, dagger_epochs=1, dagger_frames=60),
+              tmp_path / "later", progress=False)
 
 
 def test_heatmaps_cli_scores_a_run(tiny_dataset, tmp_path):
@@ -489,8 +506,10 @@ def test_invert_and_the_cost_sign_from_demonstrations():
     assert cost.any() and (~cost).any()
     assert cost_sign(plain, pics, cost) is True
     assert cost_sign(plain, pics, ~cost) is False
-    with pytest.raises(TypeError, match="invert"):
+    with pytest.raises(ValueError, match="invert"):
         CostmapExtractor(net, invert="yes")
+    with pytest.raises(TypeError, match="invert"):
+        CostmapExtractor(net, invert=1.0)
     with pytest.raises(ValueError, match="ahead"):
         cost_sign(plain, pics, np.zeros((4, 4), bool))
     with pytest.raises(ValueError, match="invert=False"):
@@ -523,3 +542,183 @@ def test_the_top_down_world_example_takes_its_own_world_through_the_whole_pipeli
     assert all(r["distance"] > 0.0 for r in runs.values()), runs
     assert example.run(tmp_path, **args) == report
     assert "import airl._" not in path.read_text() and "from airl._" not in path.read_text()
+
+
+def test_augmentation_is_seeded_changes_only_the_look_and_checks_its_settings():
+    from airl.learning.augment import Augment, batch_generator, parse_augment
+
+    pics = torch.from_numpy(images(4))
+    a = Augment()
+    one, again = a(pics, batch_generator(0, 3, 7)), a(pics, batch_generator(0, 3, 7))
+    assert one.dtype == torch.uint8 and one.shape == pics.shape
+    assert torch.equal(one, again) and not torch.equal(one, a(pics, batch_generator(0, 3, 8)))
+    assert (one.float() - pics.float()).abs().mean() > 5  # it does change the look
+    off = Augment(**{k: 0.0 for k in Augment().to_dict()})
+    assert torch.equal(off(pics, batch_generator(0, 0, 0)), pics)
+    # A shadow only darkens; a blur alone keeps the mean level.
+    shadow = Augment(**{**off.to_dict(), "shadows": 1.0, "shadow_depth": 0.6})(pics, batch_generator(1, 0, 0))
+    assert (shadow.int() <= pics.int() + 1).all() and shadow.float().mean() < pics.float().mean()
+    blur = Augment(**{**off.to_dict(), "blur": 1.5})(pics, batch_generator(1, 0, 0))
+    assert abs(blur.float().mean() - pics.float().mean()) < 1.0 and blur.float().std() < pics.float().std()
+    with pytest.raises(ValueError, match="augment brightness"):
+        Augment(brightness=1.5)
+    with pytest.raises(ValueError, match="augment noise"):
+        Augment(noise=-0.1)
+    with pytest.raises(TypeError, match="augment hue"):
+        Augment(hue="0.1")
+    with pytest.raises(ValueError, match="unknown settings \\['glare'\\]"):
+        Augment.from_dict({"glare": 1.0})
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_augment(["blur"])
+    with pytest.raises(ValueError, match="not a number"):
+        parse_augment(["blur=soft"])
+    assert parse_augment(["blur=0", "hue=0.2"]) == {"blur": 0.0, "hue": 0.2}
+    with pytest.raises(ValueError, match="images"):
+        a(pics.float(), batch_generator(0, 0, 0))
+
+
+def test_training_with_augmentation_resumes_exactly_and_validates_on_the_plain_images(tiny_dataset, tmp_path):
+    from airl.learning.train import Frames, TrainConfig, evaluate, train
+
+    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=4, augment={"hue": 0.2})
+    assert config.augment["hue"] == 0.2 and config.augment["blur"] > 0  # the record holds every setting
+    frames = Frames([tiny_dataset], val_episodes=1, progress=False)
+    labels = frames.labels.clone()
+    result = train(config, tmp_path / "run", progress=False)
+    # Validation sees the images as they are: the recorded loss is the plain evaluation's.
+    model = load_checkpoint(tmp_path / "run" / "last")
+    assert result["history"][-1]["val_loss"] == pytest.approx(evaluate(model, frames, frames.val_idx), rel=1e-5)
+    assert torch.equal(frames.labels, labels)
+    assert json.loads((tmp_path / "run" / "last.json").read_text())["info"]["augment"]["hue"] == 0.2
+    plain = train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=4), tmp_path / "plain", progress=False)
+    assert plain["history"][-1]["train_loss"] != result["history"][-1]["train_loss"]
+    train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32, seed=4, augment={"hue": 0.2}), tmp_path / "cut",
+          progress=False)
+    train(config, tmp_path / "cut", progress=False)
+    for (k, va), vb in zip(model.state_dict().items(), load_checkpoint(tmp_path / "cut" / "last").state_dict().values()):
+        torch.testing.assert_close(va, vb, rtol=0, atol=0, msg=k)
+    with pytest.raises(ValueError, match="other settings"):
+        train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=4), tmp_path / "cut", progress=False)
+    with pytest.raises(ValueError, match="augment contrast"):
+        TrainConfig(data=[tiny_dataset], augment={"contrast": 3.0})
+
+
+def test_the_extractor_leaves_the_callers_model_as_it_was():
+    net = small_net().train()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    extractor = CostmapExtractor(net, layer="conv6")
+    costmap = extractor(images(1)[0])
+    assert net.training and all(m.training for m in net.modules())
+    assert net.conv2.weight.is_contiguous() and not net.conv2.weight.is_contiguous(memory_format=torch.channels_last)
+    assert all(torch.equal(v, before[k]) for k, v in net.state_dict().items())
+    assert extractor.model is not net and not extractor.model.training
+    np.testing.assert_array_equal(costmap, CostmapExtractor(small_net(), layer="conv6")(images(1)[0]))
+    # The E2E controller does not change the caller's mode either.
+    from airl.control.controllers import E2EController
+
+    E2EController(net)
+    assert net.training
+
+
+def test_the_literal_rule_joined_depths_and_named_weights():
+    from airl.learning.pretrained import bundled
+
+    net, pic = small_net(), images(1)[0]
+    raw = net.features(torch.from_numpy(pic)[None], "conv6")[0].mean(0).detach().numpy()
+    literal = CostmapExtractor(net, layer="conv6", binarize="literal", out_size=(40, 32))(pic)
+    np.testing.assert_array_equal(literal, (raw > 0).astype(np.float32))
+    # Two depths: each kernel mean at the costmap's size, divided by its spread, averaged.
+    joined = CostmapExtractor(net, layer="pool3+40x32", binarize=None)
+    assert joined.layers == ("pool3", "conv6") and joined.layer == "pool3+conv6"
+    parts = [cv2_resize(net.features(torch.from_numpy(pic)[None], n)[0].mean(0).detach().numpy()) for n in ("pool3", "conv6")]
+    mix = sum(m / m.std() for m in parts) / 2
+    np.testing.assert_allclose(joined(pic), (mix - mix.min()) / (mix.max() - mix.min()), atol=1e-5)
+    assert set(np.unique(CostmapExtractor(net, layer="pool3+conv6", binarize="triangle")(pic))) <= {0.0, 1.0}
+    with pytest.raises(ValueError, match="twice"):
+        CostmapExtractor(net, layer="conv6+40x32")
+    with pytest.raises(ValueError, match="unknown 'conv9'"):
+        CostmapExtractor(net, layer="pool3+conv9")
+    with pytest.raises(ValueError, match="need a PanNet"):
+        CostmapExtractor(torch.nn.Sequential(torch.nn.Conv2d(3, 2, 3)), layer="0+0")
+    assert "pan-cpu-A" in bundled()
+    assert CostmapExtractor("pan-cpu-A").model.config.width == 0.25
+    with pytest.raises(ValueError, match="no such bundled network"):
+        from airl.learning.pretrained import pretrained
+
+        pretrained("pan-nope")
+
+
+def cv2_resize(m):
+    import cv2
+
+    return cv2.resize(m, (160, 128), interpolation=cv2.INTER_LINEAR)
+
+
+def test_automatic_polarity_inverts_exactly_the_frames_that_mark_the_free_patch_as_cost():
+    from airl.learning.costmap import ground_patch
+
+    import airl
+
+    net, pics = small_net(), images(4)
+    plain = CostmapExtractor(net, layer="conv4")
+    maps = plain(pics)
+    patch = ground_patch(airl.Camera())
+    assert patch.any() and patch[: 128 // 2].sum() == 0  # the road ahead lies below the horizon
+    auto = CostmapExtractor(net, layer="conv4", invert="auto")
+    flip = maps[:, patch].mean(1) > 0.5
+    expected = np.where(flip[:, None, None], 1.0 - maps, maps)
+    np.testing.assert_array_equal(auto(pics), expected)
+    # A patch of pixels one frame marks as cost and another as free: both ways at once.
+    ahead = (maps[0] > 0.5) & (maps[1] < 0.5)
+    both = CostmapExtractor(net, layer="conv4", invert="auto", ahead=ahead)(pics[:2])
+    np.testing.assert_array_equal(both[0], 1.0 - maps[0])
+    np.testing.assert_array_equal(both[1], maps[1])
+    assert "invert='auto'" in repr(auto)
+    with pytest.raises(ValueError, match="invert"):
+        CostmapExtractor(net, invert="sometimes")
+    with pytest.raises(ValueError, match="ahead"):
+        CostmapExtractor(net, ahead=patch)
+    with pytest.raises(ValueError, match="ahead"):
+        CostmapExtractor(net, invert="auto", ahead=np.ones((4, 4), bool))
+    with pytest.raises(ValueError, match="ahead"):
+        CostmapExtractor(net, invert="auto", out_size=(40, 32))
+
+
+def test_training_starts_from_given_weights_or_glorot_and_refuses_a_mismatch(tiny_dataset, tmp_path):
+    from airl.learning.train import TrainConfig, glorot_, train
+
+    start = tmp_path / "start"
+    save_checkpoint(start, small_net(seed=3), {})
+    train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32, lr=1e-9, init=str(start)), tmp_path / "run", progress=False)
+    for (k, va), vb in zip(load_checkpoint(tmp_path / "run" / "last").state_dict().items(), load_checkpoint(start).state_dict().values()):
+        torch.testing.assert_close(va, vb, rtol=0, atol=1e-6, msg=k)
+    with pytest.raises(ValueError, match="init .*another shape"):
+        train(TrainConfig(data=[tiny_dataset], width=0.25, epochs=1, init=str(start)), tmp_path / "wide", progress=False)
+    assert not (tmp_path / "wide").exists()
+    net = glorot_(PanNet(NetConfig(width=0.125)))
+    assert all(float(m.bias.detach().abs().max()) == 0 for m in net.modules() if isinstance(m, (torch.nn.Conv2d, torch.nn.Linear)))
+    fan = 3 * 9 + 4 * 9  # conv1: 3 in, 4 out, 3x3
+    assert float(net.conv1.weight.detach().abs().max()) <= (6 / fan) ** 0.5
+    with pytest.raises(ValueError, match="weight_init"):
+        TrainConfig(data=[tiny_dataset], weight_init="he")
+
+
+def test_the_bundled_weights_costmap_beats_a_fixed_threshold_on_a_random_look():
+    """The frozen layer, rule and polarity on the bundled network, against the [0, 1] heatmap
+    cut at 0.5, on the expert's frames of a random track in a random look (IoU in the near
+    field, against the true costmap)."""
+    import airl
+    from airl import settings
+    from airl.evaluation.costmap_score import expert_frames, near_field, score
+
+    frames = expert_frames("random:3", 12, 0)
+    mask = near_field(airl.Camera())
+    labels = [f["labels"] for f in frames]
+
+    def iou(**kwargs):
+        ex = CostmapExtractor("pretrained", layer=settings.AIRL_LAYER, **kwargs)
+        return score([ex(f["obs"]["image"]) for f in frames], labels, mask)["iou"]
+
+    frozen = iou(binarize=settings.AIRL_BINARIZE, invert=settings.AIRL_INVERT)
+    fixed = iou(binarize="fixed")
+    assert frozen > fixed + 0.1, (frozen, fixed)

@@ -58,8 +58,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from airl.learning.train import TrainConfig, train
 
     names = ("preset", "width", "epochs", "batch_size", "lr", "seed", "val_episodes", "dagger_rounds", "dagger_epochs",
-             "dagger_frames", "dagger_tracks", "mixing", "image_size")
-    config = TrainConfig(data=[str(d) for d in args.data], **_given(args, **{n: n for n in names}))
+             "dagger_frames", "dagger_tracks", "mixing", "image_size", "init", "weight_init")
+    kwargs = _given(args, **{n: n for n in names})
+    if args.augment is not None:
+        from airl.learning.augment import parse_augment
+
+        kwargs["augment"] = parse_augment(args.augment)
+    config = TrainConfig(data=[str(d) for d in args.data], **kwargs)
     result = train(config, args.out, progress=not args.quiet, threads=args.threads)
     if result["history"]:
         last = result["history"][-1]
@@ -376,6 +381,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mixing", type=float, help="DAgger: the expert's share of steps")
     p.add_argument("--image-size", type=int, nargs=2, metavar=("HEIGHT", "WIDTH"),
                    help="the network's input; checked against the data's before training (default: the data's)")
+    p.add_argument("--weight-init", choices=["torch", "glorot"], help="random initial weights: torch's defaults (default) or "
+                   "Glorot-uniform with zero biases (Keras's, as in Pan's code)")
+    p.add_argument("--init", help="start from these weights (a checkpoint or a bundled name) instead of random ones")
+    p.add_argument("--augment", nargs="*", metavar="KEY=VALUE",
+                   help="photometric augmentation of the training batches: alone for the defaults, or with settings "
+                        "(brightness contrast saturation hue blur noise shadows shadow_depth; 0 turns one off)")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_train)

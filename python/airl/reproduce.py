@@ -239,6 +239,75 @@ register(Figure(
     ("python examples/top_down_world.py --out {work}/world --quiet --episodes 6 --steps 150 --epochs 2 --seconds 6 --tune-seconds 2",
      "cp {work}/world/report.json {out}/top_down_world.json", "cp {work}/world/costmaps.png {out}/figures/top_down_world.png"),
     2.5))
+_AUG_TRAIN = ("airl train --data data/A20k --out runs/cpu-A20k-aug --preset cpu --epochs 16 --lr 3e-4 --weight-init glorot "
+              "--seed 0 --threads 2 --augment")
+register(Figure(
+    "augmented-weights", "the E2E network trained with photometric augmentation (Glorot init, lr 3e-4, 16 epochs), bundled as pan-cpu-A-aug",
+    ("figures/training_loss_cpu_A_aug.png",),
+    (_COLLECT, _AUG_TRAIN, "cp runs/cpu-A20k-aug/loss.png {out}/figures/training_loss_cpu_A_aug.png",
+     "airl export runs/cpu-A20k-aug/best --out python/airl/weights/pan-cpu-A-aug"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
+     "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug.png"),
+    32, extra_files=("python/airl/weights/pan-cpu-A-aug.json",)))
+register(Figure(
+    "alive-units", "how much of each image layer fires: the bundled networks on held-out frames of A",
+    ("alive_units.md",),
+    (_COLLECT, "python benches/alive_units.py pan-cpu-A pan-cpu-A-aug --data data/A20k --markdown {out}/alive_units.md"),
+    (_COLLECT_QUICK, "python benches/alive_units.py pan-cpu-A pan-cpu-A-aug --data {work}/data --markdown {out}/alive_units.md"),
+    1))
+register(Figure(
+    "width-cost", "the costmap stage and a training step at widths 0.25, 0.5 and 1.0",
+    ("width_cost.md",), ("python benches/width_cost.py --markdown {out}/width_cost.md",),
+    ("python benches/width_cost.py --calls 5 --steps 1 --markdown {out}/width_cost.md",), 2))
+_RULES = " ".join(f"airl:{layer}:{rule}" for layer in ("conv4", "conv6", "pool3", "conv6+pool3", "conv4+pool3")
+                  for rule in ("positive", "otsu", "triangle", "adaptive", "literal"))
+_RULES += " " + " ".join(f"airl:{layer}:{rule}::auto" for layer in ("conv6", "pool3", "conv6+pool3") for rule in ("positive", "otsu", "triangle"))
+_RULES_AUG = " ".join(f"airl:{layer}:{rule}:pan-cpu-A-aug" for layer in ("conv4", "conv6", "pool3", "conv4+pool3")
+                      for rule in ("positive", "otsu", "triangle"))
+register(Figure(
+    "costmap-score-tuning", "the offline costmap score of every layer, rule and polarity, both bundled networks, on tuning frames "
+    "(seed 1; A, random:100, random:101 at shifts 0 and 2)",
+    ("costmap_score_tuning.csv", "costmap_score_tuning.md"),
+    ("airl costmap-score --methods " + _RULES + " " + _RULES_AUG + " --tracks A random:100 random:101 --shift 0 2 --frames 100 "
+     "--seed 1 --out {work}/score", "cp {work}/score/costmap_score.csv {out}/costmap_score_tuning.csv",
+     "python benches/score_table.py {out}/costmap_score_tuning.csv --sort iou --markdown {out}/costmap_score_tuning.md"),
+    ("airl costmap-score --methods airl:pool3:positive airl:conv4+pool3:otsu::auto --tracks random:100 --frames 5 --seed 1 "
+     "--out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_tuning.csv",
+     "python benches/score_table.py {out}/costmap_score_tuning.csv --sort iou --markdown {out}/costmap_score_tuning.md"),
+    5))
+_HEATMAP_TUNING = ("airl airl:conv4+pool3:otsu airl:pool3:triangle::auto airl:conv6+pool3:triangle::auto airl:pool3:otsu:pan-cpu-A-aug "
+                   "airl:conv4+pool3:otsu:pan-cpu-A-aug e2e e2e:pan-cpu-A-aug")
+register(Figure(
+    "heatmap-tuning", "the best costmap variants of the tuning score, and both networks' E2E, in closed loop on tuning starts "
+    "(seed 1; A, random:100, random:101 at shifts 0 and 2)",
+    ("heatmap_tuning_runs.csv", "heatmap_tuning_table.md"),
+    (_EVAL + " --tracks A random:100 random:101 --shift 0 2 --attempts 4 --laps 1 --seed 1 --methods " + _HEATMAP_TUNING,
+     "cp {work}/eval/runs.csv {out}/heatmap_tuning_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_table.md"),
+    (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl airl:conv4+pool3:otsu:pan-cpu-A-aug",
+     "cp {work}/eval/runs.csv {out}/heatmap_tuning_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_table.md"),
+    19))
+register(Figure(
+    "augmented-test", "the variant the tuning chose (the augmented network's conv4+pool3 heatmap, Otsu) and that network's E2E "
+    "on the experiment's first 5 starts each way, beside the experiment's own rows on those starts",
+    ("augmented_test_runs.csv", "augmented_test_table.md", "eval_attempts_0_4.md"),
+    (_EVAL + " --tracks A B C D E random:7 --attempts 5 --laps 1 --methods airl:conv4+pool3:otsu:pan-cpu-A-aug e2e:pan-cpu-A-aug",
+     "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md",
+     "python benches/subset_table.py {out}/eval_runs.csv --methods airl e2e acp --last-attempt 4 --markdown {out}/eval_attempts_0_4.md"),
+    (_EVAL + " --tracks C --attempts 1 --laps 0.15 --methods airl:conv4+pool3:otsu:pan-cpu-A-aug e2e:pan-cpu-A-aug",
+     "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md",
+     "python benches/subset_table.py docs/results/eval_runs.csv --methods airl e2e acp --last-attempt 4 --markdown {out}/eval_attempts_0_4.md"),
+    12))
+register(Figure(
+    "costmap-score-augmented", "the offline costmap score of the frozen AIRL and the augmented network's variants on the test "
+    "tracks at shifts 0 and 2",
+    ("costmap_score_augmented.csv", "costmap_score_augmented.md"),
+    ("airl costmap-score --methods airl airl:conv4+pool3:otsu:pan-cpu-A-aug airl:pool3:otsu:pan-cpu-A-aug --tracks B C D E random:7 "
+     "--shift 0 2 --frames 100 --out {work}/score", "cp {work}/score/costmap_score.csv {out}/costmap_score_augmented.csv",
+     "python benches/score_table.py {out}/costmap_score_augmented.csv --markdown {out}/costmap_score_augmented.md"),
+    ("airl costmap-score --methods airl airl:conv4+pool3:otsu:pan-cpu-A-aug --tracks C --frames 5 --out {work}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_augmented.csv",
+     "python benches/score_table.py {out}/costmap_score_augmented.csv --markdown {out}/costmap_score_augmented.md"),
+    3))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",

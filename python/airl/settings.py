@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-#: The AIRL costmap's layer and binarisation rule.
-AIRL_LAYER, AIRL_BINARIZE = "pool3", "positive"
+#: The AIRL costmap's layer, binarisation rule and polarity (``CostmapExtractor(invert=)``).
+AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "pool3", "positive", False
 #: The per-step cost of a predicted point outside the image, for the image-space methods.
 OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
@@ -39,6 +39,7 @@ PROVENANCE: dict[str, str] = {
     "AIRL_LAYER": "docs/results/ablation.md and docs/results/ablation_runs.csv (airl reproduce ablation): Track A, tuning seed 1, "
                   "attempts 0-9 each way, 20 runs per layer and rule, with IMAGE_PLANNER",
     "AIRL_BINARIZE": "docs/results/ablation.md and docs/results/ablation_runs.csv, the same ablation",
+    "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
                           "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
     "IMAGE_TEMPERATURE": "docs/results/temperature.md and docs/results/temperature_runs.csv (airl reproduce temperature): Track A, "

@@ -258,7 +258,8 @@ class E2EController:
 
         # As the costmap sources: one torch thread unless told otherwise (None leaves torch's).
         set_torch_threads(torch_threads)
-        self.driver = NetworkDriver(load_model(network).eval())
+        # predict() runs in eval mode and restores the mode, so a caller's model is left as it was.
+        self.driver = NetworkDriver(load_model(network))
         self.model = self.driver.model
         self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
         self.stage_ms: dict[str, float] = {}

@@ -8,8 +8,10 @@ expert). Adding a method is one ``register(Method(...))``:
 >>> register(Method("mine", "image-space MPPI on my costmap", source=lambda track, camera: MySource()))
 >>> controller = make_controller("mine")
 
-A method with ``options`` takes variants as ``name:value:value`` (``airl:conv4:adaptive``:
-layer and rule), given to its factory by keyword.
+A method with ``options`` takes variants as ``name:value:value``, given to its factory by
+keyword: ``airl:conv4:adaptive`` (layer and rule), ``airl:::pan-cpu-A`` (bundled weights by
+name), ``airl:pool3:otsu::auto`` (the polarity). Trailing options may be left out and an
+empty one keeps its default.
 """
 
 from __future__ import annotations
@@ -61,19 +63,21 @@ def register(method: Method, replace: bool = False) -> Method:
 
 def names() -> str:
     """The registered methods, with their variants, for messages and --help."""
-    return ", ".join(m.name + (f" (or {m.name}:{':'.join(o.upper() for o in m.options)})" if m.options else "")
+    return ", ".join(m.name + (f" (or {m.name}:{':'.join(o.upper() for o in m.options)}, trailing ones optional)"
+                               if len(m.options) > 1 else f" (or {m.name}:{m.options[0].upper()})" if m.options else "")
                      for m in METHODS.values())
 
 
 def parse_method(spec: str) -> tuple[Method, dict[str, str]]:
-    """``"airl"`` or ``"airl:conv4:adaptive"`` -> the method and its options."""
+    """``"airl"`` or ``"airl:conv4:adaptive"`` -> the method and the options it names (an
+    empty value is left out, so the factory's default stands)."""
     if not isinstance(spec, str):
         raise TypeError(f"method: expected a name, got {type(spec).__name__}")
     name, *values = spec.split(":")
     method = METHODS.get(name)
-    if method is None or (values and len(values) != len(method.options)):
+    if method is None or len(values) > len(method.options):
         raise ValueError(f"unknown method {spec!r}; choose from {names()}")
-    return method, dict(zip(method.options, values))
+    return method, {k: v for k, v in zip(method.options, values) if v != ""}
 
 
 def make_controller(method: str, track: Any = None, desired_speed: float | None = None, seed: int = 0,
@@ -130,11 +134,35 @@ def _arguments(fn: Callable) -> set[str]:
     return {n for n, p in inspect.signature(fn).parameters.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
 
 
-def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, network: Any = "pretrained",
-          invert: bool = False):
+#: ``airl:...:POLARITY``: the extractor's ``invert``.
+POLARITY = {"plain": False, "inverted": True, "auto": "auto"}
+
+
+def _weights(weights: str | None, network: Any) -> Any:
+    """A spec's WEIGHTS (a bundled network's name) or the ``network=`` argument, not both."""
+    if weights is None:
+        return network
+    if not (isinstance(network, str) and network == "pretrained"):
+        raise ValueError(f"weights {weights!r}: the method names its weights and network= is given too; give one")
+    from airl.learning.pretrained import bundled
+
+    if weights not in bundled():
+        raise ValueError(f"weights {weights!r}: no such bundled network; the bundled ones are {', '.join(bundled())}")
+    return weights
+
+
+def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,
+          polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None):
     from airl.control.sources import ExtractorSource
 
-    return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=network, invert=invert)
+    if polarity is not None:
+        if polarity not in POLARITY:
+            raise ValueError(f"polarity {polarity!r}: expected one of {', '.join(POLARITY)}")
+        if invert is not None:
+            raise ValueError(f"polarity {polarity!r}: the method names its polarity and invert= is given too; give one")
+        invert = POLARITY[polarity]
+    return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
+                           invert=invert)
 
 
 def _acp(track: Any, camera: Any):
@@ -149,10 +177,11 @@ def _oracle(track: Any, camera: Any, labels: Callable | None = None, costmap: Ca
     return TrueCostmapSource(track, camera, labels=labels, costmap=costmap)
 
 
-def _e2e(track: Any, desired_speed: Any, seed: int, network: Any = "pretrained", torch_threads: int | None = 1):
+def _e2e(track: Any, desired_speed: Any, seed: int, weights: str | None = None, network: Any = "pretrained",
+         torch_threads: int | None = 1):
     from airl.control.controllers import E2EController
 
-    return E2EController(network, torch_threads=torch_threads)
+    return E2EController(_weights(weights, network), torch_threads=torch_threads)
 
 
 def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None = None):
@@ -162,9 +191,9 @@ def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None =
 
 
 register(Method("airl", "the paper's method: image-space MPPI on the forward-heatmap costmap (bundled weights)",
-                source=_airl, options=("layer", "binarize")))
+                source=_airl, options=("layer", "binarize", "weights", "polarity")))
 register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP)", source=_acp))
-register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e))
+register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e, options=("weights",)))
 register(Method("expert", "privileged: world-mode MPPI on the track map with the true state", controller=_expert,
                 needs_track=True, privileged=True))
 register(Method("oracle", "privileged: image-space MPPI on the true costmap at the true pose", source=_oracle,

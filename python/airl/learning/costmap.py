@@ -3,10 +3,14 @@
 The image runs through the network only up to ``layer``; the activations are averaged over
 the kernels, resized to the costmap size and binarised: 1 = cost (white), 0 = drivable
 (black). No costmap label is ever used.
+
+The extractor works on its own copy of a model it is given, so the caller's model keeps its
+mode (``training``), its memory format and its later updates to itself.
 """
 
 from __future__ import annotations
 
+import copy
 from typing import Any, Callable
 
 import cv2
@@ -20,7 +24,24 @@ from airl.learning.pretrained import load_model
 
 #: The binarisation rules (``binarize=``). The extractor's defaults are AIRL's frozen layer
 #: and rule (``airl.settings.AIRL_LAYER``, ``AIRL_BINARIZE``); the paper's text names conv6.
-BINARIZE = ("positive", "adaptive", "otsu", "fixed")
+BINARIZE = ("positive", "literal", "adaptive", "otsu", "triangle", "fixed")
+#: ``invert=``: never, always, or per image from the patch ahead of the car (``ground_patch``).
+INVERT = (False, True, "auto")
+#: The patch ``invert="auto"`` takes as free: ground metres ahead of the CG, and half its width
+#: (m). The car drives on it in every expert frame and nearly every frame of its own.
+AHEAD, AHEAD_HALF_WIDTH = (0.8, 2.0), 0.3
+
+
+def ground_patch(camera: Any, ahead: tuple[float, float] = AHEAD, half_width: float | None = AHEAD_HALF_WIDTH) -> np.ndarray:
+    """Pixels (H, W) of ``camera`` whose ground point (at zero roll) lies ``ahead[0]`` to
+    ``ahead[1]`` m ahead and, unless ``half_width`` is None, within ``half_width`` m of the
+    car's axis."""
+    rows, cols = np.mgrid[0 : camera.height, 0 : camera.width]
+    ground, ok = camera.ground_points(np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1))
+    inside = ok & (ground[:, 0] >= ahead[0]) & (ground[:, 0] <= ahead[1])
+    if half_width is not None:
+        inside &= np.abs(ground[:, 1]) <= half_width
+    return inside.reshape(camera.height, camera.width)
 
 
 class _Stop(Exception):
@@ -38,18 +59,29 @@ class CostmapExtractor:
       ``normalize`` then; the default scales uint8 to [0, 1]).
     - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
       paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``
-      (= pool3, AIRL's frozen layer, chosen on tuning starts of Track A).
+      (= pool3, AIRL's frozen layer, chosen on tuning starts of Track A); or two or more
+      joined by ``+`` (``"pool3+conv6"``, a PanNet only): each layer's kernel-reduced
+      heatmap is resized and divided by its own per-image standard deviation, and the
+      average is the heatmap.
     - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``.
     - ``binarize``:
-      - ``"positive"``: 1 where the standardised heatmap is > 0, the paper's "activation > 0"
-        (see the README: on the raw post-ReLU mean nearly every pixel is > 0);
+      - ``"positive"``: 1 where the standardised heatmap is > 0 (above its per-image mean),
+        the project's reading of the paper's "activation > 0";
+      - ``"literal"``: 1 where the kernel-reduced activation itself is > 0, the paper's
+        words taken literally (after a ReLU nearly every pixel is > 0: see the README);
       - ``"adaptive"``: OpenCV's adaptive Gaussian threshold (``block_size``, ``offset``);
-      - ``"otsu"``: Otsu's threshold;
+      - ``"otsu"``: Otsu's threshold (two classes, the split chosen per image);
+      - ``"triangle"``: OpenCV's triangle threshold (per image, for a peak with a long
+        bright tail: a few border pixels over a wide dim road);
       - ``"fixed"``: the [0, 1] heatmap > ``threshold``;
       - ``None``: no binarisation; the call returns the [0, 1] heatmap.
-    - ``invert``: the costmap is 1 minus the map: for a network whose kernels respond to the
-      road it follows rather than to its boundaries (the paper's premise, which holds on this
-      project's tracks); ``airl.learning.costmap.cost_sign`` reads it off demonstrations.
+    - ``invert``: ``True``: the costmap is 1 minus the map, for a network whose kernels
+      respond to the road it follows rather than to its boundaries (the paper's premise,
+      which holds on this project's tracks; ``cost_sign`` reads it off demonstrations);
+      ``"auto"``: per image, the map is inverted when it marks most of ``ahead`` as cost
+      (a bool (H, W) mask at ``out_size`` of pixels known to be free; by default
+      ``ground_patch`` of the default camera, the road just ahead of the car), for looks
+      where the right polarity changes from one episode to the next.
     - ``out_size``: (width, height) of the costmap, which must be the camera's image size for
       ``Mppi``; by default a PanNet's input size (a 96x96 network gives a 96x96 costmap), else
       the camera's.
@@ -67,11 +99,21 @@ class CostmapExtractor:
         offset: float = 8.0,
         normalize: Callable[[torch.Tensor], torch.Tensor] | None = None,
         threads: int | None = None,
-        invert: bool = False,
+        invert: bool | str = False,
+        ahead: Any = None,
     ):
-        self.model = load_model(model_or_checkpoint)
-        self.layer = DEPTHS.get(layer, layer)
+        model = load_model(model_or_checkpoint)
+        # A copy: eval mode and channels-last are set on it, never on the caller's model.
+        self.model = copy.deepcopy(model) if model is model_or_checkpoint else model
+        if not isinstance(layer, str) or not layer:
+            raise TypeError(f"layer: expected a layer name, got {layer!r}")
+        self.layers = tuple(DEPTHS.get(part, part) for part in layer.split("+"))
+        self.layer = "+".join(self.layers)
         self._generic = not isinstance(self.model, PanNet)
+        if self._generic and len(self.layers) > 1:
+            raise ValueError(f"layer {layer!r}: layers joined by '+' need a PanNet")
+        if len(set(self.layers)) != len(self.layers):
+            raise ValueError(f"layer {layer!r}: names a layer twice")
         if self._generic:
             modules = dict(self.model.named_modules())
             if self.layer not in modules or not self.layer:
@@ -80,8 +122,10 @@ class CostmapExtractor:
             self._normalize = normalize or (lambda x: x.float() * (1.0 / 255.0))
             self.image_shape = None
         else:
-            if self.layer not in LAYERS:
-                raise ValueError(f"layer {layer!r}: unknown; choose from {', '.join(LAYERS)} or the depths {', '.join(DEPTHS)}")
+            bad = [n for n in self.layers if n not in LAYERS]
+            if bad:
+                raise ValueError(f"layer {layer!r}: unknown {bad[0]!r}; choose from {', '.join(LAYERS)} or the depths {', '.join(DEPTHS)}, "
+                                 "alone or joined by '+'")
             self._normalize = normalize or self.model.normalize
             self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
         if reduce not in ("mean", "max"):
@@ -98,9 +142,30 @@ class CostmapExtractor:
             raise ValueError(f"block_size: expected an odd size in [3, 1023], got {block_size}")
         threshold = _check.real(threshold, "threshold", 0.0, 1.0)
         offset = _check.real(offset, "offset", -255.0, 255.0)
-        if not isinstance(invert, (bool, np.bool_)):
-            raise TypeError(f"invert: expected a bool, got {type(invert).__name__}")
-        self.reduce, self.binarize, self.out_size, self.invert = reduce, binarize, out_size, bool(invert)
+        if isinstance(invert, str):
+            if invert != "auto":
+                raise ValueError(f"invert: expected True, False or 'auto', got {invert!r}")
+        elif not isinstance(invert, (bool, np.bool_)):
+            raise TypeError(f"invert: expected True, False or 'auto', got {type(invert).__name__}")
+        else:
+            invert = bool(invert)
+        self._ahead = None
+        if invert == "auto":
+            if ahead is None:
+                from airl import Camera
+
+                camera = Camera()
+                if (camera.width, camera.height) != out_size:
+                    raise ValueError(f"ahead: invert='auto' at out_size {out_size} needs the mask of free pixels at that size "
+                                     f"(the default camera's patch is {camera.width}x{camera.height})")
+                ahead = ground_patch(camera)
+            ahead = np.asarray(ahead)
+            if ahead.dtype != bool or ahead.shape != out_size[::-1] or not ahead.any():
+                raise ValueError(f"ahead: expected a bool mask of shape {out_size[::-1]} with at least one pixel, got {ahead.dtype} {ahead.shape}")
+            self._ahead = ahead
+        elif ahead is not None:
+            raise ValueError("ahead: is the patch invert='auto' reads; give invert='auto' with it")
+        self.reduce, self.binarize, self.out_size, self.invert = reduce, binarize, out_size, invert
         self.threshold, self.block_size, self.offset = threshold, block_size, offset
         if threads is not None:
             torch.set_num_threads(_check.threads(threads))
@@ -134,11 +199,14 @@ class CostmapExtractor:
         return arr, single
 
     # -- the forward heatmap ---------------------------------------------------------------
-    def activations(self, images: torch.Tensor) -> torch.Tensor:
-        """The chosen layer's activations (N, C, h, w); the layers after it never run."""
+    def activations(self, images: torch.Tensor) -> torch.Tensor | list[torch.Tensor]:
+        """The chosen layer's activations (N, C, h, w), or a list of them for layers joined by
+        ``+``; the layers after the deepest never run."""
         x = self._normalize(images.permute(0, 3, 1, 2)).contiguous(memory_format=torch.channels_last)
         with torch.inference_mode():
             if not self._generic:
+                if len(self.layers) > 1:
+                    return self.model.taps(x, self.layers)
                 return self.model.features(x, self.layer)
 
             def hook(_m: nn.Module, _i: Any, out: torch.Tensor) -> None:
@@ -154,13 +222,25 @@ class CostmapExtractor:
             raise ValueError(f"layer {self.layer!r} was never called by the model's forward pass")
 
     def _raw(self, image: Any) -> tuple[np.ndarray, bool]:
-        """Kernel-reduced heatmaps at the layer's resolution, (N, h, w) float32."""
+        """Kernel-reduced heatmaps (N, h, w) float32: at the layer's resolution, or for joined
+        layers their scale-free average at ``out_size``."""
         batch, single = self._batch(image)
-        act = self.activations(batch)
-        if act.ndim != 4:
-            raise ValueError(f"layer {self.layer!r} gives shape {tuple(act.shape)}; a heatmap needs (N, C, h, w)")
-        red = act.mean(dim=1) if self.reduce == "mean" else act.amax(dim=1)
-        return red.float().numpy(), single
+        acts = self.activations(batch)
+        reds = []
+        for name, act in zip(self.layers, acts if isinstance(acts, list) else [acts]):
+            if act.ndim != 4:
+                raise ValueError(f"layer {name!r} gives shape {tuple(act.shape)}; a heatmap needs (N, C, h, w)")
+            red = act.mean(dim=1) if self.reduce == "mean" else act.amax(dim=1)
+            reds.append(red.float().numpy())
+        if len(reds) == 1:
+            return reds[0], single
+        # Each depth divided by its own spread, so none outweighs the others by its scale; the
+        # sign is kept, so "literal" still reads the activations' own sign.
+        maps = []
+        for per_layer in zip(*reds):
+            parts = [self._resize(m) for m in per_layer]
+            maps.append(sum(m / float(m.std()) if m.std() > 0 else np.zeros_like(m) for m in parts) / len(parts))
+        return np.stack(maps).astype(np.float32), single
 
     def _resize(self, m: np.ndarray) -> np.ndarray:
         if m.shape[::-1] == self.out_size:
@@ -184,12 +264,16 @@ class CostmapExtractor:
         if rule == "positive":
             std = float(m.std())
             return (m > m.mean()).astype(np.float32) if std > 0 else np.zeros_like(m, np.float32)
+        if rule == "literal":
+            return (m > 0).astype(np.float32)
         unit = self._unit(m)
         if rule == "fixed":
             return (unit > self.threshold).astype(np.float32)
         u8 = np.round(unit * 255.0).astype(np.uint8)
         if rule == "otsu":
             _, out = cv2.threshold(u8, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+        elif rule == "triangle":
+            _, out = cv2.threshold(u8, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_TRIANGLE)
         else:  # adaptive: 1 where above the local Gaussian-weighted mean by `offset` levels
             out = cv2.adaptiveThreshold(u8, 1, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY, self.block_size, -self.offset)
         return out.astype(np.float32)
@@ -203,12 +287,19 @@ class CostmapExtractor:
             m = self._resize(m)
             maps.append(self._unit(m) if self.binarize is None else self._binary(m))
         out = np.stack(maps).astype(np.float32, copy=False)
-        if self.invert:
+        if self.invert is True:
             out = 1.0 - out
+        elif self.invert == "auto":
+            # A binary map that marks most of the free patch as cost has the wrong polarity; a
+            # continuous one, where the patch is brighter than the image's mean.
+            patch = out[:, self._ahead].mean(axis=1)
+            flip = patch > (0.5 if self.binarize is not None else out.mean(axis=(1, 2)))
+            out[flip] = 1.0 - out[flip]
         return out[0] if single else out
 
     def __repr__(self) -> str:
-        return f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}{', invert=True' if self.invert else ''})"
+        return (f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}"
+                f"{f', invert={self.invert!r}' if self.invert else ''})")
 
 
 def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:

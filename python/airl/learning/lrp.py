@@ -44,7 +44,7 @@ def lrp(
         raise ValueError(f"unknown layer {layer!r}; layers are {', '.join(LAYERS)}")
     if output not in OUTPUTS:
         raise ValueError(f"output: expected one of {', '.join(OUTPUTS)}, got {output!r}")
-    model.eval()
+    # The layers are called one by one and no dropout runs, so the model's mode is left as it is.
     start = LAYERS.index(layer)
     with torch.no_grad():
         acts = {}

@@ -139,6 +139,21 @@ class PanNet(nn.Module):
                 return x
         raise AssertionError("unreachable")
 
+    def taps(self, images: torch.Tensor, layers: tuple[str, ...]) -> list[torch.Tensor]:
+        """The outputs of several image layers in one pass, in the order of ``layers``; the
+        pass stops at the deepest of them."""
+        unknown = [n for n in layers if n not in LAYERS]
+        if unknown or not layers:
+            raise ValueError(f"unknown layer {unknown[0] if unknown else None!r}; layers are {', '.join(LAYERS)}")
+        deepest = max(LAYERS.index(n) for n in layers)
+        x, out = self.normalize(images), {}
+        for name in LAYERS[: deepest + 1]:
+            layer = getattr(self, name)
+            x = layer(x) if name.startswith("pool") else torch.relu(layer(x))
+            if name in layers:
+                out[name] = x
+        return [out[n] for n in layers]
+
     def forward(self, images: torch.Tensor, wheel_speeds: torch.Tensor) -> torch.Tensor:
         x = self.features(images, "pool3").flatten(1)
         x = self.drop1(torch.relu(self.fc1(x)))

@@ -13,20 +13,27 @@ import torch
 from airl.learning.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
 from airl.learning.network import PanNet
 
+#: The weights ``"pretrained"`` means; every other bundled E2E network stays reachable by its
+#: name (``bundled()``), as ``CostmapExtractor("pan-cpu-A")`` or ``airl:::pan-cpu-A``.
 NAME = "pan-cpu-A"
 
 
-def weights_path() -> Path:
-    """The stem of the bundled checkpoint (``.safetensors`` plus ``.json``)."""
-    return Path(str(resources.files("airl") / "weights" / NAME))
+def weights_path(name: str = NAME) -> Path:
+    """The stem of a bundled checkpoint (``.safetensors`` plus ``.json``)."""
+    return Path(str(resources.files("airl") / "weights" / name))
 
 
-def pretrained() -> PanNet:
-    """The bundled E2E network, in eval mode."""
-    stem = weights_path()
-    if not stem.with_suffix(".safetensors").exists():
-        raise CheckpointError(f"{stem}.safetensors: the bundled weights are missing from this install; reinstall airl")
-    return load_checkpoint(stem)
+def bundled() -> list[str]:
+    """The names of the bundled E2E networks (the ACP baseline's weights are not one)."""
+    folder = weights_path().parent
+    return sorted(p.stem for p in folder.glob("*.safetensors") if not p.stem.startswith("acp-"))
+
+
+def pretrained(name: str = NAME) -> PanNet:
+    """A bundled E2E network by name (default ``NAME``), in eval mode."""
+    if name not in bundled():
+        raise ValueError(f"weights {name!r}: no such bundled network; the bundled ones are {', '.join(bundled()) or 'none'}")
+    return load_checkpoint(weights_path(name))
 
 
 def export(checkpoint: str | Path, out: str | Path | None = None, note: dict | None = None) -> Path:
@@ -40,11 +47,14 @@ def export(checkpoint: str | Path, out: str | Path | None = None, note: dict | N
 
 
 def load_model(model_or_checkpoint: Any) -> PanNet:
-    """A PanNet from a model, a checkpoint path, or ``"pretrained"`` (the bundled weights)."""
+    """A PanNet from a model, a checkpoint path, ``"pretrained"`` (the default bundled
+    weights) or a bundled network's name."""
     if isinstance(model_or_checkpoint, torch.nn.Module):
         return model_or_checkpoint
     if model_or_checkpoint == "pretrained":
         return pretrained()
+    if isinstance(model_or_checkpoint, str) and model_or_checkpoint in bundled():
+        return pretrained(model_or_checkpoint)
     if isinstance(model_or_checkpoint, (str, os.PathLike)):
         return load_checkpoint(model_or_checkpoint)
     raise TypeError(f"expected a torch.nn.Module, a checkpoint path or 'pretrained', got {type(model_or_checkpoint).__name__}")

@@ -34,7 +34,21 @@ from airl.learning.checkpoint import (
     save_checkpoint,
     save_tensors,
 )
+from airl.learning.augment import Augment, batch_generator
 from airl.learning.network import NetConfig, NetworkDriver, PanNet
+
+
+#: ``TrainConfig.weight_init``'s choices.
+WEIGHT_INITS = ("torch", "glorot")
+
+
+def glorot_(model: torch.nn.Module) -> torch.nn.Module:
+    """Keras's default initialisation, in place: Glorot-uniform weights, zero biases."""
+    for m in model.modules():
+        if isinstance(m, (torch.nn.Conv2d, torch.nn.Linear)):
+            torch.nn.init.xavier_uniform_(m.weight)
+            torch.nn.init.zeros_(m.bias)
+    return model
 
 
 @dataclass
@@ -58,6 +72,17 @@ class TrainConfig:
     mixing: float = 0.6
     #: The network's input (height, width); None takes the data's (checked before training).
     image_size: tuple[int, int] | None = None
+    #: Photometric augmentation of the training batches (``airl.learning.augment.Augment``'s
+    #: fields to change; ``{}`` is its defaults); None trains on the images as they are.
+    augment: dict | None = None
+    #: The weights the run starts from (a checkpoint path or a bundled network's name, e.g.
+    #: to continue a trained net with augmentation); None starts from the seed's random ones.
+    init: str | None = None
+    #: The random initial weights: ``"torch"`` (PyTorch's defaults: what trained the first
+    #: bundled net) or ``"glorot"`` (Glorot-uniform weights and zero biases: Keras's defaults,
+    #: so Pan's code's). With torch's, the deep convs start mostly dead (negative biases over
+    #: shrinking activations) and photometric augmentation killed conv6 entirely.
+    weight_init: str = "torch"
 
     def __post_init__(self) -> None:
         if self.image_size is not None:
@@ -73,6 +98,10 @@ class TrainConfig:
             raise ValueError(f"mixing: expected the expert's share in [0, 1], got {self.mixing}")
         if not self.data:
             raise ValueError("data: expected at least one dataset folder")
+        if self.weight_init not in WEIGHT_INITS:
+            raise ValueError(f"weight_init: expected one of {', '.join(WEIGHT_INITS)}, got {self.weight_init!r}")
+        if self.augment is not None:
+            self.augment = Augment.from_dict(self.augment).to_dict()  # checked, and whole in the record
 
     def net_config(self, image_size: tuple[int, int] | None = None, speed_inputs: int = 4) -> NetConfig:
         """The network's config: the preset or width, at ``image_size`` (default this
@@ -212,17 +241,32 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         raise ValueError(f"dagger_rounds: DAgger collects in this project's simulator (160x128 images, 4 wheel speeds), "
                          f"but the data are {size[1]}x{size[0]} with {speed_inputs} speed inputs; train without DAgger")
     net_config = config.net_config(size, speed_inputs)
+    start = None
+    if config.init is not None:  # checked before the folder is made
+        from airl.learning.pretrained import load_model
+
+        start = load_model(str(config.init))
+        if start.config != net_config:
+            raise ValueError(f"init {config.init}: a network of another shape {start.config} (this run's is {net_config})")
     out.mkdir(parents=True, exist_ok=True)
     if threads:
         torch.set_num_threads(threads)
     start_epoch, history, best = 0, [], math.inf
     torch.manual_seed(config.seed)  # the initial weights
     model = PanNet(net_config)
+    if config.weight_init == "glorot":
+        glorot_(model)
+    if start is not None:
+        model.load_state_dict(start.state_dict())
     opt = torch.optim.Adam(model.parameters(), lr=config.lr)
     if state_json.exists():
         state = json.loads(state_json.read_text())
-        # Without DAgger, more epochs extend a finished run; anything else must match.
+        # Without DAgger, more epochs extend a finished run; DAgger rounds may follow a run
+        # whose pre-training is done and that has none yet (its data is the expert's alone);
+        # anything else must match.
         extendable = {"epochs"} if config.dagger_rounds == 0 else set()
+        if state["epoch"] == state["config"].get("epochs") and not state["config"].get("dagger_rounds"):
+            extendable |= {"dagger_rounds", "dagger_epochs", "dagger_frames", "dagger_tracks", "mixing"}
         now = json.loads(json.dumps(asdict(config)))  # as the state holds it (tuples are lists)
         diff = {k: (state["config"].get(k), v) for k, v in now.items() if state["config"].get(k) != v and k not in extendable}
         if diff:
@@ -241,6 +285,7 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         _write_atomic(state_json, json.dumps(state, indent=1).encode())
     history = history[: start_epoch]
     total = config.total_epochs()
+    augment = Augment.from_dict(config.augment) if config.augment is not None else None
     frames = None
     data_at = None
     for epoch in range(start_epoch, total):
@@ -262,15 +307,19 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         model.train()
         t0 = time.perf_counter()
 
-        def l1(s: int, perm: torch.Tensor = perm, frames: Frames = frames) -> torch.Tensor:
+        def l1(s: int, perm: torch.Tensor = perm, frames: Frames = frames, epoch: int = epoch) -> torch.Tensor:
             b = perm[s * config.batch_size : (s + 1) * config.batch_size]
-            return (model(frames.images[b], frames.speeds[b]) - frames.labels[b]).abs().mean()
+            images = frames.images[b]
+            if augment is not None:  # training batches only: validation and DAgger's learner see the images as they are
+                images = augment(images, batch_generator(config.seed, epoch, s))
+            return (model(images, frames.speeds[b]) - frames.labels[b]).abs().mean()
 
         losses = fit_epoch(opt, l1, math.ceil(len(perm) / config.batch_size), f"epoch {epoch + 1}/{total}", progress)
         val = evaluate(model, frames, frames.val_idx)
         rec = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_loss": val, "seconds": time.perf_counter() - t0, "frames": len(frames.images)}
         history.append(rec)
-        info = {"epoch": epoch + 1, "train_loss": rec["train_loss"], "val_loss": val, "data": roots, "seed": config.seed}
+        info = {"epoch": epoch + 1, "train_loss": rec["train_loss"], "val_loss": val, "data": roots, "seed": config.seed,
+                "augment": config.augment}
         # The epoch's own files first, then one atomic record naming them: the commit.
         weights, optimizer = f"epoch-{epoch + 1:03d}", f"optimizer-{epoch + 1:03d}.safetensors"
         save_checkpoint(out / weights, model, info)

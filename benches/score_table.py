@@ -1,0 +1,52 @@
+"""A markdown table of an ``airl costmap-score`` CSV, one row per method: precision, recall
+and IoU averaged over the cells (track x shift), the worst cell's IoU, and each cell's IoU.
+
+    python benches/score_table.py results/score/costmap_score.csv --markdown table.md [--sort iou]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections import defaultdict
+
+import numpy as np
+
+from _report import emit
+
+
+def table(rows: list[dict], sort: str | None = None) -> str:
+    by: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        by[r["method"]].append(r)
+    cells = list(dict.fromkeys(f"{r['track']}" + (f" s{r['shift']}" if str(r["shift"]) != "0" else "") for r in rows))
+    mean = lambda rs, k: float(np.nanmean([float(r[k]) for r in rs]))  # noqa: E731
+    order = list(by)
+    if sort:
+        order.sort(key=lambda m: -mean(by[m], sort))
+    head = ["method", "precision", "recall", "IoU", "worst IoU"] + [f"IoU {c}" for c in cells]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for m in order:
+        rs = by[m]
+        per = {f"{r['track']}" + (f" s{r['shift']}" if str(r["shift"]) != "0" else ""): float(r["iou"]) for r in rs}
+        vals = [mean(rs, "precision"), mean(rs, "recall"), mean(rs, "iou"), min(per.values())]
+        lines.append("| " + " | ".join([f"`{m}`"] + [f"{v:.3f}" for v in vals] + [f"{per.get(c, float('nan')):.2f}" for c in cells]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("csv", nargs="+", help="costmap_score.csv files (rows are joined)")
+    p.add_argument("--markdown", help="write the table here (default: print it)")
+    p.add_argument("--sort", choices=["precision", "recall", "iou"], help="sort the methods by this mean (default: as they come)")
+    args = p.parse_args(argv)
+    rows = [r for path in args.csv for r in csv.DictReader(open(path))]
+    if not rows:
+        print("no rows", file=sys.stderr)
+        return 1
+    return emit(table(rows, args.sort), args.markdown)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
