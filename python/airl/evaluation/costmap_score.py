@@ -29,10 +29,9 @@ NEAR = (0.5, 6.0)
 
 def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
     """Pixels (H, W) whose ground point lies ``near[0]`` to ``near[1]`` m ahead (at zero roll)."""
-    rows, cols = np.mgrid[0 : camera.height, 0 : camera.width]
-    ground, ok = camera.ground_points(np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1))
-    ahead = ok & (ground[:, 0] >= near[0]) & (ground[:, 0] <= near[1])
-    return ahead.reshape(camera.height, camera.width)
+    from airl.learning.costmap import ground_patch
+
+    return ground_patch(camera, near, half_width=None)
 
 
 def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0) -> list[dict]:

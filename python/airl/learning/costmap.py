@@ -25,8 +25,6 @@ from airl.learning.pretrained import load_model
 #: The binarisation rules (``binarize=``). The extractor's defaults are AIRL's frozen layer
 #: and rule (``airl.settings.AIRL_LAYER``, ``AIRL_BINARIZE``); the paper's text names conv6.
 BINARIZE = ("positive", "literal", "adaptive", "otsu", "triangle", "fixed")
-#: ``invert=``: never, always, or per image from the patch ahead of the car (``ground_patch``).
-INVERT = (False, True, "auto")
 #: The patch ``invert="auto"`` takes as free: ground metres ahead of the CG, and half its width
 #: (m). The car drives on it in every expert frame and nearly every frame of its own.
 AHEAD, AHEAD_HALF_WIDTH = (0.8, 2.0), 0.3
