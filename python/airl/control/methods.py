@@ -144,11 +144,9 @@ def _weights(weights: str | None, network: Any) -> Any:
         return network
     if not (isinstance(network, str) and network == "pretrained"):
         raise ValueError(f"weights {weights!r}: the method names its weights and network= is given too; give one")
-    from airl.learning.pretrained import bundled
+    from airl.learning.pretrained import check_bundled
 
-    if weights not in bundled():
-        raise ValueError(f"weights {weights!r}: no such bundled network; the bundled ones are {', '.join(bundled())}")
-    return weights
+    return check_bundled(weights)
 
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,

@@ -10,7 +10,7 @@ from typing import Any
 
 import torch
 
-from airl.learning.checkpoint import CheckpointError, load_checkpoint, read_meta, save_checkpoint
+from airl.learning.checkpoint import load_checkpoint, read_meta, save_checkpoint
 from airl.learning.network import PanNet
 
 #: The weights ``"pretrained"`` means; every other bundled E2E network stays reachable by its
@@ -29,11 +29,16 @@ def bundled() -> list[str]:
     return sorted(p.stem for p in folder.glob("*.safetensors") if not p.stem.startswith("acp-"))
 
 
-def pretrained(name: str = NAME) -> PanNet:
-    """A bundled E2E network by name (default ``NAME``), in eval mode."""
+def check_bundled(name: str) -> str:
+    """``name`` if it is a bundled network's, else a ValueError listing the bundled ones."""
     if name not in bundled():
         raise ValueError(f"weights {name!r}: no such bundled network; the bundled ones are {', '.join(bundled()) or 'none'}")
-    return load_checkpoint(weights_path(name))
+    return name
+
+
+def pretrained(name: str = NAME) -> PanNet:
+    """A bundled E2E network by name (default ``NAME``), in eval mode."""
+    return load_checkpoint(weights_path(check_bundled(name)))
 
 
 def export(checkpoint: str | Path, out: str | Path | None = None, note: dict | None = None) -> Path:
