@@ -1,6 +1,7 @@
-"""Costmap speed: CostmapExtractor per 160x128 image (resize and threshold included) at conv6
-(the paper's layer) and pool3 (AIRL's), the network up to conv6 alone, the LRP heatmap and one
-training step (batch 64, L1, Adam), per preset, single images as in the 50 Hz loop. Medians.
+"""Costmap speed: CostmapExtractor per 160x128 image (resize and threshold included) at conv6 (the
+paper's layer), pool3 and conv4+pool3 (AIRL's), the network up to conv6 alone, the LRP heatmap
+and one training step (batch 64, L1, Adam), per preset, single images as in the 50 Hz loop.
+Medians.
 
     python benches/bench_costmap.py [--threads 2] [--calls 200] [--markdown docs/results/bench_costmap.md]
 """
@@ -49,7 +50,7 @@ def main():
     for preset in ("cpu", "paper"):
         torch.manual_seed(0)
         net = PanNet(NetConfig.preset(preset))
-        for layer in ("conv6", "pool3"):
+        for layer in ("conv6", "pool3", "conv4+pool3"):
             for rule in BINARIZE:
                 ex = CostmapExtractor(net, layer=layer, binarize=rule)
                 m, p = median_ms(lambda: ex(image), args.calls)

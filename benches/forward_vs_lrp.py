@@ -29,8 +29,8 @@ def main() -> int:
     ap.add_argument("--out", required=True, help="the JSON file to write")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    result = forward_vs_backward(airl.pretrained(), args.data, count=args.frames, layer=args.layer)
-    record = {"model": "bundled pan-cpu-A (airl.pretrained())", "data": args.data, "frames": args.frames, "layer": args.layer,
+    result = forward_vs_backward(airl.pretrained("pan-cpu-A"), args.data, count=args.frames, layer=args.layer)
+    record = {"model": "bundled pan-cpu-A (airl.pretrained('pan-cpu-A'))", "data": args.data, "frames": args.frames, "layer": args.layer,
               "torch_threads": args.threads, "torch": torch.__version__, "cpu": platform.processor() or platform.machine(),
               "heatmaps": result}
     Path(args.out).write_text(json.dumps(record, indent=1) + "\n")

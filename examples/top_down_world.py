@@ -230,12 +230,13 @@ def run(out: str | Path, episodes: int = 24, steps: int = 250, epochs: int = 8, 
     result = train(TrainConfig(data=[str(data)], epochs=epochs, seed=seed), out / "run", progress=progress)
     network = result["best"]
 
-    # The costmap's sign, from the demonstrations alone (no costmap labels): the car's next
-    # metre is free in the expert's frames.
+    # The costmap's sign for each layer and rule (each reads its own), from the demonstrations
+    # alone (no costmap labels): the car's next metre is free in the expert's frames.
     from airl.data import DatasetReader
 
     images = DatasetReader(data).field("image")[::20]
-    invert = cost_sign(airl.CostmapExtractor(network), images, ahead_mask())
+    signs = {f"{layer}:{rule}": cost_sign(airl.CostmapExtractor(network, layer=layer, binarize=rule), images, ahead_mask())
+             for layer, rule in candidates}
     costs = [SpeedCost(desired_speed=SPEED), ImageCrashCost(outside_cost=1.0, ego_mask=ego_mask())]
 
     def airl_controller(layer: str, rule: str, inverted: bool):
@@ -246,13 +247,14 @@ def run(out: str | Path, episodes: int = 24, steps: int = 250, epochs: int = 8, 
     starts = [len(world.centre) * k // 4 for k in range(1, 4)]
     tuning = {}
     for layer, rule in candidates:
-        runs = [drive(world, airl_controller(layer, rule, invert), tune_seconds, start) for start in starts]
+        runs = [drive(world, airl_controller(layer, rule, signs[f"{layer}:{rule}"]), tune_seconds, start) for start in starts]
         tuning[f"{layer}:{rule}"] = round(sum(r["distance"] for r in runs), 2)
     layer, rule = max(candidates, key=lambda c: tuning[f"{c[0]}:{c[1]}"])  # the first of equals: the candidates' order
+    invert = signs[f"{layer}:{rule}"]
 
     extractor = airl.CostmapExtractor(network, layer=layer, binarize=rule, invert=invert)
     poses = [tuple(np.r_[unseen.centre[i], unseen.heading[i]]) for i in range(0, len(unseen.centre), 60)]
-    report = {"val_l1": result["history"][-1]["val_loss"], "invert": invert, "tuning": tuning, "chosen": f"{layer}:{rule}",
+    report = {"val_l1": result["history"][-1]["val_loss"], "invert": invert, "signs": signs, "tuning": tuning, "chosen": f"{layer}:{rule}",
               "costmap_shape": list(extractor(unseen.camera_image(poses[0])).shape),
               "costmap_agreement": round(costmap_agreement(unseen, extractor, poses), 4), "runs": {}}
     controllers = {

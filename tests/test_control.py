@@ -128,12 +128,14 @@ def test_no_costmap_yet_means_a_safe_stop():
     assert np.array_equal(c(observation()), SAFE_STOP)
 
 
-@pytest.mark.parametrize("track,seed", [("A", 2), ("B", 0)])
-def test_airl_closed_loop_with_the_bundled_weights_stays_on_the_track(track, seed):
-    # From a fixed start; AIRL does not finish every start (README, "Closed loop").
-    env = TrackEnv(track)
+@pytest.mark.parametrize("track,direction,seed,metres", [("A", "cw", 2, 35.0), ("C", "ccw", 0, 15.0)])
+def test_airl_closed_loop_with_the_bundled_weights_stays_on_the_track(track, direction, seed, metres):
+    # From a fixed start; AIRL does not finish every start (README, "Closed loop"). C's is the
+    # experiment's first (tarmac and tape, 2.4 m/s): the unseen look the default weights were
+    # chosen to survive.
+    env = TrackEnv(track, direction=direction)
     result = drive(env, make_controller("airl", track=env.track), laps=1, max_seconds=9, seed=seed)
-    assert not result["crashed"] and result["distance"] > 35.0, result
+    assert not result["crashed"] and result["distance"] > metres, result
     assert set(result["latency_ms"]) >= {"total", "costmap", "mppi", "render"}
 
 

@@ -162,6 +162,7 @@ def test_planner_overrides_are_typed_and_checked():
 def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     from airl.control.controllers import image_costs
     from airl.control.methods import make_controller, settings_in_force
+    from airl import settings
     from airl.settings import parse_settings, setting_names
 
     given = parse_settings(["mppi.num_samples=256", "mppi.noise_std=0.2,0.1", "crash.coeff=0.5", "speed.coeff=2.5",
@@ -178,7 +179,8 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     # Nothing given: the frozen values, read from the Rust defaults.
     plain = make_controller("airl", desired_speed=5.0)
     assert plain.mppi.config.num_samples == setting_names()["mppi.num_samples"] == 2048
-    assert plain.source.extractor.layer == "pool3"
+    frozen = (plain.source.extractor.layer, plain.source.extractor.binarize)
+    assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE) == ("conv4+pool3", "otsu")
     force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
     assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["footprint"] is False
     assert "extractor.layer" not in settings_in_force("acp") and settings_in_force("e2e") == {}

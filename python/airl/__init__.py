@@ -13,7 +13,7 @@ The control core (bicycle models, camera projection, MPPI) is Rust, in ``airl._c
 The costmap comes from a camera image through the bundled network (this loads torch):
 
 >>> from airl import CostmapExtractor
->>> extractor = CostmapExtractor("pretrained")       # the bundled CPU network, AIRL's layer pool3
+>>> extractor = CostmapExtractor("pretrained")       # the bundled CPU network, AIRL's frozen layers and rule
 >>> costmap = extractor(image)                      # uint8 (128, 160, 3) -> float32 0/1 (128, 160)
 """
 

@@ -58,6 +58,9 @@ def register(figure: Figure) -> Figure:
 
 
 _EVAL = "airl eval --out {work}/eval"
+#: The last commit whose default weights were pan-cpu-A with pool3:positive: the records of how
+#: the planner and the costmap were chosen for it are records of that code, not re-run.
+_PAN_CPU_A = "ece3a9a"
 _COLLECT = "airl collect --out data/A20k --tracks A --frames 20000 --seed 0"
 _COLLECT_QUICK = "airl collect --out {work}/data --tracks A --frames 2000 --seed 0"
 
@@ -69,7 +72,8 @@ register(Figure(
     "bundled-weights", "the bundled E2E network: data, 20 epochs of training on Track A, its loss curve",
     ("figures/training_loss_cpu_A.png",),
     (_COLLECT, "airl train --data data/A20k --out runs/cpu-A20k --preset cpu --epochs 20 --seed 0 --threads 2",
-     "cp runs/cpu-A20k/loss.png {out}/figures/training_loss_cpu_A.png", "airl export runs/cpu-A20k/best"),
+     "cp runs/cpu-A20k/loss.png {out}/figures/training_loss_cpu_A.png",
+     "airl export runs/cpu-A20k/best --out python/airl/weights/pan-cpu-A"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --seed 0 --threads 2 --quiet",
      "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A.png"),
     36, extra_files=("python/airl/weights/pan-cpu-A.json",)))
@@ -115,7 +119,7 @@ register(Figure(
      "--csv {out}/planner_tuning_runs.csv --markdown {out}/planner_tuning_table.md"),
     (_TUNE + "t --methods oracle airl --attempts 1 --variants point body+ess400 --csv {out}/planner_tuning_runs.csv "
      "--markdown {out}/planner_tuning_table.md",),
-    45))
+    45, made_at=_PAN_CPU_A))
 register(Figure(
     "ablation", "AIRL's layer and binarisation rule, chosen on tuning starts (base seed 1) of Track A",
     ("ablation.md", "ablation_runs.csv"),
@@ -124,7 +128,7 @@ register(Figure(
      "cp {work}/eval/runs.csv {out}/ablation_runs.csv", "cp {work}/eval/table.md {out}/ablation.md"),
     (_EVAL + " --tracks A --attempts 1 --laps 0.15 --seed 1 --methods airl:conv6:positive airl:pool3:positive",
      "cp {work}/eval/runs.csv {out}/ablation_runs.csv", "cp {work}/eval/table.md {out}/ablation.md"),
-    11))
+    11, made_at=_PAN_CPU_A))
 register(Figure(
     "outside-image", "the cost of predicted points outside the image (0, 1, 3), on tuning starts of Track A",
     ("outside_image.md", "outside_image_runs.csv"),
@@ -132,7 +136,7 @@ register(Figure(
      "outside1=outside_cost=1 outside3=outside_cost=3 --markdown {out}/outside_image.md --csv {out}/outside_image_runs.csv",),
     ("python benches/planner_tuning.py --out {work} --methods airl --tracks A --attempts 1 --variants outside0=outside_cost=0 "
      "outside1=outside_cost=1 --markdown {out}/outside_image.md --csv {out}/outside_image_runs.csv",),
-    11))
+    11, made_at=_PAN_CPU_A))
 register(Figure(
     "temperature", "a fixed MPPI temperature (lambda 1, 3, 10, 30; target ESS off) for AIRL, on tuning starts of Track A",
     ("temperature.md", "temperature_runs.csv"),
@@ -141,7 +145,7 @@ register(Figure(
      + " --markdown {out}/temperature.md --csv {out}/temperature_runs.csv",),
     ("python benches/planner_tuning.py --out {work} --methods airl --tracks A --attempts 1 --variants "
      "lambda1=footprint=0,target_ess=0,temperature=1 --markdown {out}/temperature.md --csv {out}/temperature_runs.csv",),
-    3))
+    3, made_at=_PAN_CPU_A))
 register(Figure(
     "experiment", "the paper's experiment: five methods on A-E and random:7, 20 starts each way, one-lap cap",
     ("eval_runs.csv", "eval_table.md", "figures/travel_distance.png", "figures/costmaps.png"),
@@ -252,8 +256,9 @@ register(Figure(
 register(Figure(
     "alive-units", "how much of each image layer fires: the bundled networks on held-out frames of A",
     ("alive_units.md",),
-    (_COLLECT, "python benches/alive_units.py pan-cpu-A pan-cpu-A-aug --data data/A20k --markdown {out}/alive_units.md"),
-    (_COLLECT_QUICK, "python benches/alive_units.py pan-cpu-A pan-cpu-A-aug --data {work}/data --markdown {out}/alive_units.md"),
+    (_COLLECT, "python benches/alive_units.py pan-cpu-A pan-cpu-A-aug pan-cpu-A-glorot pan-cpu-A-aug-dagger --data data/A20k "
+     "--markdown {out}/alive_units.md"),
+    (_COLLECT_QUICK, "python benches/alive_units.py pan-cpu-A pan-cpu-A-aug-dagger --data {work}/data --markdown {out}/alive_units.md"),
     1))
 register(Figure(
     "width-cost", "the costmap stage and a training step at widths 0.25, 0.5 and 1.0",
@@ -274,7 +279,7 @@ register(Figure(
     ("airl costmap-score --methods airl:pool3:positive airl:conv4+pool3:otsu::auto --tracks random:100 --frames 5 --seed 1 "
      "--out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_tuning.csv",
      "python benches/score_table.py {out}/costmap_score_tuning.csv --sort iou --markdown {out}/costmap_score_tuning.md"),
-    5))
+    5, made_at=_PAN_CPU_A))
 _HEATMAP_TUNING = ("airl airl:conv4+pool3:otsu airl:pool3:triangle::auto airl:conv6+pool3:triangle::auto airl:pool3:otsu:pan-cpu-A-aug "
                    "airl:conv4+pool3:otsu:pan-cpu-A-aug e2e e2e:pan-cpu-A-aug")
 register(Figure(
@@ -285,7 +290,7 @@ register(Figure(
      "cp {work}/eval/runs.csv {out}/heatmap_tuning_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_table.md"),
     (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl airl:conv4+pool3:otsu:pan-cpu-A-aug",
      "cp {work}/eval/runs.csv {out}/heatmap_tuning_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_table.md"),
-    19))
+    19, made_at=_PAN_CPU_A))
 register(Figure(
     "augmented-test", "the variant the tuning chose (the augmented network's conv4+pool3 heatmap, Otsu) and that network's E2E "
     "on the experiment's first 5 starts each way, beside the experiment's own rows on those starts",
@@ -296,7 +301,7 @@ register(Figure(
     (_EVAL + " --tracks C --attempts 1 --laps 0.15 --methods airl:conv4+pool3:otsu:pan-cpu-A-aug e2e:pan-cpu-A-aug",
      "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md",
      "python benches/subset_table.py docs/results/eval_runs.csv --methods airl e2e acp --last-attempt 4 --markdown {out}/eval_attempts_0_4.md"),
-    12))
+    12, made_at=_PAN_CPU_A))
 register(Figure(
     "costmap-score-augmented", "the offline costmap score of the frozen AIRL and the augmented network's variants on the test "
     "tracks at shifts 0 and 2",
@@ -307,7 +312,52 @@ register(Figure(
     ("airl costmap-score --methods airl airl:conv4+pool3:otsu:pan-cpu-A-aug --tracks C --frames 5 --out {work}/score --quiet",
      "cp {work}/score/costmap_score.csv {out}/costmap_score_augmented.csv",
      "python benches/score_table.py {out}/costmap_score_augmented.csv --markdown {out}/costmap_score_augmented.md"),
-    3))
+    3, made_at=_PAN_CPU_A))
+_DAGGER_TRAIN = (_AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/cpu-A20k-aug-dagger")
+                 + " --dagger-rounds 2 --dagger-epochs 4 --dagger-frames 3000")
+register(Figure(
+    "dagger-weights", "the augmented network with two DAgger rounds after its 16 epochs (mixing 0.6, 3000 frames, 4 epochs "
+    "each), bundled as pan-cpu-A-aug-dagger, the default",
+    ("figures/training_loss_cpu_A_aug_dagger.png",),
+    (_COLLECT, _DAGGER_TRAIN, "cp runs/cpu-A20k-aug-dagger/loss.png {out}/figures/training_loss_cpu_A_aug_dagger.png",
+     "airl export runs/cpu-A20k-aug-dagger/best --out python/airl/weights/pan-cpu-A-aug-dagger"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
+     "--threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
+     "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_dagger.png"),
+    43, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger.json",)))
+_GLOROT_TRAIN = _AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/cpu-A20k-glorot").replace(" --augment", "")
+register(Figure(
+    "glorot-weights", "the augmentation's control: the same init, rate and epochs without augmentation, bundled as pan-cpu-A-glorot",
+    ("figures/training_loss_cpu_A_glorot.png",),
+    (_COLLECT, _GLOROT_TRAIN, "cp runs/cpu-A20k-glorot/loss.png {out}/figures/training_loss_cpu_A_glorot.png",
+     "airl export runs/cpu-A20k-glorot/best --out python/airl/weights/pan-cpu-A-glorot"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
+     "--threads 2 --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_glorot.png"),
+    25, extra_files=("python/airl/weights/pan-cpu-A-glorot.json",)))
+_ROUND2 = ("pan-cpu-A-aug-dagger", "pan-cpu-A-glorot")
+_RULES_ROUND2 = " ".join(f"airl:{layer}:{rule}:{net}" for net in _ROUND2 for layer in ("conv4", "conv6", "pool3", "conv4+pool3")
+                         for rule in ("positive", "otsu", "triangle"))
+register(Figure(
+    "costmap-score-dagger", "the offline costmap score of the DAgger network's and the control's layers and rules on tuning frames "
+    "(seed 1; A, random:100, random:101 at shifts 0 and 2)",
+    ("costmap_score_dagger.csv", "costmap_score_dagger.md"),
+    ("airl costmap-score --methods " + _RULES_ROUND2 + " --tracks A random:100 random:101 --shift 0 2 --frames 100 --seed 1 "
+     "--out {work}/score", "cp {work}/score/costmap_score.csv {out}/costmap_score_dagger.csv",
+     "python benches/score_table.py {out}/costmap_score_dagger.csv --sort iou --markdown {out}/costmap_score_dagger.md"),
+    ("airl costmap-score --methods airl:pool3:otsu:pan-cpu-A-glorot airl --tracks random:100 --frames 5 --seed 1 --out {work}/score "
+     "--quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_dagger.csv",
+     "python benches/score_table.py {out}/costmap_score_dagger.csv --sort iou --markdown {out}/costmap_score_dagger.md"),
+    8))
+_HEATMAP_TUNING_ROUND2 = " ".join(f"airl:pool3:otsu:{net} airl:conv4+pool3:otsu:{net} e2e:{net}" for net in _ROUND2)
+register(Figure(
+    "heatmap-tuning-dagger", "the DAgger network and the control in closed loop on the tuning starts of heatmap-tuning, with the "
+    "same two variants as the augmented network there and each network's E2E; it chose today's default",
+    ("heatmap_tuning_dagger_runs.csv", "heatmap_tuning_dagger_table.md"),
+    (_EVAL + " --tracks A random:100 random:101 --shift 0 2 --attempts 4 --laps 1 --seed 1 --methods " + _HEATMAP_TUNING_ROUND2,
+     "cp {work}/eval/runs.csv {out}/heatmap_tuning_dagger_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_dagger_table.md"),
+    (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl:conv4+pool3:otsu:pan-cpu-A-glorot",
+     "cp {work}/eval/runs.csv {out}/heatmap_tuning_dagger_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_dagger_table.md"),
+    15))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",
@@ -319,6 +369,12 @@ register(Figure(
     "history-ablation", "the first layer and rule ablation, on the experiment's own starts (attempts 0-9, seed 0), lambda 10",
     ("history/ablation_A.md", "history/ablation_A_runs.csv", "history/ablation_A_T1.md", "history/ablation_A_T1_runs.csv"),
     made_at="d99893a"))
+register(Figure(
+    "history-experiment-pan-cpu-A", "the experiment, its Track A clean starts, the ladder and the offline score with the previous "
+    "default: pan-cpu-A, pool3:positive",
+    ("history/eval_runs_pan_cpu_A.csv", "history/eval_table_pan_cpu_A.md", "history/eval_A_clean_pan_cpu_A.md",
+     "history/ladder_runs_pan_cpu_A.csv", "history/ladder_table_pan_cpu_A.md", "history/costmap_score_pan_cpu_A.csv",
+     "history/costmap_score_ladder_pan_cpu_A.csv"), made_at=_PAN_CPU_A))
 register(Figure(
     "spot-runs", "36 short runs on A, C and random:7 that a refactor must leave bit-identical (benches/compare_runs.py)",
     ("spot_runs.csv",),

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-#: The AIRL costmap's layer, binarisation rule and polarity (``CostmapExtractor(invert=)``).
-AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "pool3", "positive", False
+#: The AIRL costmap's layer (two depths, each divided by its own spread), binarisation rule
+#: and polarity (``CostmapExtractor(invert=)``), for the bundled network ``pretrained.NAME``.
+AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "conv4+pool3", "otsu", False
 #: The per-step cost of a predicted point outside the image, for the image-space methods.
 OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
@@ -36,9 +37,10 @@ METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False}}
 
 #: Which record chose each setting (a committed file, and where in it).
 PROVENANCE: dict[str, str] = {
-    "AIRL_LAYER": "docs/results/ablation.md and docs/results/ablation_runs.csv (airl reproduce ablation): Track A, tuning seed 1, "
-                  "attempts 0-9 each way, 20 runs per layer and rule, with IMAGE_PLANNER",
-    "AIRL_BINARIZE": "docs/results/ablation.md and docs/results/ablation_runs.csv, the same ablation",
+    "AIRL_LAYER": "docs/results/heatmap_tuning_dagger_table.md and docs/results/heatmap_tuning_dagger_runs.csv (airl reproduce "
+                  "heatmap-tuning-dagger) against docs/results/heatmap_tuning_table.md: tuning seed 1 on A, random:100 and random:101 "
+                  "at shifts 0 and 2, 4 attempts each way, by the rule written down before those runs (README); the weights too",
+    "AIRL_BINARIZE": "the same records as AIRL_LAYER",
     "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
                           "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",

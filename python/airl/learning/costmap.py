@@ -57,10 +57,9 @@ class CostmapExtractor:
       ``normalize`` then; the default scales uint8 to [0, 1]).
     - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
       paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``
-      (= pool3, AIRL's frozen layer, chosen on tuning starts of Track A); or two or more
-      joined by ``+`` (``"pool3+conv6"``, a PanNet only): each layer's kernel-reduced
-      heatmap is resized and divided by its own per-image standard deviation, and the
-      average is the heatmap.
+      (= pool3); or two or more joined by ``+`` (``"conv4+pool3"``, AIRL's frozen layers,
+      a PanNet only): each layer's kernel-reduced heatmap is resized and divided by its own
+      per-image standard deviation, and the average is the heatmap.
     - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``.
     - ``binarize``:
       - ``"positive"``: 1 where the standardised heatmap is > 0 (above its per-image mean),

@@ -1,5 +1,5 @@
 """The bundled weights: the CPU preset trained on Track A data only (see README, "Bundled
-weights", for the command, seed and data that rebuild them)."""
+weights", for the commands, seeds and data that rebuild each)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,10 @@ import torch
 from airl.learning.checkpoint import load_checkpoint, read_meta, save_checkpoint
 from airl.learning.network import PanNet
 
-#: The weights ``"pretrained"`` means; every other bundled E2E network stays reachable by its
-#: name (``bundled()``), as ``CostmapExtractor("pan-cpu-A")`` or ``airl:::pan-cpu-A``.
-NAME = "pan-cpu-A"
+#: The weights ``"pretrained"`` means (AIRL's and E2E's, chosen with ``settings.AIRL_LAYER``);
+#: every other bundled E2E network stays reachable by its name (``bundled()``), as
+#: ``CostmapExtractor("pan-cpu-A")`` or ``airl:::pan-cpu-A``.
+NAME = "pan-cpu-A-aug-dagger"
 
 
 def weights_path(name: str = NAME) -> Path:
