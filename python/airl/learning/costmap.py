@@ -233,10 +233,11 @@ class CostmapExtractor:
             return reds[0], single
         # Each depth divided by its own spread, so none outweighs the others by its scale; the
         # sign is kept, so "literal" still reads the activations' own sign.
-        maps = []
-        for per_layer in zip(*reds):
-            parts = [self._resize(m) for m in per_layer]
-            maps.append(sum(m / float(m.std()) if m.std() > 0 else np.zeros_like(m) for m in parts) / len(parts))
+        def scale_free(m: np.ndarray) -> np.ndarray:
+            spread = float(m.std())
+            return m / spread if spread > 0 else np.zeros_like(m)
+
+        maps = [sum(scale_free(self._resize(m)) for m in per_layer) / len(per_layer) for per_layer in zip(*reds)]
         return np.stack(maps).astype(np.float32), single
 
     def _resize(self, m: np.ndarray) -> np.ndarray:

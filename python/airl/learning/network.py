@@ -129,15 +129,7 @@ class PanNet(nn.Module):
     def features(self, images: torch.Tensor, until: str = "conv6") -> torch.Tensor:
         """The image branch up to and including layer ``until`` (post-ReLU for convs); the
         layers after it are never run."""
-        if until not in LAYERS:
-            raise ValueError(f"unknown layer {until!r}; layers are {', '.join(LAYERS)}")
-        x = self.normalize(images)
-        for name in LAYERS:
-            layer = getattr(self, name)
-            x = layer(x) if name.startswith("pool") else torch.relu(layer(x))
-            if name == until:
-                return x
-        raise AssertionError("unreachable")
+        return self.taps(images, (until,))[0]
 
     def taps(self, images: torch.Tensor, layers: tuple[str, ...]) -> list[torch.Tensor]:
         """The outputs of several image layers in one pass, in the order of ``layers``; the
