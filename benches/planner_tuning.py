@@ -41,14 +41,32 @@ def summary(rows: list[dict]) -> list[str]:
     from airl import Track
 
     lines = ["| method | variant | track | runs | finished | crashed | first-10-m crashes | mean travel (m) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    keys = sorted({(r["method"], r["variant"], r["track"]) for r in rows}, key=lambda k: (k[0], list(VARIANTS).index(k[1]) if k[1] in VARIANTS else 99, k[1], k[2]))
+    # A cell is a track at one look shift; shift 0 (every table before the shifts) keeps the
+    # track's name alone.
+    cell = lambda r: r["track"] if int(r.get("shift") or 0) == 0 else f'{r["track"]} shift {r["shift"]}'  # noqa: E731
+    order = {v: i for i, v in enumerate(dict.fromkeys([*VARIANTS, *(r["variant"] for r in rows)]))}
+    keys = sorted({(r["method"], r["variant"], cell(r)) for r in rows}, key=lambda k: (k[0], order[k[1]], k[2]))
     for m, v, t in keys:
-        rs = [r for r in rows if (r["method"], r["variant"], r["track"]) == (m, v, t)]
-        track = Track.named(t)
+        rs = [r for r in rows if (r["method"], r["variant"], cell(r)) == (m, v, t)]
+        track = Track.named(rs[0]["track"])
         done = sum((int(r["laps"]) >= 1) if track.closed else (float(r["progress"]) >= track.length - 0.1) for r in rs)
         crashed = sum(int(r["crashed"]) for r in rs)
         early = sum(int(r["crashed"]) and float(r["distance"]) < 10.0 for r in rs)
         lines.append(f"| {m} | {v} | {t} | {len(rs)} | {done} | {crashed} | {early} | {np.mean([float(r['distance']) for r in rs]):.1f} |")
+    return lines
+
+
+def per_variant(rows: list[dict]) -> list[str]:
+    """What the rule of README step 9 reads, per variant: the mean over its cells of each
+    cell's mean travel, and the laps finished on the training track A's cells."""
+    cell = lambda r: (r["track"], int(r.get("shift") or 0))  # noqa: E731
+    lines = ["| method | variant | cells | mean travel over the cells (m) | laps finished on A's cells |", "| --- | --- | --- | --- | --- |"]
+    for m, v in dict.fromkeys((r["method"], r["variant"]) for r in rows):
+        rs = [r for r in rows if (r["method"], r["variant"]) == (m, v)]
+        cells = {cell(r): [float(x["distance"]) for x in rs if cell(x) == cell(r)] for r in rs}
+        on_a = [r for r in rs if r["track"] == "A"]
+        laps = f"{sum(int(r['laps']) >= 1 for r in on_a)} of {len(on_a)}" if on_a else "-"
+        lines.append(f"| {m} | {v} | {len(cells)} | {np.mean([np.mean(d) for d in cells.values()]):.1f} | {laps} |")
     return lines
 
 
@@ -62,9 +80,11 @@ def main() -> int:
     ap.add_argument("--tracks", nargs="+", default=["A", "random:100"])
     ap.add_argument("--variants", nargs="+", default=list(VARIANTS), help=f"names from {', '.join(VARIANTS)}, or NAME=KEY=VALUE,KEY=VALUE")
     ap.add_argument("--attempts", type=int, default=4, help="per track and direction (default 4)")
+    ap.add_argument("--shift", type=int, nargs="+", default=[0], help="look shifts of each track (default 0, its own look)")
     ap.add_argument("--workers", type=int, default=0)
     ap.add_argument("--markdown", help="also write the table here")
     ap.add_argument("--csv", help="also write every run, with its variant, here")
+    ap.add_argument("--per-variant", action="store_true", help="add a table per variant: the mean over its cells and A's laps")
     ap.add_argument("--table-from", nargs="+", help="print the table of CSVs written by --csv (a run in several keeps its last), "
                     "write it to --markdown and the runs to --csv, and run nothing")
     args = ap.parse_args()
@@ -75,7 +95,7 @@ def main() -> int:
         for path in args.table_from:
             with open(path, newline="") as f:
                 for r in csv.DictReader(f):
-                    runs[tuple(r[k] for k in ("method", "variant", "track", "direction", "attempt", "seed"))] = r
+                    runs[(*(r[k] for k in ("method", "variant", "track", "direction", "attempt", "seed")), r.get("shift") or "0")] = r
         rows = list(runs.values())
         _write(rows, args)
         return 0
@@ -84,7 +104,8 @@ def main() -> int:
         name, _, spec = item.partition("=")
         spec = spec.replace(",", " ") if spec else VARIANTS[name]
         planner = parse_planner(spec.split())
-        specs = plan(args.methods, args.tracks, ["ccw", "cw"], args.attempts, 1.0, seed=TUNING_SEED, planner=planner)
+        specs = plan(args.methods, args.tracks, ["ccw", "cw"], args.attempts, 1.0, seed=TUNING_SEED, planner=planner,
+                     shifts=args.shift)
         out = Path(args.out) / name
         print(f"== {name}: {planner}", flush=True)
         for r in evaluate(specs, out, workers=args.workers, progress=False):
@@ -95,7 +116,7 @@ def main() -> int:
 
 
 def _write(rows: list[dict], args: argparse.Namespace) -> None:
-    text = "\n".join(summary(rows))
+    text = "\n".join(summary(rows) + (["", *per_variant(rows)] if args.per_variant else []))
     print(text)
     if args.markdown:
         Path(args.markdown).write_text(text + "\n")

@@ -167,20 +167,20 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
 
     given = parse_settings(["mppi.num_samples=256", "mppi.noise_std=0.2,0.1", "crash.coeff=0.5", "speed.coeff=2.5",
                             "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "target_ess=100",
-                            "mppi.actuator_lag=0.1"])
+                            "mppi.actuator_lag=0.1", "extractor.border=4"])
     c = make_controller("airl", planner=given, desired_speed=5.0)
     cfg = c.mppi.config
     assert cfg.num_samples == 256 and cfg.target_ess == 100.0 and np.allclose(cfg.noise_std, [0.2, 0.1])
     assert np.isclose(cfg.actuator_lag, 0.1)
-    assert (c.source.extractor.layer, c.source.extractor.binarize) == ("conv6", "otsu")
+    assert (c.source.extractor.layer, c.source.extractor.binarize, c.source.extractor.border) == ("conv6", "otsu", 4)
     speed, crash = image_costs(5.0, c.planner)
     assert np.isclose(speed.coeff, 2.5) and np.isclose(speed.desired_speed, 3.0)  # given, it wins over the track's
     assert np.isclose(crash.coeff, 0.5) and crash.footprint is None  # AIRL's own: the CG
     # Nothing given: the frozen values, read from the Rust defaults.
     plain = make_controller("airl", desired_speed=5.0)
     assert plain.mppi.config.num_samples == setting_names()["mppi.num_samples"] == 2048
-    frozen = (plain.source.extractor.layer, plain.source.extractor.binarize)
-    assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE) == ("conv4+pool3", "otsu")
+    frozen = (plain.source.extractor.layer, plain.source.extractor.binarize, plain.source.extractor.border)
+    assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE, settings.AIRL_BORDER) == ("conv4+pool3", "otsu", 0)
     force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
     assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["footprint"] is False
     assert "extractor.layer" not in settings_in_force("acp") and settings_in_force("e2e") == {}

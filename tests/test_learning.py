@@ -516,6 +516,33 @@ def test_invert_and_the_cost_sign_from_demonstrations():
         cost_sign(inverted, pics, cost)
 
 
+def test_border_replaces_the_heatmaps_outer_ring_by_its_nearest_pixel_inside():
+    """``border=b``: the outer b pixels of the heatmap repeat the nearest pixel inside, the
+    inside is left as it was (up to the per-image [0, 1] scaling), and 0 changes nothing."""
+    net, pics = small_net(), images(2)
+    for layer in ("conv4", "conv4+pool3"):
+        plain = CostmapExtractor(net, layer=layer, binarize=None)
+        np.testing.assert_array_equal(CostmapExtractor(net, layer=layer, border=0)(pics), CostmapExtractor(net, layer=layer)(pics))
+        framed = CostmapExtractor(net, layer=layer, binarize=None, border=5)
+        assert "border=5" in repr(framed) and "border" not in repr(plain)
+        raw, _ = plain._raw(pics)
+        for m, out in zip(raw, framed.heatmap(pics)):
+            m = plain._resize(m)
+            inner = m[5:-5, 5:-5]
+            lo, hi = inner.min(), inner.max()
+            np.testing.assert_allclose(out[5:-5, 5:-5], (inner - lo) / (hi - lo), atol=1e-6)
+            for ring in range(5):
+                np.testing.assert_array_equal(out[ring, 5:-5], out[5, 5:-5])
+                np.testing.assert_array_equal(out[-1 - ring, 5:-5], out[-6, 5:-5])
+                np.testing.assert_array_equal(out[:, ring], out[:, 5])
+                np.testing.assert_array_equal(out[:, -1 - ring], out[:, -6])
+        binary = CostmapExtractor(net, layer=layer, binarize="otsu", border=5)(pics)
+        assert set(np.unique(binary)) <= {0.0, 1.0}
+    for bad, error in ((-1, ValueError), (64, ValueError), (2.0, TypeError), (True, TypeError)):
+        with pytest.raises(error, match="border"):
+            CostmapExtractor(net, border=bad)
+
+
 def test_the_top_down_world_example_takes_its_own_world_through_the_whole_pipeline(tmp_path):
     """A drawn ribbon road seen from above at 96x96, one speed input: collect, train, extract
     and drive through the public API, seeded (a rerun resumes and gives the same report)."""

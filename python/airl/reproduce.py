@@ -358,6 +358,21 @@ register(Figure(
     (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl:conv4+pool3:otsu:pan-cpu-A-glorot",
      "cp {work}/eval/runs.csv {out}/heatmap_tuning_dagger_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_dagger_table.md"),
     15))
+_TUNE_DAGGER = "python benches/planner_tuning.py --out {work}/t --methods airl --tracks A random:100 random:101 --shift 0 2 --attempts 4 "
+_PLANNER_DAGGER = ("current=footprint=0 ess200=target_ess=200 ess800=target_ess=800 iter2=iterations=2 delay1=delay_steps=1 "
+                   "memory10=memory=10 outside0=outside_cost=0 outside3=outside_cost=3 body=footprint=1 dynamic=model=dynamic "
+                   "lambda10=target_ess=0")
+register(Figure(
+    "planner-tuning-dagger", "AIRL's planner settings and the costmap's border, each varied alone for today's costmap on the tuning "
+    "cells of heatmap-tuning-dagger (seed 1; A, random:100, random:101 at shifts 0 and 2)",
+    ("planner_tuning_dagger_table.md", "planner_tuning_dagger_runs.csv"),
+    (_TUNE_DAGGER + "--variants " + _PLANNER_DAGGER + " --csv {work}/planner.csv",
+     _TUNE_DAGGER + "--variants border4=extractor.border=4 border6=extractor.border=6 border16=extractor.border=16 --csv {work}/border.csv",
+     "python benches/planner_tuning.py --table-from {work}/planner.csv {work}/border.csv --per-variant "
+     "--csv {out}/planner_tuning_dagger_runs.csv --markdown {out}/planner_tuning_dagger_table.md"),
+    ("python benches/planner_tuning.py --out {work}/t --methods airl --tracks random:100 --attempts 1 --variants current=footprint=0 "
+     "border6=extractor.border=6 --per-variant --csv {out}/planner_tuning_dagger_runs.csv --markdown {out}/planner_tuning_dagger_table.md",),
+    40))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",

@@ -14,6 +14,9 @@ from typing import Any, Sequence
 #: The AIRL costmap's layer (two depths, each divided by its own spread), binarisation rule
 #: and polarity (``CostmapExtractor(invert=)``), for the bundled network ``pretrained.NAME``.
 AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "conv4+pool3", "otsu", False
+#: The heatmap's outer ring, in costmap pixels, replaced by its nearest pixel inside
+#: (``CostmapExtractor(border=)``): where the convolutions' zero padding draws a frame.
+AIRL_BORDER = 0
 #: The per-step cost of a predicted point outside the image, for the image-space methods.
 OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
@@ -41,13 +44,16 @@ PROVENANCE: dict[str, str] = {
                   "heatmap-tuning-dagger) against docs/results/heatmap_tuning_table.md: tuning seed 1 on A, random:100 and random:101 "
                   "at shifts 0 and 2, 4 attempts each way, by the rule written down before those runs (README); the weights too",
     "AIRL_BINARIZE": "the same records as AIRL_LAYER",
+    "AIRL_BORDER": "the paper's (none): 4, 6 and 16 lost on the tuning cells of heatmap-tuning-dagger, "
+                   "docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger)",
     "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
                           "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
     "IMAGE_TEMPERATURE": "docs/results/temperature.md and docs/results/temperature_runs.csv (airl reproduce temperature): Track A, "
                          "tuning seed 1, attempts 0-3 each way, AIRL with target_ess 0; in force only where target_ess is 0",
     "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101",
-    "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body)",
+    "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); for today's costmap, AIRL's every planner setting "
+                      "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced",
     "EXPERIMENT_SEED": "fixed before any run: the experiment's starts",
     "TUNING_SEED": "fixed before any run: disjoint from the experiment's starts",
 }
@@ -78,7 +84,7 @@ def setting_names() -> dict[str, Any]:
     names.update({f"crash.{k}": getattr(crash, k) for k in _CRASH_KEYS})
     speed = _core.SpeedCost()
     names.update({"speed.coeff": speed.coeff, "speed.desired_speed": None})  # None: the track's own
-    names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE})
+    names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE, "extractor.border": AIRL_BORDER})
     # The Rust side stores f32: show 0.9, not 0.8999999761581421.
     short = lambda v: float(f"{v:.7g}") if isinstance(v, float) else [short(x) for x in v] if isinstance(v, list) else v  # noqa: E731
     return {k: short(v) for k, v in names.items()}

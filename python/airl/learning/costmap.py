@@ -79,6 +79,9 @@ class CostmapExtractor:
       (a bool (H, W) mask at ``out_size`` of pixels known to be free; by default
       ``ground_patch`` of the default camera, the road just ahead of the car), for looks
       where the right polarity changes from one episode to the next.
+    - ``border``: the heatmap's outer ``border`` pixels (at ``out_size``) are replaced by the
+      nearest pixel inside, before binarisation: the convolutions' zero padding draws a
+      frame along the image's edges that no look has.
     - ``out_size``: (width, height) of the costmap, which must be the camera's image size for
       ``Mppi``; by default a PanNet's input size (a 96x96 network gives a 96x96 costmap), else
       the camera's.
@@ -98,6 +101,7 @@ class CostmapExtractor:
         threads: int | None = None,
         invert: bool | str = False,
         ahead: Any = None,
+        border: int = settings.AIRL_BORDER,
     ):
         model = load_model(model_or_checkpoint)
         # A copy: eval mode and channels-last are set on it, never on the caller's model.
@@ -139,6 +143,7 @@ class CostmapExtractor:
             raise ValueError(f"block_size: expected an odd size in [3, 1023], got {block_size}")
         threshold = _check.real(threshold, "threshold", 0.0, 1.0)
         offset = _check.real(offset, "offset", -255.0, 255.0)
+        self.border = _check.integer(border, "border", 0, (min(out_size) - 1) // 2)
         if isinstance(invert, str):
             if invert != "auto":
                 raise ValueError(f"invert: expected True, False or 'auto', got {invert!r}")
@@ -245,6 +250,14 @@ class CostmapExtractor:
             return np.ascontiguousarray(m, dtype=np.float32)
         return cv2.resize(m, self.out_size, interpolation=cv2.INTER_LINEAR)
 
+    def _framed(self, m: np.ndarray) -> np.ndarray:
+        """A heatmap at ``out_size`` with its outer ``border`` pixels from the nearest inside."""
+        b = self.border
+        m = self._resize(m)
+        if b == 0:
+            return m
+        return cv2.copyMakeBorder(np.ascontiguousarray(m[b:-b, b:-b]), b, b, b, b, cv2.BORDER_REPLICATE)
+
     @staticmethod
     def _unit(m: np.ndarray) -> np.ndarray:
         lo, hi = float(m.min()), float(m.max())
@@ -254,7 +267,7 @@ class CostmapExtractor:
         """The continuous forward heatmap, min-max normalised to [0, 1] per image, at
         ``out_size``: float32 (height, width), or (N, height, width) for a batch."""
         raw, single = self._raw(image)
-        out = np.stack([self._unit(self._resize(m)) for m in raw]).astype(np.float32)
+        out = np.stack([self._unit(self._framed(m)) for m in raw]).astype(np.float32)
         return out[0] if single else out
 
     def _binary(self, m: np.ndarray) -> np.ndarray:
@@ -282,7 +295,7 @@ class CostmapExtractor:
         raw, single = self._raw(image)
         maps = []
         for m in raw:
-            m = self._resize(m)
+            m = self._framed(m)
             maps.append(self._unit(m) if self.binarize is None else self._binary(m))
         out = np.stack(maps).astype(np.float32, copy=False)
         if self.invert is True:
@@ -297,7 +310,7 @@ class CostmapExtractor:
 
     def __repr__(self) -> str:
         return (f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}"
-                f"{f', invert={self.invert!r}' if self.invert else ''})")
+                f"{f', invert={self.invert!r}' if self.invert else ''}{f', border={self.border}' if self.border else ''})")
 
 
 def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:
