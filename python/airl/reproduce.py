@@ -358,6 +358,25 @@ register(Figure(
     (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl:conv4+pool3:otsu:pan-cpu-A-glorot",
      "cp {work}/eval/runs.csv {out}/heatmap_tuning_dagger_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_dagger_table.md"),
     15))
+_W05_TRAIN = ("airl train --data data/A20k --out runs/w05-A20k-aug --width 0.5 --epochs 16 --lr 3e-4 --weight-init glorot "
+              "--seed 0 --threads 2 --augment")
+register(Figure(
+    "width-weights", "the augmented recipe of augmented-weights at width 0.5, the one change, bundled as pan-w05-A-aug",
+    ("figures/training_loss_w05_A_aug.png",),
+    (_COLLECT, _W05_TRAIN, "cp runs/w05-A20k-aug/loss.png {out}/figures/training_loss_w05_A_aug.png",
+     "airl export runs/w05-A20k-aug/best --out python/airl/weights/pan-w05-A-aug"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --width 0.5 --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
+     "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_w05_A_aug.png"),
+    65, extra_files=("python/airl/weights/pan-w05-A-aug.json",)))
+_WIDTH_TUNING = "airl:conv4+pool3:otsu:pan-w05-A-aug airl:pool3:otsu:pan-w05-A-aug e2e:pan-w05-A-aug"
+register(Figure(
+    "heatmap-tuning-width", "the width-0.5 network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
+    ("heatmap_tuning_width_runs.csv", "heatmap_tuning_width_table.md"),
+    (_EVAL + " --tracks A random:100 random:101 --shift 0 2 --attempts 4 --laps 1 --seed 1 --methods " + _WIDTH_TUNING,
+     "cp {work}/eval/runs.csv {out}/heatmap_tuning_width_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_width_table.md"),
+    (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl:conv4+pool3:otsu:pan-w05-A-aug",
+     "cp {work}/eval/runs.csv {out}/heatmap_tuning_width_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_width_table.md"),
+    12))
 _TUNE_DAGGER = "python benches/planner_tuning.py --out {work}/t --methods airl --tracks A random:100 random:101 --shift 0 2 --attempts 4 "
 _PLANNER_DAGGER = ("current=footprint=0 ess200=target_ess=200 ess800=target_ess=800 iter2=iterations=2 delay1=delay_steps=1 "
                    "memory10=memory=10 outside0=outside_cost=0 outside3=outside_cost=3 body=footprint=1 dynamic=model=dynamic "
@@ -372,7 +391,7 @@ register(Figure(
      "--csv {out}/planner_tuning_dagger_runs.csv --markdown {out}/planner_tuning_dagger_table.md"),
     ("python benches/planner_tuning.py --out {work}/t --methods airl --tracks random:100 --attempts 1 --variants current=footprint=0 "
      "border6=extractor.border=6 --per-variant --csv {out}/planner_tuning_dagger_runs.csv --markdown {out}/planner_tuning_dagger_table.md",),
-    40))
+    25))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",
