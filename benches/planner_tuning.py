@@ -37,13 +37,17 @@ VARIANTS = {
 }
 
 
+def _cell(r: dict) -> tuple[str, int]:
+    """A run's cell: its track at one look shift (runs from before the shifts have none)."""
+    return r["track"], int(r.get("shift") or 0)
+
+
 def summary(rows: list[dict]) -> list[str]:
     from airl import Track
 
     lines = ["| method | variant | track | runs | finished | crashed | first-10-m crashes | mean travel (m) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    # A cell is a track at one look shift; shift 0 (every table before the shifts) keeps the
-    # track's name alone.
-    cell = lambda r: r["track"] if int(r.get("shift") or 0) == 0 else f'{r["track"]} shift {r["shift"]}'  # noqa: E731
+    # Shift 0 (every table before the shifts) keeps the track's name alone.
+    cell = lambda r: r["track"] if _cell(r)[1] == 0 else f'{r["track"]} shift {r["shift"]}'  # noqa: E731
     order = {v: i for i, v in enumerate(dict.fromkeys([*VARIANTS, *(r["variant"] for r in rows)]))}
     keys = sorted({(r["method"], r["variant"], cell(r)) for r in rows}, key=lambda k: (k[0], order[k[1]], k[2]))
     for m, v, t in keys:
@@ -59,11 +63,10 @@ def summary(rows: list[dict]) -> list[str]:
 def per_variant(rows: list[dict]) -> list[str]:
     """What the rule of README step 9 reads, per variant: the mean over its cells of each
     cell's mean travel, and the laps finished on the training track A's cells."""
-    cell = lambda r: (r["track"], int(r.get("shift") or 0))  # noqa: E731
     lines = ["| method | variant | cells | mean travel over the cells (m) | laps finished on A's cells |", "| --- | --- | --- | --- | --- |"]
     for m, v in dict.fromkeys((r["method"], r["variant"]) for r in rows):
         rs = [r for r in rows if (r["method"], r["variant"]) == (m, v)]
-        cells = {cell(r): [float(x["distance"]) for x in rs if cell(x) == cell(r)] for r in rs}
+        cells = {_cell(r): [float(x["distance"]) for x in rs if _cell(x) == _cell(r)] for r in rs}
         on_a = [r for r in rs if r["track"] == "A"]
         laps = f"{sum(int(r['laps']) >= 1 for r in on_a)} of {len(on_a)}" if on_a else "-"
         lines.append(f"| {m} | {v} | {len(cells)} | {np.mean([np.mean(d) for d in cells.values()]):.1f} | {laps} |")

@@ -69,18 +69,18 @@ class ExtractorSource:
                  torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None, network: Any = "pretrained",
                  invert: bool | str | None = None, border: int | None = None):
         set_torch_threads(torch_threads)
+        # Only what is given goes on: the extractor's own defaults are the frozen layer, rule
+        # and border; the polarity is AIRL's frozen one.
+        given = {k: v for k, v in (("layer", layer), ("binarize", binarize), ("invert", invert), ("border", border)) if v is not None}
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
-            extractor = CostmapExtractor(network, layer=layer or settings.AIRL_LAYER,
-                                         binarize=binarize or settings.AIRL_BINARIZE,
-                                         invert=settings.AIRL_INVERT if invert is None else invert,
-                                         border=settings.AIRL_BORDER if border is None else border)
+            extractor = CostmapExtractor(network, **{"invert": settings.AIRL_INVERT, **given})
             # torch's first pass is several times slower (allocations, kernel choice): run it
             # now, or the first frame overruns the budget and the car starts on a safe stop.
             h, w = image_shape or extractor.image_shape[:2]
             extractor(np.zeros((h, w, 3), np.uint8))
-        elif layer is not None or binarize is not None or invert is not None or border is not None or not (isinstance(network, str) and network == "pretrained"):
+        elif given or not (isinstance(network, str) and network == "pretrained"):
             raise ValueError("network, layer, binarize, invert and border make the extractor; give them or an extractor, not both")
         self.extractor = extractor
 
