@@ -604,6 +604,34 @@ def test_augmentation_is_seeded_changes_only_the_look_and_checks_its_settings():
         a(pics.float(), batch_generator(0, 0, 0))
 
 
+def test_occluders_paint_flat_rectangles_and_leave_the_other_draws_as_they_were():
+    from airl.learning.augment import MAX_ERASE, Augment, batch_generator
+
+    pics = torch.from_numpy(images(8))
+    # Off (the default), the batch is what it was before the setting existed: the
+    # occluders draw last, so the other changes' draws are unmoved.
+    assert Augment().erase == 0.0
+    base = Augment()(pics, batch_generator(2, 1, 3))
+    on = Augment(erase=1.0)(pics, batch_generator(2, 1, 3))
+    assert torch.equal(Augment(erase=0.0)(pics, batch_generator(2, 1, 3)), base)
+    assert torch.equal(on, Augment(erase=1.0)(pics, batch_generator(2, 1, 3)))  # seeded
+    changed = (on != base).any(-1)  # N, H, W
+    # Every image has an occluder; each changed pixel holds one of at most MAX_ERASE colours,
+    # covering at most two rectangles of half the image each way.
+    assert changed.flatten(1).any(1).all()
+    assert (changed.flatten(1).float().mean(1) <= MAX_ERASE * 0.25 + 0.02).all()
+    for i in range(len(pics)):
+        colours = torch.unique(on[i][changed[i]], dim=0)
+        assert 1 <= len(colours) <= MAX_ERASE
+        for c in colours:  # each colour fills a rectangle (where a later one lies over it, that one)
+            rows, cols = (on[i] == c).all(-1).nonzero(as_tuple=True)
+            assert changed[i][rows.min():rows.max() + 1, cols.min():cols.max() + 1].all()
+    off = Augment(**{k: 0.0 for k in Augment().to_dict()})
+    assert torch.equal(Augment(**{**off.to_dict(), "erase": 0.0})(pics, batch_generator(0, 0, 0)), pics)
+    with pytest.raises(ValueError, match="augment erase"):
+        Augment(erase=1.5)
+
+
 def test_training_with_augmentation_resumes_exactly_and_validates_on_the_plain_images(tiny_dataset, tmp_path):
     from airl.learning.train import Frames, TrainConfig, evaluate, train
 
@@ -628,6 +656,16 @@ def test_training_with_augmentation_resumes_exactly_and_validates_on_the_plain_i
         train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=4), tmp_path / "cut", progress=False)
     with pytest.raises(ValueError, match="augment contrast"):
         TrainConfig(data=[tiny_dataset], augment={"contrast": 3.0})
+    # A run recorded before a setting was added (its record lacks the key) resumes: the
+    # missing key holds its default.
+    state_path = tmp_path / "cut" / "train_state.json"
+    state = json.loads(state_path.read_text())
+    del state["config"]["augment"]["erase"]
+    state_path.write_text(json.dumps(state))
+    train(config, tmp_path / "cut", progress=False)
+    with pytest.raises(ValueError, match="other settings"):
+        train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=4, augment={"hue": 0.2, "erase": 0.5}),
+              tmp_path / "cut", progress=False)
 
 
 def test_the_extractor_leaves_the_callers_model_as_it_was():

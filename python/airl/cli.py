@@ -386,7 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--init", help="start from these weights (a checkpoint or a bundled name) instead of random ones")
     p.add_argument("--augment", nargs="*", metavar="KEY=VALUE",
                    help="photometric augmentation of the training batches: alone for the defaults, or with settings "
-                        "(brightness contrast saturation hue blur noise shadows shadow_depth; 0 turns one off)")
+                        "(brightness contrast saturation hue blur noise shadows shadow_depth erase; 0 turns one off; "
+                        "erase, the occluders, is off unless given)")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_train)

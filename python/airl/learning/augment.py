@@ -1,7 +1,7 @@
 """Photometric augmentation for imitation training (``airl train --augment``).
 
-Only the look changes: the pixels' brightness, contrast, colour, sharpness and noise, and
-cast shadows. Nothing moves, so the expert's label of a frame stays its label, and the
+Only the look changes: the pixels' brightness, contrast, colour, sharpness and noise, cast
+shadows, and (off by default) flat occluders over random rectangles. Nothing moves, so the expert's label of a frame stays its label, and the
 input is still only the training track's images. It runs on a training batch alone; the
 network never holds it, so validation, export and inference see the images as they are.
 
@@ -23,6 +23,8 @@ from airl import _check
 MAX_BLUR = 2.0
 #: Cast shadows per image at most; each is drawn with probability ``shadows``.
 MAX_SHADOWS = 3
+#: Occluders per image at most; each is drawn with probability ``erase``.
+MAX_ERASE = 2
 
 
 @dataclass(frozen=True)
@@ -36,7 +38,13 @@ class Augment:
     - ``blur``: a Gaussian blur of sigma up to ``blur`` pixels (at most ``MAX_BLUR``);
     - ``noise``: Gaussian pixel noise of standard deviation up to ``noise`` (of full scale);
     - ``shadows``: the probability of each of up to ``MAX_SHADOWS`` soft elliptical shadows
-      (blobs and long bars, like trees and poles), each darkening by up to ``shadow_depth``.
+      (blobs and long bars, like trees and poles), each darkening by up to ``shadow_depth``;
+    - ``erase``: the probability of each of up to ``MAX_ERASE`` occluders (random erasing,
+      Zhong et al. 2020): a rectangle a tenth to half of the image's width and height, at
+      a uniform place, painted one uniform random colour. It hides a part of one cue (a
+      stretch of A's border tubes, say) so that the label must come from the others as
+      well. Off by default, so the recipes of the bundled networks are unchanged; drawn
+      after everything else, so a setting without it draws what it drew before.
     """
 
     brightness: float = 0.4
@@ -47,10 +55,11 @@ class Augment:
     noise: float = 0.04
     shadows: float = 0.5
     shadow_depth: float = 0.6
+    erase: float = 0.0
 
     def __post_init__(self) -> None:
         bounds = {"brightness": 0.95, "contrast": 0.95, "saturation": 1.0, "hue": 0.5, "blur": MAX_BLUR, "noise": 0.5,
-                  "shadows": 1.0, "shadow_depth": 0.95}
+                  "shadows": 1.0, "shadow_depth": 0.95, "erase": 1.0}
         for name, hi in bounds.items():
             object.__setattr__(self, name, _check.real(getattr(self, name), f"augment {name}", 0.0, hi))
 
@@ -95,6 +104,8 @@ class Augment:
             x = self._blur(x, uniform(0.0, self.blur))
         if self.noise > 0:
             x = x + torch.randn(x.shape, generator=g) * uniform(0.0, self.noise, 1, 1, 1)
+        if self.erase > 0:
+            x = self._erase(x, g)
         out = (x.clamp(0.0, 1.0) * 255.0).round().to(torch.uint8)
         return out.permute(0, 2, 3, 1).contiguous()
 
@@ -122,6 +133,24 @@ class Augment:
         inside = torch.sigmoid((1.0 - torch.sqrt(u * u + v * v)) * 8.0)  # soft edge (penumbra)
         lit = torch.prod(1.0 - depth[..., None, None] * inside, dim=1)
         return F.interpolate(lit[:, None], size=full, mode="bilinear", align_corners=False)
+
+    def _erase(self, x: torch.Tensor, g: torch.Generator) -> torch.Tensor:
+        """Up to ``MAX_ERASE`` rectangles per image, each present with probability
+        ``erase``, painted a uniform random colour."""
+        n, _, h, w = x.shape
+        r = torch.rand(n, MAX_ERASE, 8, generator=g)
+        on = r[..., 0] < self.erase
+        half_w, half_h = (0.1 + 0.4 * r[..., 1]) * w / 2, (0.1 + 0.4 * r[..., 2]) * h / 2
+        cx, cy = r[..., 3] * w, r[..., 4] * h
+        colour = r[..., 5:8]  # N, K, 3
+        xs = torch.arange(w, dtype=torch.float32).view(1, 1, 1, w) + 0.5
+        ys = torch.arange(h, dtype=torch.float32).view(1, 1, h, 1) + 0.5
+        inside = ((xs - cx[..., None, None]).abs() <= half_w[..., None, None]) & \
+                 ((ys - cy[..., None, None]).abs() <= half_h[..., None, None]) & on[..., None, None]  # N, K, H, W
+        for k in range(MAX_ERASE):  # later occluders lie over earlier ones
+            m = inside[:, k, None]
+            x = torch.where(m, colour[:, k, :, None, None], x)
+        return x
 
     @staticmethod
     def _colour(x: torch.Tensor, saturation: torch.Tensor, hue: torch.Tensor) -> torch.Tensor:

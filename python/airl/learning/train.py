@@ -268,6 +268,8 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         if state["epoch"] == state["config"].get("epochs") and not state["config"].get("dagger_rounds"):
             extendable |= {"dagger_rounds", "dagger_epochs", "dagger_frames", "dagger_tracks", "mixing"}
         now = json.loads(json.dumps(asdict(config)))  # as the state holds it (tuples are lists)
+        if state["config"].get("augment") is not None:  # a run recorded before a setting was added holds its default
+            state["config"]["augment"] = Augment.from_dict(state["config"]["augment"]).to_dict()
         diff = {k: (state["config"].get(k), v) for k, v in now.items() if state["config"].get(k) != v and k not in extendable}
         if diff:
             raise ValueError(f"{out}: holds a run with other settings {diff} (was, now); use a new folder")
