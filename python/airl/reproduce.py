@@ -368,15 +368,37 @@ register(Figure(
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --width 0.5 --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_w05_A_aug.png"),
     65, extra_files=("python/airl/weights/pan-w05-A-aug.json",)))
-_WIDTH_TUNING = "airl:conv4+pool3:otsu:pan-w05-A-aug airl:pool3:otsu:pan-w05-A-aug e2e:pan-w05-A-aug"
+
+
+def _net_tuning(stem: str, net: str, summary: str, costmaps: bool = False) -> None:
+    """One network on the six tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E
+    (``costmaps``: the eval's first-frame costmaps too)."""
+    files = (f"heatmap_tuning_{stem}_runs.csv", f"heatmap_tuning_{stem}_table.md")
+    files += (f"figures/heatmap_tuning_{stem}_costmaps.png",) if costmaps else ()
+    made = ("runs.csv", "table.md", "costmaps.png")
+    copies = tuple(f"cp {{work}}/eval/{src} {{out}}/{dst}" for src, dst in zip(made, files))
+    register(Figure(
+        f"heatmap-tuning-{stem}", summary, files,
+        (_EVAL + " --tracks A random:100 random:101 --shift 0 2 --attempts 4 --laps 1 --seed 1 --methods "
+         f"airl:conv4+pool3:otsu:{net} airl:pool3:otsu:{net} e2e:{net}", *copies),
+        (_EVAL + f" --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl:conv4+pool3:otsu:{net}", *copies),
+        12))
+
+
+_net_tuning("width", "pan-w05-A-aug",
+            "the width-0.5 network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E")
+_ERASE_TRAIN = _AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/erase-A20k-aug") + " erase=0.5"
 register(Figure(
-    "heatmap-tuning-width", "the width-0.5 network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
-    ("heatmap_tuning_width_runs.csv", "heatmap_tuning_width_table.md"),
-    (_EVAL + " --tracks A random:100 random:101 --shift 0 2 --attempts 4 --laps 1 --seed 1 --methods " + _WIDTH_TUNING,
-     "cp {work}/eval/runs.csv {out}/heatmap_tuning_width_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_width_table.md"),
-    (_EVAL + " --tracks random:100 --attempts 1 --laps 0.15 --seed 1 --methods airl:conv4+pool3:otsu:pan-w05-A-aug",
-     "cp {work}/eval/runs.csv {out}/heatmap_tuning_width_runs.csv", "cp {work}/eval/table.md {out}/heatmap_tuning_width_table.md"),
-    12))
+    "erase-weights", "the augmented recipe of augmented-weights with occluders (--augment erase=0.5), the one change, bundled "
+    "as pan-cpu-A-aug-erase",
+    ("figures/training_loss_cpu_A_aug_erase.png",),
+    (_COLLECT, _ERASE_TRAIN, "cp runs/erase-A20k-aug/loss.png {out}/figures/training_loss_cpu_A_aug_erase.png",
+     "airl export runs/erase-A20k-aug/best --out python/airl/weights/pan-cpu-A-aug-erase"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
+     "--threads 2 --augment erase=0.5 --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_erase.png"),
+    55, extra_files=("python/airl/weights/pan-cpu-A-aug-erase.json",)))
+_net_tuning("erase", "pan-cpu-A-aug-erase",
+            "the occluder network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E", costmaps=True)
 _TUNE_DAGGER = "python benches/planner_tuning.py --out {work}/t --methods airl --tracks A random:100 random:101 --shift 0 2 --attempts 4 "
 _PLANNER_DAGGER = ("current=footprint=0 ess200=target_ess=200 ess800=target_ess=800 iter2=iterations=2 delay1=delay_steps=1 "
                    "memory10=memory=10 outside0=outside_cost=0 outside3=outside_cost=3 body=footprint=1 dynamic=model=dynamic "
