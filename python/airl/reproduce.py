@@ -387,18 +387,19 @@ def _net_tuning(stem: str, net: str, summary: str, costmaps: bool = False) -> No
 
 _net_tuning("width", "pan-w05-A-aug",
             "the width-0.5 network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E")
-_ERASE_TRAIN = _AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/erase-A20k-aug") + " erase=0.5"
-register(Figure(
-    "erase-weights", "the augmented recipe of augmented-weights with occluders (--augment erase=0.5), the one change, bundled "
-    "as pan-cpu-A-aug-erase",
-    ("figures/training_loss_cpu_A_aug_erase.png",),
-    (_COLLECT, _ERASE_TRAIN, "cp runs/erase-A20k-aug/loss.png {out}/figures/training_loss_cpu_A_aug_erase.png",
-     "airl export runs/erase-A20k-aug/best --out python/airl/weights/pan-cpu-A-aug-erase"),
-    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
-     "--threads 2 --augment erase=0.5 --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_erase.png"),
-    55, extra_files=("python/airl/weights/pan-cpu-A-aug-erase.json",)))
-_net_tuning("erase", "pan-cpu-A-aug-erase",
-            "the occluder network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E", costmaps=True)
+# Step 11: two single changes to augmented-weights' recipe, each bundled and run on the tuning cells.
+for _stem, _option, _what in (("erase", "erase=0.5", "occluders"), ("colour", "hue=0.5 saturation=1.0", "colour twice as free")):
+    _net, _loss = f"pan-cpu-A-aug-{_stem}", f"figures/training_loss_cpu_A_aug_{_stem}.png"
+    register(Figure(
+        f"{_stem}-weights", f"the augmented recipe of augmented-weights with {_what} (--augment {_option}), the one change, "
+        f"bundled as {_net}", (_loss,),
+        (_COLLECT, _AUG_TRAIN.replace("runs/cpu-A20k-aug", f"runs/{_stem}-A20k-aug") + f" {_option}",
+         f"cp runs/{_stem}-A20k-aug/loss.png {{out}}/{_loss}", f"airl export runs/{_stem}-A20k-aug/best --out python/airl/weights/{_net}"),
+        (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot "
+         f"--seed 0 --threads 2 --augment {_option} --quiet", f"cp {{work}}/run/loss.png {{out}}/{_loss}"),
+        55, extra_files=(f"python/airl/weights/{_net}.json",)))
+    _net_tuning(_stem, _net, f"{_net} on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
+                costmaps=True)
 _TUNE_DAGGER = "python benches/planner_tuning.py --out {work}/t --methods airl --tracks A random:100 random:101 --shift 0 2 --attempts 4 "
 _PLANNER_DAGGER = ("current=footprint=0 ess200=target_ess=200 ess800=target_ess=800 iter2=iterations=2 delay1=delay_steps=1 "
                    "memory10=memory=10 outside0=outside_cost=0 outside3=outside_cost=3 body=footprint=1 dynamic=model=dynamic "
