@@ -111,6 +111,11 @@ class AcpSource:
         self.net = load_acp(acp)
         self._torch = torch
         self.reset()
+        # As for AIRL's extractor: torch's first pass is slow, and would overrun the budget.
+        from airl import IMAGE_HEIGHT, IMAGE_WIDTH
+
+        self({"image": np.zeros((IMAGE_HEIGHT, IMAGE_WIDTH, 3), np.uint8)})
+        self.reset()
 
     def reset(self) -> None:
         self._state = None
