@@ -52,6 +52,23 @@ def test_models_and_params_are_configurable():
     assert (p.mass, p.iz, p.lf, p.lr) == pytest.approx((21.8, 1.12, 0.34, 0.23))
 
 
+def test_the_midpoint_rule_sits_between_euler_and_rk4():
+    # The planner's cheaper dynamic model: two evaluations a step, against RK4 at a
+    # twentieth of the step it errs far less than Euler with the same two evaluations.
+    assert BicycleModel("dynamic", integrator="rk2").integrator == "midpoint"
+    s0 = np.array([0, 0, 0, 0, 5.0, 0, 0])
+    u = np.stack([np.full(60, 0.6), np.sin(0.15 * np.arange(60))], axis=1)
+    fine = BicycleModel("dynamic", substeps=20).rollout(s0, u)
+
+    def err(model):
+        out = model.rollout(s0, u)
+        return np.hypot(*(out[:, :2] - fine[:, :2]).T).max()
+
+    rk4, mid = err(BicycleModel("dynamic")), err(BicycleModel("dynamic", integrator="midpoint"))
+    euler2 = err(BicycleModel("dynamic", integrator="euler", substeps=2))
+    assert rk4 < 1e-3 < mid < 0.02 and mid < euler2 / 2
+
+
 @pytest.mark.parametrize(
     "call, error",
     [
@@ -74,7 +91,7 @@ def test_bad_inputs_raise_clear_errors(call, error):
 def test_bad_models_raise():
     with pytest.raises(ValueError, match="kind: must be one of 'kinematic', 'dynamic', got 'unicycle'"):
         BicycleModel("unicycle")
-    with pytest.raises(ValueError, match="integrator: must be one of 'semi_implicit_euler', 'rk4', got 'leapfrog'"):
+    with pytest.raises(ValueError, match="integrator: must be one of 'semi_implicit_euler', 'rk4', 'midpoint', got 'leapfrog'"):
         BicycleModel("kinematic", integrator="leapfrog")
     with pytest.raises(TypeError, match="integrator: expected a string"):
         BicycleModel("kinematic", integrator=4)

@@ -219,6 +219,10 @@ register(Figure(
     ("bench_python.md",), ("python benches/bench_python.py --markdown {out}/bench_python.md",),
     ("python benches/bench_python.py --repeats 3 --markdown {out}/bench_python.md",), 3))
 register(Figure(
+    "bench-integrators", "the dynamic model's integrators side by side: evaluations, horizon error, command time",
+    ("bench_integrators.md",), ("python benches/bench_integrators.py --markdown {out}/bench_integrators.md",),
+    ("python benches/bench_integrators.py --repeats 3 --markdown {out}/bench_integrators.md",), 1))
+register(Figure(
     "bench-costmap", "the costmap extractor, the network up to the layer, LRP and a training step",
     ("bench_costmap.md",), ("python benches/bench_costmap.py --markdown {out}/bench_costmap.md",),
     ("python benches/bench_costmap.py --calls 5 --markdown {out}/bench_costmap.md",), 3))

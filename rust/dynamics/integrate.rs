@@ -15,6 +15,9 @@ pub enum Integrator {
     SemiImplicitEuler,
     /// Classical fourth-order Runge-Kutta: four evaluations per step.
     Rk4,
+    /// The explicit midpoint rule (second-order Runge-Kutta): two evaluations per step, for
+    /// a planner that needs the dynamic model's second order at half RK4's cost.
+    Midpoint,
 }
 
 /// A vehicle model. Implementors give the derivative; the trait integrates it.
@@ -44,6 +47,7 @@ pub trait Dynamics: Send + Sync {
                     semi_implicit_euler(|q: &State| self.derivative(q, u), |q: &mut State| self.constrain(q, u), &x, h)
                 }
                 Integrator::Rk4 => rk4(|q: &State| self.derivative(q, u), &x, h),
+                Integrator::Midpoint => midpoint(|q: &State| self.derivative(q, u), &x, h),
             };
             self.constrain(&mut x, u);
         }
@@ -136,6 +140,11 @@ pub(crate) trait GenericModel {
                     self.constrain_t(&mut x, &steer);
                     x
                 }
+                Integrator::Midpoint => {
+                    let mut x = midpoint(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, &u, &steer), &x, h);
+                    self.constrain_t(&mut x, &steer);
+                    x
+                }
             };
         }
         x
@@ -193,29 +202,38 @@ pub(crate) fn semi_implicit_euler<T: Real>(f: impl Fn(&[T; 7]) -> [T; 7], constr
     n
 }
 
+/// `a + c k`, lane by lane. A loop, not `array::from_fn`: a closure the compiler leaves out
+/// of line would run on the baseline SIMD path.
+#[inline(always)]
+fn add_scaled<T: Real, const N: usize>(a: &[T; N], k: &[T; N], c: f32) -> [T; N] {
+    let mut out = *a;
+    for i in 0..N {
+        out[i] = a[i] + T::splat(c) * k[i];
+    }
+    out
+}
+
 /// Classical RK4 of `f` over one step `h`.
 #[inline(always)]
 pub(crate) fn rk4<T: Real, const N: usize>(f: impl Fn(&[T; N]) -> [T; N], s: &[T; N], h: f32) -> [T; N] {
-    // Loops, not `array::from_fn`: a closure the compiler leaves out of line would run on the
-    // baseline SIMD path.
-    #[inline(always)]
-    fn add<T: Real, const N: usize>(a: &[T; N], k: &[T; N], c: f32) -> [T; N] {
-        let mut out = *a;
-        for i in 0..N {
-            out[i] = a[i] + T::splat(c) * k[i];
-        }
-        out
-    }
     let k1 = f(s);
-    let k2 = f(&add(s, &k1, 0.5 * h));
-    let k3 = f(&add(s, &k2, 0.5 * h));
-    let k4 = f(&add(s, &k3, h));
+    let k2 = f(&add_scaled(s, &k1, 0.5 * h));
+    let k3 = f(&add_scaled(s, &k2, 0.5 * h));
+    let k4 = f(&add_scaled(s, &k3, h));
     let (two, sixth) = (T::splat(2.0), T::splat(h / 6.0));
     let mut out = *s;
     for i in 0..N {
         out[i] = s[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
     }
     out
+}
+
+/// The explicit midpoint rule of `f` over one step `h`: the slope at the half step, reached
+/// with the slope at the start.
+#[inline(always)]
+pub(crate) fn midpoint<T: Real, const N: usize>(f: impl Fn(&[T; N]) -> [T; N], s: &[T; N], h: f32) -> [T; N] {
+    let k2 = f(&add_scaled(s, &f(s), 0.5 * h));
+    add_scaled(s, &k2, h)
 }
 
 #[inline(always)]

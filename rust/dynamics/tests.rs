@@ -78,9 +78,13 @@ use crate::error::Error;
         assert_eq!(dynm.integrator(), Integrator::Rk4);
         let e = horizon_error(dynm.clone(), s0, &weaving_controls());
         assert!(e < 1e-3, "dynamic horizon error {e} m");
-        let euler2 = dynm.with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap();
+        let euler2 = dynm.clone().with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap();
         let e = horizon_error(euler2, s0, &weaving_controls());
         assert!(e > 0.01 && e < 0.06, "dynamic semi-implicit Euler error {e} m");
+        // The midpoint rule, as many evaluations as Euler's two substeps: a third of its error,
+        // under a third of a costmap pixel 6 m ahead (6 cm).
+        let mid = horizon_error(dynm.with_integrator(Integrator::Midpoint), s0, &weaving_controls());
+        assert!(mid < 0.02 && mid < e / 2.0, "dynamic midpoint error {mid} m against Euler's {e} m");
     }
 
     #[test]
@@ -166,6 +170,7 @@ use crate::error::Error;
             BicycleModel::kinematic(VehicleParams::default()).unwrap().with_integrator(Integrator::Rk4),
             BicycleModel::dynamic(VehicleParams::default()).unwrap(),
             BicycleModel::dynamic(VehicleParams::default()).unwrap().with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap(),
+            BicycleModel::dynamic(VehicleParams::default()).unwrap().with_integrator(Integrator::Midpoint),
         ];
         for m in models {
             let mut lanes = [[0.0f32; LANES]; 7];

@@ -2,7 +2,7 @@
 //! fixture: the controller under test only ever sees the costmap or the world map.
 
 use super::*;
-use crate::dynamics::{VehicleParams, X, Y, YAW};
+use crate::dynamics::{Integrator, VehicleParams, X, Y, YAW};
 
 pub(crate) const RING_RADIUS: f32 = 6.0;
 pub(crate) const HALF_WIDTH: f32 = 1.0;
@@ -109,14 +109,13 @@ fn image_mode_keeps_the_car_in_a_ring_corridor() {
 }
 
 fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
-    commands_with(threads, image_mode, None, true)
+    commands_with(threads, image_mode, None, BicycleModel::dynamic(VehicleParams::default()).unwrap())
 }
 
 /// Five steps of commands, plans, sample sizes and cost sums, on a SIMD path (None: the
-/// process's) with the dynamic or the kinematic model.
-fn commands_with(threads: usize, image_mode: bool, simd: Option<crate::simd::Simd>, dynamic: bool) -> Vec<Control> {
+/// process's) with `model`.
+fn commands_with(threads: usize, image_mode: bool, simd: Option<crate::simd::Simd>, model: BicycleModel) -> Vec<Control> {
     let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, ..Default::default() };
-    let model = if dynamic { BicycleModel::dynamic(VehicleParams::default()) } else { BicycleModel::kinematic(VehicleParams::default()) }.unwrap();
     let cam = Camera::autorally(160, 128).unwrap();
     let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
     let body = Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap());
@@ -156,17 +155,20 @@ fn same_seed_gives_bit_identical_commands_with_1_or_2_threads() {
 }
 
 /// Every SIMD path this CPU has gives the baseline's bits: no operation is fused, so the
-/// tolerance is zero. Both models, both modes, the footprint and the costmap memory.
+/// tolerance is zero. Both models (the dynamic one with RK4 and the midpoint rule), both
+/// modes, the footprint and the costmap memory.
 #[test]
 fn every_simd_path_gives_the_baseline_bits() {
     use crate::simd::Simd;
     let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
     assert!(crate::simd::supported().contains(&Simd::Baseline));
     for image_mode in [false, true] {
-        for dynamic in [false, true] {
-            let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), dynamic));
+        let dynamic = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+        for model in [BicycleModel::kinematic(VehicleParams::default()).unwrap(), dynamic.clone().with_integrator(Integrator::Midpoint), dynamic] {
+            let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), model.clone()));
             for simd in crate::simd::supported() {
-                assert_eq!(bits(&commands_with(2, image_mode, Some(simd), dynamic)), baseline, "{simd:?}, image {image_mode}, dynamic {dynamic}");
+                let name = format!("{} {:?}", model.name(), model.integrator());
+                assert_eq!(bits(&commands_with(2, image_mode, Some(simd), model.clone())), baseline, "{simd:?}, image {image_mode}, {name}");
             }
         }
     }

@@ -145,7 +145,7 @@ macro_rules! named_enum {
     };
 }
 
-named_enum!("integrator", Integrator { Integrator::SemiImplicitEuler => "semi_implicit_euler" | "euler", Integrator::Rk4 => "rk4" });
+named_enum!("integrator", Integrator { Integrator::SemiImplicitEuler => "semi_implicit_euler" | "euler", Integrator::Rk4 => "rk4", Integrator::Midpoint => "midpoint" | "rk2" });
 named_enum!("surface", Surface { Surface::Dirt => "dirt", Surface::Tarmac => "tarmac" });
 named_enum!("border", Border { Border::Tubes => "tubes", Border::Lines => "lines", Border::None => "none" });
 

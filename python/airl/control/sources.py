@@ -19,7 +19,7 @@ from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from airl import _check, settings
+from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check, settings
 
 
 def info_state(info: Mapping | None, who: str) -> np.ndarray:
@@ -112,8 +112,6 @@ class AcpSource:
         self._torch = torch
         self.reset()
         # As for AIRL's extractor: torch's first pass is slow, and would overrun the budget.
-        from airl import IMAGE_HEIGHT, IMAGE_WIDTH
-
         self({"image": np.zeros((IMAGE_HEIGHT, IMAGE_WIDTH, 3), np.uint8)})
         self.reset()
 

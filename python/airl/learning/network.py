@@ -141,7 +141,9 @@ class PanNet(nn.Module):
         x, out = self.normalize(images), {}
         for name in LAYERS[: deepest + 1]:
             layer = getattr(self, name)
-            x = layer(x) if name.startswith("pool") else torch.relu(layer(x))
+            # In place: the conv's output is fresh and nothing else holds it; the same bits
+            # with less memory traffic.
+            x = layer(x) if name.startswith("pool") else layer(x).relu_()
             if name in layers:
                 out[name] = x
         return [out[n] for n in layers]
