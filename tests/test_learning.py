@@ -270,6 +270,9 @@ def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):
     dagger = DatasetReader(tmp_path / "run" / "dagger-0")
     assert len(dagger) == 60 and dagger.meta["learner_share"] == pytest.approx(0.4)
     assert result["history"][-1]["frames"] == 240 + 60
+    # The round's frames all train (a round is often one episode, which validation would take
+    # whole), and the validation set is the first data's alone, the same in every round.
+    assert result["history"][-1]["train_frames"] == result["history"][0]["train_frames"] + 60
     # The learner (the net after the first epoch) drove about 40 % of the steps, and every
     # frame is labelled by the expert, never by the learner.
     learner = load_checkpoint(tmp_path / "run" / "epoch-001")

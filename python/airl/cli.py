@@ -373,7 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch-size", type=int)
     p.add_argument("--lr", type=float)
     p.add_argument("--seed", type=int)
-    p.add_argument("--val-episodes", type=int, help="last episodes of each dataset held out")
+    p.add_argument("--val-episodes", type=int, help="last episodes of each --data dataset held out (DAgger rounds all train)")
     p.add_argument("--dagger-rounds", type=int, help="DAgger rounds after the first epochs (Pan: 5)")
     p.add_argument("--dagger-epochs", type=int, help="epochs per DAgger round")
     p.add_argument("--dagger-frames", type=int, help="frames collected per DAgger round")

@@ -62,7 +62,8 @@ _EVAL = "airl eval --out {work}/eval"
 #: the planner and the costmap were chosen for it are records of that code, not re-run.
 _PAN_CPU_A = "ece3a9a"
 _COLLECT = "airl collect --out data/A20k --tracks A --frames 20000 --seed 0"
-_COLLECT_QUICK = "airl collect --out {work}/data --tracks A --frames 2000 --seed 0"
+# Two episodes of 1000 frames: training holds the last episode out for validation, so one episode would leave nothing.
+_COLLECT_QUICK = "airl collect --out {work}/data --tracks A --frames 2000 --seed 0 --episode-seconds 20"
 
 register(Figure(
     "look-difference", "how far D and E look from B and A (grey levels against camera noise)",
@@ -317,18 +318,21 @@ register(Figure(
      "cp {work}/score/costmap_score.csv {out}/costmap_score_augmented.csv",
      "python benches/score_table.py {out}/costmap_score_augmented.csv --markdown {out}/costmap_score_augmented.md"),
     3, made_at=_PAN_CPU_A))
+#: The last commit whose training held DAgger's rounds out for validation (each round one episode, so all of it):
+#: dagger-weights' rounds never reached training, and today's code trains on them.
+_DAGGER_HELD_OUT = "2b81c95"
 _DAGGER_TRAIN = (_AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/cpu-A20k-aug-dagger")
                  + " --dagger-rounds 2 --dagger-epochs 4 --dagger-frames 3000")
 register(Figure(
     "dagger-weights", "the augmented network with two DAgger rounds after its 16 epochs (mixing 0.6, 3000 frames, 4 epochs "
-    "each), bundled as pan-cpu-A-aug-dagger, the default",
+    "each) whose frames were held out for validation, not trained on; bundled as pan-cpu-A-aug-dagger, the default",
     ("figures/training_loss_cpu_A_aug_dagger.png",),
     (_COLLECT, _DAGGER_TRAIN, "cp runs/cpu-A20k-aug-dagger/loss.png {out}/figures/training_loss_cpu_A_aug_dagger.png",
      "airl export runs/cpu-A20k-aug-dagger/best --out python/airl/weights/pan-cpu-A-aug-dagger"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
      "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_dagger.png"),
-    43, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger.json",)))
+    43, made_at=_DAGGER_HELD_OUT, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger.json",)))
 _GLOROT_TRAIN = _AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/cpu-A20k-glorot").replace(" --augment", "")
 register(Figure(
     "glorot-weights", "the augmentation's control: the same init, rate and epochs without augmentation, bundled as pan-cpu-A-glorot",
@@ -391,6 +395,23 @@ def _net_tuning(stem: str, net: str, summary: str, costmaps: bool = False) -> No
 
 _net_tuning("width", "pan-w05-A-aug",
             "the width-0.5 network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E")
+# Step 12: DAgger with the rounds' frames in training (dagger-weights' rounds never reached it), from the bundled
+# pan-cpu-A-aug (its run's optimizer state is not kept), with one more epoch of A's data first: a run takes at least one.
+_DAGGER2_TRAIN = ("airl train --data data/A20k --out runs/cpu-A20k-aug-dagger2 --preset cpu --init pan-cpu-A-aug --epochs 1 "
+                  "--lr 3e-4 --weight-init glorot --seed 0 --threads 2 --augment --dagger-rounds 2 --dagger-epochs 4 "
+                  "--dagger-frames 3000")
+register(Figure(
+    "dagger2-weights", "DAgger as dagger-weights meant it, the rounds' frames in training: pan-cpu-A-aug, one more epoch of "
+    "A's data, then two rounds (mixing 0.6, 3000 frames, 4 epochs each), bundled as pan-cpu-A-aug-dagger2",
+    ("figures/training_loss_cpu_A_aug_dagger2.png",),
+    (_COLLECT, _DAGGER2_TRAIN, "cp runs/cpu-A20k-aug-dagger2/loss.png {out}/figures/training_loss_cpu_A_aug_dagger2.png",
+     "airl export runs/cpu-A20k-aug-dagger2/best --out python/airl/weights/pan-cpu-A-aug-dagger2"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --init pan-cpu-A-aug --epochs 1 --lr 3e-4 "
+     "--seed 0 --threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
+     "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_dagger2.png"),
+    30, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger2.json",)))
+_net_tuning("dagger2", "pan-cpu-A-aug-dagger2",
+            "pan-cpu-A-aug-dagger2 on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E", costmaps=True)
 # Step 11: two single changes to augmented-weights' recipe, each bundled and run on the tuning cells.
 for _stem, _option, _what in (("erase", "erase=0.5", "occluders"), ("colour", "hue=0.5 saturation=1.0", "colour twice as free")):
     _net, _loss = f"pan-cpu-A-aug-{_stem}", f"figures/training_loss_cpu_A_aug_{_stem}.png"

@@ -60,7 +60,7 @@ class TrainConfig:
     batch_size: int = 64
     lr: float = 1e-3
     seed: int = 0
-    #: The last episodes of each dataset are held out for validation.
+    #: The last episodes of each ``data`` dataset are held out for validation (DAgger rounds all train).
     val_episodes: int = 1
     #: DAgger: rounds after the first ``epochs``, each collecting ``dagger_frames`` frames
     #: with the learner driving a (1 - mixing) share of steps, then ``dagger_epochs`` epochs
@@ -138,14 +138,19 @@ def data_shapes(roots: Sequence[str | os.PathLike]) -> tuple[tuple[int, int], in
 
 
 class Frames:
-    """Datasets loaded into memory as tensors, split by episode into train and validation."""
+    """Datasets loaded into memory as tensors, split by episode into train and validation.
+    ``train_only`` datasets (DAgger's rounds) hold nothing out: a round is often one episode,
+    which would otherwise go to validation whole, and the validation set stays the same
+    across rounds, so that the best epoch is chosen on one set."""
 
-    def __init__(self, roots: Sequence[str | os.PathLike], val_episodes: int, progress: bool = True):
+    def __init__(self, roots: Sequence[str | os.PathLike], val_episodes: int, progress: bool = True,
+                 train_only: Sequence[str | os.PathLike] = ()):
         parts: dict[str, list[np.ndarray]] = {k: [] for k in ("image", "wheel_speeds", "expert", "val")}
-        for root in tqdm(list(roots), desc="load data", unit="dataset", disable=not progress or len(roots) < 2):
+        every = [(r, val_episodes) for r in roots] + [(r, 0) for r in train_only]
+        for root, held_out in tqdm(every, desc="load data", unit="dataset", disable=not progress or len(every) < 2):
             reader = DatasetReader(root)
             episode = reader.field("episode")
-            held = np.unique(episode)[-val_episodes:] if val_episodes > 0 else np.array([], episode.dtype)
+            held = np.unique(episode)[-held_out:] if held_out > 0 else np.array([], episode.dtype)
             for k in ("image", "wheel_speeds", "expert"):
                 parts[k].append(reader.field(k))
             parts["val"].append(np.isin(episode, held))
@@ -293,7 +298,8 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
     for epoch in range(start_epoch, total):
         # DAgger: before each round's first epoch, its dataset (collect resumes if cut).
         rounds_done = 0 if epoch < config.epochs else 1 + (epoch - config.epochs) // config.dagger_epochs
-        roots = list(config.data) + [str(out / f"dagger-{r}") for r in range(rounds_done)]
+        rounds = [str(out / f"dagger-{r}") for r in range(rounds_done)]
+        roots = list(config.data) + rounds
         if rounds_done and epoch >= config.epochs and (epoch - config.epochs) % config.dagger_epochs == 0:
             from airl.data.collect import collect
 
@@ -301,7 +307,7 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
             collect(str(out / f"dagger-{r}"), tracks=config.dagger_tracks, frames=config.dagger_frames,
                     seed=config.seed * 1000 + r, learner=NetworkDriver(model), learner_share=1.0 - config.mixing, progress=progress)
         if data_at != roots:
-            frames, data_at = Frames(roots, config.val_episodes, progress), roots
+            frames, data_at = Frames(config.data, config.val_episodes, progress, train_only=rounds), roots
         assert frames is not None
         gen = torch.Generator().manual_seed(config.seed * 100_003 + epoch)
         torch.manual_seed(config.seed * 100_003 + epoch)
@@ -318,7 +324,8 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
 
         losses = fit_epoch(opt, l1, math.ceil(len(perm) / config.batch_size), f"epoch {epoch + 1}/{total}", progress)
         val = evaluate(model, frames, frames.val_idx)
-        rec = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_loss": val, "seconds": time.perf_counter() - t0, "frames": len(frames.images)}
+        rec = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_loss": val, "seconds": time.perf_counter() - t0, "frames": len(frames.images),
+               "train_frames": len(frames.train_idx)}
         history.append(rec)
         info = {"epoch": epoch + 1, "train_loss": rec["train_loss"], "val_loss": val, "data": roots, "seed": config.seed,
                 "augment": config.augment}
