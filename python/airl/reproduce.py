@@ -381,8 +381,9 @@ register(Figure(
 def _net_tuning(stem: str, net: str, summary: str, costmaps: bool = False) -> None:
     """One network on the six tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E
     (``costmaps``: the eval's first-frame costmaps too)."""
-    files = (f"heatmap_tuning_{stem}_runs.csv", f"heatmap_tuning_{stem}_table.md")
-    files += (f"figures/heatmap_tuning_{stem}_costmaps.png",) if costmaps else ()
+    file_stem = stem.replace("-", "_")
+    files = (f"heatmap_tuning_{file_stem}_runs.csv", f"heatmap_tuning_{file_stem}_table.md")
+    files += (f"figures/heatmap_tuning_{file_stem}_costmaps.png",) if costmaps else ()
     made = ("runs.csv", "table.md", "costmaps.png")
     copies = tuple(f"cp {{work}}/eval/{src} {{out}}/{dst}" for src, dst in zip(made, files))
     register(Figure(
@@ -395,23 +396,24 @@ def _net_tuning(stem: str, net: str, summary: str, costmaps: bool = False) -> No
 
 _net_tuning("width", "pan-w05-A-aug",
             "the width-0.5 network on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E")
-# Step 12: DAgger with the rounds' frames in training (dagger-weights' rounds never reached it), from the bundled
-# pan-cpu-A-aug (its run's optimizer state is not kept), with one more epoch of A's data first: a run takes at least one.
-_DAGGER2_TRAIN = ("airl train --data data/A20k --out runs/cpu-A20k-aug-dagger2 --preset cpu --init pan-cpu-A-aug --epochs 1 "
-                  "--lr 3e-4 --weight-init glorot --seed 0 --threads 2 --augment --dagger-rounds 2 --dagger-epochs 4 "
-                  "--dagger-frames 3000")
-register(Figure(
-    "dagger2-weights", "DAgger as dagger-weights meant it, the rounds' frames in training: pan-cpu-A-aug, one more epoch of "
-    "A's data, then two rounds (mixing 0.6, 3000 frames, 4 epochs each), bundled as pan-cpu-A-aug-dagger2",
-    ("figures/training_loss_cpu_A_aug_dagger2.png",),
-    (_COLLECT, _DAGGER2_TRAIN, "cp runs/cpu-A20k-aug-dagger2/loss.png {out}/figures/training_loss_cpu_A_aug_dagger2.png",
-     "airl export runs/cpu-A20k-aug-dagger2/best --out python/airl/weights/pan-cpu-A-aug-dagger2"),
-    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --init pan-cpu-A-aug --epochs 1 --lr 3e-4 "
-     "--seed 0 --threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
-     "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_dagger2.png"),
-    30, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger2.json",)))
-_net_tuning("dagger2", "pan-cpu-A-aug-dagger2",
-            "pan-cpu-A-aug-dagger2 on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E", costmaps=True)
+# Step 12: DAgger with the rounds' frames in training (dagger-weights' rounds never reached it), from a bundled
+# network (its run's optimizer state is not kept), with one more epoch of A's data first: a run takes at least one.
+_DAGGER_ROUNDS = "--lr 3e-4 --weight-init glorot --seed 0 --threads 2 --augment --dagger-rounds 2 --dagger-epochs 4 --dagger-frames 3000"
+for _stem, _base, _run, _net, _loss, _size, _minutes in (
+        ("dagger2", "pan-cpu-A-aug", "cpu-A20k-aug-dagger2", "pan-cpu-A-aug-dagger2", "cpu_A_aug_dagger2", "--preset cpu", 30),
+        ("width-dagger", "pan-w05-A-aug", "w05-A20k-aug-dagger", "pan-w05-A-aug-dagger", "w05_A_aug_dagger", "--width 0.5", 60)):
+    _loss = f"figures/training_loss_{_loss}.png"
+    register(Figure(
+        f"{_stem}-weights", f"DAgger as dagger-weights meant it, the rounds' frames in training: {_base}, one more epoch of "
+        f"A's data, then two rounds (mixing 0.6, 3000 frames, 4 epochs each), bundled as {_net}", (_loss,),
+        (_COLLECT, f"airl train --data data/A20k --out runs/{_run} {_size} --init {_base} --epochs 1 {_DAGGER_ROUNDS}",
+         f"cp runs/{_run}/loss.png {{out}}/{_loss}", f"airl export runs/{_run}/best --out python/airl/weights/{_net}"),
+        (_COLLECT_QUICK, f"airl train --data {{work}}/data --out {{work}}/run {_size} --init {_base} --epochs 1 --lr 3e-4 "
+         "--seed 0 --threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
+         f"cp {{work}}/run/loss.png {{out}}/{_loss}"),
+        _minutes, extra_files=(f"python/airl/weights/{_net}.json",)))
+    _net_tuning(_stem, _net, f"{_net} on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
+                costmaps=True)
 # Step 11: two single changes to augmented-weights' recipe, each bundled and run on the tuning cells.
 for _stem, _option, _what in (("erase", "erase=0.5", "occluders"), ("colour", "hue=0.5 saturation=1.0", "colour twice as free")):
     _net, _loss = f"pan-cpu-A-aug-{_stem}", f"figures/training_loss_cpu_A_aug_{_stem}.png"
