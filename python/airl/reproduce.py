@@ -399,10 +399,10 @@ _net_tuning("width", "pan-w05-A-aug",
 # Step 12: DAgger with the rounds' frames in training (dagger-weights' rounds never reached it), from a bundled
 # network (its run's optimizer state is not kept), with one more epoch of A's data first: a run takes at least one.
 _DAGGER_ROUNDS = "--lr 3e-4 --weight-init glorot --seed 0 --threads 2 --augment --dagger-rounds 2 --dagger-epochs 4 --dagger-frames 3000"
-for _stem, _base, _run, _net, _loss, _size, _minutes in (
+for _stem, _base, _run, _net, _curve, _size, _minutes in (
         ("dagger2", "pan-cpu-A-aug", "cpu-A20k-aug-dagger2", "pan-cpu-A-aug-dagger2", "cpu_A_aug_dagger2", "--preset cpu", 30),
         ("width-dagger", "pan-w05-A-aug", "w05-A20k-aug-dagger", "pan-w05-A-aug-dagger", "w05_A_aug_dagger", "--width 0.5", 60)):
-    _loss = f"figures/training_loss_{_loss}.png"
+    _loss = f"figures/training_loss_{_curve}.png"
     register(Figure(
         f"{_stem}-weights", f"DAgger as dagger-weights meant it, the rounds' frames in training: {_base}, one more epoch of "
         f"A's data, then two rounds (mixing 0.6, 3000 frames, 4 epochs each), bundled as {_net}", (_loss,),
