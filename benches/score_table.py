@@ -1,5 +1,6 @@
 """A markdown table of an ``airl costmap-score`` CSV, one row per method: precision, recall
-and IoU averaged over the cells (track x shift), the worst cell's IoU, and each cell's IoU.
+and IoU averaged over the cells (track x shift x offset), the worst cell's IoU, the lane's
+false cost averaged over the cells (where the file has it), and each cell's IoU.
 
     python benches/score_table.py results/score/costmap_score.csv --markdown table.md [--sort iou]
 """
@@ -16,21 +17,30 @@ import numpy as np
 from _report import emit
 
 
+def cell(r: dict) -> str:
+    """A cell's name: the track, its shift and its offset (files before the offset column
+    read as on the path)."""
+    offset = float(r.get("offset") or 0.0)
+    return r["track"] + (f" s{r['shift']}" if str(r["shift"]) != "0" else "") + (f" {offset:+g} m" if offset else "")
+
+
 def table(rows: list[dict], sort: str | None = None) -> str:
     by: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
         by[r["method"]].append(r)
-    cells = list(dict.fromkeys(f"{r['track']}" + (f" s{r['shift']}" if str(r["shift"]) != "0" else "") for r in rows))
+    cells = list(dict.fromkeys(cell(r) for r in rows))
     mean = lambda rs, k: float(np.nanmean([float(r[k]) for r in rs]))  # noqa: E731
     order = list(by)
     if sort:
         order.sort(key=lambda m: -mean(by[m], sort))
-    head = ["method", "precision", "recall", "IoU", "worst IoU"] + [f"IoU {c}" for c in cells]
+    # Files before the lane's column have none, and their tables stay as they were.
+    lane = any(r.get("lane_false_cost") not in (None, "") for r in rows)
+    head = ["method", "precision", "recall", "IoU", "worst IoU"] + (["lane false cost"] if lane else []) + [f"IoU {c}" for c in cells]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for m in order:
         rs = by[m]
-        per = {f"{r['track']}" + (f" s{r['shift']}" if str(r["shift"]) != "0" else ""): float(r["iou"]) for r in rs}
-        vals = [mean(rs, "precision"), mean(rs, "recall"), mean(rs, "iou"), min(per.values())]
+        per = {cell(r): float(r["iou"]) for r in rs}
+        vals = [mean(rs, "precision"), mean(rs, "recall"), mean(rs, "iou"), min(per.values())] + ([mean(rs, "lane_false_cost")] if lane else [])
         lines.append("| " + " | ".join([f"`{m}`"] + [f"{v:.3f}" for v in vals] + [f"{per.get(c, float('nan')):.2f}" for c in cells]) + " |")
     return "\n".join(lines) + "\n"
 

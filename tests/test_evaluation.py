@@ -230,19 +230,50 @@ def test_the_costmap_score_is_one_for_the_truth_and_low_precision_for_all_ones(t
     mask = near_field(airl.Camera())
     from airl.sim.labels import true_costmap
 
-    truth = score([true_costmap(lab).astype(np.float32) for lab in labels], labels, mask)
-    assert truth["precision"] == 1.0 and truth["recall"] == 1.0 and truth["iou"] == 1.0
-    ones = score([np.ones_like(lab, np.float32) for lab in labels], labels, mask)
-    assert ones["recall"] == 1.0 and ones["precision"] < 0.5 and ones["cost_share"] == 1.0
+    from airl.evaluation.costmap_score import lane
+
+    ahead = lane(airl.Camera())
+    truth = score([true_costmap(lab).astype(np.float32) for lab in labels], labels, mask, lane_mask=ahead)
+    assert truth["precision"] == 1.0 and truth["recall"] == 1.0 and truth["iou"] == 1.0 and truth["lane_false_cost"] == 0.0
+    ones = score([np.ones_like(lab, np.float32) for lab in labels], labels, mask, lane_mask=ahead)
+    assert ones["recall"] == 1.0 and ones["precision"] < 0.5 and ones["cost_share"] == 1.0 and ones["lane_false_cost"] == 1.0
+    # Cost on the lane alone: all of its drivable ground, and under half of the near field.
+    blocked = score([ahead.astype(np.float32)] * len(labels), labels, mask, lane_mask=ahead)
+    assert blocked["lane_false_cost"] == 1.0 and blocked["cost_share"] < 0.5
+    assert np.isnan(score([ahead.astype(np.float32)], labels[:1], mask)["lane_false_cost"])
+
+
+def test_frames_off_the_path_move_the_car_sideways_and_the_truth_with_it():
+    import airl
+    from airl.evaluation.costmap_score import expert_frames, near_field
+    from airl.sim.labels import true_costmap
+
+    on, left, right = (expert_frames("B", 4, offset=o) for o in (0.0, 0.9, -0.9))
+    mask = near_field(airl.Camera())
+    half = mask.shape[1] // 2
+    for a, l, r in zip(on, left, right):
+        heading = np.array([-np.sin(a["info"]["state"][2]), np.cos(a["info"]["state"][2])])
+        assert np.allclose(l["info"]["state"][:2] - a["info"]["state"][:2], 0.9 * heading)
+        assert np.allclose(r["info"]["state"][:2] - a["info"]["state"][:2], -0.9 * heading)
+        assert not np.array_equal(l["obs"]["image"], a["obs"]["image"])
+        # Nearer the left border, more of the image's left half is cost; nearer the right, the right half.
+        cost = lambda f, cols: float((true_costmap(f["labels"]) & mask)[:, cols].sum())  # noqa: E731
+        assert cost(l, slice(0, half)) > cost(a, slice(0, half)) and cost(r, slice(half, None)) > cost(a, slice(half, None))
+    # Offset 0 is the path itself, bit for bit.
+    assert all(np.array_equal(a["obs"]["image"], b["obs"]["image"]) for a, b in zip(on, expert_frames("B", 4)))
+    with pytest.raises(ValueError, match="offset"):
+        expert_frames("B", 1, offset=2.5)
 
 
 def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
     out = tmp_path / "score"
     done = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--methods", "airl", "oracle", "--tracks", "B",
-                           "--frames", "4", "--shift", "0", "3", "--out", str(out), "--quiet"], capture_output=True, text=True)
+                           "--frames", "4", "--shift", "0", "3", "--offset", "0", "-0.5", "--out", str(out), "--quiet"],
+                          capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader(open(out / "costmap_score.csv")))
-    assert {(r["method"], r["shift"]) for r in rows} == {("airl", "0"), ("airl", "3"), ("oracle", "0"), ("oracle", "3")}
+    assert {(r["method"], r["shift"], r["offset"]) for r in rows} == {(m, k, o) for m in ("airl", "oracle") for k in ("0", "3") for o in ("0.0", "-0.5")}
+    rows = [r for r in rows if r["offset"] == "0.0"]
     # The truth does not depend on the look; AIRL's costmap does.
     assert all(float(r["iou"]) == 1.0 for r in rows if r["method"] == "oracle")
     airl = {r["shift"]: r for r in rows if r["method"] == "airl"}
@@ -250,7 +281,8 @@ def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
     assert (out / "costmap_score.png").stat().st_size > 1000
     for bad, match in ((["--methods", "nope"], "unknown method"), (["--tracks", "Z"], "unknown track"), (["--frames", "0"], "frames"),
                        (["--methods", "e2e"], "makes no costmap"), (["--shift", "-1"], "shift"), (["--shift", "7"], "shift"),
-                       (["--shift", "1.5"], "invalid int"), (["--shift"], "expected at least one")):
+                       (["--shift", "1.5"], "invalid int"), (["--shift"], "expected at least one"), (["--offset", "2.5"], "offset"),
+                       (["--offset", "nan"], "offset"), (["--offset", "x"], "invalid float")):
         target = tmp_path / f"bad-{bad[0][2:]}"
         r = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--out", str(target), "--quiet", *bad], capture_output=True, text=True)
         assert r.returncode == 2 and match in r.stderr, (bad, r.stderr)

@@ -414,6 +414,20 @@ for _stem, _base, _run, _net, _curve, _size, _minutes in (
         _minutes, extra_files=(f"python/airl/weights/{_net}.json",)))
     _net_tuning(_stem, _net, f"{_net} on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
                 costmaps=True)
+# Step 13: what the rounds changed in the costmap, offline, on the tuning frames and beside them.
+_ROUNDS = ("pan-cpu-A-aug", "pan-cpu-A-aug-dagger", "pan-cpu-A-aug-dagger2", "pan-w05-A-aug", "pan-w05-A-aug-dagger")
+_RULES_ROUNDS = " ".join(f"airl:{layer}:otsu:{net}" for net in _ROUNDS for layer in ("conv4+pool3", "pool3"))
+register(Figure(
+    "costmap-score-rounds", "the offline costmap score of step 8's two variants for both step-12 networks and the networks "
+    "they started from, on the tuning frames and 0.6 m to either side of them (seed 1; A, random:100, random:101 at shifts 0 "
+    "and 2)", ("costmap_score_rounds.csv", "costmap_score_rounds.md"),
+    ("airl costmap-score --methods " + _RULES_ROUNDS + " --tracks A random:100 random:101 --shift 0 2 --offset -0.6 0 0.6 "
+     "--frames 100 --seed 1 --out {work}/score", "cp {work}/score/costmap_score.csv {out}/costmap_score_rounds.csv",
+     "python benches/score_table.py {out}/costmap_score_rounds.csv --markdown {out}/costmap_score_rounds.md"),
+    ("airl costmap-score --methods airl:conv4+pool3:otsu:pan-cpu-A-aug-dagger2 --tracks random:100 --offset -0.6 0.6 --frames 5 "
+     "--seed 1 --out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_rounds.csv",
+     "python benches/score_table.py {out}/costmap_score_rounds.csv --markdown {out}/costmap_score_rounds.md"),
+    10))
 # Step 11: two single changes to augmented-weights' recipe, each bundled and run on the tuning cells.
 for _stem, _option, _what in (("erase", "erase=0.5", "occluders"), ("colour", "hue=0.5 saturation=1.0", "colour twice as free")):
     _net, _loss = f"pan-cpu-A-aug-{_stem}", f"figures/training_loss_cpu_A_aug_{_stem}.png"

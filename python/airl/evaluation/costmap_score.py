@@ -4,8 +4,9 @@ any closed loop.
 Frames are rendered along the map expert's path on each track (the experiment's camera and
 noise). Each method's costmap source sees them in order (ACP's recurrent state runs on), and
 its binary costmap is compared with the true costmap (border or off-track, ACP's labels) in
-the near field the planner uses: ground points 0.5 to 6 m ahead of the car. Per method and
-track it reports precision, recall and IoU (summed over the frames), the share of the
+the near field the planner uses: ground points 0.5 to 6 m ahead of the car. ``offsets`` also
+render each frame with the car moved sideways off the expert's path (heading kept), where a
+closed loop that drifts finds itself. Per method, track, shift and offset it reports precision, recall and IoU (summed over the frames), the share of the
 near field marked as cost, and the border mass (the share of the costmap's cost on border
 pixels; for AIRL also of its continuous heatmap). Minutes, not hours: a change to learning
 is judged here first, and the closed loop stays the verdict.
@@ -22,9 +23,15 @@ import numpy as np
 
 from airl import _check
 
-FIELDS = ["method", "track", "shift", "frames", "precision", "recall", "iou", "cost_share", "true_share", "border_mass", "heatmap_border_mass"]
+FIELDS = ["method", "track", "shift", "offset", "frames", "precision", "recall", "iou", "cost_share", "true_share", "border_mass",
+          "heatmap_border_mass", "lane_false_cost"]
 #: The near field, metres ahead of the CG along the ground.
 NEAR = (0.5, 6.0)
+#: The largest sideways offset from the expert's path (m): the widest preset half-width.
+MAX_OFFSET = 2.0
+#: The car's own lane: ground metres ahead, and the half-width about its axis (m; the body is
+#: 0.6 m wide). Cost marked on drivable ground there stands in the planner's way.
+LANE, LANE_HALF_WIDTH = (1.0, 6.0), 0.5
 
 
 def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
@@ -34,10 +41,15 @@ def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
     return ground_patch(camera, near, half_width=None)
 
 
-def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0) -> list[dict]:
+def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0, offset: float = 0.0) -> list[dict]:
     """``frames`` observations along the expert's path on a track (every ``every``-th step of
     50 Hz, from the start line, counter-clockwise), each with the true labels and state. The
-    expert reads the map, so every ``shift`` of the look meets the same poses."""
+    expert reads the map, so every ``shift`` of the look meets the same poses.
+
+    ``offset`` (m, + to the left) renders each frame, image and labels, from the expert's pose
+    moved sideways by that much with its heading kept; the state in ``info`` is that pose's.
+    The camera noise then follows the frame's step instead of the episode's seed."""
+    offset = _check.real(offset, "offset", -MAX_OFFSET, MAX_OFFSET)
     from airl.sim import MapExpert, TrackEnv, expert_config
 
     env = TrackEnv(track_name, direction="ccw", start=0.0, shift=shift)
@@ -47,10 +59,13 @@ def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, s
     step = 0
     while len(out) < frames:
         if step % every == 0:
-            state = info["state"]
+            state = info["state"].copy()
+            seen = {k: obs[k] for k in ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")}
+            if offset:
+                state[:2] += offset * np.array([-np.sin(state[2]), np.cos(state[2])])
+                seen["image"] = env.renderer.render(state[:3], roll=float(state[3]), frame=step)[0]
             labels = env.renderer.render(state[:3], roll=float(state[3]))[1]
-            out.append({"obs": {k: obs[k] for k in ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")}, "labels": labels,
-                        "info": {"state": state.copy()}})
+            out.append({"obs": seen, "labels": labels, "info": {"state": state}})
         obs, _, terminated, _, info = env.step(expert(info))
         step += 1
         if terminated:  # an open course's end: start again
@@ -58,14 +73,26 @@ def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, s
     return out
 
 
-def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np.ndarray,
-          heatmaps: Sequence[np.ndarray] | None = None) -> dict[str, float]:
-    """Precision, recall and IoU of binary costmaps against the true costmap in ``mask``,
-    summed over the frames, with the cost shares and the border mass."""
-    from airl.sim.labels import BORDER, true_costmap
+def lane(camera: Any) -> np.ndarray:
+    """Pixels (H, W) of the car's own lane ahead (``LANE``, ``LANE_HALF_WIDTH``)."""
+    from airl.learning.costmap import ground_patch
 
-    tp = fp = fn = cost = true = on_border = 0
+    return ground_patch(camera, LANE, LANE_HALF_WIDTH)
+
+
+def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np.ndarray,
+          heatmaps: Sequence[np.ndarray] | None = None, lane_mask: np.ndarray | None = None) -> dict[str, float]:
+    """Precision, recall and IoU of binary costmaps against the true costmap in ``mask``,
+    summed over the frames, with the cost shares, the border mass and, given ``lane_mask``
+    (``lane``), the share of the lane's drivable pixels marked as cost."""
+    from airl.sim.labels import BORDER, DRIVABLE, true_costmap
+
+    tp = fp = fn = cost = true = on_border = lane_cost = lane_free = 0
     for c, lab in zip(costmaps, labels):
+        if lane_mask is not None:
+            free = lane_mask & (lab == DRIVABLE)
+            lane_cost += int(((np.asarray(c) > 0.5) & free).sum())
+            lane_free += int(free.sum())
         pred, truth = (np.asarray(c) > 0.5) & mask, true_costmap(lab) & mask
         tp += int((pred & truth).sum())
         fp += int((pred & ~truth).sum())
@@ -82,6 +109,7 @@ def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np
         "true_share": true / n if n else float("nan"),
         "border_mass": on_border / cost if cost else float("nan"),
         "heatmap_border_mass": float("nan"),
+        "lane_false_cost": lane_cost / lane_free if lane_free else float("nan"),
     }
     if heatmaps is not None:
         mass = sum(float((h * mask).sum()) for h in heatmaps)
@@ -100,9 +128,9 @@ def _source(spec: str, track: Any, camera: Any) -> tuple[Callable, Any]:
 
 
 def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.PathLike, frames: int = 200, seed: int = 0,
-                  progress: bool = True, shifts: Sequence[int] = (0,)) -> list[dict]:
-    """Scores each method's costmap on each track and shift of its look (``airl eval
-    --shift``); writes ``costmap_score.csv`` and ``costmap_score.png`` in ``out``. Every
+                  progress: bool = True, shifts: Sequence[int] = (0,), offsets: Sequence[float] = (0.0,)) -> list[dict]:
+    """Scores each method's costmap on each track, shift of its look (``airl eval --shift``)
+    and sideways offset from the expert's path (``expert_frames``); writes ``costmap_score.csv`` and ``costmap_score.png`` in ``out``. Every
     argument is checked before anything is written."""
     from tqdm import tqdm
 
@@ -112,6 +140,9 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
     shifts = [_check.integer(k, "shift", 0, airl.Appearance.MAX_SHIFT) for k in shifts]
     if not shifts:
         raise ValueError("shift: expected at least one shift")
+    offsets = [_check.real(o, "offset", -MAX_OFFSET, MAX_OFFSET) for o in offsets]
+    if not offsets:
+        raise ValueError("offset: expected at least one offset")
     if not methods or not tracks:
         raise ValueError("methods and tracks: expected at least one of each")
     from airl.control.methods import parse_method
@@ -123,12 +154,12 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
     for t in tracks:
         airl.Track.named(t)
     camera = airl.Camera()
-    mask = near_field(camera)
+    mask, ahead = near_field(camera), lane(camera)
     rows = []
-    bar = tqdm(total=len(methods) * len(tracks) * len(shifts), unit="cell", desc="costmap score", disable=not progress)
-    for t, k in ((t, k) for t in tracks for k in shifts):
+    bar = tqdm(total=len(methods) * len(tracks) * len(shifts) * len(offsets), unit="cell", desc="costmap score", disable=not progress)
+    for t, k, o in ((t, k, o) for t in tracks for k in shifts for o in offsets):
         track = airl.Track.named(t)
-        data = expert_frames(t, frames, seed, shift=k)
+        data = expert_frames(t, frames, seed, shift=k, offset=o)
         labels = [f["labels"] for f in data]
         for m in methods:
             source, method = _source(m, track, camera)
@@ -139,7 +170,7 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
                 maps.append(source(f["obs"], f["info"] if method.privileged else None))
                 if extractor is not None and hasattr(extractor, "heatmap"):
                     heats.append(extractor.heatmap(f["obs"]["image"]))
-            rows.append({"method": m, "track": t, "shift": k, "frames": len(data), **score(maps, labels, mask, heats or None)})
+            rows.append({"method": m, "track": t, "shift": k, "offset": o, "frames": len(data), **score(maps, labels, mask, heats or None, ahead)})
             bar.update(1)
     bar.close()
     out = Path(out)
@@ -159,7 +190,7 @@ def _figure(rows: Sequence[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    label = lambda r: r["track"] if not r["shift"] else f"{r['track']} shift {r['shift']}"  # noqa: E731
+    label = lambda r: r["track"] + (f" shift {r['shift']}" if r["shift"] else "") + (f" {r['offset']:+g} m" if r["offset"] else "")  # noqa: E731
     tracks = list(dict.fromkeys(label(r) for r in rows))
     methods = list(dict.fromkeys(r["method"] for r in rows))
     fig, axes = plt.subplots(1, 3, figsize=(4 + 1.2 * len(tracks) * 3, 3.2), sharey=True)
