@@ -3,6 +3,7 @@
 import csv
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -313,3 +314,55 @@ def test_the_shift_ladder_runs_and_reads_old_csvs(tmp_path):
         plan(["expert"], ["B"], ["ccw"], attempts=1, laps=0.03, shifts=[9])
     with pytest.raises(TypeError, match="shift"):
         plan(["expert"], ["B"], ["ccw"], attempts=1, laps=0.03, shifts=[1.5])
+
+
+def test_observers_see_every_step_of_a_run_and_leave_it_as_it_was():
+    from airl.evaluation.experiment import run_one
+
+    spec = plan(["airl"], ["B"], ["ccw"], attempts=1, laps=0.05, seed=1)[0]
+
+    class Counter:
+        def __init__(self, env):
+            self.env, self.steps, self.closed, self.costmaps = env, [], False, 0
+
+        def add(self, step, obs, info, controller, **_):
+            self.steps.append(step)
+            self.costmaps += getattr(controller, "costmap", None) is not None
+
+        def close(self):
+            self.closed = True
+
+    seen = []
+    watched = run_one(spec, observers=lambda env: seen.append(Counter(env)) or seen)
+    plain = run_one(spec)
+    timing = ("latency_p50_ms", "latency_p99_ms")
+    assert {k: v for k, v in watched.items() if k not in timing} == {k: v for k, v in plain.items() if k not in timing}
+    (c,) = seen
+    assert c.closed and c.steps == list(range(len(c.steps))) and c.costmaps == len(c.steps)
+    assert len(c.steps) == round(watched["seconds"] / 0.02)
+
+
+CRASH_FRAMES = str(Path(__file__).resolve().parents[1] / "benches" / "crash_frames.py")
+
+
+def test_crash_frames_scores_the_costmaps_the_loop_planned_on(tmp_path):
+    out = tmp_path / "runs.csv"
+    done = subprocess.run([sys.executable, CRASH_FRAMES, "--methods", "oracle", "airl", "--tracks", "B", "--attempts", "1",
+                           "--laps", "0.05", "--workers", "1", "--csv", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    rows = {(r["method"], r["direction"]): r for r in csv.DictReader(open(out))}
+    assert set(rows) == {(m, d) for m in ("oracle", "airl") for d in ("ccw", "cw")}
+    # The oracle plans on the truth: every true cost pixel marked, none in the free lane.
+    assert all(float(rows[("oracle", d)]["recall"]) == 1.0 and float(rows[("oracle", d)]["lane_false_cost"]) == 0.0 for d in ("ccw", "cw"))
+    assert all(0.0 <= float(rows[("airl", d)]["recall"]) < 1.0 for d in ("ccw", "cw"))
+    # Stopped after one run (its row kept, a torn row after it), it resumes to the same table.
+    whole = out.read_text()
+    lines = whole.splitlines(keepends=True)
+    out.write_text("".join(lines[:2]) + lines[2][:10])
+    again = subprocess.run([sys.executable, CRASH_FRAMES, "--methods", "oracle", "airl", "--tracks", "B", "--attempts", "1",
+                            "--laps", "0.05", "--workers", "1", "--csv", str(out)], capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert sorted(out.read_text().splitlines()) == sorted(whole.splitlines()) and again.stdout.split("\n\n")[0] == done.stdout.split("\n\n")[0]
+    bad = subprocess.run([sys.executable, CRASH_FRAMES, "--methods", "e2e", "--csv", str(tmp_path / "x.csv")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "makes no costmap" in bad.stderr

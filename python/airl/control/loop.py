@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -82,10 +82,13 @@ class DriveVideo:
 
 def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120.0, seed: int | None = 0,
           video: str | Path | None = None, progress: bool = False, options: dict | None = None,
-          record: str | Path | None = None) -> dict:
+          record: str | Path | None = None, observers: Sequence[Any] = ()) -> dict:
     """Runs one episode until a crash, ``laps`` laps (or the end of an open course), or
     ``max_seconds``. Returns distance, laps, crash, cross-track errors and latencies.
-    ``video`` writes an MP4 or GIF, ``record`` a Rerun recording (``airl.control.record``)."""
+    ``video`` writes an MP4 or GIF, ``record`` a Rerun recording (``airl.control.record``).
+    ``observers`` see every step as the recorders do: ``add(step, obs, info, controller,
+    action=..., total_ms=...)`` after the controller's call and before the step, then
+    ``close()``; what they keep is theirs (``benches/crash_frames.py``)."""
     from tqdm import tqdm
 
     base = env.unwrapped
@@ -93,7 +96,7 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
     base.renderer = timed
     obs, info = env.reset(seed=seed, options=options)
     controller.reset()
-    recorders: list[Any] = []
+    recorders: list[Any] = list(observers)
     if record:
         from airl.control.record import RerunRecorder
 

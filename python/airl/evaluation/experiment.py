@@ -21,7 +21,7 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 FIELDS = ["method", "track", "shift", "direction", "attempt", "seed", "distance", "progress", "laps", "crashed",
           "seconds", "mean_cross_track", "max_cross_track", "latency_p50_ms", "latency_p99_ms", "faults", "safe_stops"]
@@ -75,8 +75,9 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     return controller
 
 
-def run_one(spec: RunSpec, record: str | Path | None = None) -> dict:
-    """One episode of one method; the row of the CSV. ``record``: also a Rerun recording."""
+def run_one(spec: RunSpec, record: str | Path | None = None, observers: Callable[[Any], Sequence[Any]] | None = None) -> dict:
+    """One episode of one method; the row of the CSV. ``record``: also a Rerun recording.
+    ``observers(env)``, called once the run's env is made, gives ``drive``'s observers."""
     import torch
 
     from airl import Track
@@ -89,7 +90,8 @@ def run_one(spec: RunSpec, record: str | Path | None = None) -> dict:
     env = TrackEnv(track, direction=spec.direction, shift=spec.shift)
     controller = _controller(spec, track, speed)
     max_seconds = spec.laps * track.length / speed * 1.6 + 10.0
-    r = drive(env, controller, laps=spec.laps, max_seconds=max_seconds, seed=spec.seed, record=record)
+    r = drive(env, controller, laps=spec.laps, max_seconds=max_seconds, seed=spec.seed, record=record,
+              observers=observers(env) if observers else ())
     return {
         "method": spec.method, "track": spec.track, "shift": spec.shift, "direction": spec.direction, "attempt": spec.attempt, "seed": spec.seed,
         "distance": round(r["distance"], 3), "progress": round(r["progress"], 3), "laps": r["laps"], "crashed": int(r["crashed"]),
