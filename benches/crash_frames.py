@@ -151,7 +151,15 @@ def main(argv: list[str] | None = None) -> int:
                 w.writerow({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
                 fh.flush()
                 done[_key(r)] = r
-    return emit(table([done[s.key] for s in specs]), args.markdown)
+    rows = [done[s.key] for s in specs]
+    # In the specs' order at the end, whatever order the workers finished in: the same file every time.
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in rows)
+    tmp.replace(path)
+    return emit(table(rows), args.markdown)
 
 
 if __name__ == "__main__":

@@ -362,7 +362,7 @@ def test_crash_frames_scores_the_costmaps_the_loop_planned_on(tmp_path):
     again = subprocess.run([sys.executable, CRASH_FRAMES, "--methods", "oracle", "airl", "--tracks", "B", "--attempts", "1",
                             "--laps", "0.05", "--workers", "1", "--csv", str(out)], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
-    assert sorted(out.read_text().splitlines()) == sorted(whole.splitlines()) and again.stdout.split("\n\n")[0] == done.stdout.split("\n\n")[0]
+    assert out.read_text() == whole and again.stdout == done.stdout
     bad = subprocess.run([sys.executable, CRASH_FRAMES, "--methods", "e2e", "--csv", str(tmp_path / "x.csv")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "makes no costmap" in bad.stderr

@@ -428,6 +428,16 @@ register(Figure(
      "--seed 1 --out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_rounds.csv",
      "python benches/score_table.py {out}/costmap_score_rounds.csv --markdown {out}/costmap_score_rounds.md"),
     10))
+register(Figure(
+    "crash-frames-rounds", "the costmaps the closed loop met: heatmap-tuning's runs of step 8's two variants for both step-12 "
+    "networks and the networks they started from, each step's costmap scored against the truth at the car's pose",
+    ("crash_frames_rounds_runs.csv", "crash_frames_rounds.md"),
+    ("python benches/crash_frames.py --methods " + _RULES_ROUNDS + " --tracks A random:100 random:101 --shift 0 2 --attempts 4 "
+     "--seed 1 --csv {work}/runs.csv --markdown {out}/crash_frames_rounds.md", "cp {work}/runs.csv {out}/crash_frames_rounds_runs.csv"),
+    ("python benches/crash_frames.py --methods airl:conv4+pool3:otsu:pan-cpu-A-aug-dagger2 --tracks random:101 --attempts 1 "
+     "--laps 0.1 --workers 1 --csv {work}/runs.csv --markdown {out}/crash_frames_rounds.md",
+     "cp {work}/runs.csv {out}/crash_frames_rounds_runs.csv"),
+    25))
 # Step 11: two single changes to augmented-weights' recipe, each bundled and run on the tuning cells.
 for _stem, _option, _what in (("erase", "erase=0.5", "occluders"), ("colour", "hue=0.5 saturation=1.0", "colour twice as free")):
     _net, _loss = f"pan-cpu-A-aug-{_stem}", f"figures/training_loss_cpu_A_aug_{_stem}.png"
