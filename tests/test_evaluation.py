@@ -168,12 +168,13 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
 
     given = parse_settings(["mppi.num_samples=256", "mppi.noise_std=0.2,0.1", "crash.coeff=0.5", "speed.coeff=2.5",
                             "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "target_ess=100",
-                            "mppi.actuator_lag=0.1", "extractor.border=4"])
+                            "mppi.actuator_lag=0.1", "extractor.border=4", "extractor.islands=200"])
     c = make_controller("airl", planner=given, desired_speed=5.0)
     cfg = c.mppi.config
     assert cfg.num_samples == 256 and cfg.target_ess == 100.0 and np.allclose(cfg.noise_std, [0.2, 0.1])
     assert np.isclose(cfg.actuator_lag, 0.1)
     assert (c.source.extractor.layer, c.source.extractor.binarize, c.source.extractor.border) == ("conv6", "otsu", 4)
+    assert c.source.extractor.islands == 200
     speed, crash = image_costs(5.0, c.planner)
     assert np.isclose(speed.coeff, 2.5) and np.isclose(speed.desired_speed, 3.0)  # given, it wins over the track's
     assert np.isclose(crash.coeff, 0.5) and crash.footprint is None  # AIRL's own: the CG
@@ -182,6 +183,7 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     assert plain.mppi.config.num_samples == setting_names()["mppi.num_samples"] == 2048
     frozen = (plain.source.extractor.layer, plain.source.extractor.binarize, plain.source.extractor.border)
     assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE, settings.AIRL_BORDER) == ("conv4+pool3", "otsu", 0)
+    assert plain.source.extractor.islands == settings.AIRL_ISLANDS == 0
     force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
     assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["footprint"] is False
     assert "extractor.layer" not in settings_in_force("acp") and settings_in_force("e2e") == {}
@@ -283,11 +285,24 @@ def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
     for bad, match in ((["--methods", "nope"], "unknown method"), (["--tracks", "Z"], "unknown track"), (["--frames", "0"], "frames"),
                        (["--methods", "e2e"], "makes no costmap"), (["--shift", "-1"], "shift"), (["--shift", "7"], "shift"),
                        (["--shift", "1.5"], "invalid int"), (["--shift"], "expected at least one"), (["--offset", "2.5"], "offset"),
-                       (["--offset", "nan"], "offset"), (["--offset", "x"], "invalid float")):
+                       (["--offset", "nan"], "offset"), (["--offset", "x"], "invalid float"),
+                       (["--set", "footprint=0"], "only the extractor"), (["--set", "extractor.islands=-1"], "islands")):
         target = tmp_path / f"bad-{bad[0][2:]}"
         r = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--out", str(target), "--quiet", *bad], capture_output=True, text=True)
         assert r.returncode == 2 and match in r.stderr, (bad, r.stderr)
         assert not target.exists()
+
+
+def test_costmap_score_set_reaches_the_extractor_and_leaves_the_others(tmp_path):
+    rows = {}
+    for name, extra in (("plain", []), ("islands", ["--set", "extractor.islands=20480"])):
+        done = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--methods", "airl", "oracle", "--tracks", "B",
+                               "--frames", "6", "--out", str(tmp_path / name), "--quiet", *extra], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        rows[name] = {r["method"]: r for r in csv.DictReader(open(tmp_path / name / "costmap_score.csv"))}
+    # Clearing islands only ever removes cost; the oracle has no extractor and is the same.
+    assert float(rows["islands"]["airl"]["cost_share"]) <= float(rows["plain"]["airl"]["cost_share"])
+    assert rows["islands"]["oracle"] == rows["plain"]["oracle"]
 
 
 def test_the_shift_ladder_runs_and_reads_old_csvs(tmp_path):

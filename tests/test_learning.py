@@ -2,6 +2,7 @@
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
@@ -544,6 +545,35 @@ def test_border_replaces_the_heatmaps_outer_ring_by_its_nearest_pixel_inside():
     for bad, error in ((-1, ValueError), (64, ValueError), (2.0, TypeError), (True, TypeError)):
         with pytest.raises(error, match="border"):
             CostmapExtractor(net, border=bad)
+
+
+def test_islands_clears_small_cost_blobs_that_touch_no_side_or_top_edge():
+    """``islands=n``: after binarisation, cost components of at most n pixels that touch none
+    of the left, right and top edges are cleared; larger ones and those on an edge stay."""
+    net, pics = small_net(), images(3)
+    plain = CostmapExtractor(net, binarize="otsu")
+    np.testing.assert_array_equal(CostmapExtractor(net, binarize="otsu", islands=0)(pics), plain(pics))
+    every = CostmapExtractor(net, binarize="otsu", islands=160 * 128)
+    assert "islands=20480" in repr(every) and "islands" not in repr(plain)
+    for before, after in zip(plain(pics), every(pics)):
+        assert set(np.unique(after)) <= {0.0, 1.0} and np.all(after <= before)  # only ever clears
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(before.astype(np.uint8), connectivity=8)
+        for k in range(1, n):
+            x, y, w = stats[k, cv2.CC_STAT_LEFT], stats[k, cv2.CC_STAT_TOP], stats[k, cv2.CC_STAT_WIDTH]
+            on_edge = x == 0 or y == 0 or x + w == before.shape[1]
+            assert np.all(after[labels == k] == (1.0 if on_edge else 0.0))
+    m = np.zeros((128, 160), np.float32)
+    m[30:34, 30:34] = 1  # 16 px inside: an island
+    m[0:3, :] = 1  # the horizon
+    m[104:128, 20:30] = 1  # 240 px on the bottom edge only: an island too, but large
+    out = CostmapExtractor(net, binarize="otsu", islands=100)._clear_islands(m)
+    assert out[31, 31] == 0 and out[1, 5] == 1 and out[110, 25] == 1
+    assert CostmapExtractor(net, binarize="otsu", islands=300)._clear_islands(m)[110, 25] == 0
+    # A continuous map is left as it is.
+    np.testing.assert_array_equal(CostmapExtractor(net, binarize=None, islands=50)(pics), CostmapExtractor(net, binarize=None)(pics))
+    for bad, error in ((-1, ValueError), (160 * 128 + 1, ValueError), (2.0, TypeError), (True, TypeError)):
+        with pytest.raises(error, match="islands"):
+            CostmapExtractor(net, islands=bad)
 
 
 def test_the_top_down_world_example_takes_its_own_world_through_the_whole_pipeline(tmp_path):

@@ -189,9 +189,10 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 def _cmd_costmap_score(args: argparse.Namespace) -> int:
     from airl.evaluation.costmap_score import costmap_score
+    from airl.settings import parse_settings
 
     rows = costmap_score(args.methods, args.tracks, args.out, frames=args.frames, seed=args.seed, progress=not args.quiet, shifts=args.shift,
-                         offsets=args.offset)
+                         offsets=args.offset, settings=parse_settings(args.set))
     print("method               track      shift  offset  precision  recall   IoU    cost share  border mass")
     for r in rows:
         print(f"{r['method']:20s} {r['track']:10s} {r['shift']:5d}  {r['offset']:+6.2f}  {r['precision']:9.3f}  {r['recall']:6.3f}  {r['iou']:5.3f}  {r['cost_share']:10.3f}  {r['border_mass']:11.3f}")
@@ -308,6 +309,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--offset", nargs="+", type=float, default=[0.0], metavar="M",
                    help="sideways offsets of the car from the expert's path to score, metres, + left, within 2 (default 0: on "
                         "the path); the heading is kept")
+    p.add_argument("--set", nargs="+", default=[], metavar="extractor.KEY=VALUE",
+                   help="the feature extractor's settings (the extractor.* keys of airl eval --set) for the methods that have "
+                        "one; a method that names its layer or rule keeps its own")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="folder for costmap_score.csv and .png")
     p.add_argument("--quiet", action="store_true")

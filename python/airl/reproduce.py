@@ -466,6 +466,28 @@ register(Figure(
     ("python benches/planner_tuning.py --out {work}/t --methods airl --tracks random:100 --attempts 1 --variants current=footprint=0 "
      "border6=extractor.border=6 --per-variant --csv {out}/planner_tuning_dagger_runs.csv --markdown {out}/planner_tuning_dagger_table.md",),
     25))
+register(Figure(
+    "islands-tuning", "the costmap's islands option (small cost blobs that touch no side or top edge cleared), beside today's "
+    "costmap run again, on the tuning cells of heatmap-tuning-dagger (seed 1; A, random:100, random:101 at shifts 0 and 2)",
+    ("islands_tuning_table.md", "islands_tuning_runs.csv"),
+    (_TUNE_DAGGER + "--variants current=footprint=0 islands300=extractor.islands=300 islandsall=extractor.islands=20480 "
+     "--per-variant --csv {out}/islands_tuning_runs.csv --markdown {out}/islands_tuning_table.md",),
+    ("python benches/planner_tuning.py --out {work}/t --methods airl --tracks random:100 --attempts 1 --variants current=footprint=0 "
+     "islandsall=extractor.islands=20480 --per-variant --csv {out}/islands_tuning_runs.csv --markdown {out}/islands_tuning_table.md",),
+    15))
+_SCORE_ISLANDS = "airl costmap-score --methods airl --tracks A random:100 random:101 --shift 0 2 --frames 100 --seed 1 --quiet "
+register(Figure(
+    "costmap-score-islands", "the offline score of today's costmap with no island, islands of up to 300 pixels and every island "
+    "cleared, on the tuning frames of costmap-score-tuning",
+    tuple(f"costmap_score_islands_{n}.{ext}" for n in ("0", "300", "all") for ext in ("csv", "md")),
+    tuple(step for n, v in (("0", 0), ("300", 300), ("all", 20480)) for step in (
+        _SCORE_ISLANDS + f"--set extractor.islands={v} --out {{work}}/{n}", f"cp {{work}}/{n}/costmap_score.csv {{out}}/costmap_score_islands_{n}.csv",
+        f"python benches/score_table.py {{out}}/costmap_score_islands_{n}.csv --markdown {{out}}/costmap_score_islands_{n}.md")),
+    tuple(step for n, v in (("0", 0), ("300", 300), ("all", 20480)) for step in (
+        f"airl costmap-score --methods airl --tracks random:100 --frames 5 --seed 1 --quiet --set extractor.islands={v} --out {{work}}/{n}",
+        f"cp {{work}}/{n}/costmap_score.csv {{out}}/costmap_score_islands_{n}.csv",
+        f"python benches/score_table.py {{out}}/costmap_score_islands_{n}.csv --markdown {{out}}/costmap_score_islands_{n}.md")),
+    3))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",

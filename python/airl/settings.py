@@ -17,6 +17,9 @@ AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "conv4+pool3", "otsu", False
 #: The heatmap's outer ring, in costmap pixels, replaced by its nearest pixel inside
 #: (``CostmapExtractor(border=)``): where the convolutions' zero padding draws a frame.
 AIRL_BORDER = 0
+#: Cost islands cleared from the binary costmap (``CostmapExtractor(islands=)``): components
+#: of at most this many pixels that touch none of the image's left, right and top edges.
+AIRL_ISLANDS = 0
 #: The per-step cost of a predicted point outside the image, for the image-space methods.
 OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
@@ -46,6 +49,9 @@ PROVENANCE: dict[str, str] = {
     "AIRL_BINARIZE": "the same records as AIRL_LAYER",
     "AIRL_BORDER": "the paper's (none): 4, 6 and 16 lost on the tuning cells of heatmap-tuning-dagger, "
                    "docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger)",
+    "AIRL_ISLANDS": "the paper's (none): islands of up to 300 pixels, and every island, lost on the tuning cells (55.9 and "
+                    "52.0 m against 59.9 m), docs/results/islands_tuning_table.md and docs/results/islands_tuning_runs.csv "
+                    "(airl reproduce islands-tuning)",
     "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
                           "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
@@ -84,7 +90,8 @@ def setting_names() -> dict[str, Any]:
     names.update({f"crash.{k}": getattr(crash, k) for k in _CRASH_KEYS})
     speed = _core.SpeedCost()
     names.update({"speed.coeff": speed.coeff, "speed.desired_speed": None})  # None: the track's own
-    names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE, "extractor.border": AIRL_BORDER})
+    names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE, "extractor.border": AIRL_BORDER,
+                  "extractor.islands": AIRL_ISLANDS})
     # The Rust side stores f32: show 0.9, not 0.8999999761581421.
     short = lambda v: float(f"{v:.7g}") if isinstance(v, float) else [short(x) for x in v] if isinstance(v, list) else v  # noqa: E731
     return {k: short(v) for k, v in names.items()}

@@ -150,7 +150,8 @@ def _weights(weights: str | None, network: Any) -> Any:
 
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,
-          polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None, border: int | None = None):
+          polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None, border: int | None = None,
+          islands: int | None = None):
     from airl.control.sources import ExtractorSource
 
     if polarity is not None:
@@ -160,7 +161,7 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
             raise ValueError(f"polarity {polarity!r}: the method names its polarity and invert= is given too; give one")
         invert = POLARITY[polarity]
     return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
-                           invert=invert, border=border)
+                           invert=invert, border=border, islands=islands)
 
 
 def _acp(track: Any, camera: Any):

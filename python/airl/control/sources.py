@@ -67,11 +67,12 @@ class ExtractorSource:
 
     def __init__(self, extractor: Any = None, layer: str | None = None, binarize: str | None = None,
                  torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None, network: Any = "pretrained",
-                 invert: bool | str | None = None, border: int | None = None):
+                 invert: bool | str | None = None, border: int | None = None, islands: int | None = None):
         set_torch_threads(torch_threads)
         # Only what is given goes on: the extractor's own defaults are the frozen layer, rule
-        # and border; the polarity is AIRL's frozen one.
-        given = {k: v for k, v in (("layer", layer), ("binarize", binarize), ("invert", invert), ("border", border)) if v is not None}
+        # border and islands; the polarity is AIRL's frozen one.
+        given = {k: v for k, v in (("layer", layer), ("binarize", binarize), ("invert", invert), ("border", border), ("islands", islands))
+                 if v is not None}
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
@@ -81,7 +82,7 @@ class ExtractorSource:
             h, w = image_shape or extractor.image_shape[:2]
             extractor(np.zeros((h, w, 3), np.uint8))
         elif given or not (isinstance(network, str) and network == "pretrained"):
-            raise ValueError("network, layer, binarize, invert and border make the extractor; give them or an extractor, not both")
+            raise ValueError("network, layer, binarize, invert, border and islands make the extractor; give them or an extractor, not both")
         self.extractor = extractor
 
     def reset(self) -> None:

@@ -15,6 +15,7 @@ is judged here first, and the closed loop stays the verdict.
 from __future__ import annotations
 
 import csv
+import inspect
 import os
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -118,19 +119,25 @@ def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np
     return out
 
 
-def _source(spec: str, track: Any, camera: Any) -> tuple[Callable, Any]:
+def _source(spec: str, track: Any, camera: Any, extractor: dict | None = None) -> tuple[Callable, Any]:
     from airl.control.methods import parse_method
 
     method, options = parse_method(spec)
     if not method.image_space:
         raise ValueError(f"methods: {spec!r} makes no costmap (an image-space method has a costmap source)")
-    return method.source(track=track, camera=camera, **options), method
+    # The extractor settings go to the methods that have an extractor; the others ignore them.
+    takes = inspect.signature(method.source).parameters
+    given = {k: v for k, v in (extractor or {}).items() if k in takes and options.get(k) is None}
+    return method.source(track=track, camera=camera, **options, **given), method
 
 
 def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.PathLike, frames: int = 200, seed: int = 0,
-                  progress: bool = True, shifts: Sequence[int] = (0,), offsets: Sequence[float] = (0.0,)) -> list[dict]:
+                  progress: bool = True, shifts: Sequence[int] = (0,), offsets: Sequence[float] = (0.0,),
+                  settings: dict | None = None) -> list[dict]:
     """Scores each method's costmap on each track, shift of its look (``airl eval --shift``)
-    and sideways offset from the expert's path (``expert_frames``); writes ``costmap_score.csv`` and ``costmap_score.png`` in ``out``. Every
+    and sideways offset from the expert's path (``expert_frames``); ``settings`` are
+    ``extractor.*`` settings (``airl.settings.setting_names``, as ``--set`` gives them) for the
+    methods with a feature extractor; writes ``costmap_score.csv`` and ``costmap_score.png`` in ``out``. Every
     argument is checked before anything is written."""
     from tqdm import tqdm
 
@@ -153,6 +160,15 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
             raise ValueError(f"methods: {m!r} makes no costmap; choose image-space methods (airl, acp, oracle, ...)")
     for t in tracks:
         airl.Track.named(t)
+    from airl.settings import setting_names
+
+    known = setting_names()
+    settings = dict(settings or {})
+    wrong = sorted(k for k in settings if not k.startswith("extractor.") or k not in known)
+    if wrong:
+        raise ValueError(f"set: {wrong[0]!r}: the score reads costmaps, so only the extractor's settings apply "
+                         f"({', '.join(k for k in known if k.startswith('extractor.'))})")
+    given = {k.split(".", 1)[1]: v for k, v in settings.items()}
     camera = airl.Camera()
     mask, ahead = near_field(camera), lane(camera)
     rows = []
@@ -162,7 +178,7 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
         data = expert_frames(t, frames, seed, shift=k, offset=o)
         labels = [f["labels"] for f in data]
         for m in methods:
-            source, method = _source(m, track, camera)
+            source, method = _source(m, track, camera, given)
             source.reset()
             maps, heats = [], []
             extractor = getattr(source, "extractor", None)

@@ -82,6 +82,11 @@ class CostmapExtractor:
     - ``border``: the heatmap's outer ``border`` pixels (at ``out_size``) are replaced by the
       nearest pixel inside, before binarisation: the convolutions' zero padding draws a
       frame along the image's edges that no look has.
+    - ``islands``: after binarisation, cost components (8-connected) of at most ``islands``
+      pixels that touch none of the image's left, right and top edges are cleared: ground
+      off the track reaches the image's sides or the horizon, a false blob on the road does
+      not. 0 (the default) keeps every pixel; a continuous map (``binarize=None``) is left
+      as it is.
     - ``out_size``: (width, height) of the costmap, which must be the camera's image size for
       ``Mppi``; by default a PanNet's input size (a 96x96 network gives a 96x96 costmap), else
       the camera's.
@@ -102,6 +107,7 @@ class CostmapExtractor:
         invert: bool | str = False,
         ahead: Any = None,
         border: int = settings.AIRL_BORDER,
+        islands: int = settings.AIRL_ISLANDS,
     ):
         model = load_model(model_or_checkpoint)
         # A copy: eval mode and channels-last are set on it, never on the caller's model.
@@ -144,6 +150,7 @@ class CostmapExtractor:
         threshold = _check.real(threshold, "threshold", 0.0, 1.0)
         offset = _check.real(offset, "offset", -255.0, 255.0)
         self.border = _check.integer(border, "border", 0, (min(out_size) - 1) // 2)
+        self.islands = _check.integer(islands, "islands", 0, out_size[0] * out_size[1])
         if isinstance(invert, str):
             if invert != "auto":
                 raise ValueError(f"invert: expected True, False or 'auto', got {invert!r}")
@@ -289,6 +296,16 @@ class CostmapExtractor:
             out = cv2.adaptiveThreshold(u8, 1, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY, self.block_size, -self.offset)
         return out.astype(np.float32)
 
+    def _clear_islands(self, out: np.ndarray) -> np.ndarray:
+        if not self.islands:
+            return out
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(out.astype(np.uint8), connectivity=8)
+        h, w = out.shape
+        x, y, bw, area = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP], stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_AREA]
+        keep = (x == 0) | (x + bw == w) | (y == 0) | (area > self.islands)
+        keep[0] = False  # the background (0) stays 0
+        return keep[labels].astype(np.float32)
+
     def __call__(self, image: Any) -> np.ndarray:
         """The costmap for ``Mppi.command``: float32 (height, width) of exactly 0 and 1 (or the
         [0, 1] heatmap with ``binarize=None``); a batch gives (N, height, width)."""
@@ -296,7 +313,7 @@ class CostmapExtractor:
         maps = []
         for m in raw:
             m = self._framed(m)
-            maps.append(self._unit(m) if self.binarize is None else self._binary(m))
+            maps.append(self._unit(m) if self.binarize is None else self._clear_islands(self._binary(m)))
         out = np.stack(maps).astype(np.float32, copy=False)
         if self.invert is True:
             out = 1.0 - out
@@ -310,7 +327,8 @@ class CostmapExtractor:
 
     def __repr__(self) -> str:
         return (f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}"
-                f"{f', invert={self.invert!r}' if self.invert else ''}{f', border={self.border}' if self.border else ''})")
+                f"{f', invert={self.invert!r}' if self.invert else ''}{f', border={self.border}' if self.border else ''}"
+                f"{f', islands={self.islands}' if self.islands else ''})")
 
 
 def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:
