@@ -569,6 +569,11 @@ def test_islands_clears_small_cost_blobs_that_touch_no_side_or_top_edge():
     out = CostmapExtractor(net, binarize="otsu", islands=100)._clear_islands(m)
     assert out[31, 31] == 0 and out[1, 5] == 1 and out[110, 25] == 1
     assert CostmapExtractor(net, binarize="otsu", islands=300)._clear_islands(m)[110, 25] == 0
+    # The islands are the cost's, so they are cleared after the polarity.
+    for out in CostmapExtractor(net, binarize="otsu", invert=True, islands=160 * 128)(pics):
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(out.astype(np.uint8), connectivity=8)
+        x, y, w = stats[1:, cv2.CC_STAT_LEFT], stats[1:, cv2.CC_STAT_TOP], stats[1:, cv2.CC_STAT_WIDTH]
+        assert np.all((x == 0) | (y == 0) | (x + w == out.shape[1]))
     # A continuous map is left as it is.
     np.testing.assert_array_equal(CostmapExtractor(net, binarize=None, islands=50)(pics), CostmapExtractor(net, binarize=None)(pics))
     for bad, error in ((-1, ValueError), (160 * 128 + 1, ValueError), (2.0, TypeError), (True, TypeError)):

@@ -82,7 +82,7 @@ class CostmapExtractor:
     - ``border``: the heatmap's outer ``border`` pixels (at ``out_size``) are replaced by the
       nearest pixel inside, before binarisation: the convolutions' zero padding draws a
       frame along the image's edges that no look has.
-    - ``islands``: after binarisation, cost components (8-connected) of at most ``islands``
+    - ``islands``: after binarisation and ``invert``, cost components (8-connected) of at most ``islands``
       pixels that touch none of the image's left, right and top edges are cleared: ground
       off the track reaches the image's sides or the horizon, a false blob on the road does
       not. 0 (the default) keeps every pixel; a continuous map (``binarize=None``) is left
@@ -300,7 +300,7 @@ class CostmapExtractor:
         if not self.islands:
             return out
         n, labels, stats, _ = cv2.connectedComponentsWithStats(out.astype(np.uint8), connectivity=8)
-        h, w = out.shape
+        w = out.shape[1]
         x, y, bw, area = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP], stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_AREA]
         keep = (x == 0) | (x + bw == w) | (y == 0) | (area > self.islands)
         keep[0] = False  # the background (0) stays 0
@@ -313,7 +313,7 @@ class CostmapExtractor:
         maps = []
         for m in raw:
             m = self._framed(m)
-            maps.append(self._unit(m) if self.binarize is None else self._clear_islands(self._binary(m)))
+            maps.append(self._unit(m) if self.binarize is None else self._binary(m))
         out = np.stack(maps).astype(np.float32, copy=False)
         if self.invert is True:
             out = 1.0 - out
@@ -323,6 +323,8 @@ class CostmapExtractor:
             patch = out[:, self._ahead].mean(axis=1)
             flip = patch > (0.5 if self.binarize is not None else out.mean(axis=(1, 2)))
             out[flip] = 1.0 - out[flip]
+        if self.islands and self.binarize is not None:  # of the cost, so after the polarity
+            out = np.stack([self._clear_islands(m) for m in out])
         return out[0] if single else out
 
     def __repr__(self) -> str:
