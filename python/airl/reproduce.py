@@ -475,18 +475,21 @@ register(Figure(
     ("python benches/planner_tuning.py --out {work}/t --methods airl --tracks random:100 --attempts 1 --variants current=footprint=0 "
      "islandsall=extractor.islands=20480 --per-variant --csv {out}/islands_tuning_runs.csv --markdown {out}/islands_tuning_table.md",),
     15))
-_SCORE_ISLANDS = "airl costmap-score --methods airl --tracks A random:100 random:101 --shift 0 2 --frames 100 --seed 1 --quiet "
+def _score_islands(score: str) -> tuple[str, ...]:
+    """``score`` (an ``airl costmap-score`` line of one method) once per islands setting, each
+    row file copied out with its table."""
+    return tuple(step for n, v in (("0", 0), ("300", 300), ("all", 20480)) for step in (
+        f"{score} --quiet --set extractor.islands={v} --out {{work}}/{n}",
+        f"cp {{work}}/{n}/costmap_score.csv {{out}}/costmap_score_islands_{n}.csv",
+        f"python benches/score_table.py {{out}}/costmap_score_islands_{n}.csv --markdown {{out}}/costmap_score_islands_{n}.md"))
+
+
 register(Figure(
     "costmap-score-islands", "the offline score of today's costmap with no island, islands of up to 300 pixels and every island "
     "cleared, on the tuning frames of costmap-score-tuning",
     tuple(f"costmap_score_islands_{n}.{ext}" for n in ("0", "300", "all") for ext in ("csv", "md")),
-    tuple(step for n, v in (("0", 0), ("300", 300), ("all", 20480)) for step in (
-        _SCORE_ISLANDS + f"--set extractor.islands={v} --out {{work}}/{n}", f"cp {{work}}/{n}/costmap_score.csv {{out}}/costmap_score_islands_{n}.csv",
-        f"python benches/score_table.py {{out}}/costmap_score_islands_{n}.csv --markdown {{out}}/costmap_score_islands_{n}.md")),
-    tuple(step for n, v in (("0", 0), ("300", 300), ("all", 20480)) for step in (
-        f"airl costmap-score --methods airl --tracks random:100 --frames 5 --seed 1 --quiet --set extractor.islands={v} --out {{work}}/{n}",
-        f"cp {{work}}/{n}/costmap_score.csv {{out}}/costmap_score_islands_{n}.csv",
-        f"python benches/score_table.py {{out}}/costmap_score_islands_{n}.csv --markdown {{out}}/costmap_score_islands_{n}.md")),
+    _score_islands("airl costmap-score --methods airl --tracks A random:100 random:101 --shift 0 2 --frames 100 --seed 1"),
+    _score_islands("airl costmap-score --methods airl --tracks random:100 --frames 5 --seed 1"),
     3))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(

@@ -6,7 +6,8 @@ noise). Each method's costmap source sees them in order (ACP's recurrent state r
 its binary costmap is compared with the true costmap (border or off-track, ACP's labels) in
 the near field the planner uses: ground points 0.5 to 6 m ahead of the car. ``offsets`` also
 render each frame with the car moved sideways off the expert's path (heading kept), where a
-closed loop that drifts finds itself. Per method, track, shift and offset it reports precision, recall and IoU (summed over the frames), the share of the
+closed loop that drifts finds itself. Per method, track, shift and offset it reports
+precision, recall and IoU (summed over the frames), the share of the
 near field marked as cost, and the border mass (the share of the costmap's cost on border
 pixels; for AIRL also of its continuous heatmap). Minutes, not hours: a change to learning
 is judged here first, and the closed loop stays the verdict.
@@ -15,7 +16,6 @@ is judged here first, and the closed loop stays the verdict.
 from __future__ import annotations
 
 import csv
-import inspect
 import os
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -90,11 +90,12 @@ def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np
 
     tp = fp = fn = cost = true = on_border = lane_cost = lane_free = 0
     for c, lab in zip(costmaps, labels):
+        marked = np.asarray(c) > 0.5
         if lane_mask is not None:
             free = lane_mask & (lab == DRIVABLE)
-            lane_cost += int(((np.asarray(c) > 0.5) & free).sum())
+            lane_cost += int((marked & free).sum())
             lane_free += int(free.sum())
-        pred, truth = (np.asarray(c) > 0.5) & mask, true_costmap(lab) & mask
+        pred, truth = marked & mask, true_costmap(lab) & mask
         tp += int((pred & truth).sum())
         fp += int((pred & ~truth).sum())
         fn += int((~pred & truth).sum())
@@ -120,13 +121,13 @@ def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np
 
 
 def _source(spec: str, track: Any, camera: Any, extractor: dict | None = None) -> tuple[Callable, Any]:
-    from airl.control.methods import parse_method
+    from airl.control.methods import _arguments, parse_method
 
     method, options = parse_method(spec)
     if not method.image_space:
         raise ValueError(f"methods: {spec!r} makes no costmap (an image-space method has a costmap source)")
     # The extractor settings go to the methods that have an extractor; the others ignore them.
-    takes = inspect.signature(method.source).parameters
+    takes = _arguments(method.source)
     given = {k: v for k, v in (extractor or {}).items() if k in takes and options.get(k) is None}
     return method.source(track=track, camera=camera, **options, **given), method
 
@@ -137,8 +138,8 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
     """Scores each method's costmap on each track, shift of its look (``airl eval --shift``)
     and sideways offset from the expert's path (``expert_frames``); ``settings`` are
     ``extractor.*`` settings (``airl.settings.setting_names``, as ``--set`` gives them) for the
-    methods with a feature extractor; writes ``costmap_score.csv`` and ``costmap_score.png`` in ``out``. Every
-    argument is checked before anything is written."""
+    methods with a feature extractor; writes ``costmap_score.csv`` and ``costmap_score.png`` in
+    ``out``. Every argument is checked before anything is written."""
     from tqdm import tqdm
 
     import airl
