@@ -108,6 +108,33 @@ def test_the_three_depths(depth, shape):
     assert extractor(images(1)[0]).shape == shape
 
 
+def test_the_fast_max_pool_gives_the_plain_pools_bits_and_steps_aside_for_gradients():
+    from airl.learning.network import MaxPool2x2
+
+    pool, plain = MaxPool2x2(), torch.nn.MaxPool2d(2)
+    g = torch.Generator().manual_seed(0)
+    x = torch.randint(-3, 4, (3, 5, 8, 12), generator=g).float()  # many ties
+    x[0, 0, 0, 0], x[1, 2, 3, 4], x[2, 4, 7, 11] = float("nan"), float("-inf"), float("inf")
+    cl = x.contiguous(memory_format=torch.channels_last)
+    with torch.no_grad():
+        fast = pool(cl)
+        assert torch.equal(fast.nan_to_num(nan=99.0), plain(x).nan_to_num(nan=99.0))
+        assert fast.isnan().sum() == 1 and fast.is_contiguous(memory_format=torch.channels_last)
+        odd = torch.randn(1, 2, 5, 7).contiguous(memory_format=torch.channels_last)
+        assert torch.equal(pool(odd), plain(odd))  # odd sizes take the plain pool
+    # A gradient goes through the plain pool: all of it to the winner, as LRP expects.
+    y = cl.clone().nan_to_num(nan=0.0).requires_grad_()
+    pool(y).sum().backward()
+    assert y.grad.sum() == 3 * 5 * 4 * 6 and set(y.grad.unique().tolist()) <= {0.0, 1.0}
+    # The network's features: the same bits in inference (channels-last) and with a gradient.
+    net = small_net().to(memory_format=torch.channels_last)
+    img = net.normalize(torch.from_numpy(images(2)).permute(0, 3, 1, 2)).contiguous(memory_format=torch.channels_last)
+    with torch.inference_mode():
+        fast = net.taps(img, ("pool1", "pool2", "pool3"))
+    slow = net.taps(img.clone().requires_grad_(), ("pool1", "pool2", "pool3"))
+    assert all(torch.equal(a, b.detach()) for a, b in zip(fast, slow))
+
+
 def test_extractor_bad_input_names_the_problem():
     extractor = CostmapExtractor(small_net())
     with pytest.raises(ValueError, match=r"160x128.*\(128, 160, 3\)"):

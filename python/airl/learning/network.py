@@ -87,6 +87,25 @@ class NetConfig:
         return cls(width=PRESETS[name])
 
 
+class MaxPool2x2(nn.MaxPool2d):
+    """``nn.MaxPool2d(2)`` that, where no gradient is wanted and the input is channels-last
+    with even sizes, takes two elementwise maxima over views instead: the same bits (a
+    maximum is exact) without the indices, in a fraction of the time on a few channels. With
+    a gradient it is the plain pool, whose backward LRP and training use."""
+
+    def __init__(self) -> None:
+        super().__init__(2)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if (torch.is_grad_enabled() and x.requires_grad) or x.ndim != 4 or x.shape[2] % 2 or x.shape[3] % 2 \
+                or not x.is_contiguous(memory_format=torch.channels_last):
+            return super().forward(x)
+        n, c, h, w = x.shape
+        rows = x.permute(0, 2, 3, 1).reshape(n, h // 2, 2, w // 2, 2 * c)
+        cols = torch.maximum(rows[:, :, 0], rows[:, :, 1]).view(n, h // 2, w // 2, 2, c)
+        return torch.maximum(cols[:, :, :, 0], cols[:, :, :, 1]).permute(0, 3, 1, 2)
+
+
 class PanNet(nn.Module):
     """Image (uint8 or normalised float, NCHW) plus the speed input (N, ``speed_inputs``;
     AutoRally's 4 wheel speeds) -> [throttle, steering]."""
@@ -99,13 +118,13 @@ class PanNet(nn.Module):
         c = config.channels
         self.conv1 = nn.Conv2d(3, c(32), 3, padding=1)
         self.conv2 = nn.Conv2d(c(32), c(32), 3, padding=1)
-        self.pool1 = nn.MaxPool2d(2)
+        self.pool1 = MaxPool2x2()
         self.conv3 = nn.Conv2d(c(32), c(64), 3, padding=1)
         self.conv4 = nn.Conv2d(c(64), c(64), 3, padding=1)
-        self.pool2 = nn.MaxPool2d(2)
+        self.pool2 = MaxPool2x2()
         self.conv5 = nn.Conv2d(c(64), c(128), 3, padding=1)
         self.conv6 = nn.Conv2d(c(128), c(128), 3, padding=1)
-        self.pool3 = nn.MaxPool2d(2)
+        self.pool3 = MaxPool2x2()
         flat = c(128) * (config.height // 8) * (config.image_width // 8)
         self.fc1 = nn.Linear(flat, c(512))
         self.drop1 = nn.Dropout(0.5)
