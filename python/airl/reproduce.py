@@ -491,6 +491,34 @@ register(Figure(
     _score_islands("airl costmap-score --methods airl --tracks A random:100 random:101 --shift 0 2 --frames 100 --seed 1"),
     _score_islands("airl costmap-score --methods airl --tracks random:100 --frames 5 --seed 1"),
     3))
+# Step 15: the augmented recipe on three times the frames of A for about the same gradient steps.
+_COLLECT_60K = "airl collect --out data/A60k --tracks A --frames 60000 --seed 0"
+register(Figure(
+    "frames60k-weights", "the augmented recipe of augmented-weights on 60k frames of A (its 20k and 40k more, the same seed) for "
+    "5 epochs, about the gradient steps of its 16 on 20k, bundled as pan-cpu-A60k-aug", ("figures/training_loss_cpu_A60k_aug.png",),
+    (_COLLECT_60K, _AUG_TRAIN.replace("data/A20k", "data/A60k").replace("runs/cpu-A20k-aug", "runs/cpu-A60k-aug")
+     .replace("--epochs 16", "--epochs 5"), "cp runs/cpu-A60k-aug/loss.png {out}/figures/training_loss_cpu_A60k_aug.png",
+     "airl export runs/cpu-A60k-aug/best --out python/airl/weights/pan-cpu-A60k-aug"),
+    (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
+     "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A60k_aug.png"),
+    50, extra_files=("python/airl/weights/pan-cpu-A60k-aug.json",)))
+_net_tuning("frames60k", "pan-cpu-A60k-aug", "pan-cpu-A60k-aug on the tuning cells of heatmap-tuning-dagger: step 8's two variants "
+            "and its E2E", costmaps=True)
+register(Figure(
+    "costmap-score-frames60k", "the offline costmap score of pan-cpu-A60k-aug's two variants on the tuning frames and 0.6 m to "
+    "either side, as costmap-score-rounds scored the networks before it", ("costmap_score_frames60k.csv", "costmap_score_frames60k.md"),
+    ("airl costmap-score --methods airl:conv4+pool3:otsu:pan-cpu-A60k-aug airl:pool3:otsu:pan-cpu-A60k-aug --tracks A random:100 "
+     "random:101 --shift 0 2 --offset -0.6 0 0.6 --frames 100 --seed 1 --out {work}/score",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_frames60k.csv",
+     "python benches/score_table.py {out}/costmap_score_frames60k.csv --markdown {out}/costmap_score_frames60k.md"),
+    ("airl costmap-score --methods airl:pool3:otsu:pan-cpu-A60k-aug --tracks random:100 --offset 0.6 --frames 5 --seed 1 "
+     "--out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_frames60k.csv",
+     "python benches/score_table.py {out}/costmap_score_frames60k.csv --markdown {out}/costmap_score_frames60k.md"),
+    2))
+register(Figure(
+    "costmap-stage", "AIRL's costmap stage in its parts, one torch thread, with the inference max-pool and the plain one in turns",
+    ("costmap_stage.md",), ("python benches/costmap_stage.py --markdown {out}/costmap_stage.md",),
+    ("python benches/costmap_stage.py --calls 10 --markdown {out}/costmap_stage.md",), 1))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",
