@@ -516,6 +516,15 @@ register(Figure(
      "python benches/score_table.py {out}/costmap_score_frames60k.csv --markdown {out}/costmap_score_frames60k.md"),
     2))
 register(Figure(
+    "crash-frames-frames60k", "the costmaps the closed loop met in heatmap-tuning-frames60k's runs of pan-cpu-A60k-aug, as "
+    "crash-frames-rounds scored the networks before it", ("crash_frames_frames60k_runs.csv", "crash_frames_frames60k.md"),
+    ("python benches/crash_frames.py --methods airl:conv4+pool3:otsu:pan-cpu-A60k-aug airl:pool3:otsu:pan-cpu-A60k-aug --tracks A "
+     "random:100 random:101 --shift 0 2 --attempts 4 --seed 1 --csv {work}/runs.csv --markdown {out}/crash_frames_frames60k.md",
+     "cp {work}/runs.csv {out}/crash_frames_frames60k_runs.csv"),
+    ("python benches/crash_frames.py --methods airl:conv4+pool3:otsu:pan-cpu-A60k-aug --tracks random:101 --attempts 1 --laps 0.1 "
+     "--workers 1 --csv {work}/runs.csv --markdown {out}/crash_frames_frames60k.md", "cp {work}/runs.csv {out}/crash_frames_frames60k_runs.csv"),
+    10))
+register(Figure(
     "costmap-stage", "AIRL's costmap stage in its parts, one torch thread, with the inference max-pool and the plain one in turns",
     ("costmap_stage.md",), ("python benches/costmap_stage.py --markdown {out}/costmap_stage.md",),
     ("python benches/costmap_stage.py --calls 10 --markdown {out}/costmap_stage.md",), 1))
