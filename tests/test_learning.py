@@ -750,6 +750,23 @@ def test_the_extractor_leaves_the_callers_model_as_it_was():
     assert net.training
 
 
+def test_read_only_frames_give_the_same_costmap_and_action_without_a_warning():
+    import warnings
+
+    from airl.learning.network import NetworkDriver
+
+    net, frame = small_net(), images(1)[0]
+    frozen = frame.copy()
+    frozen.flags.writeable = False  # as a memory-mapped dataset's frames are
+    extractor, driver = CostmapExtractor(net), NetworkDriver(net)
+    speeds = np.full(4, 100.0, np.float32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(extractor(frozen), extractor(frame))
+        np.testing.assert_array_equal(driver({"image": frozen, "wheel_speeds": speeds}),
+                                      driver({"image": frame, "wheel_speeds": speeds}))
+
+
 def test_the_literal_rule_joined_depths_and_named_weights():
     from airl.learning.pretrained import bundled
 

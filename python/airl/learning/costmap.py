@@ -192,7 +192,8 @@ class CostmapExtractor:
                 raise TypeError(f"image: expected uint8 pixels (H, W, 3), got dtype {arr.dtype}")
             if arr.ndim not in (3, 4) or arr.shape[-1] != 3:
                 raise ValueError(f"image: expected (H, W, 3) or (N, H, W, 3) uint8, got shape {arr.shape}")
-            arr = torch.from_numpy(np.ascontiguousarray(arr))
+            # A read-only frame (a memory-mapped dataset's) is copied: torch warns on one it cannot own.
+            arr = torch.from_numpy(np.require(arr, requirements="CW"))
         if arr.dtype != torch.uint8:
             raise TypeError(f"image: expected uint8 pixels (H, W, 3), got dtype {arr.dtype}")
         single = arr.ndim == 3

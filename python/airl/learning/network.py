@@ -194,6 +194,6 @@ class NetworkDriver:
         self.model = model
 
     def __call__(self, obs: dict) -> np.ndarray:
-        image = torch.from_numpy(np.ascontiguousarray(obs["image"]))[None]
+        image = torch.from_numpy(np.require(obs["image"], requirements="CW"))[None]  # a read-only frame is copied
         speeds = torch.from_numpy(np.asarray(obs["wheel_speeds"], np.float32))[None]
         return self.model.predict(image, speeds)[0].numpy()
