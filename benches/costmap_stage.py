@@ -19,15 +19,12 @@ from airl.learning import network
 from airl.learning.costmap import CostmapExtractor
 
 
+FAST = network.MaxPool2x2.forward
+
+
 def plain_pools(on: bool) -> None:
     """Route ``MaxPool2x2`` through ``nn.MaxPool2d.forward`` (on) or its own path (off)."""
-    if on:
-        network.MaxPool2x2.forward = lambda self, x: torch.nn.MaxPool2d.forward(self, x)
-    else:
-        network.MaxPool2x2.forward = FAST
-
-
-FAST = network.MaxPool2x2.forward
+    network.MaxPool2x2.forward = (lambda self, x: torch.nn.MaxPool2d.forward(self, x)) if on else FAST
 
 
 def main() -> None:

@@ -90,8 +90,8 @@ class NetConfig:
 class MaxPool2x2(nn.MaxPool2d):
     """``nn.MaxPool2d(2)`` that, where no gradient is wanted and the input is channels-last
     with even sizes, takes two elementwise maxima over views instead: the same bits (a
-    maximum is exact) without the indices, in a fraction of the time on a few channels. With
-    a gradient it is the plain pool, whose backward LRP and training use."""
+    maximum is exact) without computing the indices (``benches/costmap_stage.py`` times it).
+    With a gradient it is the plain pool, whose backward LRP and training use."""
 
     def __init__(self) -> None:
         super().__init__(2)
