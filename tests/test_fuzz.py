@@ -6,7 +6,7 @@ numbers, ragged and empty arrays, strings).
 Each call must either return, with finite numbers where a number is promised, or raise a
 ``ValueError`` or ``TypeError`` (their subclasses included, and ``MemoryError`` for an
 allocation refused with its size). Anything else fails: a ``PanicException`` from Rust, an
-``OverflowError`` or ``AttributeError``, a hang past the deadline, a silent NaN.
+``OverflowError`` or ``AttributeError``, a call past the deadline (60 s), a silent NaN.
 
 The examples per target are summed in ``test_the_fuzz_ran_enough_cases``: at least 10,000.
 """
@@ -85,7 +85,9 @@ def fuzz(n: int):
 
     def wrap(test):
         CASES[test.__name__] = n
-        return settings(max_examples=n, deadline=5000, suppress_health_check=list(HealthCheck), derandomize=True, database=None)(test)
+        # The deadline flags a pathologically slow call, not a speed target: on a slow day one
+        # renderer example took 7 s at its first call and 0.25 s when replayed (5 s was the limit).
+        return settings(max_examples=n, deadline=60_000, suppress_health_check=list(HealthCheck), derandomize=True, database=None)(test)
 
     return wrap
 
