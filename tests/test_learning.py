@@ -135,6 +135,28 @@ def test_the_fast_max_pool_gives_the_plain_pools_bits_and_steps_aside_for_gradie
     assert all(torch.equal(a, b.detach()) for a, b in zip(fast, slow))
 
 
+def test_the_input_lookup_gives_the_arithmetics_bits_in_every_layout():
+    net = small_net()
+    net.mean.copy_(torch.tensor([0.4, 0.5, 0.6]).view(1, 3, 1, 1))  # a different level per channel
+    net.std.copy_(torch.tensor([0.2, 0.25, 0.3]).view(1, 3, 1, 1))
+    levels = torch.arange(256, dtype=torch.uint8)
+    # Every level in every channel, and a second frame shifted by one channel, NHWC in memory.
+    nhwc = torch.stack([levels.view(16, 16, 1).expand(16, 16, 3), levels.roll(1).view(16, 16, 1).expand(16, 16, 3)])
+    nhwc[:, :, :, 1] = nhwc[:, :, :, 1].flip(1)
+    nhwc = nhwc.contiguous()
+    want = net._arithmetic(nhwc.permute(0, 3, 1, 2))
+    bits = lambda t: t.contiguous().view(torch.int32)  # noqa: E731
+    for given in (nhwc, nhwc.permute(0, 3, 1, 2)):  # NHWC, or its NCHW view (the extractor's)
+        got = net.normalize(given)
+        assert got.shape == (2, 3, 16, 16) and got.is_contiguous(memory_format=torch.channels_last)
+        assert torch.equal(bits(got), bits(want))
+    planar = nhwc.permute(0, 3, 1, 2).contiguous()  # NCHW in memory: the arithmetic itself
+    assert torch.equal(bits(net.normalize(planar)), bits(want))
+    assert net.normalize(want) is want  # float input passes as it is
+    net.mean.fill_(0.0)  # a changed buffer makes a new table
+    assert torch.equal(net.normalize(nhwc), net._arithmetic(nhwc.permute(0, 3, 1, 2)))
+
+
 def test_extractor_bad_input_names_the_problem():
     extractor = CostmapExtractor(small_net())
     with pytest.raises(ValueError, match=r"160x128.*\(128, 160, 3\)"):

@@ -525,9 +525,18 @@ register(Figure(
      "--workers 1 --csv {work}/runs.csv --markdown {out}/crash_frames_frames60k.md", "cp {work}/runs.csv {out}/crash_frames_frames60k_runs.csv"),
     10))
 register(Figure(
-    "costmap-stage", "AIRL's costmap stage in its parts, one torch thread, with the inference max-pool and the plain one in turns",
+    "costmap-stage", "AIRL's costmap stage in its parts, one torch thread, today's input lookup and max-pool and the code before them in turns",
     ("costmap_stage.md",), ("python benches/costmap_stage.py --markdown {out}/costmap_stage.md",),
     ("python benches/costmap_stage.py --calls 10 --markdown {out}/costmap_stage.md",), 1))
+_AB_BUILDS = ("git archive --prefix=before/ -o {work}/before.tar 312f764", "tar -xf {work}/before.tar -C {work}",
+              "python -m pip install --no-deps --upgrade --target {work}/before-py {work}/before",
+              "python -m pip install --no-deps --upgrade --target {work}/after-py .")
+register(Figure(
+    "planner-ab-ess", "the planners with the target ESS's estimate (AVX2) against 312f764, the commit before it, in turns",
+    ("planner_ab_ess.md",),
+    (*_AB_BUILDS, "python benches/planner_ab.py {work}/before-py {work}/after-py --markdown {out}/planner_ab_ess.md"),
+    (*_AB_BUILDS, "python benches/planner_ab.py {work}/before-py {work}/after-py --rounds 1 --calls 5 --markdown {out}/planner_ab_ess.md"),
+    25))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",

@@ -372,3 +372,61 @@ fn the_actuator_lag_slows_the_planned_response() {
     assert!(MppiConfig { actuator_lag: -0.1, ..Default::default() }.validate().is_err());
     assert!(MppiConfig { actuator_lag: f32::NAN, ..Default::default() }.validate().is_err());
 }
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_avx2_ess_estimate_is_within_its_bound() {
+    if !Simd::Avx2.is_supported() {
+        return;
+    }
+    let mut s = 0x1234_5678u64;
+    let mut worst = 0.0f64;
+    for trial in 0..2000 {
+        let k = 1 + trial % 300;
+        let spread = [1e-3, 1.0, 30.0, 800.0][trial % 4];
+        let excess: Vec<f64> = (0..k).map(|i| if i == 0 { 0.0 } else { spread * crate::rng::uniform(&mut s) }).collect();
+        let lambda = 0.01 + 10.0 * crate::rng::uniform_f32(&mut s);
+        // SAFETY: AVX2 and FMA were found just above.
+        let got = unsafe { ess_estimate_avx2(&excess, 1.0 / lambda as f64) };
+        let want = ess_at(&excess, lambda);
+        worst = worst.max((got / want - 1.0).abs());
+    }
+    assert!(worst < 1e-12, "relative error {worst:e}");
+}
+
+/// The temperature has the bits of the bisection on libm's exp (the baseline path's, the
+/// computation before the estimate) on the AVX2 path: for costs of every spread, with crashed
+/// rollouts at f32::MAX, ties, and targets from 1 to K.
+#[test]
+fn the_target_ess_temperature_has_the_exact_bisections_bits() {
+    let mut s = 99u64;
+    let mut cases = 0;
+    for trial in 0..400 {
+        let k = [1usize, 2, 7, 64, 2048][trial % 5];
+        let spread = [1e-3f32, 1.0, 50.0, 1e4][(trial / 5) % 4];
+        let mut costs: Vec<f32> = (0..k).map(|_| 3.0 + spread * crate::rng::uniform_f32(&mut s)).collect();
+        if trial % 3 == 0 {
+            for c in costs.iter_mut().step_by(4) {
+                *c = f32::MAX;
+            }
+        }
+        if trial % 7 == 0 {
+            let first = costs[0];
+            costs.iter_mut().step_by(2).for_each(|c| *c = first);
+        }
+        let min = costs.iter().copied().fold(f32::INFINITY, f32::min);
+        for target in [1.0f32, 1.5, 10.0, 100.0, 400.0, k as f32 * 0.9, k as f32] {
+            let (got, want) = (temperature_for_ess(&costs, min, target, Simd::Avx2), temperature_for_ess(&costs, min, target, Simd::Baseline));
+            assert_eq!(got.to_bits(), want.to_bits(), "K {k}, spread {spread}, target {target}");
+            cases += 1;
+        }
+    }
+    // A target the exact ESS of some bisection point sits within the band of: the fallback.
+    let costs: Vec<f32> = (0..256).map(|i| i as f32 * 0.01).collect();
+    let excess: Vec<f64> = costs.iter().map(|c| *c as f64).collect();
+    let exact = ess_at(&excess, 1.0);
+    for simd in Simd::ALL {
+        assert_eq!(ess_for_decision(&excess, 1.0, exact, simd).to_bits(), exact.to_bits());
+    }
+    assert!(cases > 2000);
+}

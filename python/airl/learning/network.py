@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import cv2
 import numpy as np
 import torch
 from torch import nn
@@ -138,12 +139,34 @@ class PanNet(nn.Module):
         self.register_buffer("std", torch.tensor(config.std).view(1, 3, 1, 1), persistent=False)
 
     def normalize(self, images: torch.Tensor) -> torch.Tensor:
-        """uint8 NCHW (or NHWC) pixels -> the float input of conv1; float input passes as is."""
+        """uint8 NCHW (or NHWC) pixels -> the float input of conv1; float input passes as is.
+        Pixels in CPU memory laid out NHWC (a camera frame's layout) are looked up in
+        ``input_table``: the same bits in one pass instead of four."""
         if images.dtype == torch.uint8:
             if images.shape[-1] == 3 and images.shape[1] != 3:
                 images = images.permute(0, 3, 1, 2)
-            images = (images.float() * (1.0 / 255.0) - self.mean) / self.std
+            if images.ndim == 4 and images.shape[1] == 3 and images.device.type == self.mean.device.type == "cpu" \
+                    and images.permute(0, 2, 3, 1).is_contiguous() and images.numel():
+                n, _, h, w = images.shape
+                nhwc = images.permute(0, 2, 3, 1)
+                table = self.input_table().numpy().reshape(1, 256, 3)
+                out = cv2.LUT(nhwc.numpy().reshape(n * h, w, 3), table)
+                return torch.from_numpy(out).view(n, h, w, 3).permute(0, 3, 1, 2)
+            images = self._arithmetic(images)
         return images
+
+    def _arithmetic(self, images: torch.Tensor) -> torch.Tensor:
+        return (images.float() * (1.0 / 255.0) - self.mean) / self.std
+
+    def input_table(self) -> torch.Tensor:
+        """``normalize``'s value of every uint8 level in each channel, (256, 3) float32, made by
+        its own arithmetic (exact per element), so a lookup in it gives the same bits."""
+        key = (self.mean.device, self.mean.data_ptr(), self.mean._version, self.std.data_ptr(), self.std._version)
+        if getattr(self, "_table_key", None) != key:
+            levels = torch.arange(256, dtype=torch.uint8, device=self.mean.device).view(1, 1, 256, 1).expand(1, 3, 256, 1)
+            self._table = self._arithmetic(levels)[0, :, :, 0].t().contiguous()
+            self._table_key = key
+        return self._table
 
     def features(self, images: torch.Tensor, until: str = "conv6") -> torch.Tensor:
         """The image branch up to and including layer ``until`` (post-ReLU for convs); the
