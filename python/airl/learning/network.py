@@ -145,10 +145,10 @@ class PanNet(nn.Module):
         if images.dtype == torch.uint8:
             if images.shape[-1] == 3 and images.shape[1] != 3:
                 images = images.permute(0, 3, 1, 2)
-            if images.ndim == 4 and images.shape[1] == 3 and images.device.type == self.mean.device.type == "cpu" \
-                    and images.permute(0, 2, 3, 1).is_contiguous() and images.numel():
+            nhwc = images.permute(0, 2, 3, 1) if images.ndim == 4 else None
+            if nhwc is not None and images.shape[1] == 3 and images.device.type == self.mean.device.type == "cpu" \
+                    and nhwc.is_contiguous() and images.numel():
                 n, _, h, w = images.shape
-                nhwc = images.permute(0, 2, 3, 1)
                 table = self.input_table().numpy().reshape(1, 256, 3)
                 out = cv2.LUT(nhwc.numpy().reshape(n * h, w, 3), table)
                 return torch.from_numpy(out).view(n, h, w, 3).permute(0, 3, 1, 2)
