@@ -1,7 +1,8 @@
 //! airl: the control core of Approximate Inverse Reinforcement Learning (Lee et al., ICRA 2021).
 //!
-//! Pure Rust, with no knowledge of Python: the pyo3 layer lives in [`python`] behind the
-//! `python` cargo feature, so `cargo test` and `cargo bench` need no libpython.
+//! Pure Rust, with no knowledge of Python: the pyo3 bindings are a crate of their own
+//! (`rust/python/`, `airl-python`, built by maturin as `airl._core`), so `cargo test` and
+//! `cargo bench` need no libpython, and a change to the bindings recompiles only them.
 //!
 //! The pipeline's control half:
 //! - [`dynamics`]: the kinematic and dynamic bicycle behind one [`dynamics::Dynamics`] trait;
@@ -22,9 +23,6 @@ pub mod mppi;
 pub mod rng;
 pub mod simd;
 pub mod world;
-
-#[cfg(feature = "python")]
-mod python;
 
 /// The control period (s): the car's 50 Hz loop, the simulator's step and MPPI's default `dt`.
 /// Python gets the f64 (`airl.DT == 0.02`); the core computes in f32.

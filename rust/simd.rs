@@ -15,6 +15,27 @@ mod dispatch;
 pub(crate) use dispatch::multiversion;
 pub use dispatch::{active, default_path, from_env, set_active, supported, Simd, ENV};
 
+/// `$body` for each lane index `$l` in `0..$n` (`$n` at most 16, a constant after
+/// monomorphisation), written out as straight-line code instead of a loop. The code after the
+/// compiler's unrolling is the same, but the rollout kernels hold thousands of these
+/// operations, and as loops each had to be rotated and unrolled one at a time: that was most
+/// of the build's time (`docs/results/build_time.md`).
+macro_rules! each_lane {
+    ($n:expr, |$l:ident| $body:expr) => {{
+        const { assert!($n <= 16, "each_lane! writes out at most 16 lanes") };
+        $crate::simd::each_lane!(@ $n, $l, $body; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
+    }};
+    (@ $n:expr, $l:ident, $body:expr; $($i:literal)*) => {{
+        $(
+            if $i < $n {
+                let $l: usize = $i;
+                $body;
+            }
+        )*
+    }};
+}
+pub(crate) use each_lane;
+
 /// Rollouts advance in groups of this many, one array per state component (structure of
 /// arrays), so that the per-step arithmetic runs on SIMD registers.
 pub const LANES: usize = 8;
@@ -54,7 +75,10 @@ impl<const N: usize> F32s<N> {
 
     #[inline(always)]
     pub const fn splat(v: f32) -> Self {
-        Self([v; N])
+        // Not `[v; N]`, which the compiler lowers to a loop (see `each_lane!`).
+        let mut out = [0.0; N];
+        each_lane!(N, |l| out[l] = v);
+        Self(out)
     }
     #[inline(always)]
     pub fn to_array(self) -> [f32; N] {
@@ -63,17 +87,13 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
         let mut out = [0.0; N];
-        for l in 0..N {
-            out[l] = f(self.0[l]);
-        }
+        each_lane!(N, |l| out[l] = f(self.0[l]));
         Self(out)
     }
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(f32, f32) -> f32) -> Self {
         let mut out = [0.0; N];
-        for l in 0..N {
-            out[l] = f(self.0[l], other.0[l]);
-        }
+        each_lane!(N, |l| out[l] = f(self.0[l], other.0[l]));
         Self(out)
     }
     #[inline(always)]
@@ -108,10 +128,10 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     pub fn select(self, a: Self, b: Self) -> Self {
         let mut out = [0.0; N];
-        for l in 0..N {
+        each_lane!(N, |l| {
             let m = self.0[l].to_bits();
             out[l] = f32::from_bits((a.0[l].to_bits() & m) | (b.0[l].to_bits() & !m));
-        }
+        });
         Self(out)
     }
     #[inline(always)]
@@ -126,7 +146,9 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     pub unsafe fn to_i32_in_range(self) -> [i32; N] {
         // SAFETY: the caller's contract.
-        self.0.map(|v| unsafe { v.to_int_unchecked::<i32>() })
+        let mut out = [0; N];
+        each_lane!(N, |l| out[l] = unsafe { self.0[l].to_int_unchecked::<i32>() });
+        out
     }
     /// [`f32x8::to_i32_in_range`] back as floats: rounded towards zero (SSE2 has no vector
     /// `trunc`).
@@ -136,7 +158,10 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     pub unsafe fn trunc_in_range(self) -> Self {
         // SAFETY: the caller's contract.
-        Self(unsafe { self.to_i32_in_range() }.map(|i| i as f32))
+        let ints = unsafe { self.to_i32_in_range() };
+        let mut out = [0.0; N];
+        each_lane!(N, |l| out[l] = ints[l] as f32);
+        Self(out)
     }
     #[inline(always)]
     pub fn abs(self) -> Self {
@@ -157,9 +182,7 @@ impl<const N: usize> F32s<N> {
     #[inline(always)]
     pub fn to_bitmask(self) -> u32 {
         let mut m = 0;
-        for l in 0..N {
-            m |= (self.0[l].to_bits() >> 31) << l;
-        }
+        each_lane!(N, |l| m |= (self.0[l].to_bits() >> 31) << l);
         m
     }
 }
@@ -169,19 +192,17 @@ impl f32x16 {
     #[inline(always)]
     pub fn concat(a: f32x8, b: f32x8) -> Self {
         let mut out = [0.0; WIDE];
-        for l in 0..LANES {
+        each_lane!(LANES, |l| {
             out[l] = a.0[l];
             out[LANES + l] = b.0[l];
-        }
+        });
         Self(out)
     }
     /// Group `g`'s lanes (0 or 1).
     #[inline(always)]
     pub fn half(self, g: usize) -> Lanes {
         let mut out = [0.0; LANES];
-        for l in 0..LANES {
-            out[l] = self.0[g * LANES + l];
-        }
+        each_lane!(LANES, |l| out[l] = self.0[g * LANES + l]);
         out
     }
 }

@@ -124,8 +124,105 @@ def test_costmap_faults_hold_the_last_costmap_then_stop_safely(mode):
 
 
 def test_no_costmap_yet_means_a_safe_stop():
-    c = ImageMppiController(FlakyCostmap([1]))
+    c = ImageMppiController(FlakyCostmap([1], mode="overrun"), costmap_budget_ms=20.0)
     assert np.array_equal(c(observation()), SAFE_STOP)
+
+
+def test_a_source_that_fails_its_first_frame_raises_and_a_later_fault_is_reported():
+    # The first frame after a reset: the source cannot work as set up, so the error reaches
+    # the user instead of a car braking for the rest of the run.
+    c = ImageMppiController(FlakyCostmap([1]))
+    with pytest.raises(RuntimeError, match="injected costmap fault"):
+        c(observation())
+    c.reset()
+    c = ImageMppiController(FlakyCostmap([3, 4, 5]))
+    with pytest.warns(RuntimeWarning, match="costmap source raised RuntimeError: injected costmap fault"):
+        [c(observation()) for _ in range(6)]
+    assert c.faults == 3 and c.fault_errors == {"RuntimeError: injected costmap fault": 3}
+    c.reset()
+    assert c.fault_errors == {} and c.faults == 0
+
+
+def test_an_oracle_without_its_info_says_what_it_needs():
+    oracle = make_controller("oracle", track="B")
+    for info in (None, {}, {"state": np.full(7, np.nan)}, {"state": np.zeros(3)}, {"state": "x"}):
+        oracle.reset()
+        with pytest.raises(ValueError, match=r"info"):
+            oracle(observation(), info)
+        assert oracle.safe_stops == 0
+
+
+def test_a_vision_controller_checks_the_speed_input_against_its_network():
+    obs = observation()
+    for method in ("airl", "acp"):
+        c = make_controller(method)
+        assert c.speed_inputs == 4
+        with pytest.raises(ObservationError, match=r"wheel_speeds.*expected 4"):
+            c({**obs, "wheel_speeds": np.full(3, 30.0, np.float32)})
+    # A source that names no width (the oracle's, a test's) takes any.
+    assert ImageMppiController(FlakyCostmap([])).speed_inputs is None
+
+
+def test_costs_given_with_the_default_terms_settings_are_refused():
+    from airl.costs import ImageCrashCost, SpeedCost
+
+    costs = [SpeedCost(desired_speed=3.0), ImageCrashCost()]
+    with pytest.raises(ValueError, match="costs: .*crash.coeff"):
+        make_controller("acp", planner={"crash.coeff": 2.0}, costs=costs)
+    with pytest.raises(ValueError, match="costs: .*footprint"):
+        make_controller("acp", planner={"footprint": False}, costs=costs)
+    with pytest.raises(ValueError, match="costs: .*desired_speed"):
+        make_controller("acp", desired_speed=3.0, costs=costs)
+    with pytest.raises(ValueError, match="costs: .*speed.desired_speed"):
+        ImageMppiController(FlakyCostmap([]), planner={"speed.desired_speed": 2.0}, costs=costs)
+    # With a track, its v_d is not a conflict: the given terms carry their own.
+    c = make_controller("acp", track="B", costs=costs)
+    assert c(observation()).shape == (2,)
+    from airl.control.methods import settings_in_force
+
+    record = settings_in_force("acp", None, costs=costs)
+    assert "crash.coeff" not in record and "footprint" not in record and len(record["costs"]) == 2
+
+
+def test_a_network_of_another_size_names_the_camera_and_takes_auto_polarity():
+    import airl
+    from airl.learning.network import NetConfig, PanNet
+
+    net = PanNet(NetConfig(width=0.25, height=96, image_width=96)).eval()
+    with pytest.raises(ValueError, match=r"camera: it sees 128x160 .* the network takes 96x96; pass camera="):
+        make_controller("airl", network=net)
+    top = airl.Camera.top_down((6.0, 6.0), (48.0, 80.0), (96, 96))
+    c = make_controller("airl", network=net, camera=top, invert="auto")
+    assert c.source.extractor.invert == "auto"
+
+
+def test_observation_limits_are_a_setting():
+    obs = {**observation(), "v_x": np.float32(80.0)}
+    c = ImageMppiController(FlakyCostmap([]))
+    with pytest.raises(ObservationError, match=r"'v_x'.*60"):
+        c(obs)
+    fast = ImageMppiController(FlakyCostmap([]), observation_limits={"v_x": 120.0})
+    assert fast(obs).shape == (2,)
+    with pytest.raises(ValueError, match="observation_limits: 'speed' is no sensor"):
+        ImageMppiController(FlakyCostmap([]), observation_limits={"speed": 1.0})
+    with pytest.raises(ValueError, match=r"observation_limits\['v_x'\]"):
+        ImageMppiController(FlakyCostmap([]), observation_limits={"v_x": -1.0})
+
+
+def test_the_old_controller_names_still_build_with_a_deprecation_warning():
+    import airl.control as control
+
+    with pytest.warns(DeprecationWarning, match="OracleController is deprecated"):
+        oracle = control.OracleController(airl_track("B"))
+    assert oracle.privileged and oracle.name == "oracle"
+    with pytest.raises(AttributeError):
+        control.NoSuchController  # noqa: B018
+
+
+def airl_track(name):
+    import airl
+
+    return airl.Track.named(name)
 
 
 @pytest.mark.parametrize("track,direction,seed,metres", [("A", "cw", 2, 35.0), ("C", "ccw", 0, 15.0)])

@@ -156,3 +156,30 @@ def test_the_speed_law_fits_back_from_logged_driving():
         fit_speed_law(np.linspace(0, 5, 50), np.full(50, 0.5), dt=dt)
     with pytest.raises(ValueError, match="accel or dt"):
         fit_speed_law(vs, us + [0.0])
+    assert info["at_bound"] == []
+
+
+def test_the_speed_law_fit_is_bounded_where_a_real_log_would_give_a_negative_drag():
+    """A log whose unbounded least squares gives a negative drag (a car that gains speed
+    with speed, as a slope or a tailwind fakes) is fitted within the bounds, and says so."""
+    from airl.fit import BOUNDS, fit_speed_law
+
+    rng = np.random.default_rng(1)
+    v = rng.uniform(0.5, 12.0, 400)
+    u = rng.uniform(-1.0, 1.0, 400)
+    m = VehicleParams().mass
+    accel = (np.where(u > 0, 90.0 * u, 120.0 * u) + 0.2 * v * v) / m  # drag of -0.2: not this law
+    unbounded = np.linalg.lstsq(np.c_[np.clip(u, 0, None), np.clip(u, None, 0), -v * v, -np.ones_like(v)], accel, rcond=None)[0]
+    assert unbounded[2] < 0
+    fitted, info = fit_speed_law(v, u, accel=accel)
+    assert fitted.drag == 0.0 and "drag" in info["at_bound"]
+    assert fitted.max_drive_force > 0 and fitted.max_brake_force > 0
+    narrow, info = fit_speed_law(v, u, accel=accel, bounds={"max_drive_force": (10.0, 50.0)})
+    assert narrow.max_drive_force == pytest.approx(50.0) and "max_drive_force" in info["at_bound"]
+    with pytest.raises(ValueError, match="bounds: 'mass' is not fitted"):
+        fit_speed_law(v, u, accel=accel, bounds={"mass": (1, 2)})
+    with pytest.raises(ValueError, match=r"bounds\['drag'\]: expected 0 <= low < high <= 1000"):
+        fit_speed_law(v, u, accel=accel, bounds={"drag": (-1.0, 2.0)})
+    with pytest.raises(TypeError, match="bounds: expected a dict"):
+        fit_speed_law(v, u, accel=accel, bounds=[(0, 1)])
+    assert set(BOUNDS) == {"max_drive_force", "max_brake_force", "drag", "rolling_resistance"}

@@ -231,6 +231,13 @@ def test_fuzz_observation_check_and_controllers(value, budget, seed):
     expert = make_controller("expert", track="B", num_samples=64)
     check(expert, obs, value)
     check(expert, obs, {"state": value})
+    # A privileged source that cannot read its info raises on the first frame, never brakes
+    # silently (``safe_stops`` would count it).
+    oracle = ImageMppiController(RingCorridorSource(CAMERA), mppi_config=SMALL)
+    for info in (value, {"state": value}):
+        oracle.reset()
+        check(oracle, obs, info, finite=lambda u: u)
+        assert oracle.safe_stops == 0
 
 
 @fuzz(300)
@@ -291,6 +298,34 @@ def _env():
     if not _ENV:
         _ENV.append(TrackEnv("B", camera=airl.Camera(16, 12)))
     return _ENV[0]
+
+
+# The silent accepts a fuzz found (issue 33): each is refused, naming what the user passed.
+REFUSED = [
+    ("BicycleModel.step dt=None", lambda: airl.BicycleModel("kinematic").step(np.zeros(7), np.zeros(2), None), TypeError, "dt"),
+    ("BicycleModel.rollout dt=None", lambda: airl.BicycleModel("kinematic").rollout(np.zeros(7), np.zeros((3, 2)), None), TypeError, "dt"),
+    ("Camera width=None", lambda: airl.Camera(None, 128), TypeError, "width"),
+    ("Camera fx=None", lambda: airl.Camera(fx=None), TypeError, "fx"),
+    ("WorldMap.value NaN", lambda: TRACK.world_map().value([[math.nan, 0.0]]), ValueError, "points"),
+    ("WorldMap.value inf", lambda: TRACK.world_map().value([[math.inf, 0.0]]), ValueError, "points"),
+    ("Renderer.top_down NaN", lambda: airl.Renderer(TRACK, None, airl.Camera(16, 12)).top_down([math.nan, 0]), ValueError, "centre"),
+    ("Renderer.top_down inf", lambda: airl.Renderer(TRACK, None, airl.Camera(16, 12)).top_down([math.inf, 0]), ValueError, "centre"),
+    ("Track.locate 1e300", lambda: TRACK.locate([[1e300, 0.0]]), ValueError, "points"),
+]
+
+
+@pytest.mark.parametrize("what,call,error,name", REFUSED, ids=[r[0] for r in REFUSED])
+def test_a_silent_accept_is_refused_naming_its_argument(what, call, error, name):
+    with pytest.raises(error, match=name):
+        call()
+
+
+def test_the_refusals_leave_the_ordinary_calls_alone():
+    model = airl.BicycleModel("kinematic")
+    np.testing.assert_array_equal(model.step(np.zeros(7), np.zeros(2)), model.step(np.zeros(7), np.zeros(2), dt=airl.DT))
+    assert airl.Camera(height=128).width == airl.Camera().width
+    assert TRACK.locate([[1e30, 0.0]])["lateral"][0] > 1e29  # far, but within float32: reported that far off
+    assert TRACK.world_map().value([[0.0, 0.0]]).shape == (1,)
 
 
 def test_the_fuzz_ran_enough_cases():

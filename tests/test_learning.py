@@ -891,3 +891,23 @@ def test_the_bundled_weights_costmap_beats_a_fixed_threshold_on_a_random_look():
     frozen = iou(binarize=settings.AIRL_BINARIZE, invert=settings.AIRL_INVERT)
     fixed = iou(binarize="fixed")
     assert frozen > fixed + 0.1, (frozen, fixed)
+
+
+def test_the_package_carries_the_default_networks_and_a_checkout_the_archived_ones(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from airl.control import make_controller
+    from airl.learning.pretrained import NAME, archived, bundled, check_bundled, pretrained
+
+    repo = Path(__file__).parents[1]
+    # What a documented method loads by default: AIRL's and E2E's network, the paper-protocol
+    # one the comparison names, and (not an E2E network) ACP's.
+    assert bundled() == sorted([NAME, "pan-cpu-A"])
+    monkeypatch.chdir(repo / "docs")  # anywhere inside a checkout
+    assert "pan-cpu-A-aug" in archived() and not set(archived()) & set(bundled())
+    assert pretrained("pan-cpu-A-aug").config.width == 0.25
+    assert make_controller("e2e:pan-w05-A-aug").model.config.width == 0.5
+    monkeypatch.chdir(tmp_path)  # outside one, the archive is not there, and the error says where it is
+    assert archived() == []
+    with pytest.raises(ValueError, match="no such bundled network.*weights/ folder"):
+        check_bundled("pan-cpu-A-aug")

@@ -528,3 +528,25 @@ def test_every_simd_path_gives_the_same_commands_and_a_bad_path_is_refused_at_im
     for bad in ("sse9", "avx512", *({"baseline", "avx2"} - set(info["simd_supported"]))):
         done = run(bad)
         assert done.returncode != 0 and "ValueError" in done.stderr and "baseline" in done.stderr, done.stderr
+
+
+def test_a_uint8_ego_mask_is_a_mask():
+    mask = np.zeros((128, 160), np.uint8)
+    mask[100:, 60:100] = 1
+    assert np.array_equal(ImageCrashCost(ego_mask=mask).ego_mask, mask.astype(bool))
+    with pytest.raises(ValueError, match="ego_mask: expected booleans"):
+        ImageCrashCost(ego_mask=mask * 3)
+
+
+def test_the_thread_bound_says_why():
+    with pytest.raises(ValueError, match=r"num_threads: .*16 per core, since more only queue"):
+        MppiConfig(num_threads=10_000)
+
+
+def test_the_old_desired_speed_of_mppi_config_still_reaches_the_speed_term(camera):
+    with pytest.warns(DeprecationWarning, match=r"MppiConfig\(desired_speed=...\) is deprecated"):
+        old = MppiConfig(num_samples=256, desired_speed=3.0)
+    costmap = np.zeros((128, 160), np.float32)
+    state = np.array([0, 0, 0, 0, 2.0, 0, 0])
+    new = Mppi(MppiConfig(num_samples=256), camera=camera, costs=[SpeedCost(desired_speed=3.0), ImageCrashCost()])
+    np.testing.assert_array_equal(Mppi(old, camera=camera).command(state, costmap), new.command(state, costmap))

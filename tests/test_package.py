@@ -172,3 +172,85 @@ def test_one_place_for_dt_image_size_and_label_codes():
     from airl.sim import labels
 
     assert (labels.DRIVABLE, labels.BORDER, labels.OFF_TRACK, labels.SKY) == (Renderer.DRIVABLE, Renderer.BORDER, Renderer.OFF_TRACK, Renderer.SKY)
+
+
+REPO = Path(__file__).parents[1]
+
+
+def _rust_modules(root: Path, crate: str) -> dict[str, str]:
+    """Module path ('world::track') -> its source without the test modules, for one crate."""
+    out = {}
+    for f in root.rglob("*.rs"):
+        rel = f.relative_to(root).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] in ("lib", "mod"):
+            parts = parts[:-1]
+        if parts and parts[-1] == "tests":
+            continue  # test code, which may reach anywhere
+        text = f.read_text()
+        cut = re.search(r"^#\[cfg\(test\)\]\s*\n\s*mod tests", text, flags=re.M)
+        out["::".join([crate, *parts])] = text[: cut.start()] if cut else text
+    return out
+
+
+def _rust_imports(modules: dict[str, str], crate: str) -> dict[str, set[str]]:
+    """Which module refers to which (``crate::``, ``super::`` and child paths), each path
+    resolved to the longest module it names; a module's references to its own descendants
+    (``mod`` and re-exports) and to its ancestors are left out: those are not circles between
+    files."""
+    edges: dict[str, set[str]] = {m: set() for m in modules}
+    for m, text in modules.items():
+        for path in re.findall(r"\b((?:crate|super|self)(?:::\w+)+)", text):
+            parts = path.split("::")
+            here = m.split("::")
+            base = [crate] if parts[0] == "crate" else here
+            rest = parts[1:]
+            while parts and parts[0] in ("super", "self"):
+                base = base[:-1] if parts[0] == "super" else base
+                parts = parts[1:]
+                rest = parts
+            target = base + rest
+            while target and "::".join(target) not in modules:
+                target = target[:-1]
+            t = "::".join(target)
+            if not t or t == m or t.startswith(m + "::") or m.startswith(t + "::"):
+                continue
+            edges[m].add(t)
+    return edges
+
+
+def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    found, state, stack = [], {}, []
+
+    def visit(n: str) -> None:
+        state[n] = 1
+        stack.append(n)
+        for t in sorted(edges.get(n, ())):
+            if state.get(t) == 1:
+                found.append(stack[stack.index(t):] + [t])
+            elif t not in state:
+                visit(t)
+        stack.pop()
+        state[n] = 2
+
+    for n in sorted(edges):
+        if n not in state:
+            visit(n)
+    return found
+
+
+def test_the_rust_modules_import_one_another_without_circles():
+    core = _rust_modules(REPO / "rust", "airl")
+    core = {k: v for k, v in core.items() if not k.startswith("airl::python")}
+    assert "airl::world::presets" in core and "airl::world::track" in core
+    edges = _rust_imports(core, "airl")
+    # The preset table sits above the geometry and the look: neither reads it.
+    assert "airl::world::presets" not in edges["airl::world::track"] | edges["airl::world::appearance"]
+    assert not _cycles(edges), _cycles(edges)
+    bindings = _rust_modules(REPO / "rust" / "python", "_core")
+    assert not _cycles(_rust_imports(bindings, "_core"))
+
+
+def test_the_cycle_finder_finds_a_circle():
+    mods = {"a": "use crate::b::x;", "a::b": "", "a::c": "use super::d::y;", "a::d": "use crate::c::z;"}
+    assert _cycles(_rust_imports(mods, "a")) == [["a::c", "a::d", "a::c"]]

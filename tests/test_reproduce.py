@@ -34,12 +34,39 @@ def test_every_record_under_docs_results_belongs_to_a_figure():
     assert not orphans, f"files no figure makes: {orphans}"
 
 
-def test_every_record_the_readme_names_is_committed_and_owned():
-    readme = (REPO / "README.md").read_text()
+#: The pages a user reads: the README and the pages under docs/ it links to.
+PAGES = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md"))]
+
+
+def cited_records(page: str) -> set[str]:
+    """The records a page names: as repository paths (``docs/results/...``) and, on a page
+    under docs/, as links relative to it (``](results/...)``)."""
+    text = (REPO / page).read_text()
+    cited = set(re.findall(r"docs/results/[\w./-]+\.(?:md|csv|json|txt|png)", text))
+    if page.startswith("docs/"):
+        cited |= {"docs/" + c for c in re.findall(r"\]\((results/[\w./-]+\.(?:md|csv|json|txt|png))\)", text)}
+    return cited
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_every_record_a_page_names_is_committed_and_owned(page):
     owned = {str(p.relative_to(REPO)) for f in reproduce.FIGURES.values() for p in reproduce.paths(f, REPO)}
-    cited = set(re.findall(r"docs/results/[\w./-]+\.(?:md|csv|json|txt|png)", readme))
-    assert cited, "the README cites no record"
-    assert not cited - owned, f"the README cites files no figure makes: {sorted(cited - owned)}"
+    cited = cited_records(page)
+    if page == "README.md":
+        assert cited, "the README cites no record"
+    assert not cited - owned, f"{page} cites files no figure makes: {sorted(cited - owned)}"
+
+
+def test_the_readme_is_short_and_links_only_to_pages_that_exist():
+    readme = (REPO / "README.md").read_text()
+    assert len(readme.splitlines()) <= 400, "the README is for users: move long material to a page under docs/"
+    for page in PAGES:
+        text = (REPO / page).read_text()
+        for link in re.findall(r"\]\(([^)#\s]+\.md)(?:#[^)]*)?\)", text):
+            assert (REPO / page).parent.joinpath(link).resolve().is_file(), f"{page} links to a missing page: {link}"
+
+
+def test_every_figure_that_is_re_run_names_its_files():
     # Each figure that is re-run writes its files: the steps name every one.
     for f in reproduce.FIGURES.values():
         if f.made_at:

@@ -63,12 +63,12 @@ class BicycleModel:
         """
         A read-only copy of the parameters.
         """
-    def rollout(self, /, states: Any, controls: Any, dt: "float | None" = None) -> Incomplete:
+    def rollout(self, /, states: Any, controls: Any, dt: "float" = ...) -> Incomplete:
         """
         Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
         `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
         """
-    def step(self, /, state: Any, control: Any, dt: "float | None" = None) -> Incomplete:
+    def step(self, /, state: Any, control: Any, dt: "float" = ...) -> Incomplete:
         """
         The state after one step of `dt` seconds.
         """
@@ -88,9 +88,10 @@ class Camera:
     same numbers, read half a pixel apart.) The vehicle frame is x forward, y left, z up, at the
     CG on the ground.
     """
-    def __new__(cls, /, width: "int | None" = None, height: "int | None" = None, *, fx: "float | None" = None, fy: "float | None" = None, cx: "float | None" = None, cy: "float | None" = None, mount_x: "float | None" = None, mount_y: "float | None" = None, mount_height: "float | None" = None, pitch: "float | None" = None, yaw: "float | None" = None) -> Camera:
+    def __new__(cls, /, width: "int" = ..., height: "int" = ..., *, fx: "float" = ..., fy: "float" = ..., cx: "float" = ..., cy: "float" = ..., mount_x: "float" = ..., mount_y: "float" = ..., mount_height: "float" = ..., pitch: "float" = ..., yaw: "float" = ...) -> Camera:
         """
-        `None` intrinsics default to AutoRally's 1280x1024 camera scaled to width x height.
+        Intrinsics left out default to AutoRally's 1280x1024 camera scaled to width x height
+        (an argument given as None is refused: leave it out).
         The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
         ground, downward pitch, leftward yaw.
         """

@@ -5,6 +5,10 @@ throttle, minus drag and rolling resistance) is linear in its four parameters on
 throttle and the speed are known. So least squares on logged (v_x, throttle, dv_x/dt)
 gives them directly; ``fit_speed_law`` returns a ``VehicleParams`` with the fitted values and
 the residual, and refuses data that cannot determine a parameter (no braking, no speed).
+The fit is bounded least squares (scipy's ``lsq_linear``): each parameter within ``bounds``,
+by default the physical ranges ``VehicleParams`` accepts, so a real log whose unbounded fit
+would give a negative drag gets the nearest law that a car can have, and the result says
+which parameters ended at a bound.
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ from typing import Any
 import numpy as np
 
 FITTED = ("max_drive_force", "max_brake_force", "drag", "rolling_resistance")
+#: The default bounds of the fit: the ranges ``VehicleParams`` accepts (rust/dynamics/params.rs).
+BOUNDS = {"max_drive_force": (0.0, 1e6), "max_brake_force": (0.0, 1e6), "drag": (0.0, 1e3), "rolling_resistance": (0.0, 1.0)}
 
 
 def speed_law_terms(v_x: np.ndarray, throttle: np.ndarray, params: Any) -> np.ndarray:
@@ -29,12 +35,15 @@ def speed_law_terms(v_x: np.ndarray, throttle: np.ndarray, params: Any) -> np.nd
     return np.array(cols, np.float64).T
 
 
-def fit_speed_law(v_x: Any, throttle: Any, accel: Any = None, dt: float | None = None, params: Any = None) -> tuple[Any, dict]:
+def fit_speed_law(v_x: Any, throttle: Any, accel: Any = None, dt: float | None = None, params: Any = None,
+                  bounds: dict[str, tuple[float, float]] | None = None) -> tuple[Any, dict]:
     """Fits ``FITTED`` of ``params`` (default ``VehicleParams()``; its mass is kept) to logged
     forward speeds ``v_x`` (m/s) and throttles in [-1, 1], with the measured forward
     acceleration ``accel`` (m/s^2), or from ``v_x`` by finite differences when ``dt`` (s) is
-    given instead. Returns the new params and ``{"rms": ..., "samples": ...}``, the rms of the
-    acceleration residual. A ValueError names what the data cannot determine."""
+    given instead. ``bounds`` maps a fitted parameter to its (low, high) (default ``BOUNDS``;
+    those not given keep theirs). Returns the new params and ``{"rms": ..., "samples": ...,
+    "at_bound": [...]}``: the rms of the acceleration residual and the parameters the bounds
+    held. A ValueError names what the data cannot determine, or a bad bound."""
     import airl
 
     params = params or airl.VehicleParams()
@@ -58,9 +67,34 @@ def fit_speed_law(v_x: Any, throttle: Any, accel: Any = None, dt: float | None =
             need = {"max_drive_force": "some throttle > 0", "max_brake_force": "some braking (throttle < 0) while moving",
                     "drag": "some speed", "rolling_resistance": "some speed"}[name]
             raise ValueError(f"{name}: the data cannot determine it; it needs {need}")
-    w, *_ = np.linalg.lstsq(X, a, rcond=None)
-    if (w < 0).any():
-        bad = [n for n, x in zip(FITTED, w) if x < 0]
-        raise ValueError(f"{', '.join(bad)}: fitted negative ({w[[FITTED.index(n) for n in bad]]}); the data do not follow this law")
+    lo, hi = _bounds(bounds)
+    from scipy.optimize import lsq_linear
+
+    w = lsq_linear(X, a, bounds=(lo, hi), method="bvls").x
+    at_bound = [n for n, x, l, h in zip(FITTED, w, lo, hi) if np.isclose(x, l, rtol=0, atol=1e-9) or np.isclose(x, h, rtol=1e-9)]
     fitted = airl.VehicleParams(**{**params.to_dict(), **{n: float(x) for n, x in zip(FITTED, w)}})
-    return fitted, {"rms": float(np.sqrt(np.mean((X @ w - a) ** 2))), "samples": int(len(a))}
+    return fitted, {"rms": float(np.sqrt(np.mean((X @ w - a) ** 2))), "samples": int(len(a)), "at_bound": at_bound}
+
+
+def _bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``BOUNDS`` with ``bounds`` over it, checked, as two arrays in ``FITTED``'s order."""
+    if bounds is None:
+        bounds = {}
+    if not isinstance(bounds, dict):
+        raise TypeError(f"bounds: expected a dict of parameter -> (low, high), got {type(bounds).__name__}")
+    unknown = sorted(set(bounds) - set(FITTED))
+    if unknown:
+        raise ValueError(f"bounds: {unknown[0]!r} is not fitted; the fitted parameters are {', '.join(FITTED)}")
+    merged = {**BOUNDS, **bounds}
+    lo, hi = [], []
+    for name in FITTED:
+        try:
+            low, high = (float(x) for x in merged[name])
+        except (TypeError, ValueError):
+            raise ValueError(f"bounds[{name!r}]: expected (low, high) numbers, got {merged[name]!r}") from None
+        dlo, dhi = BOUNDS[name]
+        if not (dlo <= low < high <= dhi):
+            raise ValueError(f"bounds[{name!r}]: expected {dlo:g} <= low < high <= {dhi:g} (the range VehicleParams takes), got {merged[name]!r}")
+        lo.append(low)
+        hi.append(high)
+    return np.array(lo), np.array(hi)

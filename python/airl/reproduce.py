@@ -254,10 +254,10 @@ register(Figure(
     "augmented-weights", "the E2E network trained with photometric augmentation (Glorot init, lr 3e-4, 16 epochs), bundled as pan-cpu-A-aug",
     ("figures/training_loss_cpu_A_aug.png",),
     (_COLLECT, _AUG_TRAIN, "cp runs/cpu-A20k-aug/loss.png {out}/figures/training_loss_cpu_A_aug.png",
-     "airl export runs/cpu-A20k-aug/best --out python/airl/weights/pan-cpu-A-aug"),
+     "airl export runs/cpu-A20k-aug/best --out weights/pan-cpu-A-aug"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug.png"),
-    32, extra_files=("python/airl/weights/pan-cpu-A-aug.json",)))
+    32, extra_files=("weights/pan-cpu-A-aug.json",)))
 register(Figure(
     "alive-units", "how much of each image layer fires: the bundled networks on held-out frames of A",
     ("alive_units.md",),
@@ -338,10 +338,10 @@ register(Figure(
     "glorot-weights", "the augmentation's control: the same init, rate and epochs without augmentation, bundled as pan-cpu-A-glorot",
     ("figures/training_loss_cpu_A_glorot.png",),
     (_COLLECT, _GLOROT_TRAIN, "cp runs/cpu-A20k-glorot/loss.png {out}/figures/training_loss_cpu_A_glorot.png",
-     "airl export runs/cpu-A20k-glorot/best --out python/airl/weights/pan-cpu-A-glorot"),
+     "airl export runs/cpu-A20k-glorot/best --out weights/pan-cpu-A-glorot"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_glorot.png"),
-    25, extra_files=("python/airl/weights/pan-cpu-A-glorot.json",)))
+    25, extra_files=("weights/pan-cpu-A-glorot.json",)))
 _ROUND2 = ("pan-cpu-A-aug-dagger", "pan-cpu-A-glorot")
 _RULES_ROUND2 = " ".join(f"airl:{layer}:{rule}:{net}" for net in _ROUND2 for layer in ("conv4", "conv6", "pool3", "conv4+pool3")
                          for rule in ("positive", "otsu", "triangle"))
@@ -372,10 +372,10 @@ register(Figure(
     "width-weights", "the augmented recipe of augmented-weights at width 0.5, the one change, bundled as pan-w05-A-aug",
     ("figures/training_loss_w05_A_aug.png",),
     (_COLLECT, _W05_TRAIN, "cp runs/w05-A20k-aug/loss.png {out}/figures/training_loss_w05_A_aug.png",
-     "airl export runs/w05-A20k-aug/best --out python/airl/weights/pan-w05-A-aug"),
+     "airl export runs/w05-A20k-aug/best --out weights/pan-w05-A-aug"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --width 0.5 --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_w05_A_aug.png"),
-    65, extra_files=("python/airl/weights/pan-w05-A-aug.json",)))
+    65, extra_files=("weights/pan-w05-A-aug.json",)))
 
 
 def _net_tuning(stem: str, net: str, summary: str, costmaps: bool = False) -> None:
@@ -407,11 +407,11 @@ for _stem, _base, _run, _net, _curve, _size, _minutes in (
         f"{_stem}-weights", f"DAgger as dagger-weights meant it, the rounds' frames in training: {_base}, one more epoch of "
         f"A's data, then two rounds (mixing 0.6, 3000 frames, 4 epochs each), bundled as {_net}", (_loss,),
         (_COLLECT, f"airl train --data data/A20k --out runs/{_run} {_size} --init {_base} --epochs 1 {_DAGGER_ROUNDS}",
-         f"cp runs/{_run}/loss.png {{out}}/{_loss}", f"airl export runs/{_run}/best --out python/airl/weights/{_net}"),
+         f"cp runs/{_run}/loss.png {{out}}/{_loss}", f"airl export runs/{_run}/best --out weights/{_net}"),
         (_COLLECT_QUICK, f"airl train --data {{work}}/data --out {{work}}/run {_size} --init {_base} --epochs 1 --lr 3e-4 "
          "--seed 0 --threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
          f"cp {{work}}/run/loss.png {{out}}/{_loss}"),
-        _minutes, extra_files=(f"python/airl/weights/{_net}.json",)))
+        _minutes, extra_files=(f"weights/{_net}.json",)))
     _net_tuning(_stem, _net, f"{_net} on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
                 costmaps=True)
 # Step 13: what the rounds changed in the costmap, offline, on the tuning frames and beside them.
@@ -445,10 +445,10 @@ for _stem, _option, _what in (("erase", "erase=0.5", "occluders"), ("colour", "h
         f"{_stem}-weights", f"the augmented recipe of augmented-weights with {_what} (--augment {_option}), the one change, "
         f"bundled as {_net}", (_loss,),
         (_COLLECT, _AUG_TRAIN.replace("runs/cpu-A20k-aug", f"runs/{_stem}-A20k-aug") + f" {_option}",
-         f"cp runs/{_stem}-A20k-aug/loss.png {{out}}/{_loss}", f"airl export runs/{_stem}-A20k-aug/best --out python/airl/weights/{_net}"),
+         f"cp runs/{_stem}-A20k-aug/loss.png {{out}}/{_loss}", f"airl export runs/{_stem}-A20k-aug/best --out weights/{_net}"),
         (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot "
          f"--seed 0 --threads 2 --augment {_option} --quiet", f"cp {{work}}/run/loss.png {{out}}/{_loss}"),
-        55, extra_files=(f"python/airl/weights/{_net}.json",)))
+        55, extra_files=(f"weights/{_net}.json",)))
     _net_tuning(_stem, _net, f"{_net} on the tuning cells of heatmap-tuning-dagger: step 8's two variants and its E2E",
                 costmaps=True)
 _TUNE_DAGGER = "python benches/planner_tuning.py --out {work}/t --methods airl --tracks A random:100 random:101 --shift 0 2 --attempts 4 "
@@ -498,10 +498,10 @@ register(Figure(
     "5 epochs, about the gradient steps of its 16 on 20k, bundled as pan-cpu-A60k-aug", ("figures/training_loss_cpu_A60k_aug.png",),
     (_COLLECT_60K, _AUG_TRAIN.replace("data/A20k", "data/A60k").replace("runs/cpu-A20k-aug", "runs/cpu-A60k-aug")
      .replace("--epochs 16", "--epochs 5"), "cp runs/cpu-A60k-aug/loss.png {out}/figures/training_loss_cpu_A60k_aug.png",
-     "airl export runs/cpu-A60k-aug/best --out python/airl/weights/pan-cpu-A60k-aug"),
+     "airl export runs/cpu-A60k-aug/best --out weights/pan-cpu-A60k-aug"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A60k_aug.png"),
-    50, extra_files=("python/airl/weights/pan-cpu-A60k-aug.json",)))
+    50, extra_files=("weights/pan-cpu-A60k-aug.json",)))
 _net_tuning("frames60k", "pan-cpu-A60k-aug", "pan-cpu-A60k-aug on the tuning cells of heatmap-tuning-dagger: step 8's two variants "
             "and its E2E", costmaps=True)
 register(Figure(
@@ -537,6 +537,23 @@ register(Figure(
     (*_AB_BUILDS, "python benches/planner_ab.py {work}/before-py {work}/after-py --markdown {out}/planner_ab_ess.md"),
     (*_AB_BUILDS, "python benches/planner_ab.py {work}/before-py {work}/after-py --rounds 1 --calls 5 --markdown {out}/planner_ab_ess.md"),
     25))
+#: The last commit of the one-crate build (one codegen unit, thin LTO, the rollout kernels' lanes as loops).
+_ONE_CRATE = "03a88b7"
+_CRITERION_BUILDS = (f"git archive --prefix=before/ -o {{work}}/before.tar {_ONE_CRATE}", "tar -xf {work}/before.tar -C {work}",
+                     "cargo bench --no-run --profile release --manifest-path {work}/before/Cargo.toml",
+                     "cargo bench --no-run --profile release")
+register(Figure(
+    "criterion-ab", f"every criterion figure of the build before the workspace ({_ONE_CRATE}) and after, in turns",
+    ("criterion_ab.md",),
+    (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 2 --seconds 2 --markdown {out}/criterion_ab.md"),
+    (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 1 --seconds 1 --suites mppi "
+     "--markdown {out}/criterion_ab.md"), 45))
+register(Figure(
+    "llvm-time", f"where the one-crate build's time went ({_ONE_CRATE}): LLVM's time trace by function",
+    ("llvm_time_one_crate.md",),
+    (f"git archive --prefix=trace/ -o {{work}}/trace.tar {_ONE_CRATE}", "tar -xf {work}/trace.tar -C {work}",
+     "env RUSTC_BOOTSTRAP=1 cargo rustc --manifest-path {work}/trace/Cargo.toml --release --lib -- -Z llvm-time-trace",
+     "python benches/llvm_time.py {work}/trace/target/release/deps --top 4 --markdown {out}/llvm_time_one_crate.md"), (), 16))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",

@@ -126,13 +126,21 @@ pub(crate) trait GenericModel {
 
     #[inline(always)]
     fn step_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
+        self.step_t_with(self.integrator_t(), s, u, dt)
+    }
+
+    /// [`GenericModel::step_t`] with the integrator given: the rollout kernels pass it as a
+    /// constant, so that each (model, integrator) pair compiles to a kernel of its own, with
+    /// the same operations.
+    #[inline(always)]
+    fn step_t_with<T: Real>(&self, integrator: Integrator, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
         let u = clamp_control(u);
         let steer = Steering::new(self.params_t(), u[STEERING]);
         let n = self.substeps_t().max(1);
         let h = dt / n as f32;
         let mut x = *s;
         for _ in 0..n {
-            x = match self.integrator_t() {
+            x = match integrator {
                 // The semi-implicit step leaves the state constrained.
                 Integrator::SemiImplicitEuler => self.euler_t(&x, &u, &steer, h),
                 Integrator::Rk4 => {
@@ -166,11 +174,17 @@ pub(crate) trait GenericModel {
     /// (`step_wide`).
     #[inline(always)]
     fn step_simd_t<const N: usize>(&self, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
+        self.step_simd_with(self.integrator_t(), s, u, dt)
+    }
+
+    /// [`GenericModel::step_simd_t`] with the integrator given (see `step_t_with`).
+    #[inline(always)]
+    fn step_simd_with<const N: usize>(&self, integrator: Integrator, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
         let mut sv = [F32s::<N>::ZERO; 7];
         for i in 0..7 {
             sv[i] = F32s::from(s[i]);
         }
-        let n = self.step_t(&sv, &[F32s::from(u[0]), F32s::from(u[1])], dt);
+        let n = self.step_t_with(integrator, &sv, &[F32s::from(u[0]), F32s::from(u[1])], dt);
         for i in 0..7 {
             s[i] = n[i].to_array();
         }

@@ -22,6 +22,7 @@ mod tests;
 
 pub use dynamic::DynamicBicycle;
 pub use integrate::{Dynamics, Integrator};
+pub(crate) use integrate::GenericModel;
 pub use kinematic::KinematicBicycle;
 pub use model::{BicycleModel, ModelKind};
 pub use params::VehicleParams;

@@ -93,7 +93,13 @@ impl MppiConfig {
             ));
         }
         if self.num_threads > max_threads() {
-            return Err(Error::config("num_threads", format!("must be in 0..={} (16 per core; 0 = all cores), got {}", max_threads(), self.num_threads)));
+            // A bound, so that a typo cannot spawn thousands of threads: past a few per core they
+            // only wait for the cores (each costs a stack), and the result never depends on it.
+            return Err(Error::config(
+                "num_threads",
+                format!("must be in 0..={} (0 = all cores; at most 16 per core, since more only queue for the {} cores and each costs a stack), got {}",
+                        max_threads(), max_threads() / 16, self.num_threads),
+            ));
         }
         check_positive("dt", self.dt)?;
         if self.dt > 1.0 {

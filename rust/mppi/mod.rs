@@ -19,7 +19,7 @@ use crate::simd::{f32x16, f32x8, multiversion, Simd, WideLanes, WIDE};
 
 use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
-use crate::dynamics::{BicycleModel, Control, Dynamics, Lanes, State, LANES, ROLL, VX, VY, YAW_RATE};
+use crate::dynamics::{BicycleModel, Control, DynamicBicycle, Dynamics, GenericModel, Integrator, KinematicBicycle, Lanes, State, LANES, ROLL, VX, VY, YAW_RATE};
 use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
 pub use config::MppiConfig;
@@ -371,12 +371,7 @@ impl Context<'_> {
             .enumerate()
             .for_each_init(
                 || Scratch::new(t),
-                |scratch, (pair, (noise, cost))| {
-                    let r = &rollouts;
-                    multiversion!(simd, fn(r: &Rollouts<'_>, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
-                        r.pair(pair, noise, cost, scratch)
-                    })
-                },
+                |scratch, (pair, (noise, cost))| rollouts.pair_kernel(pair, noise, cost, scratch),
             );
         for (dst, src) in costs.iter_mut().zip(group_costs.iter().flatten()) {
             *dst = *src;
@@ -467,13 +462,53 @@ impl Scratch {
     }
 }
 
+/// One rollout kernel per (model, integrator) pair and SIMD path: the model's step is
+/// inlined into the kernel with its integrator fixed, so each kernel holds one model's
+/// arithmetic (one kernel holding all of them took the compiler minutes), with the very
+/// operations, and so the bits, of the model's own `step`.
+macro_rules! rollout_kernels {
+    ($self:ident, $pair:ident, $noise:ident, $cost:ident, $scratch:ident; $($variant:ident($model:ty): $($integrator:ident),+;)+) => {
+        match ($self.model, $self.model.integrator()) {
+            $($(
+                (BicycleModel::$variant(m), Integrator::$integrator) => {
+                    let (r, pair, noise, cost, scratch) = ($self, $pair, $noise, $cost, $scratch);
+                    multiversion!($self.simd, fn(r: &Rollouts<'_>, m: &$model, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
+                        r.pair(&Stepper { model: m, integrator: Integrator::$integrator }, pair, noise, cost, scratch)
+                    })
+                }
+            )+)+
+        }
+    };
+}
+
+/// A model with its integrator, as a rollout kernel steps it.
+struct Stepper<'a, M> {
+    model: &'a M,
+    integrator: Integrator,
+}
+
+impl<M: GenericModel> Stepper<'_, M> {
+    #[inline(always)]
+    fn step_wide(&self, s: &mut [WideLanes; 7], u: &[WideLanes; 2], dt: f32) {
+        self.model.step_simd_with(self.integrator, s, u, dt)
+    }
+}
+
 impl Rollouts<'_> {
+    /// The kernel of this model and integrator, on the chosen SIMD path.
+    fn pair_kernel(&self, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
+        rollout_kernels!(self, pair, noise, cost, scratch;
+            Kinematic(KinematicBicycle): SemiImplicitEuler, Rk4, Midpoint;
+            Dynamic(DynamicBicycle): SemiImplicitEuler, Rk4, Midpoint;
+        )
+    }
+
     /// Two groups of LANES rollouts side by side (the last may be alone, beside a spare group
     /// whose rollouts are dropped): noise, clamped controls, the model, the cost terms. Each
     /// lane computes what it would alone, so the bits do not depend on the pairing. The hot
     /// loop: compiled once per SIMD path (`multiversion!`), with all it calls inlined.
     #[inline(always)]
-    fn pair(&self, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
+    fn pair<M: GenericModel>(&self, model: &Stepper<'_, M>, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
         let (lo, hi) = (self.lo, self.hi);
         let t = self.plan_now.len();
         let Scratch { states, controls, spare } = scratch;
@@ -514,7 +549,7 @@ impl Rollouts<'_> {
                     u[c] = reached[c].to_array();
                 }
             }
-            self.model.step_wide(&mut s, &u, self.dt);
+            model.step_wide(&mut s, &u, self.dt);
             for g in 0..PAIR {
                 for k in 0..7 {
                     states[g][i][k] = f32x16::from(s[k]).half(g);

@@ -8,7 +8,7 @@
 
 use crate::rng::splitmix64;
 use crate::dynamics::{Lanes, LANES};
-use crate::simd::f32x8;
+use crate::simd::{each_lane, f32x8};
 
 /// SplitMix64's finaliser alone: decorrelates nearby counters.
 #[inline]
@@ -31,17 +31,13 @@ impl u32x8 {
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(u32, u32) -> u32) -> Self {
         let mut out = [0; LANES];
-        for l in 0..LANES {
-            out[l] = f(self.0[l], other.0[l]);
-        }
+        each_lane!(LANES, |l| out[l] = f(self.0[l], other.0[l]));
         Self(out)
     }
     #[inline(always)]
     fn map(self, f: impl Fn(u32) -> u32) -> Self {
         let mut out = [0; LANES];
-        for l in 0..LANES {
-            out[l] = f(self.0[l]);
-        }
+        each_lane!(LANES, |l| out[l] = f(self.0[l]));
         Self(out)
     }
     #[inline(always)]
@@ -56,9 +52,7 @@ impl u32x8 {
     #[inline(always)]
     fn top24(self) -> f32x8 {
         let mut out = [0.0; LANES];
-        for l in 0..LANES {
-            out[l] = (self.0[l] >> 8) as i32 as f32;
-        }
+        each_lane!(LANES, |l| out[l] = (self.0[l] >> 8) as i32 as f32);
         f32x8::from(out)
     }
 }
@@ -220,13 +214,13 @@ fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
     // the lanes, which the compiler keeps in vector registers).
     let (ya, xs) = (y.to_array(), x.to_array());
     let (mut swap, mut sin_sign, mut cos_sign) = ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
-    for l in 0..LANES {
+    each_lane!(LANES, |l| {
         // SAFETY: 0 <= y <= 4, an integer.
         let q = unsafe { ya[l].to_int_unchecked::<i32>() };
         swap[l] = f32::from_bits(((q & 1) as u32).wrapping_neg());
         sin_sign[l] = f32::from_bits((((q << 30) as u32) ^ xs[l].to_bits()) & 0x8000_0000);
         cos_sign[l] = f32::from_bits((((q + 1) & 2) << 30) as u32);
-    }
+    });
     let swap = f32x8::from(swap);
     let sin = swap.select(cs, s);
     (sin ^ f32x8::from(sin_sign), swap.select(s, cs) ^ f32x8::from(cos_sign))

@@ -1,9 +1,10 @@
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 
-use super::convert::{floats, opt, rows, to_numpy_bool, to_numpy_f64, vector_f64, Arg};
+use super::convert::{floats, opt, rows, to_numpy_bool, to_numpy_f64, vector_f64, Arg, Given};
 use super::errors::value_error;
-use crate::camera::{Camera, Pinhole, IMAGE_HEIGHT, IMAGE_WIDTH, MAX_IMAGE_SIDE};
+use airl::camera::{Camera, Pinhole, IMAGE_HEIGHT, IMAGE_WIDTH, MAX_IMAGE_SIDE};
 
 /// A camera: a pinhole with a mount pose on the vehicle (AutoRally's by default), or any 3x4
 /// projection matrix through `Camera.from_matrix`.
@@ -24,42 +25,43 @@ type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
 
 #[pymethods]
 impl PyCamera {
-    /// `None` intrinsics default to AutoRally's 1280x1024 camera scaled to width x height.
+    /// Intrinsics left out default to AutoRally's 1280x1024 camera scaled to width x height
+    /// (an argument given as None is refused: leave it out).
     /// The mount is in the vehicle frame (m, rad): forward of the CG, left, height above the
     /// ground, downward pitch, leftward yaw.
     #[new]
-    #[pyo3(signature = (width: "int | None" = None, height: "int | None" = None, *, fx: "float | None" = None,
-                        fy: "float | None" = None, cx: "float | None" = None, cy: "float | None" = None,
-                        mount_x: "float | None" = None, mount_y: "float | None" = None, mount_height: "float | None" = None,
-                        pitch: "float | None" = None, yaw: "float | None" = None))]
+    #[pyo3(signature = (width: "int" = Given::OUT, height: "int" = Given::OUT, *, fx: "float" = Given::OUT,
+                        fy: "float" = Given::OUT, cx: "float" = Given::OUT, cy: "float" = Given::OUT,
+                        mount_x: "float" = Given::OUT, mount_y: "float" = Given::OUT, mount_height: "float" = Given::OUT,
+                        pitch: "float" = Given::OUT, yaw: "float" = Given::OUT))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        width: Option<&Bound<'_, PyAny>>,
-        height: Option<&Bound<'_, PyAny>>,
-        fx: Option<&Bound<'_, PyAny>>,
-        fy: Option<&Bound<'_, PyAny>>,
-        cx: Option<&Bound<'_, PyAny>>,
-        cy: Option<&Bound<'_, PyAny>>,
-        mount_x: Option<&Bound<'_, PyAny>>,
-        mount_y: Option<&Bound<'_, PyAny>>,
-        mount_height: Option<&Bound<'_, PyAny>>,
-        pitch: Option<&Bound<'_, PyAny>>,
-        yaw: Option<&Bound<'_, PyAny>>,
+        width: Given<'_>,
+        height: Given<'_>,
+        fx: Given<'_>,
+        fy: Given<'_>,
+        cx: Given<'_>,
+        cy: Given<'_>,
+        mount_x: Given<'_>,
+        mount_y: Given<'_>,
+        mount_height: Given<'_>,
+        pitch: Given<'_>,
+        yaw: Given<'_>,
     ) -> PyResult<Self> {
-        let (w, h) = image_size(opt(width, "width", IMAGE_WIDTH)?, opt(height, "height", IMAGE_HEIGHT)?)?;
+        let (w, h) = image_size(width.or("width", IMAGE_WIDTH)?, height.or("height", IMAGE_HEIGHT)?)?;
         let d = Pinhole::autorally(w, h);
         let pinhole = Pinhole {
-            fx: opt(fx, "fx", d.fx)?,
-            fy: opt(fy, "fy", d.fy)?,
-            cx: opt(cx, "cx", d.cx)?,
-            cy: opt(cy, "cy", d.cy)?,
-            x: opt(mount_x, "mount_x", d.x)?,
-            y: opt(mount_y, "mount_y", d.y)?,
-            height: opt(mount_height, "mount_height", d.height)?,
-            pitch: opt(pitch, "pitch", d.pitch)?,
-            yaw: opt(yaw, "yaw", d.yaw)?,
+            fx: fx.or("fx", d.fx)?,
+            fy: fy.or("fy", d.fy)?,
+            cx: cx.or("cx", d.cx)?,
+            cy: cy.or("cy", d.cy)?,
+            x: mount_x.or("mount_x", d.x)?,
+            y: mount_y.or("mount_y", d.y)?,
+            height: mount_height.or("mount_height", d.height)?,
+            pitch: pitch.or("pitch", d.pitch)?,
+            yaw: yaw.or("yaw", d.yaw)?,
         };
-        Ok(Self { inner: Camera::pinhole(w, h, pinhole)? })
+        Ok(Self { inner: Camera::pinhole(w, h, pinhole).py()? })
     }
 
     /// A camera from any 3x4 matrix `matrix` mapping homogeneous vehicle-frame points (x, y, z, 1)
@@ -76,7 +78,7 @@ impl PyCamera {
         }
         let (w, h) = image_size(width, height)?;
         let m = std::array::from_fn(|r| std::array::from_fn(|c| v[r * 4 + c]));
-        Ok(Self { inner: Camera::from_matrix(w, h, m)? })
+        Ok(Self { inner: Camera::from_matrix(w, h, m).py()? })
     }
 
     /// A top-down camera over the ground, for a world drawn from above: the car's CG at pixel
@@ -94,7 +96,7 @@ impl PyCamera {
             return Err(value_error("size", &format!("(width, height), whole numbers in 1..={MAX_IMAGE_SIDE}"), format!("{v:?}")));
         }
         let (w, h) = image_size(v[0] as u32, v[1] as u32)?;
-        Ok(Self { inner: Camera::top_down(w, h, px_per_m, origin_px)? })
+        Ok(Self { inner: Camera::top_down(w, h, px_per_m, origin_px).py()? })
     }
 
     #[getter]

@@ -4,10 +4,11 @@
 use numpy::ndarray::{Array, Dimension, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 
 use super::errors::{type_error, value_error};
-use crate::dynamics::Integrator;
-use crate::world::{Border, Surface};
+use airl::dynamics::Integrator;
+use airl::world::{Border, Surface};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     match obj.cast::<PyUntypedArray>() {
@@ -80,6 +81,16 @@ pub fn rows<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec
         _ => return Err(value_error(what, &format!("shape ({N},) or (M, {N})"), format!("shape {shape:?}"))),
     };
     Ok((v.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect(), single))
+}
+
+/// [`rows`] of finite coordinates within float32's range (the core computes in f32: 1e300
+/// would become infinity there), refused with the first bad value otherwise.
+pub fn finite_rows<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<[f64; N]>, bool)> {
+    let (pts, single) = rows::<N>(obj, what)?;
+    if let Some(v) = pts.iter().flatten().find(|v| !(v.is_finite() && v.abs() <= f32::MAX as f64)) {
+        return Err(value_error(what, "finite coordinates within float32's range (|x| <= 3.4e38)", v));
+    }
+    Ok((pts, single))
 }
 
 /// A C-contiguous float32 2-D array, borrowed without a copy (the 50 Hz costmap path).
@@ -253,14 +264,14 @@ impl<const N: usize> Arg for [f32; N] {
 /// A vehicle state `[x, y, yaw, roll, v_x, v_y, yaw_rate]`, finite and physical: positions
 /// within 10,000 km, angles within 1e6 rad, speeds and the yaw rate within 1000 (m/s, rad/s).
 /// Beyond that the f32 arithmetic of a step loses the car.
-pub fn state_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<crate::dynamics::State> {
-    let s: crate::dynamics::State = vector(obj, what)?;
+pub fn state_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<airl::dynamics::State> {
+    let s: airl::dynamics::State = vector(obj, what)?;
     check_state(&s, what)?;
     Ok(s)
 }
 
-pub fn check_state(s: &crate::dynamics::State, what: &str) -> PyResult<()> {
-    crate::error::check_finite(what, s)?;
+pub fn check_state(s: &airl::dynamics::State, what: &str) -> PyResult<()> {
+    airl::error::check_finite(what, s).py()?;
     let limits = [1e7f32, 1e7, 1e6, 1e6, 1e3, 1e3, 1e3];
     if let Some(i) = (0..7).find(|&i| s[i].abs() > limits[i]) {
         return Err(value_error(&format!("{what}[{i}]"), &format!("a value within +-{:e}", limits[i]), s[i]));
@@ -269,10 +280,39 @@ pub fn check_state(s: &crate::dynamics::State, what: &str) -> PyResult<()> {
 }
 
 /// A control `[throttle, steering]`, finite (the models clamp it to [-1, 1]).
-pub fn control_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<crate::dynamics::Control> {
+pub fn control_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<airl::dynamics::Control> {
     let u = vector::<2>(obj, what)?;
-    crate::error::check_finite(what, &u)?;
+    airl::error::check_finite(what, &u).py()?;
     Ok(u)
+}
+
+/// An argument that may be left out (the core's default then stands) but, when given, must
+/// be a value: `None` is refused with a TypeError naming the argument (pyo3 adds "argument
+/// 'NAME': "), where a plain `Option` would take it as "left out" without a word. The
+/// signature's default is `Given::OUT`.
+pub struct Given<'py>(Option<Bound<'py, PyAny>>);
+
+impl<'py> Given<'py> {
+    pub const OUT: Self = Given(None);
+
+    /// The value converted with its name, or `default` when left out.
+    pub fn or<T: Arg>(&self, what: &str, default: T) -> PyResult<T> {
+        match &self.0 {
+            None => Ok(default),
+            Some(o) => T::arg(o, what),
+        }
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Given<'py> {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if obj.is_none() {
+            return Err(pyo3::exceptions::PyTypeError::new_err("expected a value, got None (leave the argument out for its default)"));
+        }
+        Ok(Given(Some(obj.to_owned())))
+    }
 }
 
 /// An optional argument: `default` when None (the core's), else converted with its name.
@@ -297,16 +337,18 @@ macro_rules! py_config {
         pub struct $py {
             pub inner: $core,
             pub frozen: bool,
+            /// Values given under a field's old name (`legacy_field`), for whoever reads them.
+            pub deprecated: Vec<(&'static str, f32)>,
         }
 
         impl $py {
             pub fn new(inner: $core) -> Self {
-                Self { inner, frozen: false }
+                Self { inner, frozen: false, deprecated: Vec::new() }
             }
 
             /// A read-only copy: what a controller's `config` or a model's `params` gives.
             pub fn frozen(inner: $core) -> Self {
-                Self { inner, frozen: true }
+                Self { inner, frozen: true, deprecated: Vec::new() }
             }
 
             fn check_writable(&self, field: &str) -> PyResult<()> {
@@ -321,7 +363,8 @@ macro_rules! py_config {
 
             fn set_field(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
                 match key {
-                    $(stringify!($field) => self.inner.$field = <$t as $crate::python::convert::Arg>::arg(value, stringify!($field))?,)+
+                    $(stringify!($field) => self.inner.$field = <$t as $crate::convert::Arg>::arg(value, stringify!($field))?,)+
+                    other if self.legacy_field(other, value)? => {}
                     other => {
                         return Err(pyo3::exceptions::PyTypeError::new_err(format!(
                             "{} has no field '{other}'; its fields are {}",
@@ -348,7 +391,7 @@ macro_rules! py_config {
                             me.set_field(&key, &v)?;
                         }
                     }
-                    me.inner.validate()?;
+                    me.inner.validate().py()?;
                     Ok(me)
                 }
 
@@ -363,8 +406,8 @@ macro_rules! py_config {
                     fn [<set_ $field>](&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
                         self.check_writable(stringify!($field))?;
                         let mut next = self.inner.clone();
-                        next.$field = <$t as $crate::python::convert::Arg>::arg(value, stringify!($field))?;
-                        next.validate()?;
+                        next.$field = <$t as $crate::convert::Arg>::arg(value, stringify!($field))?;
+                        next.validate().py()?;
                         self.inner = next;
                         Ok(())
                     }
@@ -391,3 +434,9 @@ macro_rules! py_config {
     };
 }
 pub(crate) use py_config;
+
+/// A config field's old name, kept with a `DeprecationWarning` that names its new place.
+pub fn deprecated(py: Python<'_>, old: &str, new: &str) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+    PyErr::warn(py, &category, &std::ffi::CString::new(format!("{old} is deprecated; {new}")).expect("no NUL"), 2)
+}

@@ -1,13 +1,14 @@
-//! Bindings of `crate::costmap`: the metric world map.
+//! Bindings of `airl::costmap`: the metric world map.
 
 use std::sync::Arc;
 
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 
-use super::convert::{image_f32, opt, rows, to_numpy, vector, Arg};
+use super::convert::{finite_rows, image_f32, opt, to_numpy, vector, Arg};
 use super::errors::value_error;
-use crate::costmap::{WorldMap, DEFAULT_OUTSIDE_VALUE};
+use airl::costmap::{WorldMap, DEFAULT_OUTSIDE_VALUE};
 
 /// A metric grid map for world mode: `data[j, i]` is the value at world point
 /// `(origin[0] + i * resolution, origin[1] + j * resolution)`, in the AutoRally convention
@@ -31,7 +32,7 @@ impl PyWorldMap {
         if !outside_value.is_finite() {
             return Err(value_error("outside_value", "a finite number", outside_value));
         }
-        let mut map = WorldMap::new(values, shape[0], shape[1], origin, resolution)?;
+        let mut map = WorldMap::new(values, shape[0], shape[1], origin, resolution).py()?;
         map.outside_value = outside_value;
         Ok(Self { inner: Arc::new(map) })
     }
@@ -56,7 +57,7 @@ impl PyWorldMap {
 
     /// Bilinear values at world points (N, 2).
     fn value<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let (pts, _) = rows::<2>(points, "points")?;
+        let (pts, _) = finite_rows::<2>(points, "points")?;
         let v: Vec<f32> = pts.iter().map(|p| self.inner.value(p[0] as f32, p[1] as f32)).collect();
         Ok(to_numpy(py, numpy::ndarray::Ix1(v.len()), v))
     }

@@ -2,6 +2,7 @@
 //! copies. Arguments left out keep the Rust defaults.
 
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 use pyo3::types::PySequence;
 
 use numpy::ndarray::{Array, IxDyn};
@@ -9,14 +10,14 @@ use numpy::{IntoPyArray, PyArrayDyn, PyUntypedArrayMethods};
 
 use super::convert::{floats, opt, Arg};
 use super::errors::{type_error, value_error};
-use crate::mppi::cost::{CostmapMemory, CostTerm, EgoMask, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
+use airl::mppi::cost::{CostmapMemory, CostTerm, EgoMask, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
 
 fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
     match size {
         None => Ok(None),
         Some(obj) => {
             let [length, width] = <[f32; 2]>::arg(obj, "footprint")?;
-            Ok(Some(Footprint::new(length, width, opt(offset, "footprint_offset", 0.0)?)?))
+            Ok(Some(Footprint::new(length, width, opt(offset, "footprint_offset", 0.0)?).py()?))
         }
     }
 }
@@ -38,7 +39,7 @@ impl PySpeedCost {
     fn new(desired_speed: Option<&Bound<'_, PyAny>>, coeff: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let d = SpeedCost::default();
         let inner = SpeedCost { desired: opt(desired_speed, "desired_speed", d.desired)?, coeff: opt(coeff, "coeff", d.coeff)? };
-        inner.validate()?;
+        inner.validate().py()?;
         Ok(Self { inner })
     }
     #[getter]
@@ -95,7 +96,7 @@ impl PyImageCrashCost {
             memory,
             ego_mask: ego_mask.map(self::ego_mask).transpose()?,
         };
-        inner.validate()?;
+        inner.validate().py()?;
         Ok(Self { inner })
     }
     #[getter]
@@ -179,7 +180,7 @@ impl PyWorldMapCost {
             sticky: opt(sticky, "sticky", d.sticky)?,
             footprint: self::footprint(footprint, footprint_offset)?,
         };
-        inner.validate()?;
+        inner.validate().py()?;
         Ok(Self { inner })
     }
     #[getter]
@@ -247,8 +248,17 @@ pub fn cost_terms(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Box<dyn CostTerm>>> {
 fn ego_mask(obj: &Bound<'_, PyAny>) -> PyResult<EgoMask> {
     if let Ok(a) = obj.extract::<numpy::PyReadonlyArray2<'_, bool>>() {
         let (h, w) = (a.shape()[0], a.shape()[1]);
-        return Ok(EgoMask::new(w, h, a.as_array().iter().copied().collect())?);
+        return Ok(EgoMask::new(w, h, a.as_array().iter().copied().collect()).py()?);
     }
+    // An integer mask (uint8 0/1, as OpenCV draws one) reads as its values.
+    let as_float;
+    let obj = match obj.cast::<numpy::PyUntypedArray>() {
+        Ok(a) if matches!(numpy::PyArrayDescrMethods::kind(&a.dtype()), b'u' | b'i') => {
+            as_float = obj.call_method1("astype", ("float64",))?;
+            &as_float
+        }
+        _ => obj,
+    };
     let (v, shape) = floats(obj, "ego_mask")?;
     if shape.len() != 2 {
         return Err(value_error("ego_mask", "an (H, W) array of booleans, as large as the costmap", format!("shape {shape:?}")));
@@ -256,5 +266,5 @@ fn ego_mask(obj: &Bound<'_, PyAny>) -> PyResult<EgoMask> {
     if let Some(x) = v.iter().find(|x| **x != 0.0 && **x != 1.0) {
         return Err(value_error("ego_mask", "booleans (0 or 1)", x));
     }
-    Ok(EgoMask::new(shape[1], shape[0], v.iter().map(|x| *x == 1.0).collect())?)
+    Ok(EgoMask::new(shape[1], shape[0], v.iter().map(|x| *x == 1.0).collect()).py()?)
 }

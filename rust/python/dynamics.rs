@@ -1,11 +1,12 @@
 use numpy::ndarray::Ix2;
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 use rayon::prelude::*;
 
-use super::convert::{self, floats, opt, rows, to_numpy, Arg, Wrap};
+use super::convert::{self, floats, rows, to_numpy, Arg, Given, Wrap};
 use super::errors::value_error;
-use crate::dynamics::{BicycleModel, Dynamics, Integrator, State, VehicleParams};
+use airl::dynamics::{BicycleModel, Dynamics, Integrator, State, VehicleParams};
 
 convert::py_config! {
     /// Physical parameters, AutoRally-like by default (see PAPER.md, "The AutoRally platform").
@@ -75,6 +76,13 @@ convert::py_config! {
     }
 }
 
+impl PyVehicleParams {
+    /// No field has an old name.
+    fn legacy_field(&mut self, _key: &str, _value: &Bound<'_, PyAny>) -> PyResult<bool> {
+        Ok(false)
+    }
+}
+
 /// The vehicle model MPPI rolls out: `BicycleModel("kinematic")` or `BicycleModel("dynamic")`.
 #[pyclass(name = "BicycleModel", module = "airl._core", frozen)]
 pub struct PyBicycleModel {
@@ -87,16 +95,16 @@ impl PyBicycleModel {
     #[pyo3(signature = (kind = "kinematic", params = None, integrator = None, substeps = None))]
     fn new(kind: &str, params: Option<PyRef<'_, PyVehicleParams>>, integrator: Option<Wrap<Integrator>>, substeps: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let params = params.map_or_else(VehicleParams::default, |p| p.inner.clone());
-        let mut model = BicycleModel::from_name(kind, params)?; // refuses a diverging model
+        let mut model = BicycleModel::from_name(kind, params).py()?; // refuses a diverging model
         let changed = integrator.is_some() || substeps.is_some();
         if let Some(Wrap(i)) = integrator {
             model = model.with_integrator(i);
         }
         if let Some(n) = substeps {
-            model = model.with_substeps(convert::Arg::arg(n, "substeps")?)?;
+            model = model.with_substeps(convert::Arg::arg(n, "substeps")?).py()?;
         }
         if changed {
-            model.check_stable(crate::DT)?;
+            model.check_stable(airl::DT).py()?;
         }
         Ok(Self { inner: model })
     }
@@ -123,13 +131,13 @@ impl PyBicycleModel {
     }
 
     /// The state after one step of `dt` seconds.
-    #[pyo3(signature = (state, control, dt: "float | None" = None))]
-    fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    #[pyo3(signature = (state, control, dt: "float" = Given::OUT))]
+    fn step<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, control: &Bound<'py, PyAny>, dt: Given<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let dt = dt_arg(dt)?;
         let s = convert::state_arg(state, "state")?;
         let u = convert::control_arg(control, "control")?;
         let next = self.inner.step(&s, &u, dt);
-        crate::error::check_finite("the stepped state", &next)?;
+        airl::error::check_finite("the stepped state", &next).py()?;
         Ok(to_numpy(py, numpy::ndarray::Ix1(7), next.to_vec()))
     }
 
@@ -138,14 +146,14 @@ impl PyBicycleModel {
         let s = convert::state_arg(state, "state")?;
         let u = convert::control_arg(control, "control")?;
         let d = self.inner.derivative(&s, &u);
-        crate::error::check_finite("the derivative", &d)?;
+        airl::error::check_finite("the derivative", &d).py()?;
         Ok(to_numpy(py, numpy::ndarray::Ix1(7), d.to_vec()))
     }
 
     /// Rolls control sequences out. `states` (7,) with `controls` (T, 2) gives (T, 7);
     /// `states` (N, 7) with `controls` (N, T, 2) gives (N, T, 7), in parallel, without the GIL.
-    #[pyo3(signature = (states, controls, dt: "float | None" = None))]
-    fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    #[pyo3(signature = (states, controls, dt: "float" = Given::OUT))]
+    fn rollout<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, dt: Given<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let dt = dt_arg(dt)?;
         let (s0, single) = rows::<7>(states, "states")?;
         let (u, shape) = floats(controls, "controls")?;
@@ -163,7 +171,7 @@ impl PyBicycleModel {
         for s in &s0 {
             convert::check_state(s, "states")?;
         }
-        crate::error::check_finite("controls", u.as_flattened())?;
+        airl::error::check_finite("controls", u.as_flattened()).py()?;
         let model = &self.inner;
         let out: Vec<f32> = py.detach(|| {
             let mut out = vec![[0.0f32; 7]; n * t];
@@ -172,7 +180,7 @@ impl PyBicycleModel {
             }
             out.into_flattened()
         });
-        crate::error::check_finite("the rolled-out states", &out)?;
+        airl::error::check_finite("the rolled-out states", &out).py()?;
         let arr = to_numpy(py, Ix2(n * t, 7), out);
         let shape: Vec<usize> = if single { vec![t, 7] } else { vec![n, t, 7] };
         arr.reshape(shape)
@@ -184,9 +192,9 @@ impl PyBicycleModel {
 }
 
 /// A step length: positive (a normal float) and at most 1 s; the core's DT by default.
-fn dt_arg(dt: Option<&Bound<'_, PyAny>>) -> PyResult<f32> {
-    let dt = opt(dt, "dt", crate::DT)?;
-    crate::error::check_positive("dt", dt)?;
+fn dt_arg(dt: Given<'_>) -> PyResult<f32> {
+    let dt = dt.or("dt", airl::DT)?;
+    airl::error::check_positive("dt", dt).py()?;
     if dt > 1.0 {
         return Err(super::errors::value_error("dt", "at most 1 s", dt));
     }

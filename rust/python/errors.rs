@@ -1,19 +1,27 @@
 //! The one place where core errors become Python exceptions.
 
 use pyo3::exceptions::{PyTypeError, PyValueError};
-use pyo3::PyErr;
+use pyo3::{PyErr, PyResult};
 
-use crate::error::Error;
+use airl::error::Error;
 
-impl From<Error> for PyErr {
-    fn from(e: Error) -> PyErr {
-        match e {
-            // Bad values, shapes and configurations, and calls that do not fit the controller's
-            // mode, are all bad arguments.
-            Error::Shape { .. } | Error::NonFinite { .. } | Error::Config { .. } | Error::Usage(_) => {
-                PyValueError::new_err(e.to_string())
-            }
-        }
+/// The Python exception of a core error. Bad values, shapes and configurations, and calls
+/// that do not fit the controller's mode, are all bad arguments.
+pub fn py_err(e: Error) -> PyErr {
+    match e {
+        Error::Shape { .. } | Error::NonFinite { .. } | Error::Config { .. } | Error::Usage(_) => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// `core_call().py()?`: a core result as a Python one (the core's error type and pyo3's are
+/// both foreign to this crate, so `?` alone cannot convert).
+pub trait Py<T> {
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> Py<T> for airl::Result<T> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(py_err)
     }
 }
 

@@ -3,6 +3,7 @@ use std::sync::Mutex;
 use numpy::ndarray::{Ix1, Ix2, Ix3};
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 
 use super::camera::PyCamera;
 use super::costmap::PyWorldMap;
@@ -10,9 +11,9 @@ use super::convert::{image_f32, state_arg, to_numpy, Arg};
 use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;
 use super::errors::{type_error, value_error};
-use crate::costmap::ImageCostmap;
-use crate::dynamics::{BicycleModel, State, VehicleParams};
-use crate::mppi::{Mppi, MppiConfig};
+use airl::costmap::ImageCostmap;
+use airl::dynamics::{BicycleModel, State, VehicleParams};
+use airl::mppi::{Mppi, MppiConfig};
 
 super::convert::py_config! {
     /// MPPI's optimiser settings, with the paper's defaults; any field can be given by keyword.
@@ -46,6 +47,21 @@ super::convert::py_config! {
         num_threads: usize,
         /// The actuators' first-order lag (s; 0: none): rollouts apply the commands through it.
         actuator_lag: f32,
+    }
+}
+
+impl PyMppiConfig {
+    /// `MppiConfig(desired_speed=...)`, from before the cost terms carried their parameters:
+    /// kept for a `Mppi` built without `costs`, whose speed term then takes it.
+    fn legacy_field(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
+        if key != "desired_speed" {
+            return Ok(false);
+        }
+        super::convert::deprecated(value.py(), "MppiConfig(desired_speed=...)", "give the speed term its desired speed: Mppi(config, model, costs=[SpeedCost(desired_speed=...), ...])")?;
+        let v = f32::arg(value, "desired_speed")?;
+        self.deprecated.retain(|(k, _)| *k != "desired_speed");
+        self.deprecated.push(("desired_speed", v));
+        Ok(true)
     }
 }
 
@@ -83,13 +99,21 @@ impl PyMppi {
     ) -> PyResult<Self> {
         let model = match model {
             Some(m) => m.inner.clone(),
-            None => BicycleModel::kinematic(VehicleParams::default())?,
+            None => BicycleModel::kinematic(VehicleParams::default()).py()?,
         };
         let (camera, world_map) = (camera.map(|c| c.inner.clone()), world_map.map(|m| m.inner.clone()));
+        let legacy_speed = config.as_ref().and_then(|c| c.deprecated.iter().find(|(k, _)| *k == "desired_speed").map(|(_, v)| *v));
         let config = config.map_or_else(MppiConfig::default, |c| c.inner.clone());
         let inner = match costs {
-            None => Mppi::new(config, model, camera, world_map)?,
-            Some(list) => Mppi::with_costs(config, model, camera, world_map, cost_terms(list)?)?,
+            None if legacy_speed.is_some() => {
+                let mut terms = airl::mppi::cost::default_costs(camera.is_some(), world_map.is_some());
+                let speed = airl::mppi::cost::SpeedCost { desired: legacy_speed.unwrap_or_default(), ..Default::default() };
+                speed.validate().py()?;
+                terms[0] = Box::new(speed);
+                Mppi::with_costs(config, model, camera, world_map, terms).py()?
+            }
+            None => Mppi::new(config, model, camera, world_map).py()?,
+            Some(list) => Mppi::with_costs(config, model, camera, world_map, cost_terms(list)?).py()?,
         };
         Ok(Self { inner: Mutex::new(inner) })
     }
@@ -108,15 +132,15 @@ impl PyMppi {
                 let arr = image_f32(obj, "costmap")?;
                 let (h, w) = (arr.shape()[0], arr.shape()[1]);
                 let data = arr.as_slice().map_err(|e| value_error("costmap", "a contiguous array", e))?.to_vec();
-                crate::error::check_finite("costmap", &data)?;
+                airl::error::check_finite("costmap", &data).py()?;
                 Some((data, w, h))
             }
         };
         let u = self.with(py, |m| match &pixels {
             None => m.command(&s, None),
             Some((data, w, h)) => ImageCostmap::new(data, *w, *h).and_then(|map| m.command(&s, Some(map))),
-        })??;
-        crate::error::check_finite("the command", &u)?;
+        })?.py()?;
+        airl::error::check_finite("the command", &u).py()?;
         Ok(to_numpy(py, Ix1(2), u.to_vec()))
     }
 
@@ -188,7 +212,7 @@ impl PyMppi {
                 return Err(value_error("indices", "at most num_samples of them", "more"));
             }
         }
-        let (n, rollouts) = (picked.len(), self.with(py, |m| m.sampled_rollouts(&picked))??);
+        let (n, rollouts) = (picked.len(), self.with(py, |m| m.sampled_rollouts(&picked))?.py()?);
         let t = rollouts.first().map_or(0, |r| r.len());
         Ok(to_numpy(py, Ix3(n, t, 7), rollouts.into_iter().flatten().flatten().collect()))
     }

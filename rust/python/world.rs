@@ -1,14 +1,15 @@
 use numpy::ndarray::{Ix1, Ix2};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
+use crate::errors::Py as _;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 use super::camera::PyCamera;
 use super::costmap::PyWorldMap;
-use super::convert::{opt, rows, to_numpy, vector, Arg, Wrap};
+use super::convert::{finite_rows, opt, rows, to_numpy, vector, Arg, Wrap};
 use super::errors::value_error;
-use crate::world::{self, render, Appearance, Border, Renderer, Surface, Track, TrackPoint};
+use airl::world::{self, render, Appearance, Border, Renderer, Surface, Track, TrackPoint};
 
 /// A track: a smooth centre line with a width profile, closed or open, with its look and
 /// desired speed. `Track.named("A")` (or `Track.preset("A")`) for the paper's tracks A-E,
@@ -40,12 +41,12 @@ impl PyTrack {
             return Err(value_error("width", "a width in (0.1, 100] m", width));
         }
         let desired_speed: Option<f32> = desired_speed.filter(|d| !d.is_none()).map(|d| f32::arg(d, "desired_speed")).transpose()?;
-        let mut track = Track::from_control_points(name, &pts, closed, |_| 0.5 * width)?;
+        let mut track = Track::from_control_points(name, &pts, closed, |_| 0.5 * width).py()?;
         if let Some(a) = appearance {
             track.set_appearance(a.inner);
         }
         if let Some(v) = desired_speed {
-            track.set_desired_speed(v)?;
+            track.set_desired_speed(v).py()?;
         }
         Ok(Self { inner: track })
     }
@@ -53,7 +54,7 @@ impl PyTrack {
     /// One of the paper's tracks: "A" (training), "B", "C", "D", "E".
     #[staticmethod]
     fn preset(name: &str) -> PyResult<Self> {
-        Ok(Self { inner: world::preset(name)? })
+        Ok(Self { inner: world::preset(name).py()? })
     }
 
     /// The names of the presets.
@@ -65,7 +66,7 @@ impl PyTrack {
     /// A track by name: a preset ("A"-"E") or "random:SEED" (`Track.random(SEED)`).
     #[staticmethod]
     fn named(name: &str) -> PyResult<Self> {
-        Ok(Self { inner: world::named(name)? })
+        Ok(Self { inner: world::named(name).py()? })
     }
 
     /// A random closed track from a seed (an int >= 0), of about `length` m (default 120) and
@@ -74,7 +75,7 @@ impl PyTrack {
     #[pyo3(signature = (seed: "int", length: "float | None" = None, width: "float | None" = None))]
     fn random(seed: &Bound<'_, PyAny>, length: Option<&Bound<'_, PyAny>>, width: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let (length, width) = (opt(length, "length", world::RANDOM_LENGTH)?, opt(width, "width", world::RANDOM_WIDTH)?);
-        Ok(Self { inner: world::random(u64::arg(seed, "seed")?, length, width)? })
+        Ok(Self { inner: world::random(u64::arg(seed, "seed")?, length, width).py()? })
     }
 
     #[getter]
@@ -139,10 +140,7 @@ impl PyTrack {
     /// left positive), `half_width`, `heading`, `signed_distance` (to the nearer border,
     /// positive on the track) and `cost` (0 centre, 1 border).
     fn locate<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-        let (pts, _) = rows::<2>(points, "points")?;
-        if pts.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(value_error("points", "finite values", "NaN or inf"));
-        }
+        let (pts, _) = finite_rows::<2>(points, "points")?;
         let track = &self.inner;
         let found: Vec<TrackPoint> = py.detach(|| pts.par_iter().map(|p| track.locate([p[0] as f32, p[1] as f32])).collect());
         let n = found.len();
@@ -162,7 +160,7 @@ impl PyTrack {
     fn world_map(&self, py: Python<'_>, resolution: Option<&Bound<'_, PyAny>>, margin: Option<&Bound<'_, PyAny>>) -> PyResult<PyWorldMap> {
         let (resolution, margin) = (opt(resolution, "resolution", 0.1)?, opt(margin, "margin", 2.0)?);
         let track = &self.inner;
-        let map = py.detach(|| track.world_map(resolution, margin))?;
+        let map = py.detach(|| track.world_map(resolution, margin)).py()?;
         Ok(PyWorldMap { inner: std::sync::Arc::new(map) })
     }
 
@@ -187,7 +185,7 @@ impl PyAppearance {
 
     #[staticmethod]
     fn preset(name: &str) -> PyResult<Self> {
-        Ok(Self { inner: Appearance::preset(name)? })
+        Ok(Self { inner: Appearance::preset(name).py()? })
     }
 
     /// A random look from a seed (an int >= 0), for unseen tracks.
@@ -202,7 +200,7 @@ impl PyAppearance {
     /// directions come from `seed`. The geometry and the true costmap never change.
     #[pyo3(signature = (shift: "int", seed: "int | None" = None))]
     fn shifted(&self, shift: &Bound<'_, PyAny>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        Ok(Self { inner: self.inner.shifted(u32::arg(shift, "shift")?, opt(seed, "seed", 0u64)?)? })
+        Ok(Self { inner: self.inner.shifted(u32::arg(shift, "shift")?, opt(seed, "seed", 0u64)?).py()? })
     }
 
     /// All fields as a dict.
@@ -260,7 +258,7 @@ impl PyAppearance {
                 }
             }
         }
-        a.validate()?;
+        a.validate().py()?;
         Ok(Self { inner: a })
     }
 
@@ -300,10 +298,10 @@ impl PyRenderer {
         };
         let camera = match camera {
             Some(c) => c.inner.clone(),
-            None => crate::camera::Camera::autorally(crate::IMAGE_WIDTH, crate::IMAGE_HEIGHT)?,
+            None => airl::camera::Camera::autorally(airl::IMAGE_WIDTH, airl::IMAGE_HEIGHT).py()?,
         };
         let t = &track.inner;
-        let inner = py.detach(|| Renderer::new(t, appearance, camera))?;
+        let inner = py.detach(|| Renderer::new(t, appearance, camera)).py()?;
         Ok(Self { inner })
     }
 
@@ -327,7 +325,7 @@ impl PyRenderer {
         let mut rgb = vec![0u8; w * h * 3];
         let mut labels = vec![0u8; w * h];
         let r = &self.inner;
-        py.detach(|| r.render(pose, roll, frame, &mut rgb, Some(&mut labels)))?;
+        py.detach(|| r.render(pose, roll, frame, &mut rgb, Some(&mut labels))).py()?;
         Ok((to_numpy_u8(py, &[h, w, 3], rgb), to_numpy_u8(py, &[h, w], labels)))
     }
 
@@ -335,6 +333,9 @@ impl PyRenderer {
     #[pyo3(signature = (centre, resolution: "float | None" = None, size: "tuple[int, int] | None" = None))]
     fn top_down<'py>(&self, py: Python<'py>, centre: &Bound<'py, PyAny>, resolution: Option<&Bound<'py, PyAny>>, size: Option<&Bound<'py, PyAny>>) -> PyResult<Image<'py>> {
         let c = vector::<2>(centre, "centre")?;
+        if let Some(v) = c.iter().find(|v| !(v.is_finite() && v.abs() <= 1e6)) {
+            return Err(value_error("centre", "finite world coordinates within 1e6 m", v));
+        }
         let resolution = opt(resolution, "resolution", 0.1f32)?;
         let [w, h] = match size {
             None => [480, 480],
@@ -348,7 +349,7 @@ impl PyRenderer {
         }
         let mut rgb = vec![0u8; w * h * 3];
         let r = &self.inner;
-        py.detach(|| r.top_down(c, resolution, w, h, &mut rgb))?;
+        py.detach(|| r.top_down(c, resolution, w, h, &mut rgb)).py()?;
         Ok(to_numpy_u8(py, &[h, w, 3], rgb))
     }
 }

@@ -122,11 +122,19 @@ pub fn from_env() -> Result<Option<Simd>> {
 macro_rules! multiversion {
     ($simd:expr, fn($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {{
         #[inline(always)]
-        fn baseline($($arg: $ty),*) -> $ret $body
+        fn body($($arg: $ty),*) -> $ret $body
+        // Each path's copy is a function of its own, never inlined into its caller: a caller
+        // that dispatches between several kernels would otherwise hold all their baseline
+        // copies in one function, which the compiler takes minutes over (and a call per
+        // kernel costs nothing beside a kernel's work).
+        #[inline(never)]
+        fn baseline($($arg: $ty),*) -> $ret {
+            body($($arg),*)
+        }
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn avx2($($arg: $ty),*) -> $ret {
-            baseline($($arg),*)
+            body($($arg),*)
         }
         let simd: $crate::simd::Simd = $simd;
         // Checked at every call (a cached CPUID bit), so no caller can run a path the CPU lacks.

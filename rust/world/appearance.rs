@@ -1,5 +1,6 @@
-//! How a track looks: surface, border kind, lighting and camera noise. The presets' looks
-//! live in their records (`presets.rs`); a random look comes from a seed.
+//! How a track looks: surface, border kind, lighting and camera noise. The default is track
+//! A's look; the other presets' looks live in their records (`presets.rs`, which sits above
+//! this module and `track.rs`: neither imports it); a random look comes from a seed.
 
 use crate::error::{check_non_negative, Error, Result};
 
@@ -63,12 +64,34 @@ pub const SKY_LOW: [f32; 3] = [0.80, 0.86, 0.92];
 pub const TUBE_COLOUR: [f32; 3] = [0.05, 0.05, 0.06];
 pub const LINE_COLOUR: [f32; 3] = [0.88, 0.88, 0.86];
 
-impl Appearance {
-    /// The look of a preset track (its record in [`super::presets::RECORDS`]).
-    pub fn preset(name: &str) -> Result<Self> {
-        Ok(super::presets::record(name)?.appearance())
+impl Default for Appearance {
+    /// Track A's look (the training track): packed dirt, grass, black tubes, a high sun and
+    /// dappled shadow. A track without a record wears it.
+    fn default() -> Self {
+        Appearance {
+            surface: Surface::Dirt,
+            border: Border::Tubes,
+            track_colour: [0.47, 0.37, 0.27],
+            ground_colour: [0.24, 0.40, 0.15],
+            sun_azimuth: 0.8,
+            sun_elevation: 0.9,
+            brightness: 1.0,
+            tint: [1.0, 1.0, 1.0],
+            tree_shadows: 0.3,
+            flat: false,
+            camera_noise: 3.0,
+            border_size: 0.075,
+            texture_seed: 11,
+            sky_top: SKY_TOP,
+            sky_low: SKY_LOW,
+            tube_colour: TUBE_COLOUR,
+            line_colour: LINE_COLOUR,
+            blur: 0.0,
+        }
     }
+}
 
+impl Appearance {
     /// A random look from a seed: surface, border kind, colours, sun and shadows, for tracks
     /// the networks have never seen.
     pub fn random(seed: u64) -> Self {

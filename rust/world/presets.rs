@@ -19,8 +19,9 @@ use crate::rng::{splitmix64, uniform};
 /// the training track.
 const A_SEED: u64 = 2020;
 
-/// The paper's desired speed v_d off-road (dirt) and on the tarmac lane (m/s).
-pub const OFF_ROAD_SPEED: f32 = 5.0;
+/// The paper's desired speed v_d off-road (dirt; a track's default) and on the tarmac lane
+/// (m/s).
+pub const OFF_ROAD_SPEED: f32 = super::track::DEFAULT_DESIRED_SPEED;
 pub const ON_ROAD_SPEED: f32 = 2.5;
 
 /// Everything that makes a named track.
@@ -37,6 +38,13 @@ pub struct Record {
     /// The preset whose geometry this one copies under another look (D of B, E of A): the
     /// runs that read no image (the expert's) are the same on both, by construction.
     pub copy_of: Option<&'static str>,
+}
+
+impl Appearance {
+    /// The look of a preset track (its record in [`RECORDS`]).
+    pub fn preset(name: &str) -> Result<Self> {
+        Ok(record(name)?.appearance())
+    }
 }
 
 impl Record {
@@ -102,28 +110,9 @@ fn shape_b(name: &str) -> Result<Track> {
     oval(70.0, 7.0, 1.5, name)
 }
 
-/// Track A's look: packed dirt, grass, black tubes, a high sun and dappled shadow.
+/// Track A's look: the default look ([`Appearance::default`]).
 fn look_a() -> Appearance {
-    Appearance {
-        surface: Surface::Dirt,
-        border: Border::Tubes,
-        track_colour: [0.47, 0.37, 0.27],
-        ground_colour: [0.24, 0.40, 0.15],
-        sun_azimuth: 0.8,
-        sun_elevation: 0.9,
-        brightness: 1.0,
-        tint: [1.0, 1.0, 1.0],
-        tree_shadows: 0.3,
-        flat: false,
-        camera_noise: 3.0,
-        border_size: 0.075,
-        texture_seed: 11,
-        sky_top: super::appearance::SKY_TOP,
-        sky_low: super::appearance::SKY_LOW,
-        tube_colour: super::appearance::TUBE_COLOUR,
-        line_colour: super::appearance::LINE_COLOUR,
-        blur: 0.0,
-    }
+    Appearance::default()
 }
 
 /// Another dirt and grass, another sun, the same border kind.

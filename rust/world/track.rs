@@ -11,8 +11,9 @@ use super::appearance::Appearance;
 use crate::costmap::WorldMap;
 use crate::error::{Error, Result};
 
-/// The desired speed of a track without a record: the paper's off-road v_d (m/s).
-pub const DEFAULT_DESIRED_SPEED: f32 = super::presets::OFF_ROAD_SPEED;
+/// The desired speed of a track without a record: the paper's off-road v_d (m/s), which the
+/// presets' records name `OFF_ROAD_SPEED`.
+pub const DEFAULT_DESIRED_SPEED: f32 = 5.0;
 
 /// Bounds on a track, so that its samples and index stay within memory: 50 km of centre line
 /// is a million samples.
@@ -266,7 +267,7 @@ impl Track {
         let index = Grid::new(&centre);
         Ok(Track {
             name: name.to_string(),
-            appearance: Appearance::preset("A")?,
+            appearance: Appearance::default(),
             desired_speed: DEFAULT_DESIRED_SPEED,
             closed,
             length: length as f32,

@@ -20,3 +20,13 @@ __all__ = [
     "ExtractorSource", "ImageMppiController", "Method", "ObservationError", "RingCorridorSource", "TrueCostmapSource",
     "body_state", "check_observation", "drive", "make_controller", "parse_method", "register",
 ]
+
+
+def __getattr__(name: str):
+    # The controllers' old names, each with a DeprecationWarning (airl.control.deprecated).
+    import importlib
+
+    deprecated = importlib.import_module("airl.control.deprecated")
+    if name in deprecated.NAMES:
+        return getattr(deprecated, name)
+    raise AttributeError(f"module 'airl.control' has no attribute {name!r}")

@@ -22,6 +22,7 @@ The image-space methods are one ``ImageMppiController`` with another costmap sou
 from __future__ import annotations
 
 import time
+import warnings
 from typing import Any, Mapping
 
 import numpy as np
@@ -90,11 +91,21 @@ class ObservationError(ValueError):
     must not see."""
 
 
-#: The car's own sensors: (key, values, limit from the observation space, units).
-_SENSORS = tuple(
-    (k, size, OBSERVATION_LIMITS[k], units)
-    for k, size, units in (("wheel_speeds", 4, "rad/s, FL FR RL RR"), ("v_x", 1, "m/s"), ("v_y", 1, "m/s"), ("yaw_rate", 1, "rad/s"), ("roll", 1, "rad"))
-)
+#: The car's own sensors: (key, values, units); their limits are ``OBSERVATION_LIMITS``.
+_SENSORS = (("wheel_speeds", 4, "rad/s, FL FR RL RR"), ("v_x", 1, "m/s"), ("v_y", 1, "m/s"), ("yaw_rate", 1, "rad/s"), ("roll", 1, "rad"))
+
+
+def observation_limits(limits: Mapping | None = None) -> dict[str, float]:
+    """``OBSERVATION_LIMITS`` (this project's car) with ``limits`` over it, checked: a faster
+    car of one's own gives its own, e.g. ``{"v_x": 120.0, "wheel_speeds": 3000.0}``."""
+    if limits is None:
+        return dict(OBSERVATION_LIMITS)
+    if not isinstance(limits, Mapping):
+        raise TypeError(f"observation_limits: expected a dict of sensor -> limit, got {type(limits).__name__}")
+    unknown = sorted(set(limits) - set(OBSERVATION_LIMITS))
+    if unknown:
+        raise ValueError(f"observation_limits: {unknown[0]!r} is no sensor; the sensors are {', '.join(OBSERVATION_LIMITS)}")
+    return {**OBSERVATION_LIMITS, **{k: _check.real(v, f"observation_limits[{k!r}]", 0.0, 1e9, lo_open=True) for k, v in limits.items()}}
 
 
 def _expected(sizes: range, limit: float, units: str) -> str:
@@ -102,7 +113,8 @@ def _expected(sizes: range, limit: float, units: str) -> str:
     return f"{count} real number{'s' if sizes[-1] > 1 else ''} in [-{limit:g}, {limit:g}] ({units})"
 
 
-def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None, speed_inputs: int | None = 4) -> None:
+def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None, speed_inputs: int | None = 4,
+                      limits: Mapping | None = None) -> None:
     """Refuses an observation that is incomplete, malformed, or carries more than the car's
     own sensors; ``image_shape`` defaults to the camera's (IMAGE_HEIGHT, IMAGE_WIDTH, 3), and
     ``speed_inputs`` is the width of ``wheel_speeds`` (a network's ``speed_inputs``; None
@@ -111,7 +123,8 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None,
     The numbers must be real (not strings, bools or complex) and within the observation
     space's limits (``airl.sim.env.OBSERVATION_LIMITS``): ``wheel_speeds`` four angular speeds
     in rad/s ordered FL, FR, RL, RR; ``v_x`` and ``v_y`` in m/s (body frame); ``yaw_rate`` in
-    rad/s; ``roll`` in rad."""
+    rad/s; ``roll`` in rad. ``limits`` replaces some of those limits (``observation_limits``)."""
+    bounds = OBSERVATION_LIMITS if limits is None else observation_limits(limits)
     if image_shape is None:
         from airl import IMAGE_HEIGHT, IMAGE_WIDTH
 
@@ -127,7 +140,8 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None,
     image = np.asarray(obs["image"])
     if image.dtype != np.uint8 or image.shape != image_shape:
         raise ObservationError(f"observation['image']: expected uint8 {image_shape}, got {image.dtype} {image.shape}")
-    for k, size, limit, units in _SENSORS:
+    for k, size, units in _SENSORS:
+        limit = bounds[k]
         what = f"observation[{k!r}]"
         sizes = range(size, size + 1)
         if k == "wheel_speeds" and speed_inputs != 4:
@@ -147,6 +161,11 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None,
             raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r} (not finite, or beyond the limit)")
 
 
+def _limits(limits: Mapping | None) -> dict[str, float] | None:
+    """A controller's observation limits, checked once (None: this project's car's)."""
+    return None if limits is None else observation_limits(limits)
+
+
 def body_state(obs: Mapping) -> np.ndarray:
     """The state vector MPPI gets in image mode: the pose is zero (the image's own frame);
     only roll, v_x, v_y and yaw rate are measured."""
@@ -161,7 +180,13 @@ class ImageMppiController:
     If the source raises or takes longer than ``costmap_budget_ms`` (default: one 50 Hz
     period; None: no budget, as in the experiment, whose simulated time does not wait),
     MPPI keeps the last good costmap for up to ``hold_seconds``; after that it commands
-    ``SAFE_STOP`` until a costmap arrives in time again.
+    ``SAFE_STOP`` until a costmap arrives in time again. A source that raises on the first
+    frame after a reset raises here: it cannot work (a missing ``camera=``, a privileged
+    source without ``info``). A later error is a fault: counted in ``faults``, kept in
+    ``fault_errors`` (message -> count) and warned about once per message and run.
+
+    A vision controller checks the observation's ``wheel_speeds`` against the width its
+    source's network was trained on (the source's ``speed_inputs``; None for any width).
 
     ``seed`` seeds MPPI's noise; ``reset(seed=...)`` starts a run on another seed. The
     planner's settings are ``planner`` (``airl.settings.planner_settings`` of the method).
@@ -170,15 +195,23 @@ class ImageMppiController:
     def __init__(self, source: Any, name: str = "image-mppi", camera: Any = None, desired_speed: float | None = None,
                  seed: int = 0, planner: Mapping | None = None, mppi_config: Any = None, costs: list | None = None,
                  model: Any = None, costmap_budget_ms: float | None = 20.0, hold_seconds: float = 0.2,
-                 num_threads: int | None = None):
+                 num_threads: int | None = None, observation_limits: Mapping | None = None):
         import airl
 
         if not callable(source) or not hasattr(source, "reset"):
             raise TypeError(f"source: expected a costmap source (callable with reset()), got {type(source).__name__}")
+        if costs is not None:
+            # The given terms are the whole cost: a cost setting beside them would be ignored.
+            clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.")))
+            clash += ["desired_speed"] if desired_speed is not None else []
+            if clash:
+                raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "
+                                 "set them on the terms (SpeedCost(desired_speed=...), ImageCrashCost(...)) or leave costs out")
         if costmap_budget_ms is not None:
             costmap_budget_ms = _check.real(costmap_budget_ms, "costmap_budget_ms", 0.0, 1e9, lo_open=True)
         hold_seconds = _check.real(hold_seconds, "hold_seconds", 0.0, 3600.0)
         seed = _check.integer(seed, "seed", 0, 2**64 - 1)
+        self.observation_limits = _limits(observation_limits)
         self.source, self.name = source, name
         self.privileged = bool(getattr(source, "privileged", False))
         self.costmap_budget_ms = None if costmap_budget_ms is None else float(costmap_budget_ms)
@@ -209,20 +242,28 @@ class ImageMppiController:
         self.source.reset()
         self.costmap: np.ndarray | None = None
         self._age = 0.0  # seconds since the last good costmap
+        self._frames = 0
+        self.fault_errors: dict[str, int] = {}
         self.faults = 0
         self.safe_stops = 0
         self.stage_ms: dict[str, float] = {}
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
         if not self.privileged:
-            # Image-space MPPI reads no wheel speeds: a foreign car's speed input may be any width.
-            check_observation(obs, (self.camera.height, self.camera.width, 3), speed_inputs=None)
+            # MPPI reads no wheel speeds, but the source's network was trained on a car with
+            # a speed input of its own width: another width is another car.
+            check_observation(obs, (self.camera.height, self.camera.width, 3), speed_inputs=self.speed_inputs,
+                              limits=self.observation_limits)
             info = None  # a vision controller's source never sees the simulator's info
         t0 = time.perf_counter()
         try:
             fresh = self.source(obs, info)
-        except Exception:  # a failed costmap stage must not stop the car's loop
-            fresh = None
+        except Exception as e:
+            if not self._frames:
+                raise  # no frame yet since the reset: the source cannot work as set up
+            fresh = None  # a later failure must not stop the car's loop: a fault, reported
+            self._report_fault(e)
+        self._frames += 1
         t1 = time.perf_counter()
         if fresh is not None and (self.costmap_budget_ms is None or (t1 - t0) * 1e3 <= self.costmap_budget_ms):
             self.costmap, self._age = fresh, 0.0
@@ -238,6 +279,18 @@ class ImageMppiController:
         return control
 
     @property
+    def speed_inputs(self) -> int | None:
+        """The width of ``wheel_speeds`` the source's network takes (None: any)."""
+        return getattr(self.source, "speed_inputs", None)
+
+    def _report_fault(self, error: Exception) -> None:
+        message = f"{type(error).__name__}: {error}"
+        if message not in self.fault_errors:
+            warnings.warn(f"{self.name}: the costmap source raised {message}; MPPI holds the last costmap for "
+                          f"{self.hold_seconds:g} s, then stops safely", RuntimeWarning, stacklevel=3)
+        self.fault_errors[message] = self.fault_errors.get(message, 0) + 1
+
+    @property
     def plan_pixels(self) -> np.ndarray:
         return self.mppi.nominal_pixels
 
@@ -251,13 +304,14 @@ class E2EController:
     privileged = False
     name = "e2e"
 
-    def __init__(self, network: Any = "pretrained", torch_threads: int | None = 1):
+    def __init__(self, network: Any = "pretrained", torch_threads: int | None = 1, observation_limits: Mapping | None = None):
         from airl.control.sources import set_torch_threads
         from airl.learning.network import NetworkDriver
         from airl.learning.pretrained import load_model
 
         # As the costmap sources: one torch thread unless told otherwise (None leaves torch's).
         set_torch_threads(torch_threads)
+        self.observation_limits = _limits(observation_limits)
         # predict() runs in eval mode and restores the mode, so a caller's model is left as it was.
         self.driver = NetworkDriver(load_model(network))
         self.model = self.driver.model
@@ -269,7 +323,7 @@ class E2EController:
         self.stage_ms = {}
 
     def __call__(self, obs: Mapping) -> np.ndarray:
-        check_observation(obs, self.image_shape, self.model.config.speed_inputs)
+        check_observation(obs, self.image_shape, self.model.config.speed_inputs, limits=self.observation_limits)
         t0 = time.perf_counter()
         out = self.driver(obs)
         self.stage_ms = {"network": (time.perf_counter() - t0) * 1e3}

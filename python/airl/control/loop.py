@@ -148,6 +148,7 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
         "latency_ms": latency,
         "faults": int(getattr(controller, "faults", 0)),
         "safe_stops": int(getattr(controller, "safe_stops", 0)),
+        "fault_errors": dict(getattr(controller, "fault_errors", {})),
         "video": str(video) if video else None,
         "record": str(record) if record else None,
     }

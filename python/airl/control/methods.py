@@ -109,7 +109,14 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     source_kwargs = {k: kwargs.pop(k) for k in list(kwargs) if k in own}
     if m.needs_track and track is None and not source_kwargs:
         raise ValueError(f"track: the method {m.name!r} needs the track")
-    if desired_speed is None and track is not None:
+    if m.image_space and kwargs.get("costs") is not None:
+        # The given terms are the whole cost: the settings of the default terms cannot apply.
+        clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.")) or k in COST_SETTINGS)
+        clash += ["desired_speed"] if desired_speed is not None else []
+        if clash:
+            raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "
+                             "set them on the terms (SpeedCost(desired_speed=...), ImageCrashCost(...)) or leave costs out")
+    elif desired_speed is None and track is not None:
         desired_speed = track.desired_speed
     if not m.image_space:
         if planner:
@@ -127,6 +134,11 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
             raise ValueError(f"settings extractor.{both[0]}: {method!r} already names it; give it once")
     source = m.source(track=track, camera=camera, **options, **extractor, **source_kwargs)
     return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed, planner=chosen, **kwargs)
+
+
+#: The planner settings that build the default cost terms (``image_costs``), beside ``crash.*``
+#: and ``speed.*``: with ``costs=`` given they would be ignored, so they are refused.
+COST_SETTINGS = ("footprint", "outside_cost", "memory")
 
 
 def _arguments(fn: Callable) -> set[str]:
@@ -151,7 +163,7 @@ def _weights(weights: str | None, network: Any) -> Any:
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,
           polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None, border: int | None = None,
-          islands: int | None = None):
+          islands: int | None = None, ahead: Any = None):
     from airl.control.sources import ExtractorSource
 
     if polarity is not None:
@@ -160,8 +172,15 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
         if invert is not None:
             raise ValueError(f"polarity {polarity!r}: the method names its polarity and invert= is given too; give one")
         invert = POLARITY[polarity]
+    if invert == "auto" and ahead is None:
+        import airl
+        from airl.learning.costmap import ground_patch
+
+        if (camera.width, camera.height) != (airl.IMAGE_WIDTH, airl.IMAGE_HEIGHT):
+            # The free patch just ahead of the car, as the planner's own camera sees it.
+            ahead = ground_patch(camera)
     return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
-                           invert=invert, border=border, islands=islands)
+                           invert=invert, border=border, islands=islands, ahead=ahead)
 
 
 def _acp(track: Any, camera: Any):
@@ -177,10 +196,10 @@ def _oracle(track: Any, camera: Any, labels: Callable | None = None, costmap: Ca
 
 
 def _e2e(track: Any, desired_speed: Any, seed: int, weights: str | None = None, network: Any = "pretrained",
-         torch_threads: int | None = 1):
+         torch_threads: int | None = 1, observation_limits: Any = None):
     from airl.control.controllers import E2EController
 
-    return E2EController(_weights(weights, network), torch_threads=torch_threads)
+    return E2EController(_weights(weights, network), torch_threads=torch_threads, observation_limits=observation_limits)
 
 
 def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None = None):
@@ -199,14 +218,19 @@ register(Method("oracle", "privileged: image-space MPPI on the true costmap at t
                 needs_track=True, privileged=True))
 
 
-def settings_in_force(method: str, planner: dict | None = None) -> dict[str, Any]:
+def settings_in_force(method: str, planner: dict | None = None, costs: list | None = None) -> dict[str, Any]:
     """Every setting a method runs with (``airl.settings.setting_names``, with the method's own
     and ``planner`` over them), for the record beside the results; ``{}`` for a method that
-    is not an image-space planner."""
+    is not an image-space planner. With ``costs`` (the terms given to ``make_controller``)
+    the default terms' settings are replaced by the terms themselves."""
     m, options = parse_method(method)
     if not m.image_space:
         return {}
     chosen = {**settings.setting_names(), **settings.planner_settings(m.name, planner)}
+    if costs is not None:
+        # Given terms replace the default ones: the default terms' settings are not in force.
+        chosen = {k: v for k, v in chosen.items() if not (k.startswith(("crash.", "speed.")) or k in COST_SETTINGS)}
+        chosen["costs"] = [repr(c) for c in costs]
     chosen.update({f"extractor.{k}": v for k, v in options.items() if v is not None})
     if "layer" not in _arguments(m.source):
         chosen = {k: v for k, v in chosen.items() if not k.startswith("extractor.")}

@@ -67,23 +67,33 @@ class ExtractorSource:
 
     def __init__(self, extractor: Any = None, layer: str | None = None, binarize: str | None = None,
                  torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None, network: Any = "pretrained",
-                 invert: bool | str | None = None, border: int | None = None, islands: int | None = None):
+                 invert: bool | str | None = None, border: int | None = None, islands: int | None = None, ahead: Any = None):
         set_torch_threads(torch_threads)
         # Only what is given goes on: the extractor's own defaults are the frozen layer, rule
         # border and islands; the polarity is AIRL's frozen one.
-        given = {k: v for k, v in (("layer", layer), ("binarize", binarize), ("invert", invert), ("border", border), ("islands", islands))
-                 if v is not None}
+        given = {k: v for k, v in (("layer", layer), ("binarize", binarize), ("invert", invert), ("border", border), ("islands", islands),
+                                   ("ahead", ahead)) if v is not None}
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
             extractor = CostmapExtractor(network, **{"invert": settings.AIRL_INVERT, **given})
+            takes = tuple(extractor.image_shape[:2])
+            if image_shape is not None and tuple(image_shape) != takes:
+                raise ValueError(f"camera: it sees {image_shape[0]}x{image_shape[1]} (height x width) images, but the network "
+                                 f"takes {takes[0]}x{takes[1]}; pass camera= with the network's image size")
             # torch's first pass is several times slower (allocations, kernel choice): run it
             # now, or the first frame overruns the budget and the car starts on a safe stop.
-            h, w = image_shape or extractor.image_shape[:2]
+            h, w = takes
             extractor(np.zeros((h, w, 3), np.uint8))
         elif given or not (isinstance(network, str) and network == "pretrained"):
-            raise ValueError("network, layer, binarize, invert, border and islands make the extractor; give them or an extractor, not both")
+            raise ValueError("network, layer, binarize, invert, border, islands and ahead make the extractor; give them or an extractor, not both")
         self.extractor = extractor
+
+    @property
+    def speed_inputs(self) -> int | None:
+        """The speed input's width of the car the network was trained on (None: unknown)."""
+        config = getattr(getattr(self.extractor, "model", None), "config", None)
+        return getattr(config, "speed_inputs", None)
 
     def reset(self) -> None:
         pass
@@ -98,6 +108,8 @@ class AcpSource:
     ``acp`` is an ACP checkpoint or ``"pretrained"`` (the bundled one, trained on Track A)."""
 
     privileged = False
+    #: ACP reads no speed, but was trained on this project's car: four wheel speeds.
+    speed_inputs = 4
 
     def __init__(self, acp: Any = "pretrained", torch_threads: int | None = 1):
         import torch

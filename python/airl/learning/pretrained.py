@@ -1,5 +1,7 @@
-"""The bundled weights: the CPU preset trained on Track A data only (see README, "Bundled
-weights", for the commands, seeds and data that rebuild each)."""
+"""The bundled weights: the CPU preset trained on Track A data only (see docs/learning.md,
+"Bundled weights", for the commands, seeds and data that rebuild each). The package carries
+the networks a documented method loads by default; the networks of past experiments live in a
+checkout's ``weights/`` folder and are found by name from there."""
 
 from __future__ import annotations
 
@@ -19,26 +21,64 @@ from airl.learning.network import PanNet
 NAME = "pan-cpu-A-aug-dagger"
 
 
+#: The folder of a checkout that keeps the networks of past experiments, outside the package
+#: (so the wheel carries only what a documented method loads by default).
+ARCHIVE = "weights"
+
+
 def weights_path(name: str = NAME) -> Path:
-    """The stem of a bundled checkpoint (``.safetensors`` plus ``.json``)."""
-    return Path(str(resources.files("airl") / "weights" / name))
+    """The stem of a checkpoint (``.safetensors`` plus ``.json``) by name: one in the package,
+    else one in the archive of the checkout around the working directory; where neither has
+    it, the package's place for it."""
+    packaged = Path(str(resources.files("airl") / "weights" / name))
+    if packaged.with_suffix(".safetensors").is_file():
+        return packaged
+    archive = _archive()
+    if archive is not None and (archive / f"{name}.safetensors").is_file():
+        return archive / name
+    return packaged
 
 
-def bundled() -> list[str]:
-    """The names of the bundled E2E networks (the ACP baseline's weights are not one)."""
-    folder = weights_path().parent
+def _archive() -> Path | None:
+    """``weights/`` of the airl checkout at or above the working directory, if any."""
+    here = Path.cwd().resolve()
+    for p in (here, *here.parents):
+        if (p / ARCHIVE).is_dir() and (p / "pyproject.toml").is_file() and (p / "python" / "airl").is_dir():
+            return p / ARCHIVE
+    return None
+
+
+def _networks(folder: Path | None) -> list[str]:
+    if folder is None or not folder.is_dir():
+        return []
     return sorted(p.stem for p in folder.glob("*.safetensors") if not p.stem.startswith("acp-"))
 
 
+def bundled() -> list[str]:
+    """The names of the E2E networks in the package (the ACP baseline's weights are not one)."""
+    return _networks(Path(str(resources.files("airl") / "weights")))
+
+
+def archived() -> list[str]:
+    """The names of the E2E networks in the archive of the checkout around the working
+    directory (``weights/``): the networks of past experiments, readable by name from a checkout."""
+    return [n for n in _networks(_archive()) if n not in bundled()]
+
+
 def check_bundled(name: str) -> str:
-    """``name`` if it is a bundled network's, else a ValueError listing the bundled ones."""
-    if name not in bundled():
-        raise ValueError(f"weights {name!r}: no such bundled network; the bundled ones are {', '.join(bundled()) or 'none'}")
+    """``name`` if it is a bundled or archived network's, else a ValueError listing them."""
+    if not isinstance(name, str):
+        raise TypeError(f"weights: expected a network's name (str), got {type(name).__name__}")
+    if name not in bundled() and name not in archived():
+        known = ", ".join(bundled()) or "none"
+        more = f"; in this checkout's {ARCHIVE}/: {', '.join(archived())}" if archived() else (
+            f"; past experiments' networks are in a checkout's {ARCHIVE}/ folder (run from the checkout)")
+        raise ValueError(f"weights {name!r}: no such bundled network; the bundled ones are {known}{more}")
     return name
 
 
 def pretrained(name: str = NAME) -> PanNet:
-    """A bundled E2E network by name (default ``NAME``), in eval mode."""
+    """A bundled (or, from a checkout, archived) E2E network by name (default ``NAME``), in eval mode."""
     return load_checkpoint(weights_path(check_bundled(name)))
 
 
@@ -59,7 +99,7 @@ def load_model(model_or_checkpoint: Any) -> PanNet:
         return model_or_checkpoint
     if model_or_checkpoint == "pretrained":
         return pretrained()
-    if isinstance(model_or_checkpoint, str) and model_or_checkpoint in bundled():
+    if isinstance(model_or_checkpoint, str) and (model_or_checkpoint in bundled() or model_or_checkpoint in archived()):
         return pretrained(model_or_checkpoint)
     if isinstance(model_or_checkpoint, (str, os.PathLike)):
         return load_checkpoint(model_or_checkpoint)

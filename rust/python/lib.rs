@@ -1,5 +1,6 @@
-//! The pyo3 layer: `airl._core`. Bindings only: type conversion and error mapping at the
-//! edge; every algorithm lives in the plain Rust modules.
+//! The pyo3 layer: `airl._core`, a crate of its own over the core crate `airl`. Bindings
+//! only: type conversion (`convert`) and error mapping (`errors`) at the edge; every algorithm
+//! lives in the core, which knows no Python.
 
 mod camera;
 mod convert;
@@ -21,8 +22,8 @@ fn build_info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let info = PyDict::new(py);
     info.set_item("version", env!("CARGO_PKG_VERSION"))?;
     info.set_item("arch", std::env::consts::ARCH)?;
-    info.set_item("simd", crate::simd::active().name())?;
-    info.set_item("simd_supported", crate::simd::supported().iter().map(|s| s.name()).collect::<Vec<_>>())?;
+    info.set_item("simd", airl::simd::active().name())?;
+    info.set_item("simd_supported", airl::simd::supported().iter().map(|s| s.name()).collect::<Vec<_>>())?;
     Ok(info)
 }
 
@@ -31,11 +32,11 @@ fn build_info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 #[pymodule]
 mod _core {
     #[pymodule_export]
-    const DT: f64 = crate::DT_F64;
+    const DT: f64 = airl::DT_F64;
     #[pymodule_export]
-    const IMAGE_WIDTH: u32 = crate::IMAGE_WIDTH;
+    const IMAGE_WIDTH: u32 = airl::IMAGE_WIDTH;
     #[pymodule_export]
-    const IMAGE_HEIGHT: u32 = crate::IMAGE_HEIGHT;
+    const IMAGE_HEIGHT: u32 = airl::IMAGE_HEIGHT;
     #[allow(non_upper_case_globals)]
     #[pymodule_export]
     const __version__: &str = env!("CARGO_PKG_VERSION");
@@ -44,8 +45,9 @@ mod _core {
     /// ValueError that names the paths this CPU supports: never an illegal instruction.
     #[pymodule_init]
     fn init(_m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {
-        if let Some(simd) = crate::simd::from_env()? {
-            crate::simd::set_active(simd)?;
+        use crate::errors::Py as _;
+        if let Some(simd) = airl::simd::from_env().py()? {
+            airl::simd::set_active(simd).py()?;
         }
         Ok(())
     }
