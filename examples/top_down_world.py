@@ -240,7 +240,7 @@ def run(out: str | Path, episodes: int = 24, steps: int = 250, epochs: int = 8, 
     costs = [SpeedCost(desired_speed=SPEED), ImageCrashCost(outside_cost=1.0, ego_mask=ego_mask())]
 
     def airl_controller(layer: str, rule: str, inverted: bool):
-        return make_controller(f"airl:{layer}:{rule}", desired_speed=SPEED, seed=seed, network=network, invert=inverted,
+        return make_controller(f"airl:{layer}:{rule}", seed=seed, network=network, invert=inverted,
                                camera=camera(), costs=costs)
 
     # The layer and rule, on tuning starts of the training world (never on the unseen one).
@@ -259,9 +259,9 @@ def run(out: str | Path, episodes: int = 24, steps: int = 250, epochs: int = 8, 
               "costmap_agreement": round(costmap_agreement(unseen, extractor, poses), 4), "runs": {}}
     controllers = {
         "airl": airl_controller(layer, rule, invert),
-        "airl (frozen settings)": make_controller("airl", desired_speed=SPEED, seed=seed, network=network, camera=camera(), costs=costs),
+        "airl (frozen settings)": make_controller("airl", seed=seed, network=network, camera=camera(), costs=costs),
         "e2e": make_controller("e2e", network=network),
-        "oracle": make_controller("oracle", desired_speed=SPEED, seed=seed, labels=lambda info: unseen.view_labels(info["pose"]),
+        "oracle": make_controller("oracle", seed=seed, labels=lambda info: unseen.view_labels(info["pose"]),
                                   camera=camera(), costs=costs),
     }
     for name, controller in controllers.items():

@@ -393,7 +393,9 @@ def test_make_controller_routes_each_argument_to_what_takes_it_and_refuses_the_r
     shape = (airl.Camera().height, airl.Camera().width)
     with pytest.raises(ValueError, match=rf"costmap\(info\): expected finite numbers \(or booleans\) of shape \({shape[0]}, {shape[1]}\)"):
         bad.source(view, info)
-    bad(view, info)  # in the loop, a costmap fault: held, then a safe stop
-    assert bad.faults == 1
+    # The first frame: a source that cannot work as set up raises, never a silent safe stop.
+    with pytest.raises(ValueError, match=r"costmap\(info\): expected finite numbers"):
+        bad(view, info)
+    assert bad.faults == 0 and bad.safe_stops == 0
     with pytest.raises(TypeError, match="labels: expected a callable"):
         make_controller("oracle", labels=np.zeros(shape))
