@@ -82,6 +82,17 @@ def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, c
     return airl.Mppi(config, model or airl.BicycleModel(p["model"]), camera=camera, costs=costs)
 
 
+def refuse_cost_settings(planner: Mapping | None, desired_speed: Any, also: tuple[str, ...] = ()) -> None:
+    """With ``costs=`` given, the terms are the whole cost: a setting of the default terms
+    beside them (``crash.*``, ``speed.*``, the keys ``also``, ``desired_speed``) would be
+    ignored, so it is refused."""
+    clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.")) or k in also)
+    clash += ["desired_speed"] if desired_speed is not None else []
+    if clash:
+        raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "
+                         "set them on the terms (SpeedCost(desired_speed=...), ImageCrashCost(...)) or leave costs out")
+
+
 #: Commanded when the costmap has been missing too long: brake, wheels straight.
 SAFE_STOP = np.array([-1.0, 0.0], np.float32)
 
@@ -201,12 +212,7 @@ class ImageMppiController:
         if not callable(source) or not hasattr(source, "reset"):
             raise TypeError(f"source: expected a costmap source (callable with reset()), got {type(source).__name__}")
         if costs is not None:
-            # The given terms are the whole cost: a cost setting beside them would be ignored.
-            clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.")))
-            clash += ["desired_speed"] if desired_speed is not None else []
-            if clash:
-                raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "
-                                 "set them on the terms (SpeedCost(desired_speed=...), ImageCrashCost(...)) or leave costs out")
+            refuse_cost_settings(planner, desired_speed)
         if costmap_budget_ms is not None:
             costmap_budget_ms = _check.real(costmap_budget_ms, "costmap_budget_ms", 0.0, 1e9, lo_open=True)
         hold_seconds = _check.real(hold_seconds, "hold_seconds", 0.0, 3600.0)

@@ -90,7 +90,7 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     ``labels=`` or ``costmap=`` callable, for a world without a project ``Track``) or
     ``ImageMppiController``; any other is a TypeError that lists what the method takes.
     ``seed`` is every run's: E2E IL is deterministic, so it changes nothing there."""
-    from airl.control.controllers import ImageMppiController
+    from airl.control.controllers import ImageMppiController, refuse_cost_settings
 
     import airl
 
@@ -110,12 +110,8 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     if m.needs_track and track is None and not source_kwargs:
         raise ValueError(f"track: the method {m.name!r} needs the track")
     if m.image_space and kwargs.get("costs") is not None:
-        # The given terms are the whole cost: the settings of the default terms cannot apply.
-        clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.")) or k in COST_SETTINGS)
-        clash += ["desired_speed"] if desired_speed is not None else []
-        if clash:
-            raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "
-                             "set them on the terms (SpeedCost(desired_speed=...), ImageCrashCost(...)) or leave costs out")
+        # Checked before the track's v_d is filled in: only what the caller gave can clash.
+        refuse_cost_settings(planner, desired_speed, also=COST_SETTINGS)
     elif desired_speed is None and track is not None:
         desired_speed = track.desired_speed
     if not m.image_space:
