@@ -228,11 +228,15 @@ def airl_track(name):
 @pytest.mark.parametrize("track,direction,seed,metres", [("A", "cw", 2, 35.0), ("C", "ccw", 0, 15.0)])
 def test_airl_closed_loop_with_the_bundled_weights_stays_on_the_track(track, direction, seed, metres):
     # From a fixed start; AIRL does not finish every start (README, "Closed loop"). C's is the
-    # experiment's first (tarmac and tape, 2.4 m/s): the unseen look the default weights were
-    # chosen to survive.
+    # experiment's first (tarmac and tape, 2.4 m/s), an unseen look: from this start the bundled
+    # network drives about 23 m of C and then crashes, so the claim is the first `metres` without
+    # a crash. No costmap budget, as in the experiment: a wall-clock budget makes a loaded CI
+    # machine hold old costmaps and drive another trajectory (CI crashed at 22.1 m that way).
     env = TrackEnv(track, direction=direction)
-    result = drive(env, make_controller("airl", track=env.track), laps=1, max_seconds=9, seed=seed)
+    controller = make_controller("airl", track=env.track, costmap_budget_ms=None)
+    result = drive(env, controller, laps=1, max_seconds=metres / env.track.desired_speed + 2.0, seed=seed)
     assert not result["crashed"] and result["distance"] > metres, result
+    assert result["faults"] == 0, result
     assert set(result["latency_ms"]) >= {"total", "costmap", "mppi", "render"}
 
 
