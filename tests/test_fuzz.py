@@ -93,7 +93,12 @@ def fuzz(n: int):
 
 
 TRACK = airl.Track.named("B")
+# A ring 8 m across: what the renderer and the env are fuzzed on. Building a renderer bakes
+# the track's surface raster, a fifth of a second on B, and the fuzz builds hundreds of them;
+# the checks are the same on a small track (CI's time, issue 33).
+RING = airl.Track([[4.0 * math.cos(a), 4.0 * math.sin(a)] for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)], width=1.5, name="ring")
 CAMERA = airl.Camera()
+SMALL_CAMERA = airl.Camera(16, 12)
 SMALL = airl.MppiConfig(num_samples=64, horizon=20)
 GOOD_MAP = np.zeros((CAMERA.height, CAMERA.width), np.float32)
 GOOD_STATE = np.array([0, 0, 0, 0, 3.0, 0, 0])
@@ -177,11 +182,20 @@ def test_fuzz_appearance_and_renderer(field, value, seed, pose, frame):
     check(airl.Appearance.random, seed)
     check(airl.Appearance.preset, seed)
     a = check(airl.Appearance.preset("A").replace, **{field: value})
-    small = airl.Renderer(TRACK, a, airl.Camera(16, 12)) if a is not None else None
+    small = check(airl.Renderer, RING, a, airl.Camera(16, 12)) if a is not None else None
     if small is not None:
         check(small.render, pose, 0.0, frame)
         check(small.top_down, pose, 0.5, (8, 8))
-    check(airl.Renderer(TRACK, None, airl.Camera(16, 12)).top_down, [0, 0], pose, frame)
+    check(_renderer().top_down, [0, 0], pose, frame)
+
+
+_RENDERER = []
+
+
+def _renderer():
+    if not _RENDERER:
+        _RENDERER.append(airl.Renderer(RING, None, airl.Camera(16, 12)))
+    return _RENDERER[0]
 
 
 @fuzz(800)
@@ -279,11 +293,11 @@ def _tiny_net():
 def test_fuzz_env(track, direction, start, action):
     from airl.sim import TrackEnv
 
-    check(TrackEnv, track)
-    check(TrackEnv, "B", direction=direction)
-    check(TrackEnv, "B", start=start)
-    check(TrackEnv, "B", process_noise=action)
-    check(TrackEnv, "B", actuation_delay=start)
+    check(TrackEnv, track, camera=SMALL_CAMERA)
+    check(TrackEnv, RING, direction=direction, camera=SMALL_CAMERA)
+    check(TrackEnv, RING, start=start, camera=SMALL_CAMERA)
+    check(TrackEnv, RING, process_noise=action, camera=SMALL_CAMERA)
+    check(TrackEnv, RING, actuation_delay=start, camera=SMALL_CAMERA)
     env = _env()
     env.reset(seed=0)
     check(env.step, action)

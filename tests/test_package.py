@@ -185,8 +185,8 @@ def _rust_modules(root: Path, crate: str) -> dict[str, str]:
         parts = list(rel.parts)
         if parts[-1] in ("lib", "mod"):
             parts = parts[:-1]
-        if parts and parts[-1] == "tests":
-            continue  # test code, which may reach anywhere
+        if "tests" in parts:
+            continue  # test code (rust/tests/, an integration test), which may reach anywhere
         text = f.read_text()
         cut = re.search(r"^#\[cfg\(test\)\]\s*\n\s*mod tests", text, flags=re.M)
         out["::".join([crate, *parts])] = text[: cut.start()] if cut else text

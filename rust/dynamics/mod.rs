@@ -17,8 +17,6 @@ mod kinematic;
 mod model;
 mod params;
 mod state;
-#[cfg(test)]
-mod tests;
 
 pub use dynamic::DynamicBicycle;
 pub use integrate::{Dynamics, Integrator};

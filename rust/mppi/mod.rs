@@ -595,7 +595,8 @@ fn lagged(controls: &[Control], from: Control, alpha: f32) -> Vec<Control> {
 
 /// The effective sample size of the weights exp(-excess / lambda), `excess` = S - min, as
 /// the exact reference computes it (libm's exp, summed in order).
-fn ess_at(excess: &[f64], lambda: f32) -> f64 {
+#[doc(hidden)] // for rust/tests
+pub fn ess_at(excess: &[f64], lambda: f32) -> f64 {
     let inv = 1.0 / lambda as f64;
     let (mut sum, mut sq) = (0.0f64, 0.0f64);
     for d in excess {
@@ -615,7 +616,8 @@ const ESS_BAND: f64 = 1e-9;
 /// lies outside the band around `target`, else `ess_at`'s value itself; on the baseline path,
 /// `ess_at`'s. The bisection reads only these comparisons, so its temperature has the exact
 /// computation's bits on every path, with a fraction of the libm calls on AVX2.
-fn ess_for_decision(excess: &[f64], lambda: f32, target: f64, simd: Simd) -> f64 {
+#[doc(hidden)] // for rust/tests
+pub fn ess_for_decision(excess: &[f64], lambda: f32, target: f64, simd: Simd) -> f64 {
     let inv = 1.0 / lambda as f64;
     #[cfg(target_arch = "x86_64")]
     if simd == Simd::Avx2 && simd.is_supported() && inv.is_finite() && inv > 0.0 {
@@ -635,7 +637,7 @@ fn ess_for_decision(excess: &[f64], lambda: f32, target: f64, simd: Simd) -> f64
 /// sums in lanes. An estimate: its bits are not `ess_at`'s, only its value within 1e-12.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn ess_estimate_avx2(excess: &[f64], inv: f64) -> f64 {
+pub unsafe fn ess_estimate_avx2(excess: &[f64], inv: f64) -> f64 {
     use std::arch::x86_64::*;
     // fdlibm's split of ln 2: n * LN2_HI is exact for |n| < 2^20.
     const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-01;
@@ -689,7 +691,8 @@ const INV_FACTORIAL: [f64; 12] = {
 /// The temperature whose effective sample size is `target` (within a factor 1.001 of
 /// lambda), by bisection on log lambda: the sample size grows with lambda, from the number of
 /// rollouts tied at the minimum to K. Deterministic: a fixed number of halvings.
-fn temperature_for_ess(costs: &[f32], min: f32, target: f32, simd: Simd) -> f32 {
+#[doc(hidden)] // for rust/tests
+pub fn temperature_for_ess(costs: &[f32], min: f32, target: f32, simd: Simd) -> f32 {
     // The scale of the spread: the mean excess over the minimum of the finite costs.
     let (mut sum, mut n) = (0.0f64, 0usize);
     for c in costs {
@@ -743,5 +746,3 @@ pub fn smooth(plan: &[Control], executed: &[Control; 2], out: &mut [Control]) {
     }
 }
 
-#[cfg(test)]
-mod tests;

@@ -168,7 +168,8 @@ fn bits(x: f32x8, f: impl Fn(u32) -> u32) -> f32x8 {
 /// ln x for the sampler's u1: positive, normal and finite (`wide`'s special cases for zero,
 /// subnormals, infinities and NaN are left out; they never occur here).
 #[inline(always)]
-fn ln_unit(x1: f32x8) -> f32x8 {
+#[doc(hidden)] // for rust/tests
+pub fn ln_unit(x1: f32x8) -> f32x8 {
     let c = f32x8::splat;
     let (p0, p1, p2) = (c(3.3333331174E-1), c(-2.4999993993E-1), c(2.0000714765E-1));
     let (p3, p4, p5) = (c(-1.6668057665E-1), c(1.4249322787E-1), c(-1.2420140846E-1));
@@ -195,7 +196,8 @@ fn ln_unit(x1: f32x8) -> f32x8 {
 /// (sin x, cos x) for the sampler's angles, 0 <= x < 2 pi (`wide`'s range reduction, whose
 /// quadrant is exact below 2^22; its overflow and NaN cases never occur here).
 #[inline(always)]
-fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
+#[doc(hidden)] // for rust/tests
+pub fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
     let c = f32x8::splat;
     let (dp1, dp2, dp3) = (c(0.78515625_f32 * 2.0), c(2.4187564849853515625E-4_f32 * 2.0), c(3.77489497744594108E-8_f32 * 2.0));
     let (s0, s1, s2) = (c(-1.6666654611E-1), c(8.3321608736E-3), c(-1.9515295891E-4));
@@ -265,90 +267,5 @@ impl NoiseSampler {
         for e in out.iter_mut() {
             *e = self.draw(&mut rng).map(f32x8::to_array);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{RngCore, SeedableRng};
-    use rand_xoshiro::Xoshiro128PlusPlus;
-
-    #[test]
-    fn each_lane_is_rand_xoshiro128plusplus() {
-        let keys = std::array::from_fn(|l| 1000 + l as u64 * 7);
-        let mut lanes = LaneRng::from_keys(keys);
-        // The same seeding as rand_xoshiro's seed_from_u64 ...
-        for (l, key) in keys.iter().enumerate() {
-            assert_eq!(Xoshiro128PlusPlus::seed_from_u64(*key).next_u32(), Xoshiro128PlusPlus::from_seed(lanes.lane_seed(l)).next_u32());
-        }
-        // ... and the same stream.
-        let mut reference: Vec<Xoshiro128PlusPlus> = keys.iter().map(|k| Xoshiro128PlusPlus::seed_from_u64(*k)).collect();
-        for _ in 0..1000 {
-            let x = lanes.next_u32().to_array();
-            for (l, r) in reference.iter_mut().enumerate() {
-                assert_eq!(x[l], r.next_u32());
-            }
-        }
-    }
-
-    /// The Box-Muller transform's ln and sin_cos give `wide`'s bits on every input the
-    /// sampler makes: all 2^24 values of u1 and of u2.
-    #[test]
-    fn ln_and_sin_cos_are_wides_on_every_sampler_input() {
-        let unit = 1.0 / 16_777_216.0f32;
-        for chunk in 0..(1u32 << 24) / LANES as u32 {
-            let k: [f32; LANES] = std::array::from_fn(|l| ((chunk * LANES as u32 + l as u32) as i32) as f32);
-            let u1: [f32; LANES] = k.map(|v| (v + 0.5) * unit);
-            let angle: [f32; LANES] = k.map(|v| std::f32::consts::TAU * (v * unit));
-            let ours = ln_unit(f32x8::from(u1)).to_array();
-            let theirs = wide::f32x8::from(u1).ln().to_array();
-            let (s, c) = sin_cos_turn(f32x8::from(angle));
-            let (ws, wc) = wide::f32x8::from(angle).sin_cos();
-            for l in 0..LANES {
-                assert_eq!(ours[l].to_bits(), theirs[l].to_bits(), "ln({})", u1[l]);
-                assert_eq!(s.to_array()[l].to_bits(), ws.to_array()[l].to_bits(), "sin({})", angle[l]);
-                assert_eq!(c.to_array()[l].to_bits(), wc.to_array()[l].to_bits(), "cos({})", angle[l]);
-            }
-        }
-    }
-
-    #[test]
-    fn streams_are_reproducible_and_distinct() {
-        let s = NoiseSampler::new(7, [1.0, 1.0]);
-        let mut a = vec![[[0.0; LANES]; 2]; 100];
-        let mut b = a.clone();
-        s.fill_lanes(3, 0, 8, &mut a);
-        s.fill_lanes(3, 0, 8, &mut b);
-        assert_eq!(a, b);
-        s.fill_lanes(3, 0, 16, &mut b);
-        assert_ne!(a, b);
-        s.fill_lanes(3, 1, 8, &mut b);
-        assert_ne!(a, b);
-        s.fill_lanes(4, 0, 8, &mut b);
-        assert_ne!(a, b);
-    }
-
-    #[test]
-    fn noise_is_gaussian_with_the_requested_spread() {
-        let s = NoiseSampler::new(1, [0.35, 0.3]);
-        let mut buf = vec![[[0.0; LANES]; 2]; 50_000];
-        s.fill_lanes(0, 0, 0, &mut buf);
-        for (c, want) in [(0usize, 0.35f64), (1, 0.3)] {
-            let v: Vec<f64> = buf.iter().flat_map(|e| e[c].iter().map(|x| *x as f64 / want)).collect();
-            let n = v.len() as f64;
-            let mean = v.iter().sum::<f64>() / n;
-            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-            let kurt = v.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n / var.powi(2);
-            assert!(mean.abs() < 0.01 && (var.sqrt() - 1.0).abs() < 0.01 && (kurt - 3.0).abs() < 0.05, "{mean} {var} {kurt}");
-            // Quantiles of the standard normal.
-            for (z, p) in [(-1.0f64, 0.158_655), (0.0, 0.5), (1.645, 0.95), (2.326, 0.99)] {
-                let frac = v.iter().filter(|x| **x < z).count() as f64 / n;
-                assert!((frac - p).abs() < 0.004, "P(z < {z}) = {frac}, want {p}");
-            }
-        }
-        // Throttle and steering noise are uncorrelated.
-        let corr: f64 = buf.iter().flat_map(|e| (0..LANES).map(move |l| e[0][l] as f64 * e[1][l] as f64)).sum::<f64>() / (buf.len() * LANES) as f64 / (0.35 * 0.3);
-        assert!(corr.abs() < 0.01, "{corr}");
     }
 }

@@ -190,5 +190,3 @@ pub fn default_costs(image: bool, world: bool) -> Vec<Box<dyn CostTerm>> {
     terms
 }
 
-#[cfg(test)]
-mod tests;

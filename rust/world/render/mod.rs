@@ -8,10 +8,10 @@
 //! ground truth for tests and for the ACP baseline.
 
 mod material;
-mod noise;
-mod surface;
-#[cfg(test)]
-mod tests;
+#[doc(hidden)] // for rust/tests
+pub mod noise;
+#[doc(hidden)]
+pub mod surface;
 
 use nalgebra::Matrix3;
 use rayon::prelude::*;

@@ -3,7 +3,8 @@
 
 /// Unit-variance camera noise values, approximately Gaussian: the sum of four uniform
 /// bytes of one hash (Irwin-Hall), centred and scaled.
-pub(super) fn noise_table(seed: u32) -> Vec<f32> {
+#[doc(hidden)] // for rust/tests
+pub fn noise_table(seed: u32) -> Vec<f32> {
     (0..1 << 16)
         .map(|i| {
             let bits = (hash(i, 0, seed ^ 0x6e6f_6973) * 16_777_216.0) as u32;

@@ -17,7 +17,7 @@ pub(super) const MAX_CELLS: usize = 50_000_000;
 /// The track rasterised for fast lookups: per 5 cm cell, the nearest centre-line sample
 /// within `band` m of the track (or none).
 #[derive(Clone, Debug)]
-pub(super) struct SurfaceGrid {
+pub struct SurfaceGrid {
     pub(super) origin: [f32; 2],
     pub(super) res: f32,
     pub(super) cols: usize,
@@ -30,9 +30,9 @@ pub(super) struct SurfaceGrid {
 
 /// What the ground is at a point.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Spot {
+pub struct Spot {
     /// Signed distance to the border (m), positive on the track.
-    pub(super) d: f32,
+    pub d: f32,
     pub(super) lateral: f32,
     pub(super) s: f32,
     /// Unit vector pointing away from the track centre, across the nearer border.
@@ -40,7 +40,8 @@ pub(super) struct Spot {
 }
 
 impl SurfaceGrid {
-    pub(super) fn new(track: &Track, band: f32, res: f32) -> Result<Self> {
+    #[doc(hidden)]
+    pub fn new(track: &Track, band: f32, res: f32) -> Result<Self> {
         let centre = track.centre().to_vec();
         let max_hw = track.half_widths().iter().copied().fold(0.0, f32::max);
         let reach = max_hw + band;
@@ -92,7 +93,8 @@ impl SurfaceGrid {
     }
 
     #[inline]
-    pub(super) fn query(&self, x: f32, y: f32) -> Option<Spot> {
+    #[doc(hidden)] // for rust/tests
+    pub fn query(&self, x: f32, y: f32) -> Option<Spot> {
         let inv = 1.0 / self.res; // a constant: the division folds away
         let c = ((x - self.origin[0]) * inv + 0.5) as isize;
         let r = ((y - self.origin[1]) * inv + 0.5) as isize;

@@ -1,8 +1,14 @@
 //! Closed-loop and property tests of the controller. The ring corridor here is a test
 //! fixture: the controller under test only ever sees the costmap or the world map.
 
-use super::*;
-use crate::dynamics::{Integrator, VehicleParams, X, Y, YAW};
+use std::sync::Arc;
+
+use airl::camera::Camera;
+use airl::costmap::{ImageCostmap, WorldMap};
+use airl::dynamics::{BicycleModel, Control, Dynamics, Integrator, State, VehicleParams, ROLL, VX, VY, X, Y, YAW, YAW_RATE};
+use airl::error::Error;
+use airl::mppi::*;
+use airl::simd::Simd;
 
 pub(crate) const RING_RADIUS: f32 = 6.0;
 pub(crate) const HALF_WIDTH: f32 = 1.0;
@@ -114,7 +120,7 @@ fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
 
 /// Five steps of commands, plans, sample sizes and cost sums, on a SIMD path (None: the
 /// process's) with `model`.
-fn commands_with(threads: usize, image_mode: bool, simd: Option<crate::simd::Simd>, model: BicycleModel) -> Vec<Control> {
+fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd>, model: BicycleModel) -> Vec<Control> {
     let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, ..Default::default() };
     let cam = Camera::autorally(160, 128).unwrap();
     let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
@@ -159,14 +165,14 @@ fn same_seed_gives_bit_identical_commands_with_1_or_2_threads() {
 /// modes, the footprint and the costmap memory.
 #[test]
 fn every_simd_path_gives_the_baseline_bits() {
-    use crate::simd::Simd;
+    use airl::simd::Simd;
     let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
-    assert!(crate::simd::supported().contains(&Simd::Baseline));
+    assert!(airl::simd::supported().contains(&Simd::Baseline));
     for image_mode in [false, true] {
         let dynamic = BicycleModel::dynamic(VehicleParams::default()).unwrap();
         for model in [BicycleModel::kinematic(VehicleParams::default()).unwrap(), dynamic.clone().with_integrator(Integrator::Midpoint), dynamic] {
             let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), model.clone()));
-            for simd in crate::simd::supported() {
+            for simd in airl::simd::supported() {
                 let name = format!("{} {:?}", model.name(), model.integrator());
                 assert_eq!(bits(&commands_with(2, image_mode, Some(simd), model.clone())), baseline, "{simd:?}, image {image_mode}, {name}");
             }
@@ -176,7 +182,7 @@ fn every_simd_path_gives_the_baseline_bits() {
 
 #[test]
 fn an_unknown_or_unsupported_simd_path_is_refused_naming_the_supported_ones() {
-    use crate::simd::Simd;
+    use airl::simd::Simd;
     let err = Simd::parse("sse9").unwrap_err().to_string();
     assert!(err.contains("unknown") && err.contains("baseline"), "{err}");
     assert_eq!(Simd::parse(" AVX2 ").ok(), Simd::Avx2.is_supported().then_some(Simd::Avx2));
@@ -188,7 +194,7 @@ fn an_unknown_or_unsupported_simd_path_is_refused_naming_the_supported_ones() {
         }
     }
     mppi.set_simd(None).unwrap();
-    assert_eq!(mppi.simd(), crate::simd::active());
+    assert_eq!(mppi.simd(), airl::simd::active());
 }
 
 #[test]
@@ -384,8 +390,8 @@ fn the_avx2_ess_estimate_is_within_its_bound() {
     for trial in 0..2000 {
         let k = 1 + trial % 300;
         let spread = [1e-3, 1.0, 30.0, 800.0][trial % 4];
-        let excess: Vec<f64> = (0..k).map(|i| if i == 0 { 0.0 } else { spread * crate::rng::uniform(&mut s) }).collect();
-        let lambda = 0.01 + 10.0 * crate::rng::uniform_f32(&mut s);
+        let excess: Vec<f64> = (0..k).map(|i| if i == 0 { 0.0 } else { spread * airl::rng::uniform(&mut s) }).collect();
+        let lambda = 0.01 + 10.0 * airl::rng::uniform_f32(&mut s);
         // SAFETY: AVX2 and FMA were found just above.
         let got = unsafe { ess_estimate_avx2(&excess, 1.0 / lambda as f64) };
         let want = ess_at(&excess, lambda);
@@ -404,7 +410,7 @@ fn the_target_ess_temperature_has_the_exact_bisections_bits() {
     for trial in 0..400 {
         let k = [1usize, 2, 7, 64, 2048][trial % 5];
         let spread = [1e-3f32, 1.0, 50.0, 1e4][(trial / 5) % 4];
-        let mut costs: Vec<f32> = (0..k).map(|_| 3.0 + spread * crate::rng::uniform_f32(&mut s)).collect();
+        let mut costs: Vec<f32> = (0..k).map(|_| 3.0 + spread * airl::rng::uniform_f32(&mut s)).collect();
         if trial % 3 == 0 {
             for c in costs.iter_mut().step_by(4) {
                 *c = f32::MAX;

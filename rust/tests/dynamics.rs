@@ -1,7 +1,8 @@
 //! The models' tests: accuracy, lanes against scalar, parameters.
 
-use super::*;
-use crate::error::Error;
+use airl::dynamics::*;
+
+use airl::error::Error;
 
     fn frictionless() -> VehicleParams {
         VehicleParams { drag: 0.0, rolling_resistance: 0.0, ..Default::default() }

@@ -1,9 +1,12 @@
 //! The renderer's own tests (the images' looks are tested from Python, tests/test_render.py).
 
-use super::noise::noise_table;
-use super::surface::SurfaceGrid;
-use super::*;
-use crate::world::{preset, Appearance};
+use airl::world::render::noise::noise_table;
+use airl::world::render::surface::SurfaceGrid;
+use airl::world::render::*;
+use airl::world::appearance::Appearance;
+use airl::world::track::Track;
+use airl::camera::Camera;
+use airl::world::preset;
 
 fn frame(r: &Renderer, pose: [f32; 3], seed: u64) -> (Vec<u8>, Vec<u8>) {
     let (w, h) = (r.camera().width() as usize, r.camera().height() as usize);
@@ -83,7 +86,7 @@ fn a_shifted_look_is_deterministic_moves_further_with_the_shift_and_keeps_the_la
     let pose = on_centre_line(&track, 200);
     let (base, labels) = frame(&Renderer::new(&track, track.appearance().clone(), cam.clone()).unwrap(), pose, 1);
     let mut last = 0.0;
-    for k in 1..=crate::world::appearance::MAX_SHIFT {
+    for k in 1..=airl::world::appearance::MAX_SHIFT {
         let a = track.appearance().shifted(k, 3).unwrap();
         assert_eq!(a, track.appearance().shifted(k, 3).unwrap());
         let (img, lab) = frame(&Renderer::new(&track, a, cam.clone()).unwrap(), pose, 1);
@@ -94,5 +97,5 @@ fn a_shifted_look_is_deterministic_moves_further_with_the_shift_and_keeps_the_la
     }
     assert!(last > 30.0, "{last}");
     assert_eq!(track.appearance().shifted(0, 3).unwrap(), *track.appearance());
-    assert!(track.appearance().shifted(crate::world::appearance::MAX_SHIFT + 1, 3).is_err());
+    assert!(track.appearance().shifted(airl::world::appearance::MAX_SHIFT + 1, 3).is_err());
 }

@@ -1,6 +1,9 @@
-use super::*;
-use crate::camera::Camera;
-use crate::dynamics::{LANES, VX, X, Y, YAW};
+//! The cost terms: lanes against scalar, every SIMD path, parameters.
+
+use airl::camera::Camera;
+use airl::costmap::{ImageCostmap, WorldMap};
+use airl::dynamics::{Control, Lanes, State, LANES, VX, X, Y, YAW};
+use airl::mppi::cost::*;
 
 fn at(x: f32, y: f32, vx: f32) -> State {
     [x, y, 0.0, 0.0, vx, 0.0, 0.0]
@@ -150,7 +153,7 @@ fn memory_prices_points_the_camera_no_longer_sees() {
     let ground = cam.ground_points(&pixels, 0.0);
     // A cost stripe on the ground 2.0-2.5 m ahead of the start, seen after driving `d` m.
     let stripe = |d: f64| -> Vec<f32> { ground.iter().map(|(g, ok)| (*ok && (2.0..2.5).contains(&(g[0] + d))) as u8 as f32).collect() };
-    fn observe<'a>(term: &mut ImageCrashCost, data: &'a [f32], projection: crate::camera::Projection) -> CostContext<'a> {
+    fn observe<'a>(term: &mut ImageCrashCost, data: &'a [f32], projection: airl::camera::Projection) -> CostContext<'a> {
         let moving = [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0];
         let context = CostContext { costmap: Some(ImageCostmap::new(data, 160, 128).unwrap()), projection: Some(projection), world_map: None };
         term.observe(&Observation { context, state: &moving, dt: 0.02 }).unwrap();
@@ -219,7 +222,7 @@ fn the_default_lane_path_reads_the_controls() {
 fn the_outline_is_the_rotated_body() {
     let f = body();
     let yaw = 0.7f32;
-    let (s, c) = crate::math::sin_cos(yaw);
+    let (s, c) = airl::math::sin_cos(yaw);
     let pts = f.outline([1.0f32, 2.0], [c, s], [-s, c]);
     // Every point lies on the rectangle's boundary in the body frame, centred 0.055 m ahead.
     for p in pts {
