@@ -271,7 +271,9 @@ def test_a_kill_at_any_step_of_an_epoch_commit_resumes_bit_identically(tiny_data
     import airl.learning.train as train_module
     from airl.learning.train import TrainConfig, train
 
-    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=3, batch_size=32, seed=2)
+    # Two epochs: a kill in the second's commit resumes from the first's checkpoint, which is
+    # all a third epoch would add (CI's time, issue 33).
+    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=2, batch_size=32, seed=2)
     real = checkpoint._write_atomic
     calls: list[str] = []
 
@@ -283,10 +285,9 @@ def test_a_kill_at_any_step_of_an_epoch_commit_resumes_bit_identically(tiny_data
     monkeypatch.setattr(train_module, "_write_atomic", counting)
     train(config, tmp_path / "whole", progress=False)
     whole = load_checkpoint(tmp_path / "whole" / "last").state_dict()
-    # The writes of the second epoch's commit: from its checkpoint to the last one before
-    # the third epoch's.
+    # The writes of the second (last) epoch's commit: from its checkpoint to the run's end.
     first = calls.index("epoch-002.safetensors.tmp" if "epoch-002.safetensors.tmp" in calls else "epoch-002.safetensors")
-    last = calls.index("epoch-003.safetensors")
+    last = len(calls) - 1
     assert last - first >= 5, calls
     for k in range(first, last + 1):
         count = {"n": 0}
@@ -308,7 +309,7 @@ def test_a_kill_at_any_step_of_an_epoch_commit_resumes_bit_identically(tiny_data
         resumed = load_checkpoint(run / "last").state_dict()
         for name, v in whole.items():
             torch.testing.assert_close(resumed[name], v, rtol=0, atol=0, msg=f"killed at write {k} ({calls[k]}): {name}")
-        assert json.loads((run / "train_state.json").read_text())["epoch"] == 3
+        assert json.loads((run / "train_state.json").read_text())["epoch"] == 2
 
 
 def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):

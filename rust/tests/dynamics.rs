@@ -164,35 +164,46 @@ use airl::error::Error;
         assert!(s[ROLL] > 0.0 && (s[ROLL] - expected).abs() < 0.1 * expected, "{} vs {}", s[ROLL], expected);
     }
 
-    #[test]
-    fn lane_steps_equal_scalar_steps_bit_for_bit() {
-        let models = [
-            BicycleModel::kinematic(VehicleParams::default()).unwrap(),
-            BicycleModel::kinematic(VehicleParams::default()).unwrap().with_integrator(Integrator::Rk4),
-            BicycleModel::dynamic(VehicleParams::default()).unwrap(),
-            BicycleModel::dynamic(VehicleParams::default()).unwrap().with_integrator(Integrator::SemiImplicitEuler).with_substeps(2).unwrap(),
-            BicycleModel::dynamic(VehicleParams::default()).unwrap().with_integrator(Integrator::Midpoint),
-        ];
-        for m in models {
-            let mut lanes = [[0.0f32; LANES]; 7];
-            let mut u = [[0.0f32; LANES]; 2];
-            for l in 0..LANES {
-                lanes[VX][l] = 0.7 * l as f32;
-                lanes[YAW][l] = -3.0 + l as f32;
-                lanes[YAW_RATE][l] = 0.1 * l as f32;
-                u[0][l] = -1.0 + 0.3 * l as f32;
-                u[1][l] = 1.0 - 0.27 * l as f32;
-            }
-            let before = lanes;
-            m.step_lanes(&mut lanes, &u, 0.02);
-            for l in 0..LANES {
-                let s: State = std::array::from_fn(|i| before[i][l]);
-                let n = m.step(&s, &[u[0][l], u[1][l]], 0.02);
-                for i in 0..7 {
-                    assert_eq!(n[i].to_bits(), lanes[i][l].to_bits(), "{} lane {l} component {i}", m.name());
-                }
+    /// One model's lanes against its scalar steps. Each call site builds its model from a
+    /// literal, in a function of its own, so the compiler knows the integrator and compiles
+    /// one integrator's arithmetic there (through `BicycleModel`, every model and integrator
+    /// would be inlined into one function: 140 s of LLVM on one core).
+    fn lanes_equal_scalar(m: &impl Dynamics, name: &str) {
+        let mut lanes = [[0.0f32; LANES]; 7];
+        let mut u = [[0.0f32; LANES]; 2];
+        for l in 0..LANES {
+            lanes[VX][l] = 0.7 * l as f32;
+            lanes[YAW][l] = -3.0 + l as f32;
+            lanes[YAW_RATE][l] = 0.1 * l as f32;
+            u[0][l] = -1.0 + 0.3 * l as f32;
+            u[1][l] = 1.0 - 0.27 * l as f32;
+        }
+        let before = lanes;
+        m.step_lanes(&mut lanes, &u, 0.02);
+        for l in 0..LANES {
+            let s: State = std::array::from_fn(|i| before[i][l]);
+            let n = m.step(&s, &[u[0][l], u[1][l]], 0.02);
+            for i in 0..7 {
+                assert_eq!(n[i].to_bits(), lanes[i][l].to_bits(), "{name} lane {l} component {i}");
             }
         }
+    }
+
+    macro_rules! lane_tests {
+        ($($test:ident: $model:expr;)+) => {$(
+            #[test]
+            fn $test() {
+                lanes_equal_scalar(&$model, stringify!($test));
+            }
+        )+};
+    }
+
+    lane_tests! {
+        kinematic_euler_lanes_equal_scalar_steps_bit_for_bit: KinematicBicycle { params: VehicleParams::default(), integrator: Integrator::SemiImplicitEuler };
+        kinematic_rk4_lanes_equal_scalar_steps_bit_for_bit: KinematicBicycle { params: VehicleParams::default(), integrator: Integrator::Rk4 };
+        dynamic_rk4_lanes_equal_scalar_steps_bit_for_bit: DynamicBicycle { params: VehicleParams::default(), integrator: Integrator::Rk4, substeps: 1 };
+        dynamic_euler_2_lanes_equal_scalar_steps_bit_for_bit: DynamicBicycle { params: VehicleParams::default(), integrator: Integrator::SemiImplicitEuler, substeps: 2 };
+        dynamic_midpoint_lanes_equal_scalar_steps_bit_for_bit: DynamicBicycle { params: VehicleParams::default(), integrator: Integrator::Midpoint, substeps: 1 };
     }
 
     #[test]
