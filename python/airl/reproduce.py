@@ -549,6 +549,9 @@ register(Figure(
     (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 1 --seconds 1 --suites mppi "
      "--markdown {out}/criterion_ab.md"), 45))
 register(Figure(
+    "build-time", "how long a fresh clone's build takes: pip install, then cargo test and cargo bench on the same target",
+    ("build_time.md",), ("python benches/build_time.py HEAD --markdown {out}/build_time.md",), (), 12))
+register(Figure(
     "llvm-time", f"where the one-crate build's time went ({_ONE_CRATE}): LLVM's time trace by function",
     ("llvm_time_one_crate.md",),
     (f"git archive --prefix=trace/ -o {{work}}/trace.tar {_ONE_CRATE}", "tar -xf {work}/trace.tar -C {work}",
