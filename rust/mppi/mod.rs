@@ -637,6 +637,7 @@ pub fn ess_for_decision(excess: &[f64], lambda: f32, target: f64, simd: Simd) ->
 /// sums in lanes. An estimate: its bits are not `ess_at`'s, only its value within 1e-12.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+#[doc(hidden)] // for rust/tests
 pub unsafe fn ess_estimate_avx2(excess: &[f64], inv: f64) -> f64 {
     use std::arch::x86_64::*;
     // fdlibm's split of ln 2: n * LN2_HI is exact for |n| < 2^20.

@@ -167,7 +167,7 @@ use airl::error::Error;
     /// One model's lanes against its scalar steps. Each call site builds its model from a
     /// literal, in a function of its own, so the compiler knows the integrator and compiles
     /// one integrator's arithmetic there (through `BicycleModel`, every model and integrator
-    /// would be inlined into one function: 140 s of LLVM on one core).
+    /// would be inlined into one function, which LLVM takes minutes over on one core).
     fn lanes_equal_scalar(m: &impl Dynamics, name: &str) {
         let mut lanes = [[0.0f32; LANES]; 7];
         let mut u = [[0.0f32; LANES]; 2];
