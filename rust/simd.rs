@@ -12,7 +12,7 @@
 use std::ops::{Add, AddAssign, BitAnd, BitAndAssign, BitOr, BitOrAssign, BitXor, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
 mod dispatch;
-pub(crate) use dispatch::multiversion;
+pub(crate) use dispatch::{multiversion, multiversion_module};
 pub use dispatch::{active, default_path, from_env, set_active, supported, Simd, ENV};
 
 /// `$body` for each lane index `$l` in `0..$n` (`$n` at most 16, a constant after

@@ -15,7 +15,7 @@ pub mod sampler;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use crate::simd::{f32x16, f32x8, multiversion, Simd, WideLanes, WIDE};
+use crate::simd::{f32x16, f32x8, multiversion_module, Simd, WideLanes, WIDE};
 
 use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
@@ -465,20 +465,36 @@ impl Scratch {
 /// One rollout kernel per (model, integrator) pair and SIMD path: the model's step is
 /// inlined into the kernel with its integrator fixed, so each kernel holds one model's
 /// arithmetic (one kernel holding all of them took the compiler minutes), with the very
-/// operations, and so the bits, of the model's own `step`.
+/// operations, and so the bits, of the model's own `step`. Each kernel is a module of its own
+/// (`multiversion_module!`), so the compiler builds them in parallel.
 macro_rules! rollout_kernels {
-    ($self:ident, $pair:ident, $noise:ident, $cost:ident, $scratch:ident; $($variant:ident($model:ty): $($integrator:ident),+;)+) => {
-        match ($self.model, $self.model.integrator()) {
-            $($(
-                (BicycleModel::$variant(m), Integrator::$integrator) => {
-                    let (r, pair, noise, cost, scratch) = ($self, $pair, $noise, $cost, $scratch);
-                    multiversion!($self.simd, fn(r: &Rollouts<'_>, m: &$model, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
-                        r.pair(&Stepper { model: m, integrator: Integrator::$integrator }, pair, noise, cost, scratch)
-                    })
+    ($($kernel:ident: $variant:ident($model:ty), $integrator:ident;)+) => {
+        $(
+            multiversion_module!(mod $kernel: fn(r: &Rollouts<'_>, m: &$model, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
+                r.pair(&Stepper { model: m, integrator: Integrator::$integrator }, pair, noise, cost, scratch)
+            });
+        )+
+
+        impl Rollouts<'_> {
+            /// The kernel of this model and integrator, on the chosen SIMD path.
+            fn pair_kernel(&self, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
+                match (self.model, self.model.integrator()) {
+                    $(
+                        (BicycleModel::$variant(m), Integrator::$integrator) => $kernel::call(self.simd, self, m, pair, noise, cost, scratch),
+                    )+
                 }
-            )+)+
+            }
         }
     };
+}
+
+rollout_kernels! {
+    kinematic_euler: Kinematic(KinematicBicycle), SemiImplicitEuler;
+    kinematic_rk4: Kinematic(KinematicBicycle), Rk4;
+    kinematic_midpoint: Kinematic(KinematicBicycle), Midpoint;
+    dynamic_euler: Dynamic(DynamicBicycle), SemiImplicitEuler;
+    dynamic_rk4: Dynamic(DynamicBicycle), Rk4;
+    dynamic_midpoint: Dynamic(DynamicBicycle), Midpoint;
 }
 
 /// A model with its integrator, as a rollout kernel steps it.
@@ -495,14 +511,6 @@ impl<M: GenericModel> Stepper<'_, M> {
 }
 
 impl Rollouts<'_> {
-    /// The kernel of this model and integrator, on the chosen SIMD path.
-    fn pair_kernel(&self, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
-        rollout_kernels!(self, pair, noise, cost, scratch;
-            Kinematic(KinematicBicycle): SemiImplicitEuler, Rk4, Midpoint;
-            Dynamic(DynamicBicycle): SemiImplicitEuler, Rk4, Midpoint;
-        )
-    }
-
     /// Two groups of LANES rollouts side by side (the last may be alone, beside a spare group
     /// whose rollouts are dropped): noise, clamped controls, the model, the cost terms. Each
     /// lane computes what it would alone, so the bits do not depend on the pairing. The hot

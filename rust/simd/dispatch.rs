@@ -147,3 +147,55 @@ macro_rules! multiversion {
     }};
 }
 pub(crate) use multiversion;
+
+/// [`multiversion!`] as a module of its own, for the heaviest functions (the rollout kernels):
+///
+/// ```ignore
+/// multiversion_module!(mod kernel: fn(r: &Rollouts<'_>, pair: usize) -> () { r.pair(pair) });
+/// kernel::call(simd, r, pair);
+/// ```
+///
+/// Each path's copy lies in a module of its own (`kernel::baseline`, `kernel::avx2`), outside
+/// any function: rustc gives each module a codegen unit of its own (a module nested in a
+/// function would go to the function's), so LLVM optimises the copies in parallel. The module
+/// sees its parent's names (`use super::*`).
+macro_rules! multiversion_module {
+    ($vis:vis mod $name:ident: fn($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $vis mod $name {
+            #![allow(unused_imports)]
+            use super::*;
+
+            #[inline(always)]
+            fn body($($arg: $ty),*) -> $ret $body
+
+            mod baseline {
+                use super::*;
+                #[inline(never)]
+                pub(super) fn run($($arg: $ty),*) -> $ret {
+                    body($($arg),*)
+                }
+            }
+
+            #[cfg(target_arch = "x86_64")]
+            mod avx2 {
+                use super::*;
+                #[target_feature(enable = "avx2,fma")]
+                pub(super) unsafe fn run($($arg: $ty),*) -> $ret {
+                    body($($arg),*)
+                }
+            }
+
+            /// The copy of the `simd` path, checked against the CPU at every call.
+            #[inline]
+            pub(crate) fn call(simd: $crate::simd::Simd, $($arg: $ty),*) -> $ret {
+                match if simd.is_supported() { simd } else { $crate::simd::Simd::Baseline } {
+                    // SAFETY: the path's features were found on this CPU, just above.
+                    #[cfg(target_arch = "x86_64")]
+                    $crate::simd::Simd::Avx2 => unsafe { avx2::run($($arg),*) },
+                    _ => baseline::run($($arg),*),
+                }
+            }
+        }
+    };
+}
+pub(crate) use multiversion_module;
