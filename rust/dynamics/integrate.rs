@@ -180,10 +180,8 @@ pub(crate) trait GenericModel {
     /// [`GenericModel::step_simd_t`] with the integrator given (see `step_t_with`).
     #[inline(always)]
     fn step_simd_with<const N: usize>(&self, integrator: Integrator, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
-        let mut sv = [F32s::<N>::ZERO; 7];
-        for i in 0..7 {
-            sv[i] = F32s::from(s[i]);
-        }
+        // Written out: `[ZERO; 7]` and a loop would be two more loops in every kernel.
+        let sv = [F32s::from(s[0]), F32s::from(s[1]), F32s::from(s[2]), F32s::from(s[3]), F32s::from(s[4]), F32s::from(s[5]), F32s::from(s[6])];
         let n = self.step_t_with(integrator, &sv, &[F32s::from(u[0]), F32s::from(u[1])], dt);
         for i in 0..7 {
             s[i] = n[i].to_array();

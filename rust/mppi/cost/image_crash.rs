@@ -229,6 +229,9 @@ impl CostTerm for ImageCrashCost {
     lanes_on_every_path!(ImageCrashCost);
 }
 
+/// The ground positions when no memory reads them (a constant: a repeat expression would be a loop).
+const NO_GROUND: [[f32x8; 2]; footprint::OUTLINE] = [[f32x8::ZERO; 2]; footprint::OUTLINE];
+
 impl ImageCrashCost {
     #[inline(always)]
     fn lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
@@ -260,7 +263,7 @@ impl ImageCrashCost {
                     let (fwd, left) = axes(&rows, sn, cs);
                     let pixels = f.outline(base, fwd, left);
                     // Ground positions only for the memory's lookups.
-                    let ground = if remember { f.outline([x0, y0], [cs, sn], [-sn, cs]) } else { [[zero; 2]; footprint::OUTLINE] };
+                    let ground = if remember { f.outline([x0, y0], [cs, sn], [-sn, cs]) } else { NO_GROUND };
                     let (mut hit, mut extra) = (zero, zero);
                     for (hp, g) in pixels.iter().zip(&ground) {
                         let (h, e) = self.price_lanes(&lookup, *hp, g[0], g[1]);
