@@ -34,8 +34,10 @@ def main() -> None:
         args.trace = found[-1]
     data = json.loads(args.trace.read_text())
     events = [e for e in (data["traceEvents"] if isinstance(data, dict) else data) if e.get("ph") == "X"]
-    # The outermost pass of the whole module: the total LLVM time of the optimisation pipeline.
-    total = max((e["dur"] for e in events if e["name"] == "ModuleInlinerWrapperPass"), default=0.0)
+    # The outermost pass of a module's pipeline: one per codegen unit (and per unit again in
+    # thin local LTO's pipeline), so the sum is LLVM's whole optimisation time, on all cores.
+    pipelines = [e["dur"] for e in events if e["name"] == "ModuleInlinerWrapperPass"]
+    total, largest = sum(pipelines), max(pipelines, default=0.0)
     by_function: dict[str, float] = collections.defaultdict(float)
     by_pass: dict[tuple[str, str], float] = collections.defaultdict(float)
     loops: dict[str, int] = collections.Counter()
@@ -53,7 +55,8 @@ def main() -> None:
             loops[function] += 1
     rows = sorted(by_function.items(), key=lambda kv: -kv[1])[: args.top]
     lines = [f"# LLVM's time by function: `{args.trace.name}`", "",
-             f"`python benches/llvm_time.py {args.trace.name}`: the optimisation pipeline took {total / 1e6:.0f} s, of which "
+             f"`python benches/llvm_time.py {args.trace.name}`: the optimisation pipeline took {total / 1e6:.0f} s in all "
+             f"({len(pipelines)} module pipelines, the longest {largest / 1e6:.0f} s), of which "
              f"the passes run on the {len(rows)} functions below sum to {sum(us for _, us in rows) / 1e6:.0f} s (a pass nested in another counts in both).", "",
              "| function (mangled) | seconds | loops rotated | its costliest passes |", "| --- | --- | --- | --- |"]
     for function, us in rows:

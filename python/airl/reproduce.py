@@ -557,6 +557,11 @@ register(Figure(
     (f"git archive --prefix=trace/ -o {{work}}/trace.tar {_ONE_CRATE}", "tar -xf {work}/trace.tar -C {work}",
      "env RUSTC_BOOTSTRAP=1 cargo rustc --manifest-path {work}/trace/Cargo.toml --release --lib -- -Z llvm-time-trace",
      "python benches/llvm_time.py {work}/trace/target/release/deps --top 4 --markdown {out}/llvm_time_one_crate.md"), (), 16))
+register(Figure(
+    "llvm-time-core", "where today's core build's time goes: LLVM's time trace by function (a target of its own: the flag changes every fingerprint)",
+    ("llvm_time.md",),
+    ("env RUSTC_BOOTSTRAP=1 CARGO_TARGET_DIR={work}/trace-target cargo rustc -p airl --release --lib -- -Z llvm-time-trace",
+     "python benches/llvm_time.py {work}/trace-target/release/deps --top 6 --markdown {out}/llvm_time.md"), (), 6))
 # Records of earlier code: the planner and the costmap settings before the tuning starts.
 register(Figure(
     "history-experiment-T10-point", "the previous experiment: lambda 10, the CG alone (before the planner's tuning)",
