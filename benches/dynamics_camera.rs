@@ -5,7 +5,7 @@
 
 use airl::camera::Camera;
 use airl::costmap::ImageCostmap;
-use airl::dynamics::{BicycleModel, DynamicBicycle, Dynamics, Integrator, KinematicBicycle, Lanes, VehicleParams, LANES, VX};
+use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
 use airl::simd::{WideLanes, WIDE};
 use airl::mppi::{CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler};
 use std::hint::black_box;
@@ -13,34 +13,6 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 const T: usize = 60;
-
-// Each model is a literal in its own function, so the compiler knows its integrator (its
-// parameters stay opaque, as the planner's are).
-fn kinematic() -> KinematicBicycle {
-    KinematicBicycle { params: black_box(VehicleParams::default()), integrator: Integrator::SemiImplicitEuler }
-}
-
-fn dynamic() -> DynamicBicycle {
-    DynamicBicycle { params: black_box(VehicleParams::default()), integrator: Integrator::Rk4, substeps: 1 }
-}
-
-#[inline(always)]
-fn steps_wide(model: &impl Dynamics, wide: &[[WideLanes; 2]]) -> [WideLanes; 7] {
-    let mut s = [[0.0f32; WIDE]; 7];
-    s[VX] = [5.0; WIDE];
-    for u in wide {
-        model.step_wide(&mut s, u, 0.02);
-    }
-    black_box(s)
-}
-
-fn kinematic_steps(wide: &[[WideLanes; 2]]) -> [WideLanes; 7] {
-    steps_wide(&kinematic(), wide)
-}
-
-fn dynamic_steps(wide: &[[WideLanes; 2]]) -> [WideLanes; 7] {
-    steps_wide(&dynamic(), wide)
-}
 
 fn bench_pieces(c: &mut Criterion) {
     let mut group = c.benchmark_group("rollout_pieces");
@@ -51,17 +23,25 @@ fn bench_pieces(c: &mut Criterion) {
     group.bench_function("noise_fill", |b| b.iter(|| sampler.fill_lanes(1, 0, black_box(8), &mut noise)));
 
     let controls: Vec<[Lanes; 2]> = (0..T).map(|t| [[0.5; LANES], [((t as f32) * 0.1).sin(); LANES]]).collect();
-    // The models as MPPI steps them: two groups side by side (`step_wide`), each model with
-    // its default integrator fixed, as in the planner's kernels, on this crate's baseline path
-    // (these calls are not dispatched). Through `BicycleModel` every model and integrator
-    // would be compiled into each call site (minutes of the bench build).
+    // The models as MPPI steps them: two groups side by side (`step_wide`), on this crate's
+    // baseline path (these calls are not dispatched).
     group.throughput(Throughput::Elements((T * WIDE) as u64));
     let wide: Vec<[WideLanes; 2]> = (0..T).map(|t| [[0.5; WIDE], [((t as f32) * 0.1).sin(); WIDE]]).collect();
-    // The defaults' integrators, as the planner's models have them.
-    assert_eq!(BicycleModel::kinematic(VehicleParams::default()).unwrap().integrator(), kinematic().integrator);
-    assert_eq!(BicycleModel::dynamic(VehicleParams::default()).unwrap().integrator(), dynamic().integrator);
-    group.bench_function("kinematic_step", |b| b.iter(|| kinematic_steps(&wide)));
-    group.bench_function("dynamic_step", |b| b.iter(|| dynamic_steps(&wide)));
+    for (name, model) in [
+        ("kinematic_step", BicycleModel::kinematic(VehicleParams::default()).unwrap()),
+        ("dynamic_step", BicycleModel::dynamic(VehicleParams::default()).unwrap()),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = [[0.0f32; WIDE]; 7];
+                s[VX] = [5.0; WIDE];
+                for u in &wide {
+                    model.step_wide(&mut s, u, 0.02);
+                }
+                black_box(s)
+            })
+        });
+    }
     group.throughput(Throughput::Elements((T * LANES) as u64));
 
     let cam = Camera::autorally(160, 128).unwrap();
@@ -71,7 +51,7 @@ fn bench_pieces(c: &mut Criterion) {
     let ctx = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
     let term = ImageCrashCost::default();
     let body = ImageCrashCost { footprint: Some(Footprint::new(1.0, 0.6, 0.055).unwrap()), ..Default::default() };
-    let model = kinematic();
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
     let mut s = [[0.0f32; LANES]; 7];
     s[VX] = [5.0; LANES];
     let states: Vec<[Lanes; 7]> = controls

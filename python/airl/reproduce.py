@@ -545,7 +545,7 @@ _CRITERION_BUILDS = (f"git archive --prefix=before/ -o {{work}}/before.tar {_ONE
 register(Figure(
     "criterion-ab", f"every criterion figure of the build before the workspace ({_ONE_CRATE}) and after, in turns",
     ("criterion_ab.md",),
-    (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 2 --seconds 2 --markdown {out}/criterion_ab.md"),
+    (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 5 --seconds 2 --markdown {out}/criterion_ab.md"),
     (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 1 --seconds 1 --suites mppi "
      "--markdown {out}/criterion_ab.md"), 45))
 register(Figure(
