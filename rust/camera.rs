@@ -171,6 +171,7 @@ impl Camera {
 
     /// The projection for a body rolled by `roll` rad (positive: right side down), from
     /// road-aligned vehicle-frame points.
+    #[inline]
     pub fn matrix_with_roll(&self, roll: f64) -> Matrix3x4<f64> {
         if roll == 0.0 {
             return self.matrix;
@@ -199,7 +200,9 @@ impl Camera {
         u >= 0.0 && v >= 0.0 && u < self.width as f64 && v < self.height as f64
     }
 
-    /// Projects vehicle-frame points with the given body roll.
+    /// Projects vehicle-frame points with the given body roll. (`#[inline]`: callers in other
+    /// crates, the bindings and the benches, inline it as the one-crate build's LTO did.)
+    #[inline]
     pub fn project(&self, points: &[[f64; 3]], roll: f64) -> Vec<(f64, f64, bool)> {
         let p = self.matrix_with_roll(roll);
         points.iter().map(|q| self.project_with(&p, *q)).collect()

@@ -549,6 +549,11 @@ register(Figure(
     (*_CRITERION_BUILDS, "python benches/criterion_ab.py {work}/before/target target --rounds 1 --seconds 1 --suites mppi "
      "--markdown {out}/criterion_ab.md"), 45))
 register(Figure(
+    "criterion-aa", "the noise floor of criterion-ab: today's build against itself, in the same turns and rounds",
+    ("criterion_aa.md",),
+    ("cargo bench --no-run --profile release",
+     "python benches/criterion_ab.py target target --rounds 5 --seconds 2 --markdown {out}/criterion_aa.md"), (), 14))
+register(Figure(
     "build-time", "how long a fresh clone's build takes: pip install, then cargo test and cargo bench on the same target",
     ("build_time.md",), ("python benches/build_time.py HEAD --markdown {out}/build_time.md",), (), 12))
 register(Figure(
