@@ -36,17 +36,6 @@ macro_rules! each_lane {
 }
 pub(crate) use each_lane;
 
-/// `[0.0; N]` as a constant. A repeat expression of floats compiles to a loop that stores each
-/// lane (integer zeros become a memset, floats do not), and every lane operation below starts
-/// from such an array: in the rollout kernels that was thousands of little loops, which LLVM
-/// rotated, hoisted and deleted one by one before it could see they were stores. A constant is
-/// one copy.
-pub(crate) struct Zeros<const N: usize>;
-
-impl<const N: usize> Zeros<N> {
-    pub(crate) const F32: [f32; N] = [0.0; N];
-}
-
 /// Rollouts advance in groups of this many, one array per state component (structure of
 /// arrays), so that the per-step arithmetic runs on SIMD registers.
 pub const LANES: usize = 8;
@@ -81,13 +70,18 @@ impl<const N: usize> Default for F32s<N> {
 const TRUE: u32 = u32::MAX;
 
 impl<const N: usize> F32s<N> {
+    /// Lane operations start from a copy of this constant, never from `[0.0; N]`: a repeat
+    /// expression of floats compiles to a loop that stores each lane (integer zeros become a
+    /// memset, floats do not), and the rollout kernels hold thousands of lane operations,
+    /// whose little loops LLVM rotated, hoisted and deleted one by one before it saw they were
+    /// stores. A constant is one copy.
     pub const ZERO: Self = Self([0.0; N]);
     pub const ONE: Self = Self([1.0; N]);
 
     #[inline(always)]
     pub const fn splat(v: f32) -> Self {
         // Not `[v; N]`, which the compiler lowers to a loop (see `each_lane!`).
-        let mut out = Zeros::<N>::F32;
+        let mut out = Self::ZERO.0;
         each_lane!(N, |l| out[l] = v);
         Self(out)
     }
@@ -97,13 +91,13 @@ impl<const N: usize> F32s<N> {
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
-        let mut out = Zeros::<N>::F32;
+        let mut out = Self::ZERO.0;
         each_lane!(N, |l| out[l] = f(self.0[l]));
         Self(out)
     }
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(f32, f32) -> f32) -> Self {
-        let mut out = Zeros::<N>::F32;
+        let mut out = Self::ZERO.0;
         each_lane!(N, |l| out[l] = f(self.0[l], other.0[l]));
         Self(out)
     }
@@ -138,7 +132,7 @@ impl<const N: usize> F32s<N> {
     /// With `self` a mask: `a` where it is set, else `b` (a bitwise blend).
     #[inline(always)]
     pub fn select(self, a: Self, b: Self) -> Self {
-        let mut out = Zeros::<N>::F32;
+        let mut out = Self::ZERO.0;
         each_lane!(N, |l| {
             let m = self.0[l].to_bits();
             out[l] = f32::from_bits((a.0[l].to_bits() & m) | (b.0[l].to_bits() & !m));
@@ -170,7 +164,7 @@ impl<const N: usize> F32s<N> {
     pub unsafe fn trunc_in_range(self) -> Self {
         // SAFETY: the caller's contract.
         let ints = unsafe { self.to_i32_in_range() };
-        let mut out = Zeros::<N>::F32;
+        let mut out = Self::ZERO.0;
         each_lane!(N, |l| out[l] = ints[l] as f32);
         Self(out)
     }
@@ -202,7 +196,7 @@ impl f32x16 {
     /// Two groups side by side: `a`'s lanes, then `b`'s.
     #[inline(always)]
     pub fn concat(a: f32x8, b: f32x8) -> Self {
-        let mut out = Zeros::<WIDE>::F32;
+        let mut out = f32x16::ZERO.0;
         each_lane!(LANES, |l| {
             out[l] = a.0[l];
             out[LANES + l] = b.0[l];
@@ -212,7 +206,7 @@ impl f32x16 {
     /// Group `g`'s lanes (0 or 1).
     #[inline(always)]
     pub fn half(self, g: usize) -> Lanes {
-        let mut out = Zeros::<LANES>::F32;
+        let mut out = f32x8::ZERO.0;
         each_lane!(LANES, |l| out[l] = self.0[g * LANES + l]);
         out
     }

@@ -15,7 +15,7 @@ pub mod sampler;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use crate::simd::{f32x16, f32x8, multiversion_module, Simd, WideLanes, Zeros, WIDE};
+use crate::simd::{f32x16, f32x8, multiversion_module, Simd, WideLanes, WIDE};
 
 use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
@@ -534,7 +534,7 @@ impl Rollouts<'_> {
             // gaps of the model's dependent chain. (No closures here: one the compiler leaves
             // out of line runs on the baseline path.)
             let drawn = [self.sampler.draw(&mut rng[0]), self.sampler.draw(&mut rng[1])];
-            let mut u = [Zeros::<WIDE>::F32, Zeros::<WIDE>::F32];
+            let mut u = [f32x16::ZERO.to_array(), f32x16::ZERO.to_array()];
             for c in 0..2 {
                 let mut eps = f32x16::concat(drawn[0][c], drawn[1][c]).to_array();
                 if pair == 0 {
@@ -565,7 +565,7 @@ impl Rollouts<'_> {
             }
         }
         for (g, cost) in cost.iter_mut().enumerate() {
-            let mut total = Zeros::<LANES>::F32;
+            let mut total = f32x8::ZERO.to_array();
             for term in self.terms {
                 let c = term.rollout_cost_lanes_on(self.simd, self.context, &states[g], &controls[g]);
                 for l in 0..LANES {

@@ -8,7 +8,7 @@
 
 use crate::rng::splitmix64;
 use crate::dynamics::{Lanes, LANES};
-use crate::simd::{each_lane, f32x8, Zeros};
+use crate::simd::{each_lane, f32x8};
 
 /// SplitMix64's finaliser alone: decorrelates nearby counters.
 #[inline]
@@ -51,7 +51,7 @@ impl u32x8 {
     /// The top 24 bits as an exact float in [0, 2^24).
     #[inline(always)]
     fn top24(self) -> f32x8 {
-        let mut out = Zeros::<LANES>::F32;
+        let mut out = f32x8::ZERO.to_array();
         each_lane!(LANES, |l| out[l] = (self.0[l] >> 8) as i32 as f32);
         f32x8::from(out)
     }
@@ -151,10 +151,8 @@ impl LaneRng {
 
 #[inline(always)]
 fn lanes(f: impl Fn(usize) -> f32) -> f32x8 {
-    let mut out = Zeros::<LANES>::F32;
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = f(l);
-    }
+    let mut out = f32x8::ZERO.to_array();
+    each_lane!(LANES, |l| out[l] = f(l));
     f32x8::from(out)
 }
 
@@ -215,7 +213,7 @@ pub fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
     // The quadrant's masks and signs, as `wide`'s integer lanes compute them (plain loops over
     // the lanes, which the compiler keeps in vector registers).
     let (ya, xs) = (y.to_array(), x.to_array());
-    let (mut swap, mut sin_sign, mut cos_sign) = (Zeros::<LANES>::F32, Zeros::<LANES>::F32, Zeros::<LANES>::F32);
+    let (mut swap, mut sin_sign, mut cos_sign) = (f32x8::ZERO.to_array(), f32x8::ZERO.to_array(), f32x8::ZERO.to_array());
     each_lane!(LANES, |l| {
         // SAFETY: 0 <= y <= 4, an integer.
         let q = unsafe { ya[l].to_int_unchecked::<i32>() };
