@@ -7,7 +7,7 @@ use airl::camera::Camera;
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
 use airl::simd::{WideLanes, WIDE};
-use airl::mppi::{CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler};
+use airl::mppi::{ClearanceCost, CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler, Observation};
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -63,6 +63,20 @@ fn bench_pieces(c: &mut Criterion) {
         .collect();
     group.bench_function("image_crash_cost", |b| b.iter(|| black_box(term.rollout_cost_lanes(&ctx, black_box(&states), &controls))));
     group.bench_function("image_crash_cost_footprint", |b| b.iter(|| black_box(body.rollout_cost_lanes(&ctx, black_box(&states), &controls))));
+
+    // The clearance term: its grid, once per command, on a 2 m corridor's costmap (cost more
+    // than 1 m to either side), then its price of 8 rollouts.
+    let corridor: Vec<f32> = {
+        let pixels: Vec<[f64; 2]> = (0..128).flat_map(|r| (0..160).map(move |c| [c as f64 + 0.5, r as f64 + 0.5])).collect();
+        cam.ground_points(&pixels, 0.0).iter().map(|(g, ok)| if *ok && g[1].abs() > 1.0 { 1.0 } else { 0.0 }).collect()
+    };
+    let seen = CostContext { costmap: Some(ImageCostmap::new(&corridor, 160, 128).unwrap()), ..ctx };
+    let mut clearance = ClearanceCost::default();
+    let state = [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0];
+    group.bench_function("clearance_observe", |b| {
+        b.iter(|| clearance.observe(black_box(&Observation { context: seen, state: &state, dt: 0.02 })).unwrap())
+    });
+    group.bench_function("clearance_cost", |b| b.iter(|| black_box(clearance.rollout_cost_lanes(&seen, black_box(&states), &controls))));
 
     group.bench_function("camera_project_point", |b| b.iter(|| black_box(cam.project(black_box(&[[3.0, 0.5, 0.0]]), 0.0))));
     group.finish();

@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use airl::mppi::cost::{CostTerm, Footprint, ImageCrashCost, SpeedCost};
+use airl::mppi::cost::{ClearanceCost, CostTerm, Footprint, ImageCrashCost, SpeedCost};
 use airl::{BicycleModel, Camera, ImageCostmap, Mppi, MppiConfig, VehicleParams, WorldMap};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -43,8 +43,19 @@ fn bench_command(c: &mut Criterion) {
     let body = Footprint::new(1.0, 0.6, 0.055).unwrap();
     let costs: Vec<Box<dyn CostTerm>> = vec![Box::new(SpeedCost::default()), Box::new(ImageCrashCost { footprint: Some(body), ..Default::default() })];
     let kinematic = BicycleModel::kinematic(VehicleParams::default()).unwrap();
-    let mut mppi = Mppi::with_costs(config.clone(), kinematic, Some(cam.clone()), None, costs).unwrap();
+    let mut mppi = Mppi::with_costs(config.clone(), kinematic.clone(), Some(cam.clone()), None, costs).unwrap();
     group.bench_function(BenchmarkId::new("image_K2048_T60_footprint", "kinematic"), |b| {
+        b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+    });
+    // The same with the clearance term: its grid and distance transform once per command, one
+    // lookup per sample-step.
+    let costs: Vec<Box<dyn CostTerm>> = vec![
+        Box::new(SpeedCost::default()),
+        Box::new(ImageCrashCost { footprint: Some(body), ..Default::default() }),
+        Box::new(ClearanceCost::default()),
+    ];
+    let mut mppi = Mppi::with_costs(config.clone(), kinematic, Some(cam.clone()), None, costs).unwrap();
+    group.bench_function(BenchmarkId::new("image_K2048_T60_footprint_clearance", "kinematic"), |b| {
         b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
     });
     // One thread: the per-core cost, comparable with Nav2's single-threaded figure.

@@ -381,3 +381,23 @@ def test_crash_frames_scores_the_costmaps_the_loop_planned_on(tmp_path):
     bad = subprocess.run([sys.executable, CRASH_FRAMES, "--methods", "e2e", "--csv", str(tmp_path / "x.csv")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "makes no costmap" in bad.stderr
+
+
+def test_eval_suite_gives_its_cells_and_scores_them(tmp_path):
+    import json
+
+    from airl.evaluation.experiment import plan
+
+    # The shift seed reaches the specs (the env's look), and only there.
+    specs = plan(["expert"], ["random:200"], ["ccw"], attempts=1, laps=1, shifts=[2], shift_seed=1)
+    assert specs[0].shift_seed == 1 and specs[0].key == ("expert", "random:200", 2, "ccw", 0)
+    cmd = [sys.executable, "-m", "airl.cli", "eval", "--suite", "validation", "--out", str(tmp_path), "--methods", "expert",
+           "--tracks", "random:200", "--shift", "2", "--directions", "ccw", "--attempts", "1", "--workers", "1", "--quiet"]
+    short = subprocess.run([*cmd, "--laps", "0.02"], capture_output=True, text=True)
+    assert short.returncode == 0, short.stderr
+    config = json.loads((tmp_path / "eval.json").read_text())
+    assert (config["suite"], config["shift_seed"], config["seed"], config["shifts"]) == ("validation", 1, 1, [2])
+    assert not (tmp_path / "suite_score.json").exists()  # partial laps: no suite score
+    assert "--suite" in subprocess.run([sys.executable, "-m", "airl.cli", "eval", "--help"], capture_output=True, text=True).stdout
+    bad = subprocess.run([*cmd[:4], "--suite", "train", *cmd[6:]], capture_output=True, text=True)
+    assert bad.returncode == 2 and "validation" in bad.stderr

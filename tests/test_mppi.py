@@ -6,7 +6,7 @@ import pytest
 
 from airl import BicycleModel, Camera, Mppi, MppiConfig, WorldMap
 from airl.control.sources import RingCorridorSource
-from airl.costs import ImageCrashCost, SpeedCost, WorldMapCost
+from airl.costs import ClearanceCost, ImageCrashCost, SpeedCost, WorldMapCost
 from conftest import HALF_WIDTH, RING_RADIUS, ring_world_map, start_on_ring
 
 
@@ -342,11 +342,50 @@ def test_terms_keep_their_settings_and_defaults():
         (lambda: SpeedCost(desired_speed=float("nan")), "desired_speed"),
         (lambda: Mppi(world_map=ring_world_map(), costs=[ImageCrashCost()]), "ImageCrashCost.*camera"),
         (lambda: Mppi(camera=Camera(), costs=[WorldMapCost()]), "WorldMapCost.*world_map"),
+        (lambda: ClearanceCost(weight=-1.0), "clearance weight"),
+        (lambda: ClearanceCost(reach=0.0), "clearance reach"),
+        (lambda: ClearanceCost(reach=100.0), "clearance reach: must span at most 256 cells"),
+        (lambda: ClearanceCost(resolution=float("nan")), "resolution"),
+        (lambda: ClearanceCost(resolution=0.0), "clearance resolution"),
+        (lambda: ClearanceCost(extent=1e9), "clearance extent"),
+        (lambda: ClearanceCost(threshold=float("inf")), "threshold"),
     ],
 )
 def test_bad_terms_raise_value_error_naming_the_argument(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+def test_the_clearance_term_keeps_its_settings_and_fits_either_mode(camera):
+    t = ClearanceCost(weight=2.0, reach=1.5)
+    assert (t.weight, t.reach, t.threshold) == (2.0, 1.5, None)
+    assert t == ClearanceCost(weight=2.0, reach=1.5, resolution=ClearanceCost().resolution) and t != ClearanceCost()
+    assert repr(t).startswith("ClearanceCost(weight=2, reach=1.5, threshold=None")
+    assert Mppi(camera=camera, costs=[SpeedCost(), ImageCrashCost(), t]).cost_names == ["SpeedCost", "ImageCrashCost", "ClearanceCost"]
+    assert Mppi(world_map=ring_world_map(), costs=[SpeedCost(), WorldMapCost(), t]).cost_names[-1] == "ClearanceCost"
+
+
+def _mean_offset(mppi: Mppi, steps: int, renderer: RingCorridorSource | None) -> float:
+    truth = BicycleModel("dynamic")
+    s = start_on_ring()
+    offsets = []
+    for i in range(steps):
+        s = truth.step(s, mppi.command(s, None if renderer is None else renderer.costmap(s))).astype(np.float64)
+        if i >= steps // 2:
+            offsets.append(abs(np.hypot(s[0], s[1]) - RING_RADIUS))
+    return float(np.mean(offsets))
+
+
+@pytest.mark.parametrize("image_mode", [True, False])
+def test_the_clearance_term_keeps_the_car_nearer_the_middle(camera, image_mode):
+    config = MppiConfig(num_samples=512, seed=3)
+    where = {"camera": camera} if image_mode else {"world_map": ring_world_map()}
+    crash = ImageCrashCost() if image_mode else WorldMapCost()
+    renderer = RingCorridorSource(camera) if image_mode else None
+    plain = _mean_offset(Mppi(config, costs=[SpeedCost(desired_speed=4.0), crash], **where), 300, renderer)
+    centred = _mean_offset(Mppi(config, costs=[SpeedCost(desired_speed=4.0), crash, ClearanceCost(weight=1.0, reach=1.0)], **where),
+                           300, renderer)
+    assert centred < 0.7 * plain and centred < 0.35, f"mean offset {centred:.2f} m with the clearance term, {plain:.2f} m without"
 
 
 def test_costs_must_be_a_list_of_terms():
@@ -358,6 +397,8 @@ def test_costs_must_be_a_list_of_terms():
         ImageCrashCost(memory=-1)
     with pytest.raises(TypeError):
         ImageCrashCost(footprint="big")
+    with pytest.raises(TypeError, match="weight"):
+        ClearanceCost(weight="heavy")
 
 
 def test_point_cost_drives_on_beside_a_wall_the_footprint_moves_away(camera):

@@ -151,6 +151,32 @@ class Camera:
     def width(self, /) -> int: ...
 
 @final
+class ClearanceCost:
+    """
+    Either mode: `weight (1 - d / reach)^2` per step at the reference point, d (m) its distance
+    on the ground from the nearest cost (a costmap pixel, or a map value, at or above
+    `threshold`), 0 beyond `reach`. Once per command the costmap goes onto a metric grid of
+    `resolution` m cells, [-extent, extent) m about the car; a cell the camera cannot see is
+    not cost.
+    """
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, *, weight: "float | None" = None, reach: "float | None" = None, threshold: "float | None" = None, resolution: "float | None" = None, extent: "float | None" = None) -> ClearanceCost: ...
+    def __repr__(self, /) -> str: ...
+    @property
+    def extent(self, /) -> float: ...
+    @property
+    def reach(self, /) -> float: ...
+    @property
+    def resolution(self, /) -> float: ...
+    @property
+    def threshold(self, /) -> float | None:
+        """
+        None: 0.5 in image mode, 1.0 (the border) in world mode.
+        """
+    @property
+    def weight(self, /) -> float: ...
+
+@final
 class ImageCrashCost:
     """
     Image mode: C_crash where a checked point (the reference point, or the car's outline with

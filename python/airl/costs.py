@@ -6,8 +6,10 @@
 
 ``costs=None`` gives the defaults of the mode: ``SpeedCost()`` plus ``ImageCrashCost()`` with a
 camera or ``WorldMapCost()`` with a world map. A term of the other mode is a ``ValueError``.
+``ClearanceCost`` fits either mode: it prices nearness to cost in metres, which pulls the car
+towards the middle of the free space.
 """
 
-from airl._core import ImageCrashCost, SpeedCost, WorldMapCost
+from airl._core import ClearanceCost, ImageCrashCost, SpeedCost, WorldMapCost
 
-__all__ = ["ImageCrashCost", "SpeedCost", "WorldMapCost"]
+__all__ = ["ClearanceCost", "ImageCrashCost", "SpeedCost", "WorldMapCost"]

@@ -35,6 +35,7 @@ IMAGE_PLANNER: dict[str, Any] = {
     "model": "kinematic",
     "outside_cost": OUTSIDE_IMAGE_COST,   # per predicted point the camera cannot see
     "temperature": IMAGE_TEMPERATURE,     # in force only where target_ess is 0
+    "clearance": 0.0,     # the clearance term's weight (ClearanceCost); 0 leaves it out
 }
 #: Per method, where its settings differ from ``IMAGE_PLANNER`` (chosen on its own tuning
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
@@ -74,12 +75,15 @@ _MPPI_ELSEWHERE = ("temperature", "target_ess", "iterations", "delay_steps", "se
 #: The image crash term's parameters that ``--set crash.KEY`` reaches; footprint, memory and
 #: outside_cost are the planner's keys, and the body's outline is the simulator's.
 _CRASH_KEYS = ("coeff", "threshold", "sticky")
+#: The clearance term's parameters that ``--set clearance.KEY`` reaches; its weight is the
+#: planner's key ``clearance``.
+_CLEARANCE_KEYS = ("reach", "resolution")
 
 
 def setting_names() -> dict[str, Any]:
     """Every key ``--set`` takes, with the value in force when it is not given:
     ``IMAGE_PLANNER``'s keys as they are; ``mppi.FIELD`` for the other ``MppiConfig`` fields;
-    ``crash.KEY`` and ``speed.KEY`` for the cost terms' parameters; ``extractor.layer`` and
+    ``crash.KEY``, ``speed.KEY`` and ``clearance.KEY`` for the cost terms' parameters; ``extractor.layer`` and
     ``extractor.binarize`` for AIRL's costmap. The defaults are read from the Rust objects,
     so none is written twice."""
     from airl import _core
@@ -88,6 +92,8 @@ def setting_names() -> dict[str, Any]:
     names.update({f"mppi.{k}": v for k, v in _core.MppiConfig().to_dict().items() if k not in _MPPI_ELSEWHERE})
     crash = _core.ImageCrashCost()
     names.update({f"crash.{k}": getattr(crash, k) for k in _CRASH_KEYS})
+    clearance = _core.ClearanceCost()
+    names.update({f"clearance.{k}": getattr(clearance, k) for k in _CLEARANCE_KEYS})
     speed = _core.SpeedCost()
     names.update({"speed.coeff": speed.coeff, "speed.desired_speed": None})  # None: the track's own
     names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE, "extractor.border": AIRL_BORDER,

@@ -23,7 +23,7 @@ use crate::dynamics::{BicycleModel, Control, DynamicBicycle, Dynamics, GenericMo
 use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
 pub use config::MppiConfig;
-pub use cost::{CostContext, CostTerm, EgoMask, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
+pub use cost::{ClearanceCost, CostContext, CostTerm, EgoMask, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
 pub use sampler::NoiseSampler;
 
 /// Savitzky-Golay smoothing window (AutoRally), applied to the updated plan.

@@ -10,7 +10,7 @@ use numpy::{IntoPyArray, PyArrayDyn, PyUntypedArrayMethods};
 
 use super::convert::{floats, opt, Arg};
 use super::errors::{type_error, value_error};
-use airl::mppi::cost::{CostmapMemory, CostTerm, EgoMask, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
+use airl::mppi::cost::{ClearanceCost, CostmapMemory, CostTerm, EgoMask, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
 
 fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
     match size {
@@ -223,6 +223,80 @@ impl PyWorldMapCost {
     }
 }
 
+/// Either mode: `weight (1 - d / reach)^2` per step at the reference point, d (m) its distance
+/// on the ground from the nearest cost (a costmap pixel, or a map value, at or above
+/// `threshold`), 0 beyond `reach`. Once per command the costmap goes onto a metric grid of
+/// `resolution` m cells, [-extent, extent) m about the car; a cell the camera cannot see is
+/// not cost.
+#[pyclass(name = "ClearanceCost", module = "airl._core", frozen)]
+pub struct PyClearanceCost {
+    pub inner: ClearanceCost,
+}
+
+#[pymethods]
+impl PyClearanceCost {
+    #[new]
+    #[pyo3(signature = (*, weight: "float | None" = None, reach: "float | None" = None, threshold: "float | None" = None,
+                        resolution: "float | None" = None, extent: "float | None" = None))]
+    fn new(
+        weight: Option<&Bound<'_, PyAny>>,
+        reach: Option<&Bound<'_, PyAny>>,
+        threshold: Option<&Bound<'_, PyAny>>,
+        resolution: Option<&Bound<'_, PyAny>>,
+        extent: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let d = ClearanceCost::default();
+        let threshold = match threshold {
+            Some(t) if !t.is_none() => Some(f32::arg(t, "threshold")?),
+            _ => d.threshold,
+        };
+        let inner = ClearanceCost::new(
+            opt(weight, "weight", d.weight)?,
+            opt(reach, "reach", d.reach)?,
+            threshold,
+            opt(resolution, "resolution", d.resolution)?,
+            opt(extent, "extent", d.extent)?,
+        )
+        .py()?;
+        Ok(Self { inner })
+    }
+    #[getter]
+    fn weight(&self) -> f32 {
+        self.inner.weight
+    }
+    #[getter]
+    fn reach(&self) -> f32 {
+        self.inner.reach
+    }
+    /// None: 0.5 in image mode, 1.0 (the border) in world mode.
+    #[getter]
+    fn threshold(&self) -> Option<f32> {
+        self.inner.threshold
+    }
+    #[getter]
+    fn resolution(&self) -> f32 {
+        self.inner.resolution
+    }
+    #[getter]
+    fn extent(&self) -> f32 {
+        self.inner.extent
+    }
+    fn __repr__(&self) -> String {
+        let i = &self.inner;
+        format!(
+            "ClearanceCost(weight={}, reach={}, threshold={}, resolution={}, extent={})",
+            i.weight,
+            i.reach,
+            i.threshold.map_or("None".into(), |t| t.to_string()),
+            i.resolution,
+            i.extent
+        )
+    }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
 /// The one place a Python cost term becomes a Rust one: a new term adds one arm here.
 pub fn cost_terms(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Box<dyn CostTerm>>> {
     let Ok(seq) = obj.cast::<PySequence>() else {
@@ -237,8 +311,10 @@ pub fn cost_terms(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Box<dyn CostTerm>>> {
             out.push(Box::new(t.get().inner.clone()));
         } else if let Ok(t) = item.cast::<PyWorldMapCost>() {
             out.push(Box::new(t.get().inner.clone()));
+        } else if let Ok(t) = item.cast::<PyClearanceCost>() {
+            out.push(Box::new(t.get().inner.clone()));
         } else {
-            return Err(type_error(&format!("costs[{i}]"), "SpeedCost, ImageCrashCost or WorldMapCost", item.get_type().name()?));
+            return Err(type_error(&format!("costs[{i}]"), "SpeedCost, ImageCrashCost, WorldMapCost or ClearanceCost", item.get_type().name()?));
         }
     }
     Ok(out)

@@ -73,6 +73,8 @@ mod _core {
     #[pymodule_export]
     use super::costs::PyWorldMapCost;
     #[pymodule_export]
+    use super::costs::PyClearanceCost;
+    #[pymodule_export]
     use super::world::PyTrack;
     #[pymodule_export]
     use super::world::PyAppearance;

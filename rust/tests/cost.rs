@@ -50,6 +50,13 @@ fn lane_costs_equal_scalar_costs() {
         remembering.observe(&Observation { context, state: &[0.0, 0.0, 0.0, 0.0, 4.0, 0.2, 0.5], dt: 0.02 }).unwrap();
     }
     assert_eq!(remembering.memory.len(), 3);
+    let sparse: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 61 == 0) as u8 as f32).collect();
+    let mut clear_image = ClearanceCost { weight: 0.7, reach: 1.2, ..Default::default() };
+    let context = CostContext { costmap: Some(ImageCostmap::new(&sparse, 160, 128).unwrap()), projection: Some(projection), world_map: None };
+    clear_image.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
+    let mut clear_world = ClearanceCost { weight: 0.7, reach: 1.2, threshold: Some(1.5), ..Default::default() };
+    let context = CostContext { costmap: None, projection: None, world_map: Some(&world) };
+    clear_world.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
     let terms: Vec<Box<dyn CostTerm>> = vec![
         Box::new(SpeedCost { coeff: 1.8, desired: 5.0 }),
         Box::new(ImageCrashCost { outside_cost: 0.25, ..Default::default() }),
@@ -59,6 +66,8 @@ fn lane_costs_equal_scalar_costs() {
         Box::new(ImageCrashCost { footprint: Some(body()), ego_mask: Some(left_half_mask()), ..Default::default() }),
         Box::new(WorldMapCost { track_coeff: 0.5, sticky: false, ..Default::default() }),
         Box::new(WorldMapCost { track_coeff: 0.5, footprint: Some(body()), ..Default::default() }),
+        Box::new(clear_image),
+        Box::new(clear_world),
     ];
     let ctx = CostContext {
         costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()),
@@ -249,4 +258,39 @@ fn the_ego_mask_frees_its_pixels_and_must_match_the_costmap() {
     assert!(wrong.observe(&Observation { context: ctx, state: &at(0.0, 0.0, 5.0), dt: 0.02 }).is_err());
     assert!(EgoMask::new(160, 128, vec![true; 10]).is_err());
     assert!(EgoMask::new(0, 128, vec![]).is_err());
+}
+
+#[test]
+fn clearance_prices_nearness_to_seen_cost_in_metres() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let data = left_half();
+    let context = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
+    let mut term = ClearanceCost { weight: 2.0, reach: 1.0, ..Default::default() };
+    // Before any costmap was seen there is nothing to be near.
+    assert_eq!(term.rollout_cost(&context, &[at(3.0, 0.0, 5.0)], &[[0.0; 2]]), 0.0);
+    term.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
+    let cost = |y: f32| term.rollout_cost(&context, &[at(3.0, y, 5.0)], &[[0.0; 2]]);
+    // The left half of the image is the ground left of the car's axis (y > 0).
+    assert_eq!(cost(0.5), 2.0);
+    assert!(cost(-0.2) > cost(-0.5) && cost(-0.5) > cost(-0.8), "{} {} {}", cost(-0.2), cost(-0.5), cost(-0.8));
+    assert!((cost(-0.5) - 2.0 * 0.5f32.powi(2)).abs() < 0.2, "0.5 m off: {}", cost(-0.5));
+    assert_eq!(cost(-1.2), 0.0);
+    // Summed over the steps, and 0 off the grid.
+    assert_eq!(term.rollout_cost(&context, &[at(3.0, 0.5, 5.0), at(3.0, 0.5, 5.0), at(50.0, 0.0, 5.0)], &[[0.0; 2]; 3]), 4.0);
+    term.reset();
+    assert_eq!(term.rollout_cost(&context, &[at(3.0, 0.5, 5.0)], &[[0.0; 2]]), 0.0);
+}
+
+#[test]
+fn bad_clearances_are_errors() {
+    for bad in [
+        ClearanceCost { weight: -1.0, ..Default::default() },
+        ClearanceCost { reach: 0.0, ..Default::default() },
+        ClearanceCost { resolution: f32::NAN, ..Default::default() },
+        ClearanceCost { extent: 1e6, ..Default::default() },
+        ClearanceCost { threshold: Some(f32::INFINITY), ..Default::default() },
+    ] {
+        assert!(bad.validate().is_err(), "{bad:?}");
+    }
+    assert!(ClearanceCost::default().validate().is_ok());
 }

@@ -114,6 +114,35 @@ fn image_mode_keeps_the_car_in_a_ring_corridor() {
     assert!(travelled > 25.0, "only {travelled} m");
 }
 
+/// The mean distance from the ring's centre line over the second half of `steps`.
+fn mean_offset_on_ring(mut mppi: Mppi, steps: usize) -> f32 {
+    let truth = BicycleModel::dynamic(VehicleParams::default()).unwrap();
+    let mut s = start_on_ring();
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..steps {
+        let map = ring_costmap(mppi.camera().unwrap(), &s);
+        let u = mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
+        s = truth.step(&s, &u, 0.02);
+        if i >= steps / 2 {
+            sum += ((s[X] * s[X] + s[Y] * s[Y]).sqrt() - RING_RADIUS).abs();
+            n += 1;
+        }
+    }
+    sum / n as f32
+}
+
+#[test]
+fn clearance_keeps_the_car_nearer_the_middle() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let plain = Mppi::with_costs(small_config(), model.clone(), Some(cam.clone()), None, at_4_m_s(true)).unwrap();
+    let mut terms = at_4_m_s(true);
+    terms.push(Box::new(cost::ClearanceCost { weight: 1.0, reach: 1.0, ..Default::default() }));
+    let centred = Mppi::with_costs(small_config(), model, Some(cam), None, terms).unwrap();
+    let (without, with) = (mean_offset_on_ring(plain, 400), mean_offset_on_ring(centred, 400));
+    assert!(with < 0.6 * without && with < 0.3, "mean offset {with} m with the clearance term, {without} m without");
+}
+
 fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
     commands_with(threads, image_mode, None, BicycleModel::dynamic(VehicleParams::default()).unwrap())
 }

@@ -60,15 +60,19 @@ def _group(p: Mapping, prefix: str) -> dict[str, Any]:
 def image_costs(desired_speed: float | None = None, planner: Mapping | None = None) -> list:
     """The cost terms of the image-space methods: the paper's speed term, and the image crash
     term with ``OUTSIDE_IMAGE_COST``, the simulator's body as footprint and the costmap memory
-    of ``IMAGE_PLANNER`` (or of ``planner``)."""
-    from airl.costs import ImageCrashCost, SpeedCost
+    of ``IMAGE_PLANNER`` (or of ``planner``), and the clearance term where its weight
+    (``clearance``) is above 0."""
+    from airl.costs import ClearanceCost, ImageCrashCost, SpeedCost
     from airl.sim.env import body_footprint
 
     p = _planner(planner)
     body = body_footprint() if p["footprint"] else {}
     speed = {} if desired_speed is None else {"desired_speed": desired_speed}
     speed.update(_group(p, "speed"))  # speed.desired_speed, given, wins over the track's
-    return [SpeedCost(**speed), ImageCrashCost(outside_cost=p["outside_cost"], memory=p["memory"], **body, **_group(p, "crash"))]
+    terms = [SpeedCost(**speed), ImageCrashCost(outside_cost=p["outside_cost"], memory=p["memory"], **body, **_group(p, "crash"))]
+    if p["clearance"] > 0:
+        terms.append(ClearanceCost(weight=p["clearance"], **_group(p, "clearance")))
+    return terms
 
 
 def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, config: Any = None, costs: list | None = None,
@@ -86,7 +90,7 @@ def refuse_cost_settings(planner: Mapping | None, desired_speed: Any, also: tupl
     """With ``costs=`` given, the terms are the whole cost: a setting of the default terms
     beside them (``crash.*``, ``speed.*``, the keys ``also``, ``desired_speed``) would be
     ignored, so it is refused."""
-    clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.")) or k in also)
+    clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.", "clearance.")) or k in also)
     clash += ["desired_speed"] if desired_speed is not None else []
     if clash:
         raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "

@@ -41,6 +41,9 @@ class RunSpec:
     planner: tuple = ()
     #: The look's shift (``TrackEnv(shift=)``): 0 is the track's own look.
     shift: int = 0
+    #: The directions of the shift (``TrackEnv(shift_seed=)``): 0 is the test's, the
+    #: validation suite has its own (``airl.splits``).
+    shift_seed: int = 0
 
     @property
     def key(self) -> tuple[str, str, int, str, int]:
@@ -87,7 +90,7 @@ def run_one(spec: RunSpec, record: str | Path | None = None, observers: Callable
     torch.set_num_threads(1)
     track = Track.named(spec.track)
     speed = track.desired_speed
-    env = TrackEnv(track, direction=spec.direction, shift=spec.shift)
+    env = TrackEnv(track, direction=spec.direction, shift=spec.shift, shift_seed=spec.shift_seed)
     controller = _controller(spec, track, speed)
     max_seconds = spec.laps * track.length / speed * 1.6 + 10.0
     r = drive(env, controller, laps=spec.laps, max_seconds=max_seconds, seed=spec.seed, record=record,
@@ -102,7 +105,7 @@ def run_one(spec: RunSpec, record: str | Path | None = None, observers: Callable
 
 
 def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str], attempts: int, laps: float, seed: int = 0, threads: int = 1,
-         planner: dict | None = None, shifts: Sequence[int] = (0,)) -> list[RunSpec]:
+         planner: dict | None = None, shifts: Sequence[int] = (0,), shift_seed: int = 0) -> list[RunSpec]:
     from airl import Appearance, Track
     from airl.control.methods import parse_method
 
@@ -118,6 +121,7 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
     from airl import _check
 
     shifts = [_check.integer(k, "shift", 0, Appearance.MAX_SHIFT) for k in shifts]
+    shift_seed = _check.integer(shift_seed, "shift_seed", 0, 2**64 - 1)
     if not shifts:
         raise ValueError("shift: expected at least one shift")
     # The same start seeds for every method: the methods meet the same starts. Attempts are
@@ -125,7 +129,7 @@ def plan(methods: Sequence[str], tracks: Sequence[str], directions: Sequence[str
     # Sorted items, lists as tuples: the spec is hashable (the controller cache's key).
     overrides = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in (planner or {}).items()))
     # The starts do not depend on the shift either: every rung of the ladder meets them.
-    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads, overrides, k)
+    return [RunSpec(m, t, d, a, seed * 100_000 + a * 10 + (d == "cw"), laps, threads, overrides, k, shift_seed)
             for a in range(attempts) for t in tracks for k in shifts for d in directions for m in methods]
 
 

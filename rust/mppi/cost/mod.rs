@@ -7,12 +7,14 @@
 //! the horizon (AutoRally averages it over T instead; that is the same weights with the
 //! temperature scaled by T, so the project sums and says lambda in summed units).
 
+mod clearance;
 mod footprint;
 mod image_crash;
 mod memory;
 mod speed;
 mod world_map;
 
+pub use clearance::{ClearanceCost, ClearanceGrid};
 pub use footprint::Footprint;
 pub use image_crash::{EgoMask, ImageCrashCost};
 pub use memory::CostmapMemory;

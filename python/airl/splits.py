@@ -1,0 +1,99 @@
+"""The split of tracks, looks and starts into training, validation and test: one place.
+
+- **Training**: what datasets may be collected on. The paper's protocol is track A alone;
+  training across looks may also use random tracks ``random:1000`` to ``random:1999`` and
+  look shifts drawn with shift seeds from 1000 on.
+- **Validation**: what every setting and network is chosen on. Unseen random tracks with their
+  own looks, at look shifts 0 and 2 on shift seed 1, both directions, from the tuning starts
+  (``settings.TUNING_SEED``). A cell is a (track, shift, direction); a track where the oracle
+  did not finish every run was dropped before any method was scored on it (``VALIDATION_DROPPED``,
+  with its record).
+- **Test**: what is reported, never tuned on: the presets A-E, ``random:7`` and the tracks the
+  report already uses (``random:8``, ``random:9``), at shift seed 0 (the ladder's), from the
+  experiment's starts (``settings.EXPERIMENT_SEED``).
+
+A is both the training track and a test track, as in the paper (it is reported, never tuned
+on); no other track, and no start seed, is in two sets. ``tests/test_splits.py`` checks it.
+Torch-free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+from airl.settings import EXPERIMENT_SEED, TUNING_SEED
+
+#: The random tracks and shift seeds training data may use.
+TRAINING_RANDOM_SEEDS = range(1000, 2000)
+TRAINING_SHIFT_SEEDS = range(1000, 2**32)
+TRAINING_TRACKS = ("A",)
+
+#: Candidate validation tracks, fixed before any run; the suite is these less the dropped.
+VALIDATION_CANDIDATES = tuple(f"random:{s}" for s in range(200, 210))
+#: Candidates where the oracle (the planner on the true costmap, today's settings) did not
+#: finish every run: ``docs/results/validation_oracle.md``.
+VALIDATION_DROPPED: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A named set of evaluation cells: ``airl eval --suite NAME``."""
+
+    name: str
+    summary: str
+    tracks: tuple[str, ...]
+    shifts: tuple[int, ...]
+    shift_seed: int
+    #: The base seed of the starts (``airl eval --seed``).
+    seed: int
+    directions: tuple[str, ...] = ("ccw", "cw")
+    attempts: int = 2
+
+
+VALIDATION = Suite(
+    "validation",
+    "unseen random tracks with their own looks, shifts 0 and 2 on shift seed 1, tuning starts: what settings and networks are chosen on",
+    tuple(t for t in VALIDATION_CANDIDATES if t not in VALIDATION_DROPPED), (0, 2), 1, TUNING_SEED)
+TEST = Suite(
+    "test",
+    "the presets A-E and random:7, shift 0 (the ladder's shift seed 0), the experiment's starts: what is reported",
+    ("A", "B", "C", "D", "E", "random:7"), (0,), 0, EXPERIMENT_SEED, attempts=20)
+#: Test tracks beyond the suite that the report uses (the oracle on more random tracks).
+TEST_EXTRA = ("random:8", "random:9")
+
+SUITES = {s.name: s for s in (VALIDATION, TEST)}
+
+
+def suite(name: str) -> Suite:
+    """The suite called ``name``; another name is a ValueError listing them."""
+    if name not in SUITES:
+        raise ValueError(f"suite {name!r}: expected one of {', '.join(SUITES)}")
+    return SUITES[name]
+
+
+def random_seed(track: str) -> int | None:
+    """The seed of ``random:SEED``, or None for a preset."""
+    return int(track.split(":", 1)[1]) if track.startswith("random:") else None
+
+
+def is_training_track(track: str) -> bool:
+    seed = random_seed(track)
+    return track in TRAINING_TRACKS or (seed is not None and seed in TRAINING_RANDOM_SEEDS)
+
+
+def suite_score(rows: Sequence[dict], method: str) -> dict:
+    """A method's suite score, for one-lap runs: the share of runs that finished their lap per
+    cell (track, shift, direction), each cell weighed equally; with the cells' count, the
+    runs' and the mean cross-track error (m) over the runs."""
+    cells: dict[tuple, list[float]] = {}
+    cross = []
+    for r in rows:
+        if r["method"] == method:
+            cells.setdefault((r["track"], int(r["shift"]), r["direction"]), []).append(float(int(r["laps"]) >= 1))
+            cross.append(float(r["mean_cross_track"]))
+    if not cells:
+        raise ValueError(f"suite_score: no runs of {method!r}")
+    shares = [sum(v) / len(v) for v in cells.values()]
+    return {"method": method, "score": sum(shares) / len(shares), "cells": len(cells), "runs": len(cross),
+            "mean_cross_track": sum(cross) / len(cross)}

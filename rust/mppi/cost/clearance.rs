@@ -1,0 +1,393 @@
+//! Clearance: a cost that rises as the car nears cost, in metres on the ground. Nothing else
+//! pulls the car towards the middle of a binary costmap (Nav2 prices nearness through its
+//! inflation layer, AutoRally through a track cost that rises from the centre line).
+//!
+//! Once per control step the term builds a metric grid around the car: in image mode each
+//! cell's centre goes through the camera into the costmap (a cell the camera cannot see is
+//! not cost), in world mode the cells are the map's own. A Euclidean distance transform of
+//! the cost cells (exact within `reach`) turns it into the per-step cost
+//! `weight (1 - d / reach)^2` at distance d < reach, stored per cell, so a rollout step is one
+//! lookup at its reference point. The car's half-width is part of `reach`: the body itself is
+//! the crash term's to check.
+
+use crate::simd::f32x8;
+
+use super::{lanes_on_every_path, CostContext, CostTerm, Observation};
+use crate::camera::Projection;
+use crate::costmap::{ImageCostmap, WorldMap};
+use crate::dynamics::{Control, Lanes, State, LANES, X, Y};
+use crate::error::{check_non_negative, check_positive, Error, Result};
+
+/// The most cells a side of the image-mode grid may have (the grid is at most this squared).
+pub const MAX_CELLS: usize = 2048;
+/// The most cells `reach` may span: the transform's work grows with it.
+pub const MAX_REACH_CELLS: usize = 256;
+
+#[derive(Clone, Debug)]
+pub struct ClearanceCost {
+    /// The per-step cost on a cost cell; it falls to 0 at `reach`.
+    pub weight: f32,
+    /// Metres from the nearest cost at which the cost reaches 0.
+    pub reach: f32,
+    /// A value at or above this is cost; `None` takes the crash terms' defaults: 0.5 in
+    /// image mode (binary costmaps), 1.0 in world mode (the map's border).
+    pub threshold: Option<f32>,
+    /// The grid's cell size (m).
+    pub resolution: f32,
+    /// Image mode: the grid covers [-extent, extent) m on both ground axes about the reference
+    /// point at which the image was taken.
+    pub extent: f32,
+    /// This control step's costs, built by `observe` (start from `ClearanceGrid::default()`).
+    pub grid: ClearanceGrid,
+}
+
+impl Default for ClearanceCost {
+    fn default() -> Self {
+        Self { weight: 1.0, reach: 1.0, threshold: None, resolution: 0.2, extent: 8.0, grid: ClearanceGrid::default() }
+    }
+}
+
+impl PartialEq for ClearanceCost {
+    fn eq(&self, other: &Self) -> bool {
+        (self.weight, self.reach, self.threshold, self.resolution, self.extent)
+            == (other.weight, other.reach, other.threshold, other.resolution, other.extent)
+    }
+}
+
+/// The bounding box of the cost cells (empty while `lo > hi`).
+#[derive(Clone, Copy)]
+struct Bounds {
+    lo: [usize; 2],
+    hi: [usize; 2],
+}
+
+impl Default for Bounds {
+    fn default() -> Self {
+        Self { lo: [usize::MAX; 2], hi: [0; 2] }
+    }
+}
+
+impl Bounds {
+    #[inline(always)]
+    fn add(&mut self, i: usize, j: usize) {
+        self.lo = [self.lo[0].min(i), self.lo[1].min(j)];
+        self.hi = [self.hi[0].max(i), self.hi[1].max(j)];
+    }
+}
+
+/// The cost per cell, over the part of the grid within `reach` of some cost (elsewhere 0).
+#[derive(Clone, Debug, Default)]
+pub struct ClearanceGrid {
+    /// Ground position of cell (0, 0)'s corner, and the cell size.
+    origin: [f32; 2],
+    resolution: f32,
+    cols: usize,
+    rows: usize,
+    cost: Vec<f32>,
+    /// World mode: the map the grid was built from (its address and shape; a controller's
+    /// map never changes), so it is transformed once.
+    world: Option<(usize, usize, usize)>,
+}
+
+impl ClearanceCost {
+    pub fn new(weight: f32, reach: f32, threshold: Option<f32>, resolution: f32, extent: f32) -> Result<Self> {
+        let term = Self { weight, reach, threshold, resolution, extent, grid: ClearanceGrid::default() };
+        term.validate()?;
+        Ok(term)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        check_non_negative("clearance weight", self.weight)?;
+        check_positive("clearance reach", self.reach)?;
+        check_positive("clearance resolution", self.resolution)?;
+        check_positive("clearance extent", self.extent)?;
+        if let Some(t) = self.threshold {
+            if !t.is_finite() {
+                return Err(Error::config("clearance threshold", format!("must be finite, got {t}")));
+            }
+        }
+        self.check_reach(self.resolution)?;
+        let cells = self.side_cells();
+        if cells.is_none_or(|n| n > MAX_CELLS) {
+            return Err(Error::config(
+                "clearance extent",
+                format!("2 x extent / resolution must be at most {MAX_CELLS} cells, got 2 x {} / {}", self.extent, self.resolution),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `reach` in cells of size `res`, at most [`MAX_REACH_CELLS`].
+    fn check_reach(&self, res: f32) -> Result<usize> {
+        let cells = (self.reach / res).ceil();
+        if !(cells >= 1.0 && cells <= MAX_REACH_CELLS as f32) {
+            return Err(Error::config("clearance reach", format!("must span at most {MAX_REACH_CELLS} cells of {res} m, got {} m", self.reach)));
+        }
+        Ok(cells as usize)
+    }
+
+    /// Cells along a side of the image-mode grid.
+    fn side_cells(&self) -> Option<usize> {
+        let n = (2.0 * self.extent / self.resolution).ceil();
+        (n.is_finite() && n >= 1.0 && n <= MAX_CELLS as f32).then_some(n as usize)
+    }
+
+    /// The per-step cost at distance `d` (m) from the nearest cost.
+    #[inline]
+    fn cost_at(&self, d: f32) -> f32 {
+        let gap = 1.0 - d / self.reach;
+        if gap > 0.0 { self.weight * gap * gap } else { 0.0 }
+    }
+
+    /// Image mode: the cost cells are those whose centre the camera sees on a cost pixel.
+    fn build_image(&mut self, costmap: ImageCostmap<'_>, projection: &Projection) {
+        let threshold = self.threshold.unwrap_or(0.5);
+        let n = self.side_cells().expect("validated");
+        let (res, origin) = (self.resolution, [-self.extent, -self.extent]);
+        let mut cost_cells = vec![false; n * n];
+        let data = costmap.data();
+        let mut bounds = Bounds::default();
+        // Eight cells of a row at a time: the division is the loop's cost. The pixel is
+        // (U / w, V / w) as the crash term computes it (U times 1 / w).
+        let [a, b, c] = projection.rows.map(|r| r.map(f32x8::splat));
+        let (one, zero) = (f32x8::ONE, f32x8::ZERO);
+        let size = [f32x8::splat(projection.width), f32x8::splat(projection.height)];
+        let lane = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| l as f32));
+        let (res8, x0) = (f32x8::splat(res), f32x8::splat(origin[0] + 0.5 * res));
+        for j in 0..n {
+            let y = f32x8::splat(origin[1] + (j as f32 + 0.5) * res);
+            // The row's homogeneous pixel is linear in x.
+            let (a0, b0, c0) = (a[1] * y + a[3], b[1] * y + b[3], c[1] * y + c[3]);
+            for i0 in (0..n).step_by(LANES) {
+                let x = x0 + (f32x8::splat(i0 as f32) + lane) * res8;
+                let w = c[0] * x + c0;
+                let front = w.simd_gt(f32x8::splat(1e-6));
+                if front.to_bitmask() == 0 {
+                    continue;
+                }
+                let inv = one / front.select(w, one);
+                let (u, v) = ((a[0] * x + a0) * inv, (b[0] * x + b0) * inv);
+                let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(size[0]) & v.simd_lt(size[1]);
+                let lanes_in_row = if n - i0 >= LANES { u32::MAX } else { (1 << (n - i0)) - 1 };
+                let mut bits = inside.to_bitmask() & lanes_in_row;
+                let (u, v) = (u.to_array(), v.to_array());
+                while bits != 0 {
+                    let l = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    if data[costmap.index(u[l], v[l])] >= threshold {
+                        cost_cells[j * n + i0 + l] = true;
+                        bounds.add(i0 + l, j);
+                    }
+                }
+            }
+        }
+        self.set_grid(&cost_cells, n, n, origin, res, bounds);
+    }
+
+    /// World mode: the map's own cells, built once per map.
+    fn build_world(&mut self, map: &WorldMap) -> Result<()> {
+        let key = (map as *const WorldMap as usize, map.rows(), map.cols());
+        if self.grid.world == Some(key) {
+            return Ok(());
+        }
+        self.check_reach(map.resolution())?;
+        let threshold = self.threshold.unwrap_or(1.0);
+        let cost_cells: Vec<bool> = map.data().iter().map(|v| *v >= threshold).collect();
+        let mut bounds = Bounds::default();
+        for (j, row) in cost_cells.chunks_exact(map.cols()).enumerate() {
+            for (i, _) in row.iter().enumerate().filter(|(_, c)| **c) {
+                bounds.add(i, j);
+            }
+        }
+        // The map's values sit on its grid points: cell (i, j) is centred on point (i, j).
+        let (res, half) = (map.resolution(), 0.5 * map.resolution());
+        self.set_grid(&cost_cells, map.cols(), map.rows(), [map.origin()[0] - half, map.origin()[1] - half], res, bounds);
+        self.grid.world = Some(key);
+        Ok(())
+    }
+
+    /// The grid of costs from the cost cells of a `cols` x `rows` grid at `origin`, within
+    /// `bounds`: only their box grown by `reach` is transformed, the rest is 0.
+    fn set_grid(&mut self, cost_cells: &[bool], cols: usize, rows: usize, origin: [f32; 2], res: f32, bounds: Bounds) {
+        let Bounds { lo, hi } = bounds;
+        if lo[0] > hi[0] {
+            self.grid = ClearanceGrid { origin, resolution: res, cols: 0, rows: 0, cost: Vec::new(), world: None };
+            return;
+        }
+        // At most MAX_REACH_CELLS: checked by validate, or by build_world for the map's cells.
+        let reach = (self.reach / res).ceil() as usize;
+        let (i0, j0) = (lo[0].saturating_sub(reach), lo[1].saturating_sub(reach));
+        let (i1, j1) = ((hi[0] + reach).min(cols - 1), (hi[1] + reach).min(rows - 1));
+        let (w, h) = (i1 - i0 + 1, j1 - j0 + 1);
+        let d2 = squared_distance_within(|i, j| cost_cells[(j0 + j) * cols + i0 + i], w, h, reach);
+        // Squared distances are whole numbers of cells: one cost per value.
+        let table: Vec<f32> = (0..=2 * (reach + 1) * (reach + 1)).map(|d| self.cost_at((d as f32).sqrt() * res)).collect();
+        let cost = d2.iter().map(|d| table[*d as usize]).collect();
+        self.grid = ClearanceGrid { origin: [origin[0] + i0 as f32 * res, origin[1] + j0 as f32 * res], resolution: res, cols: w, rows: h, cost, world: None };
+    }
+
+    /// The grid's cost at ground point (x, y): 0 off the grid.
+    #[inline(always)]
+    fn at(&self, x: f32, y: f32) -> f32 {
+        let g = &self.grid;
+        let inv = 1.0 / g.resolution;
+        let (gx, gy) = ((x - g.origin[0]) * inv, (y - g.origin[1]) * inv);
+        // The negated comparison also catches NaN.
+        if !(gx >= 0.0 && gy >= 0.0 && gx < g.cols as f32 && gy < g.rows as f32) {
+            return 0.0;
+        }
+        g.cost[(gy as usize).min(g.rows - 1) * g.cols + (gx as usize).min(g.cols - 1)]
+    }
+}
+
+/// The squared Euclidean distance, in cells, from each cell of a `w` x `h` grid (row-major)
+/// to the nearest cell where `cost(i, j)`, exact up to `reach` cells and above `reach^2`
+/// beyond. Separable: the distance along each column (capped at reach + 1), then the least
+/// k^2 + g^2 over the row's cells within `reach`. Every pass is a loop over a whole row, which
+/// the compiler vectorises.
+fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> Vec<f32> {
+    let cap = (reach + 1) as f32;
+    let mut g = vec![cap; w * h];
+    for j in 0..h {
+        let (done, row) = g.split_at_mut(j * w);
+        let above = if j > 0 { Some(&done[(j - 1) * w..]) } else { None };
+        for (i, d) in row[..w].iter_mut().enumerate() {
+            *d = if cost(i, j) { 0.0 } else { above.map_or(cap, |a| (a[i] + 1.0).min(cap)) };
+        }
+    }
+    for j in (0..h.saturating_sub(1)).rev() {
+        let (row, below) = g.split_at_mut((j + 1) * w);
+        for (d, b) in row[j * w..].iter_mut().zip(&below[..w]) {
+            *d = d.min(b + 1.0);
+        }
+    }
+    for d in &mut g {
+        *d *= *d;
+    }
+    let mut d2 = g.clone();
+    for k in 1..reach.min(w.saturating_sub(1)) + 1 {
+        let kk = (k * k) as f32;
+        for (out, src) in d2.chunks_exact_mut(w).zip(g.chunks_exact(w)) {
+            for (o, s) in out[..w - k].iter_mut().zip(&src[k..]) {
+                *o = o.min(kk + s);
+            }
+            for (o, s) in out[k..].iter_mut().zip(&src[..w - k]) {
+                *o = o.min(kk + s);
+            }
+        }
+    }
+    d2
+}
+
+impl CostTerm for ClearanceCost {
+    fn name(&self) -> &'static str {
+        "ClearanceCost"
+    }
+
+    fn observe(&mut self, obs: &Observation<'_>) -> Result<()> {
+        match (obs.context.costmap, obs.context.projection, obs.context.world_map) {
+            (Some(map), Some(p), _) => self.build_image(map, &p),
+            (_, _, Some(map)) => self.build_world(map)?,
+            _ => self.grid = ClearanceGrid::default(),
+        }
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.grid = ClearanceGrid::default();
+    }
+
+    #[inline]
+    fn rollout_cost(&self, _: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
+        states.iter().map(|s| self.at(s[X], s[Y])).sum()
+    }
+
+    lanes_on_every_path!(ClearanceCost);
+}
+
+impl ClearanceCost {
+    #[inline(always)]
+    fn lanes(&self, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+        let g = &self.grid;
+        if g.cost.is_empty() {
+            return [0.0; LANES];
+        }
+        let zero = f32x8::ZERO;
+        let inv = f32x8::splat(1.0 / g.resolution);
+        let origin = [f32x8::splat(g.origin[0]), f32x8::splat(g.origin[1])];
+        let size = [f32x8::splat(g.cols as f32), f32x8::splat(g.rows as f32)];
+        let stride = f32x8::splat(g.cols as f32);
+        let mut total = zero;
+        for s in states {
+            let gx = (f32x8::from(s[X]) - origin[0]) * inv;
+            let gy = (f32x8::from(s[Y]) - origin[1]) * inv;
+            let inside = gx.simd_ge(zero) & gy.simd_ge(zero) & gx.simd_lt(size[0]) & gy.simd_lt(size[1]);
+            // SAFETY: lanes off the grid are 0; on it 0 <= gx < cols and 0 <= gy < rows, and
+            // the grid has at most MAX_CELLS^2 < 2^24 cells, so the flat index is exact.
+            let (col, row) = unsafe { (inside.select(gx, zero).trunc_in_range(), inside.select(gy, zero).trunc_in_range()) };
+            let index = std::hint::black_box(unsafe { (row * stride + col).to_i32_in_range() });
+            let values: Lanes = std::array::from_fn(|l| g.cost.get(index[l] as usize).copied().unwrap_or(0.0));
+            total += inside.select(f32x8::from(values), zero);
+        }
+        total.to_array()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The squared distance to the nearest cost cell, by looking at every cell.
+    fn brute(cells: &[bool], w: usize, h: usize) -> Vec<f32> {
+        (0..w * h)
+            .map(|k| {
+                let (i, j) = ((k % w) as f32, (k / w) as f32);
+                cells.iter().enumerate().filter(|(_, c)| **c).map(|(m, _)| {
+                    let (a, b) = ((m % w) as f32 - i, (m / w) as f32 - j);
+                    a * a + b * b
+                }).fold(f32::INFINITY, f32::min)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_transform_is_exact_within_reach() {
+        let mut rng = 12345u64;
+        for (w, h) in [(1, 1), (7, 3), (13, 17), (40, 9), (3, 40)] {
+            for density in [1u64, 5, 30] {
+                for reach in [1, 4, 10] {
+                    let cells: Vec<bool> = (0..w * h).map(|_| {
+                        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        (rng >> 33) % 100 < density
+                    }).collect();
+                    let got = squared_distance_within(|i, j| cells[j * w + i], w, h, reach);
+                    let limit = (reach * reach) as f32;
+                    for (k, (got, want)) in got.iter().zip(brute(&cells, w, h)).enumerate() {
+                        if want <= limit {
+                            assert_eq!(*got, want, "{w}x{h}, density {density}, reach {reach}, cell {k}");
+                        } else {
+                            assert!(*got > limit, "{w}x{h}, density {density}, reach {reach}, cell {k}: {got} for {want}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_cost_falls_from_the_border_to_the_middle() {
+        // A world map of a 4 m wide corridor along x: |y| in units of the half-width.
+        let (rows, cols, res) = (81, 201, 0.05f32);
+        let data = (0..rows).flat_map(|j| (0..cols).map(move |_| (j as f32 * res - 2.0).abs() / 1.5)).collect();
+        let map = WorldMap::new(data, rows, cols, [-5.0, -2.0], res).unwrap();
+        let mut term = ClearanceCost { reach: 1.0, ..Default::default() };
+        term.build_world(&map).unwrap();
+        // The border (map value 1) is 1.5 m off the centre line.
+        let at = |y: f32| term.at(0.0, y);
+        assert_eq!(at(0.0), 0.0);
+        assert!(at(0.6) > 0.0 && at(0.6) < at(1.0) && at(1.0) < at(1.4), "{} {} {}", at(0.6), at(1.0), at(1.4));
+        assert!((at(1.0) - (1.0 - 0.5f32).powi(2)).abs() < 0.03, "0.5 m from the border: {}", at(1.0));
+        assert_eq!(at(-1.0), at(1.0));
+        assert_eq!(term.at(0.0, 1.6), term.weight);
+    }
+}

@@ -1,0 +1,49 @@
+"""The split of tracks, looks and starts: training, validation and test never overlap."""
+
+import pytest
+
+from airl import Track
+from airl.settings import EXPERIMENT_SEED, TUNING_SEED
+from airl.splits import (TEST, TEST_EXTRA, TRAINING_RANDOM_SEEDS, TRAINING_SHIFT_SEEDS, TRAINING_TRACKS, VALIDATION,
+                         VALIDATION_CANDIDATES, VALIDATION_DROPPED, is_training_track, random_seed, suite, suite_score)
+
+
+def test_the_three_sets_never_overlap():
+    test = set(TEST.tracks) | set(TEST_EXTRA)
+    validation = set(VALIDATION.tracks)
+    assert not validation & test and not validation & set(TRAINING_TRACKS)
+    assert not any(is_training_track(t) for t in validation)
+    # A is the paper's training track and is reported, as in the paper: the one shared track.
+    assert {t for t in test if is_training_track(t)} == {"A"}
+    assert set(TRAINING_TRACKS) == {"A"}
+    # Looks: the test's shift seed and the validation's are not training's.
+    assert TEST.shift_seed != VALIDATION.shift_seed
+    assert TEST.shift_seed not in TRAINING_SHIFT_SEEDS and VALIDATION.shift_seed not in TRAINING_SHIFT_SEEDS
+    # Starts: the suites' base seeds differ.
+    assert (TEST.seed, VALIDATION.seed) == (EXPERIMENT_SEED, TUNING_SEED) and EXPERIMENT_SEED != TUNING_SEED
+    # Random tracks the report or the tuning cells use are in no training set.
+    for t in test | {"random:100", "random:101"}:
+        assert random_seed(t) is None or random_seed(t) not in TRAINING_RANDOM_SEEDS
+
+
+def test_the_validation_suite_is_shaped_like_the_test():
+    assert len(VALIDATION.tracks) >= 8
+    assert set(VALIDATION.tracks) == set(VALIDATION_CANDIDATES) - set(VALIDATION_DROPPED)
+    assert VALIDATION.shifts == (0, 2) and VALIDATION.directions == ("ccw", "cw")
+    assert "A" not in VALIDATION.tracks
+    for t in VALIDATION.tracks:
+        Track.named(t)  # each is a track
+
+
+def test_suites_by_name_and_their_score():
+    assert suite("validation") is VALIDATION
+    with pytest.raises(ValueError, match="expected one of validation, test"):
+        suite("train")
+    rows = [{"method": "m", "track": "t1", "shift": 0, "direction": "ccw", "laps": 1, "mean_cross_track": 0.2},
+            {"method": "m", "track": "t1", "shift": 0, "direction": "ccw", "laps": 0, "mean_cross_track": 0.4},
+            {"method": "m", "track": "t2", "shift": 2, "direction": "cw", "laps": 1, "mean_cross_track": 0.3},
+            {"method": "other", "track": "t2", "shift": 2, "direction": "cw", "laps": 0, "mean_cross_track": 0.3}]
+    # Cells weigh equally: (0.5 + 1) / 2, not 2 of 3 runs.
+    assert suite_score(rows, "m") == {"method": "m", "score": 0.75, "cells": 2, "runs": 3, "mean_cross_track": pytest.approx(0.3)}
+    with pytest.raises(ValueError, match="no runs"):
+        suite_score(rows, "absent")
