@@ -19,6 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import command_table, write_runs  # noqa: E402
+
 
 def _variant(text: str) -> tuple[str, list[str]]:
     name, sep, sets = text.partition("=")
@@ -49,6 +52,8 @@ def main() -> int:
     p.add_argument("--variants", nargs="+", type=_variant, default=[])
     p.add_argument("--shift", nargs="+", default=None, help="as airl eval --shift (default: the suite's)")
     p.add_argument("--attempts", default=None, help="as airl eval --attempts (default: the suite's)")
+    p.add_argument("--tracks", nargs="+", default=None, help="as airl eval --tracks (default: the suite's)")
+    p.add_argument("--laps", default=None, help="as airl eval --laps (a quick run; the score counts one-lap runs)")
     p.add_argument("--workers", default="0")
     p.add_argument("--markdown", help="also write the table here")
     p.add_argument("--csv", help="also write every run, with its variant, here")
@@ -65,21 +70,15 @@ def main() -> int:
             cmd = ["airl", "eval", "--suite", args.suite, "--out", str(out), "--methods", *args.methods, "--workers", args.workers, "--quiet"]
             cmd += ["--shift", *args.shift] if args.shift else []
             cmd += ["--attempts", args.attempts] if args.attempts else []
+            cmd += ["--tracks", *args.tracks] if args.tracks else []
+            cmd += ["--laps", args.laps] if args.laps else []
             cmd += ["--set", *sets] if sets else []
             print("$", " ".join(cmd), flush=True)
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             rows += [{"variant": name, **r} for r in csv.DictReader(open(out / "runs.csv"))]
     lines = table(rows)
-    print("\n".join(lines))
-    if args.markdown:
-        command = "python benches/suite_tuning.py " + " ".join(sys.argv[1:])
-        Path(args.markdown).write_text(f"`{command}`\n\n" + "\n".join(lines) + "\n")
-    if args.csv and not args.table_from:
-        with open(args.csv, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-    return 0
+    write_runs(rows, None if args.table_from else args.csv)
+    return command_table("suite_tuning.py", sys.argv[1:], lines, args.markdown)
 
 
 if __name__ == "__main__":

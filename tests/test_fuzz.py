@@ -22,7 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import airl
-from airl.costs import ImageCrashCost, SpeedCost, WorldMapCost
+from airl.costs import ClearanceCost, ImageCrashCost, SpeedCost, WorldMapCost
 
 ALLOWED = (ValueError, TypeError, MemoryError)
 CASES: dict[str, int] = {}
@@ -202,7 +202,8 @@ def _renderer():
 @given(junk, junk, junk, junk)
 def test_fuzz_cost_terms(a, b, c, d):
     for cls, keys in ((SpeedCost, ("desired_speed", "coeff")), (ImageCrashCost, ("coeff", "threshold", "outside_cost", "sticky", "footprint", "footprint_offset", "memory")),
-                      (WorldMapCost, ("track_coeff", "coeff", "threshold", "sticky", "footprint"))):
+                      (WorldMapCost, ("track_coeff", "coeff", "threshold", "sticky", "footprint")),
+                      (ClearanceCost, ("weight", "reach", "threshold", "resolution", "extent"))):
         for key, value in zip(keys, (a, b, c, d, a, b, c)):
             check(cls, **{key: value})
     check(airl.Mppi, SMALL, costs=a)

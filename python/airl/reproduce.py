@@ -171,6 +171,62 @@ register(Figure(
     (_EVAL + " --methods oracle --tracks random:8 --attempts 1 --laps 0.15",
      "cp {work}/eval/runs.csv {out}/eval_random_runs.csv", "cp {work}/eval/table.md {out}/eval_random_table.md"),
     8))
+_SUITE_TUNE = "python benches/suite_tuning.py --out {work}/t "
+register(Figure(
+    "validation-oracle", "the oracle (the planner before the clearance term) on the ten validation candidates: none dropped",
+    ("validation_oracle_runs.csv", "validation_oracle_table.md"),
+    (_EVAL + " --methods oracle --tracks " + " ".join(f"random:{s}" for s in range(200, 210)) + " --attempts 2 --laps 1 --seed 1 "
+     "--set clearance=0", "cp {work}/eval/runs.csv {out}/validation_oracle_runs.csv", "cp {work}/eval/table.md {out}/validation_oracle_table.md"),
+    (_EVAL + " --methods oracle --tracks random:200 --directions ccw --attempts 1 --laps 0.1 --seed 1 --set clearance=0",
+     "cp {work}/eval/runs.csv {out}/validation_oracle_runs.csv", "cp {work}/eval/table.md {out}/validation_oracle_table.md"),
+    12))
+register(Figure(
+    "clearance-tuning", "the clearance term's weight and reach, chosen with the oracle on the validation suite (docs/clearance.md)",
+    ("clearance_tuning_runs.csv", "clearance_tuning.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --variants none=clearance=0 w1r1.5=clearance=1,clearance.reach=1.5 "
+     "w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_tuning_runs.csv --markdown {out}/clearance_tuning.md",),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants none=clearance=0 "
+     "w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_tuning_runs.csv --markdown {out}/clearance_tuning.md",),
+    20))
+register(Figure(
+    "clearance-learned", "the clearance term for AIRL and ACP, with and without, on half the validation suite (random:200-204)",
+    ("clearance_learned_runs.csv", "clearance_learned.md"),
+    (_SUITE_TUNE + "--methods airl acp --tracks random:200 random:201 random:202 random:203 random:204 --attempts 1 "
+     "--variants none=clearance=0 w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_learned_runs.csv "
+     "--markdown {out}/clearance_learned.md",),
+    (_SUITE_TUNE + "--methods airl acp --tracks random:200 --attempts 1 --laps 0.1 --variants none=clearance=0 "
+     "w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_learned_runs.csv --markdown {out}/clearance_learned.md",),
+    30))
+register(Figure(
+    "clearance-cost", "what the clearance term adds to one image-space command, the two commands in turns",
+    ("clearance_cost.md",), ("python benches/clearance_cost.py --markdown {out}/clearance_cost.md",),
+    ("python benches/clearance_cost.py --pairs 20 --markdown {out}/clearance_cost.md",), 0.5))
+register(Figure(
+    "clearance-test", "the oracle with the clearance term on the test tracks A, B, C and random:7, 20 starts each way "
+    "(D and E: A's and B's geometry, equal by construction)",
+    ("clearance_test_runs.csv", "clearance_test_table.md"),
+    (_EVAL + " --methods oracle --tracks A B C random:7 --attempts 20 --laps 1",
+     "cp {work}/eval/runs.csv {out}/clearance_test_runs.csv", "cp {work}/eval/table.md {out}/clearance_test_table.md"),
+    (_EVAL + " --methods oracle --tracks B --directions ccw --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/clearance_test_runs.csv", "cp {work}/eval/table.md {out}/clearance_test_table.md"),
+    30))
+_LADDER = "python benches/speed_ladder.py --out {work}/l "
+register(Figure(
+    "speed-ladder", "the oracle at 8 and 6.5 m/s with the clearance term, planning with the kinematic or the dynamic model, "
+    "and what limits it on the validation suite",
+    ("speed_ladder_runs.csv", "speed_ladder_table.md", "speed_ladder_validation_runs.csv", "speed_ladder_validation.md"),
+    (_LADDER + "--rung 8:A,B:20 --rung 8:C,random:7:10 --rung 6.5:A,B,C,random:7:2 --csv {work}/kin.csv --markdown {work}/kin.md",
+     _LADDER + "--rung 8:A,B:10 --set model=dynamic --label dynamic --csv {work}/dyn.csv --markdown {work}/dyn.md",
+     "python benches/speed_ladder.py --table-from {work}/kin.csv {work}/dyn.csv --csv {out}/speed_ladder_runs.csv "
+     "--markdown {out}/speed_ladder_table.md",
+     _SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --variants kinematic=speed.desired_speed=8 "
+     "T90=speed.desired_speed=8,mppi.horizon=90 crash20=speed.desired_speed=8,crash.coeff=20 "
+     "dynamic=speed.desired_speed=8,model=dynamic --csv {out}/speed_ladder_validation_runs.csv --markdown {out}/speed_ladder_validation.md"),
+    (_LADDER + "--rung 8:B:1 --laps 0.2 --csv {work}/kin.csv --markdown {work}/kin.md",
+     "python benches/speed_ladder.py --table-from {work}/kin.csv --csv {out}/speed_ladder_runs.csv --markdown {out}/speed_ladder_table.md",
+     _SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants kinematic=speed.desired_speed=8 "
+     "--csv {out}/speed_ladder_validation_runs.csv --markdown {out}/speed_ladder_validation.md"),
+    60))
 register(Figure(
     "ladder", "the generalisation ladder: shifts 0-4 of the look on B and random:7, 10 starts each way",
     ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),

@@ -35,7 +35,7 @@ IMAGE_PLANNER: dict[str, Any] = {
     "model": "kinematic",
     "outside_cost": OUTSIDE_IMAGE_COST,   # per predicted point the camera cannot see
     "temperature": IMAGE_TEMPERATURE,     # in force only where target_ess is 0
-    "clearance": 0.0,     # the clearance term's weight (ClearanceCost); 0 leaves it out
+    "clearance": 2.0,     # the clearance term's weight (ClearanceCost, its reach 2 m); 0 leaves it out
 }
 #: Per method, where its settings differ from ``IMAGE_PLANNER`` (chosen on its own tuning
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
@@ -58,7 +58,10 @@ PROVENANCE: dict[str, str] = {
                           "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
     "IMAGE_TEMPERATURE": "docs/results/temperature.md and docs/results/temperature_runs.csv (airl reproduce temperature): Track A, "
                          "tuning seed 1, attempts 0-3 each way, AIRL with target_ess 0; in force only where target_ess is 0",
-    "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101",
+    "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101; "
+                     "clearance: docs/clearance.md, the validation suite: the oracle's weight and reach in "
+                     "docs/results/clearance_tuning.md (airl reproduce clearance-tuning), AIRL's and ACP's in "
+                     "docs/results/clearance_learned.md (airl reproduce clearance-learned)",
     "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); for today's costmap, AIRL's every planner setting "
                       "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced",
     "EXPERIMENT_SEED": "fixed before any run: the experiment's starts",

@@ -294,3 +294,60 @@ fn bad_clearances_are_errors() {
     }
     assert!(ClearanceCost::default().validate().is_ok());
 }
+
+/// The squared distance to the nearest cost cell, by looking at every cell.
+fn brute_squared_distance(cells: &[bool], w: usize, h: usize) -> Vec<f32> {
+    (0..w * h)
+        .map(|k| {
+            let (i, j) = ((k % w) as f32, (k / w) as f32);
+            cells.iter().enumerate().filter(|(_, c)| **c).map(|(m, _)| {
+                let (a, b) = ((m % w) as f32 - i, (m / w) as f32 - j);
+                a * a + b * b
+            }).fold(f32::INFINITY, f32::min)
+        })
+        .collect()
+}
+
+#[test]
+fn the_clearance_transform_is_exact_within_reach() {
+    let mut rng = 12345u64;
+    for (w, h) in [(1, 1), (7, 3), (13, 17), (40, 9), (3, 40)] {
+        for density in [1u64, 5, 30] {
+            for reach in [1, 4, 10] {
+                let cells: Vec<bool> = (0..w * h).map(|_| {
+                    rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    (rng >> 33) % 100 < density
+                }).collect();
+                let got = squared_distance_within(|i, j| cells[j * w + i], w, h, reach);
+                let limit = (reach * reach) as f32;
+                for (k, (got, want)) in got.iter().zip(brute_squared_distance(&cells, w, h)).enumerate() {
+                    if want <= limit {
+                        assert_eq!(*got, want, "{w}x{h}, density {density}, reach {reach}, cell {k}");
+                    } else {
+                        assert!(*got > limit, "{w}x{h}, density {density}, reach {reach}, cell {k}: {got} for {want}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn world_clearance_falls_from_the_border_to_the_middle() {
+    // A world map of a 4 m wide strip along x: |y| over 1.5, so the border (1) is 1.5 m off the axis.
+    let (rows, cols, res) = (81, 201, 0.05f32);
+    let data = (0..rows).flat_map(|j| (0..cols).map(move |_| (j as f32 * res - 2.0).abs() / 1.5)).collect();
+    let map = WorldMap::new(data, rows, cols, [-5.0, -2.0], res).unwrap();
+    let mut term = ClearanceCost { weight: 1.0, reach: 1.0, ..Default::default() };
+    let context = CostContext { costmap: None, projection: None, world_map: Some(&map) };
+    term.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
+    let at = |y: f32| term.rollout_cost(&context, &[at(0.0, y, 5.0)], &[[0.0; 2]]);
+    assert_eq!(at(0.0), 0.0);
+    assert!(at(0.6) > 0.0 && at(0.6) < at(1.0) && at(1.0) < at(1.4), "{} {} {}", at(0.6), at(1.0), at(1.4));
+    assert!((at(1.0) - 0.25).abs() < 0.03, "0.5 m from the border: {}", at(1.0));
+    assert_eq!(at(-1.0), at(1.0));
+    assert_eq!(at(1.6), 1.0);
+    // A reach of more than 256 of the map's cells is refused when the map is seen.
+    let mut wide = ClearanceCost { reach: 20.0, ..Default::default() };
+    assert!(wide.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).is_err());
+}

@@ -23,6 +23,7 @@ pub const MAX_CELLS: usize = 2048;
 /// The most cells `reach` may span: the transform's work grows with it.
 pub const MAX_REACH_CELLS: usize = 256;
 
+/// The defaults were chosen on the validation suite with the oracle (`docs/clearance.md`).
 #[derive(Clone, Debug)]
 pub struct ClearanceCost {
     /// The per-step cost on a cost cell; it falls to 0 at `reach`.
@@ -43,7 +44,7 @@ pub struct ClearanceCost {
 
 impl Default for ClearanceCost {
     fn default() -> Self {
-        Self { weight: 1.0, reach: 1.0, threshold: None, resolution: 0.2, extent: 8.0, grid: ClearanceGrid::default() }
+        Self { weight: 2.0, reach: 2.0, threshold: None, resolution: 0.2, extent: 8.0, grid: ClearanceGrid::default() }
     }
 }
 
@@ -245,7 +246,8 @@ impl ClearanceCost {
 /// beyond. Separable: the distance along each column (capped at reach + 1), then the least
 /// k^2 + g^2 over the row's cells within `reach`. Every pass is a loop over a whole row, which
 /// the compiler vectorises.
-fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> Vec<f32> {
+#[doc(hidden)]
+pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> Vec<f32> {
     let cap = (reach + 1) as f32;
     let mut g = vec![cap; w * h];
     for j in 0..h {
@@ -330,64 +332,5 @@ impl ClearanceCost {
             total += inside.select(f32x8::from(values), zero);
         }
         total.to_array()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The squared distance to the nearest cost cell, by looking at every cell.
-    fn brute(cells: &[bool], w: usize, h: usize) -> Vec<f32> {
-        (0..w * h)
-            .map(|k| {
-                let (i, j) = ((k % w) as f32, (k / w) as f32);
-                cells.iter().enumerate().filter(|(_, c)| **c).map(|(m, _)| {
-                    let (a, b) = ((m % w) as f32 - i, (m / w) as f32 - j);
-                    a * a + b * b
-                }).fold(f32::INFINITY, f32::min)
-            })
-            .collect()
-    }
-
-    #[test]
-    fn the_transform_is_exact_within_reach() {
-        let mut rng = 12345u64;
-        for (w, h) in [(1, 1), (7, 3), (13, 17), (40, 9), (3, 40)] {
-            for density in [1u64, 5, 30] {
-                for reach in [1, 4, 10] {
-                    let cells: Vec<bool> = (0..w * h).map(|_| {
-                        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                        (rng >> 33) % 100 < density
-                    }).collect();
-                    let got = squared_distance_within(|i, j| cells[j * w + i], w, h, reach);
-                    let limit = (reach * reach) as f32;
-                    for (k, (got, want)) in got.iter().zip(brute(&cells, w, h)).enumerate() {
-                        if want <= limit {
-                            assert_eq!(*got, want, "{w}x{h}, density {density}, reach {reach}, cell {k}");
-                        } else {
-                            assert!(*got > limit, "{w}x{h}, density {density}, reach {reach}, cell {k}: {got} for {want}");
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn the_cost_falls_from_the_border_to_the_middle() {
-        // A world map of a 4 m wide corridor along x: |y| in units of the half-width.
-        let (rows, cols, res) = (81, 201, 0.05f32);
-        let data = (0..rows).flat_map(|j| (0..cols).map(move |_| (j as f32 * res - 2.0).abs() / 1.5)).collect();
-        let map = WorldMap::new(data, rows, cols, [-5.0, -2.0], res).unwrap();
-        let mut term = ClearanceCost { reach: 1.0, ..Default::default() };
-        term.build_world(&map).unwrap();
-        // The border (map value 1) is 1.5 m off the centre line.
-        let at = |y: f32| term.at(0.0, y);
-        assert_eq!(at(0.0), 0.0);
-        assert!(at(0.6) > 0.0 && at(0.6) < at(1.0) && at(1.0) < at(1.4), "{} {} {}", at(0.6), at(1.0), at(1.4));
-        assert!((at(1.0) - (1.0 - 0.5f32).powi(2)).abs() < 0.03, "0.5 m from the border: {}", at(1.0));
-        assert_eq!(at(-1.0), at(1.0));
-        assert_eq!(term.at(0.0, 1.6), term.weight);
     }
 }

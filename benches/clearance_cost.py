@@ -1,0 +1,72 @@
+"""What the clearance term adds to one image-space command, measured in turns: two
+controllers, the same but for the term (the 2 m corridor costmap of benches/mppi.rs, the
+body footprint, K = 2048, T = 60, 2 threads), their commands alternated so that the machine's
+drift falls on both alike; the medians and the median of the paired differences.
+
+    python benches/clearance_cost.py --markdown docs/results/clearance_cost.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _cpu() -> str:
+    try:
+        return next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+    except (OSError, StopIteration):
+        return platform.machine()
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--pairs", type=int, default=400)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--markdown")
+    args = p.parse_args()
+
+    from airl import BicycleModel, Camera, Mppi, MppiConfig
+    from airl.costs import ClearanceCost, ImageCrashCost, SpeedCost
+    from airl.sim.env import body_footprint
+
+    cam = Camera()
+    px = np.stack(np.meshgrid(np.arange(cam.width) + 0.5, np.arange(cam.height) + 0.5), -1).reshape(-1, 2)
+    ground, ok = cam.ground_points(px)
+    costmap = (ok & (np.abs(ground[:, 1]) > 1.0)).astype(np.float32).reshape(cam.height, cam.width)
+    state = np.array([0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0])
+    config = MppiConfig(num_threads=args.threads)
+    base = [SpeedCost(), ImageCrashCost(**body_footprint())]
+    plain = Mppi(config, BicycleModel("kinematic"), camera=cam, costs=base)
+    clear = Mppi(config, BicycleModel("kinematic"), camera=cam, costs=[*base, ClearanceCost()])
+    times = {"plain": [], "clearance": []}
+    for _ in range(50):  # warm up
+        plain.command(state, costmap)
+        clear.command(state, costmap)
+    for i in range(args.pairs):
+        order = (("plain", plain), ("clearance", clear)) if i % 2 == 0 else (("clearance", clear), ("plain", plain))
+        for name, m in order:
+            t0 = time.perf_counter_ns()
+            m.command(state, costmap)
+            times[name].append((time.perf_counter_ns() - t0) / 1e6)
+    a, b = np.array(times["plain"]), np.array(times["clearance"])
+    lines = [f"`python benches/clearance_cost.py {' '.join(sys.argv[1:])}`", "",
+             f"{_cpu()}, {args.threads} threads, {args.pairs} pairs in turns (order alternated); ms per command",
+             "", "| command | median | p10 | p90 |", "| --- | --- | --- | --- |",
+             *(f"| {n} | {np.median(v):.3f} | {np.percentile(v, 10):.3f} | {np.percentile(v, 90):.3f} |" for n, v in (("footprint", a), ("footprint + clearance", b))),
+             "", f"The term adds {np.median(b - a):.3f} ms per command (median of the paired differences; "
+             f"p25 {np.percentile(b - a, 25):.3f}, p75 {np.percentile(b - a, 75):.3f}), "
+             f"{100 * (np.median(b) / np.median(a) - 1):.1f} % of the command's median."]
+    print("\n".join(lines))
+    if args.markdown:
+        Path(args.markdown).write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
