@@ -175,8 +175,9 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     assert np.isclose(cfg.actuator_lag, 0.1)
     assert (c.source.extractor.layer, c.source.extractor.binarize, c.source.extractor.border) == ("conv6", "otsu", 4)
     assert c.source.extractor.islands == 200
-    speed, crash = image_costs(5.0, c.planner)
+    speed, crash, clearance = image_costs(5.0, c.planner)
     assert np.isclose(speed.coeff, 2.5) and np.isclose(speed.desired_speed, 3.0)  # given, it wins over the track's
+    assert clearance.weight == settings.IMAGE_PLANNER["clearance"] and len(image_costs(5.0, {"clearance": 0.0})) == 2
     assert np.isclose(crash.coeff, 0.5) and crash.footprint is None  # AIRL's own: the CG
     # Nothing given: the frozen values, read from the Rust defaults.
     plain = make_controller("airl", desired_speed=5.0)
