@@ -6,7 +6,8 @@ cross-track error per variant and method.
     python benches/suite_tuning.py --out results/clearance --methods oracle --shift 0 --attempts 1 \\
         --variants none=clearance=0 w1r1.5=clearance=1,clearance.reach=1.5 --markdown docs/results/clearance_tuning.md
 
-``--table-from RUNS.csv`` prints the table of committed runs (a ``variant`` column).
+``--table-from RUNS.csv`` prints the table of committed runs (a ``variant`` column, or the
+runs.csv of one ``airl eval`` whose methods are the candidates).
 """
 
 from __future__ import annotations
@@ -35,9 +36,11 @@ def table(rows: list[dict]) -> list[str]:
 
     lines = ["| variant | method | runs | cells | score (laps finished per cell) | crashed | mean cross-track (m) | max cross-track, mean of runs (m) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for variant in dict.fromkeys(r["variant"] for r in rows):
-        for method in dict.fromkeys(r["method"] for r in rows if r["variant"] == variant):
-            rs = [r for r in rows if (r["variant"], r["method"]) == (variant, method)]
+    # Runs of one `airl eval` (methods, no variants) read as the variant "-".
+    v = lambda r: r.get("variant") or "-"  # noqa: E731
+    for variant in dict.fromkeys(v(r) for r in rows):
+        for method in dict.fromkeys(r["method"] for r in rows if v(r) == variant):
+            rs = [r for r in rows if (v(r), r["method"]) == (variant, method)]
             sc = suite_score(rs, method)
             lines.append(f"| {variant} | {method} | {sc['runs']} | {sc['cells']} | {sc['score']:.3f} | {sum(int(r['crashed']) for r in rs)} | "
                          f"{sc['mean_cross_track']:.3f} | {np.mean([float(r['max_cross_track']) for r in rs]):.3f} |")

@@ -108,6 +108,29 @@ def test_collect_writes_and_resumes(tmp_path):
     assert json.loads((out / "manifest.json").read_text())["meta"]["tracks"] == ["B", "C"]
 
 
+def test_collect_across_looks_draws_each_episode_from_the_training_split_and_resumes(tmp_path):
+    from airl.splits import TrainingLooks, is_training_look
+
+    kw = dict(looks="across", num_samples=64, episode_seconds=0.3, shard_frames=16, progress=False, seed=3)
+    whole = collect(str(tmp_path / "whole"), frames=75, **kw)
+    collect(str(tmp_path / "cut"), frames=29, **kw)  # stops in the middle of an episode
+    collect(str(tmp_path / "cut"), frames=75, **kw)
+    a, b = _fields(tmp_path / "whole"), _fields(tmp_path / "cut")
+    for k, v in a.items():
+        assert np.array_equal(b[k], v), f"{k} differs after resuming"
+    looks = [TrainingLooks().draw(3, e) for e in range(whole["episodes"])]
+    assert all(is_training_look(lk) for lk in looks)
+    # Each frame was driven on its episode's drawn track (the look is recomputed from the seed).
+    assert list(a["track"]) == [looks[e].track for e in a["episode"]]
+    assert len({lk.track for lk in looks}) > 3
+    meta = json.loads((tmp_path / "whole" / "manifest.json").read_text())["meta"]
+    assert meta["looks"]["name"] == "across" and meta["tracks"] == []
+    with pytest.raises(ValueError, match="tracks"):
+        collect(str(tmp_path / "x"), frames=5, looks="across", tracks=["A"], progress=False)
+    with pytest.raises(ValueError, match="looks"):
+        collect(str(tmp_path / "x"), frames=5, looks="everywhere", progress=False)
+
+
 def test_dagger_hook_mixes_the_learner_in(tmp_path):
     calls = []
 
@@ -164,7 +187,7 @@ def test_show_track_writes_a_figure(tmp_path):
 
 def _fields(root):
     r = DatasetReader(root)
-    return {k: r.field(k) for k in ("image", "state", "expert", "applied", "episode", "step", "seed")}
+    return {k: r.field(k) for k in ("image", "state", "expert", "applied", "episode", "step", "seed", "track")}
 
 
 def test_collect_resumed_or_repaired_equals_one_uninterrupted_run(tmp_path):

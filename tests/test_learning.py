@@ -912,3 +912,79 @@ def test_the_package_carries_the_default_networks_and_a_checkout_the_archived_on
     assert archived() == []
     with pytest.raises(ValueError, match="no such bundled network.*weights/ folder"):
         check_bundled("pan-cpu-A-aug")
+
+
+def test_visual_backprop_multiplies_each_deeper_kernel_mean_into_the_shallower_one():
+    net, pics = small_net(), images(2)
+    vbp = CostmapExtractor(net, layer="conv6", reduce="vbp", binarize=None)
+    x = torch.from_numpy(pics)
+    means = {n: net.features(x, n).mean(1, keepdim=True).detach() for n in ("conv1", "conv2", "conv3", "conv4", "conv5", "conv6")}
+    mask = means["conv6"] * means["conv5"]
+    mask = torch.nn.functional.interpolate(mask, size=(64, 80), mode="bilinear", align_corners=False) * means["conv4"] * means["conv3"]
+    mask = torch.nn.functional.interpolate(mask, size=(128, 160), mode="bilinear", align_corners=False) * means["conv2"] * means["conv1"]
+    raw, single = vbp._raw(pics)
+    assert not single and raw.shape == (2, 128, 160)
+    np.testing.assert_allclose(raw, mask[:, 0].numpy(), rtol=1e-4, atol=1e-9)
+    assert set(np.unique(CostmapExtractor(net, layer="conv6", reduce="vbp")(pics))) <= {0.0, 1.0}
+    with pytest.raises(ValueError, match="vbp"):
+        CostmapExtractor(net, layer="conv4+pool3", reduce="vbp")
+    with pytest.raises(ValueError, match="reduce"):
+        CostmapExtractor(net, reduce="median")
+
+
+def test_decision_weighted_kernels_are_the_taylor_criterion_stored_with_the_network(tmp_path):
+    from airl.learning.checkpoint import update_info
+    from airl.learning.costmap import kernel_weights
+
+    net, pics = small_net(), images(3)
+    speeds = np.full((3, 4), 20.0, np.float32)
+    w = kernel_weights(net, pics, speeds, ("conv4", "pool3"))
+    assert [len(w["conv4"]), len(w["pool3"])] == [net.conv4.out_channels, net.conv6.out_channels]
+    assert all(p.grad is None for p in net.parameters()) and not net.training
+    # By hand for one frame at a time: |mean over pixels of a * d steering / d a|, averaged.
+    by_hand = np.zeros(net.conv4.out_channels)
+    for i in range(3):
+        a = net.features(torch.from_numpy(pics[i:i + 1]), "conv4").detach().requires_grad_()
+        x = a
+        for name in ("pool2", "conv5", "conv6", "pool3"):
+            x = getattr(net, name)(x) if name.startswith("pool") else torch.relu(getattr(net, name)(x))
+        net.head(x, torch.from_numpy(speeds[i:i + 1]))[0, 1].backward()
+        by_hand += (a * a.grad).mean(dim=(2, 3)).abs()[0].detach().double().numpy() / 3
+    np.testing.assert_allclose(w["conv4"], by_hand, rtol=1e-4, atol=1e-10)
+    # Stored in the checkpoint's JSON, read back by reduce="weighted".
+    stem = save_checkpoint(tmp_path / "net", net)
+    update_info(stem, {"kernel_weights": w})
+    extractor = CostmapExtractor(str(stem), layer="conv4+pool3", reduce="weighted", binarize=None)
+    raw, _ = CostmapExtractor(net, layer="conv4", reduce="weighted", binarize=None, kernel_weights=w)._raw(pics)
+    acts = net.features(torch.from_numpy(pics), "conv4").detach()
+    share = torch.tensor(w["conv4"], dtype=torch.float32) / sum(w["conv4"])
+    np.testing.assert_allclose(raw, (acts * share.view(1, -1, 1, 1)).sum(1).numpy(), rtol=1e-4, atol=1e-7)
+    assert extractor(pics).shape == (3, 128, 160)
+    with pytest.raises(ValueError, match="kernel_weights"):
+        CostmapExtractor(net, reduce="weighted")  # none stored
+    with pytest.raises(ValueError, match="kernel_weights"):
+        CostmapExtractor(net, layer="conv6", reduce="weighted", kernel_weights=w)
+    with pytest.raises(ValueError, match="kernel_weights"):
+        CostmapExtractor(net, layer="conv4", reduce="weighted", kernel_weights={"conv4": [-1.0] * 8})
+    with pytest.raises(ValueError, match="kernel_weights"):
+        CostmapExtractor(net, kernel_weights=w)  # only with reduce="weighted"
+
+
+def test_the_kernel_weights_command_writes_them_into_the_checkpoint_and_the_weighted_reading_reads_them(tiny_dataset, tmp_path):
+    import subprocess
+    import sys
+
+    stem = save_checkpoint(tmp_path / "net", small_net(), {"epoch": 1})
+    weights_before = (tmp_path / "net.safetensors").read_bytes()
+    done = subprocess.run([sys.executable, "-m", "airl.cli", "kernel-weights", str(stem), "--data", tiny_dataset, "--frames", "20",
+                           "--layers", "conv6"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "conv6: 16 kernels" in done.stdout
+    info = load_checkpoint(stem).info
+    assert info["epoch"] == 1 and len(info["kernel_weights"]["conv6"]) == 16
+    assert info["kernel_weights_from"] == {"data": tiny_dataset, "frames": 20, "output": "steering", "criterion": "taylor"}
+    assert (tmp_path / "net.safetensors").read_bytes() == weights_before
+    assert CostmapExtractor(str(stem), layer="conv6", reduce="weighted")(images(1)[0]).shape == (128, 160)
+    bad = subprocess.run([sys.executable, "-m", "airl.cli", "kernel-weights", str(stem), "--data", str(tmp_path / "none")],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "none" in bad.stderr

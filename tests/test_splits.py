@@ -5,7 +5,8 @@ import pytest
 from airl import Track
 from airl.settings import EXPERIMENT_SEED, TUNING_SEED
 from airl.splits import (TEST, TEST_EXTRA, TRAINING_RANDOM_SEEDS, TRAINING_SHIFT_SEEDS, TRAINING_TRACKS, VALIDATION,
-                         VALIDATION_CANDIDATES, VALIDATION_DROPPED, is_training_track, random_seed, suite, suite_score)
+                         VALIDATION_CANDIDATES, VALIDATION_DROPPED, Look, TrainingLooks,
+                         is_training_look, is_training_track, random_seed, suite, suite_score)
 
 
 def test_the_three_sets_never_overlap():
@@ -47,3 +48,19 @@ def test_suites_by_name_and_their_score():
     assert suite_score(rows, "m") == {"method": "m", "score": 0.75, "cells": 2, "runs": 3, "mean_cross_track": pytest.approx(0.3)}
     with pytest.raises(ValueError, match="no runs"):
         suite_score(rows, "absent")
+
+
+def test_the_training_looks_stay_in_the_training_split():
+    looks = TrainingLooks()
+    drawn = [looks.draw(seed, e) for seed in (0, 1) for e in range(400)]
+    assert all(is_training_look(lk) for lk in drawn)
+    assert drawn[:5] == [looks.draw(0, e) for e in range(5)]  # a function of (seed, episode) alone
+    share_a = sum(lk.track == "A" for lk in drawn) / len(drawn)
+    assert abs(share_a - looks.a_share) < 0.06
+    assert {lk.shift for lk in drawn} == set(range(5))
+    # No validation or test look is a training look.
+    for t in VALIDATION.tracks + TEST.tracks + TEST_EXTRA:
+        for shift in (0, 2):
+            for shift_seed in (TEST.shift_seed, VALIDATION.shift_seed):
+                lk = Look(t, shift, shift_seed)
+                assert not is_training_look(lk) or (t == "A" and shift == 0)

@@ -13,7 +13,7 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     from airl.data.collect import collect
 
     given = _given(args, tracks="tracks", frames="frames", seed="seed", desired_speed="speed", num_samples="samples",
-                   episode_seconds="episode_seconds")
+                   episode_seconds="episode_seconds", looks="looks")
     if args.noise is not None:
         given["noise"] = (args.noise, args.noise)
     result = collect(args.out, progress=not args.quiet, **given)
@@ -108,6 +108,32 @@ def _cmd_export(args: argparse.Namespace) -> int:
     stem = export(args.checkpoint, args.out, note)
     size = stem.with_suffix(".safetensors").stat().st_size
     print(f"wrote {stem}.safetensors ({size / 1e6:.1f} MB, float16) and {stem}.json")
+    return 0
+
+
+def _cmd_kernel_weights(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from airl.data.format import DatasetReader
+    from airl.learning.checkpoint import update_info
+    from airl.learning.costmap import kernel_weights
+    from airl.learning.pretrained import load_model
+
+    model = load_model(args.checkpoint)
+    reader = DatasetReader(args.data)
+    n = min(args.frames, len(reader))
+    if n < 1:
+        raise ValueError(f"--frames: expected >= 1, got {args.frames}")
+    picks = np.linspace(0, len(reader) - 1, n).round().astype(np.int64)
+    images, speeds = reader.field("image")[picks], reader.field("wheel_speeds")[picks]
+    weights = kernel_weights(model, images, speeds, tuple(args.layers), output=("throttle", "steering").index(args.output))
+    path = update_info(args.checkpoint, {"kernel_weights": weights, "kernel_weights_from": {
+        "data": str(args.data), "frames": int(n), "output": args.output, "criterion": "taylor"}})
+    for name, w in weights.items():
+        w = np.asarray(w)
+        top = np.sort(w)[::-1]
+        print(f"{name}: {len(w)} kernels; the top quarter holds {top[: max(1, len(w) // 4)].sum() / w.sum():.0%} of the weight")
+    print(f"wrote the weights into {path}")
     return 0
 
 
@@ -347,7 +373,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("collect", help="drive the map expert and record a dataset (resumable)",
                        description="Options left out take airl.data.collect.collect's defaults.")
     p.add_argument("--out", required=True, help="dataset folder (created, or resumed if it holds a dataset)")
-    p.add_argument("--tracks", nargs="+", type=_track_name, help="tracks to drive, in turn (default A)")
+    p.add_argument("--tracks", nargs="+", type=_track_name, help="tracks to drive, in turn, each in its own look (default A)")
+    p.add_argument("--looks", choices=("own", "across"),
+                   help="'across': each episode draws its track, look shift and shift seed from the training split "
+                        "(airl.splits.TrainingLooks; leave --tracks out); default 'own'")
     p.add_argument("--frames", type=int, help="frames the dataset should hold")
     p.add_argument("--seed", type=int)
     p.add_argument("--noise", type=float, help="std of the noise on the executed controls")
@@ -465,6 +494,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output stem (default: the package's bundled weights)")
     p.add_argument("--note", default=None, help="JSON object merged into the checkpoint's info")
     p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser("kernel-weights", help="store each kernel's share in the network's decision in a checkpoint, "
+                                              "for CostmapExtractor(reduce='weighted')",
+                       description="The Taylor criterion, mean over frames of |mean over pixels of a_k * d output / d a_k|, "
+                                   "over frames spread evenly through a dataset (the network's training data); written into "
+                                   "the checkpoint's JSON (info.kernel_weights), the weights untouched.")
+    p.add_argument("checkpoint", help="a checkpoint (path stem, .safetensors or .json); its JSON is updated")
+    p.add_argument("--data", required=True, help="a dataset folder (airl collect)")
+    p.add_argument("--frames", type=int, default=2000, help="frames used, spread evenly")
+    p.add_argument("--layers", nargs="+", default=["conv4", "pool3", "conv6"], help="layers to weigh")
+    p.add_argument("--output", choices=("steering", "throttle"), default="steering", help="the output whose decision is weighed")
+    p.set_defaults(func=_cmd_kernel_weights)
     return parser
 
 

@@ -227,6 +227,54 @@ register(Figure(
      _SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants kinematic=speed.desired_speed=8 "
      "--csv {out}/speed_ladder_validation_runs.csv --markdown {out}/speed_ladder_validation.md"),
     60))
+# Issue 32: the data across looks, the readings beyond the kernel mean, the networks on validation (docs/looks.md).
+_LOOKS_TRAIN = ("airl train --data data/looks60k --out runs/cpu-looks60k-aug --preset cpu --epochs 5 --lr 3e-4 --weight-init glorot "
+                "--seed 0 --threads 2 --augment")
+_KERNELS = "airl kernel-weights {net} --data {data} --layers conv4 pool3"
+register(Figure(
+    "looks-weights", "the augmented recipe of frames60k-weights on 60k frames drawn across looks (airl collect --looks across: "
+    "A and random:1000-1999, shifts 0-4), bundled as pan-cpu-looks60k-aug with its decision weights",
+    ("figures/training_loss_cpu_looks60k_aug.png",),
+    ("airl collect --out data/looks60k --looks across --frames 60000 --episode-seconds 8 --seed 0", _LOOKS_TRAIN,
+     "cp runs/cpu-looks60k-aug/loss.png {out}/figures/training_loss_cpu_looks60k_aug.png",
+     "airl export runs/cpu-looks60k-aug/best --out weights/pan-cpu-looks60k-aug",
+     _KERNELS.format(net="weights/pan-cpu-looks60k-aug", data="data/looks60k")),
+    ("airl collect --out {work}/data --looks across --frames 600 --episode-seconds 2 --seed 0",
+     "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 --threads 2 "
+     "--augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_looks60k_aug.png"),
+    75, extra_files=("weights/pan-cpu-looks60k-aug.json",)))
+register(Figure(
+    "kernel-weights", "the decision weights (Taylor criterion, steering) of the A-only networks over 2000 frames of A's training data "
+    "(the first 6000 frames of A20k and A60k: the same seed)", (),
+    ("airl collect --out data/A6k --tracks A --frames 6000 --seed 0",
+     _KERNELS.format(net="python/airl/weights/pan-cpu-A-aug-dagger", data="data/A6k"),
+     _KERNELS.format(net="weights/pan-cpu-A60k-aug", data="data/A6k")),
+    (_COLLECT_QUICK, "cp python/airl/weights/pan-cpu-A-aug-dagger.json python/airl/weights/pan-cpu-A-aug-dagger.safetensors {work}/",
+     _KERNELS.format(net="{work}/pan-cpu-A-aug-dagger", data="{work}/data") + " --frames 50"),
+    3, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger.json", "weights/pan-cpu-A60k-aug.json")))
+_READINGS = " ".join(f"airl:::{n} airl:::{n}::weighted airl:conv6::{n}::vbp" for n in ("pan-cpu-A-aug-dagger", "pan-cpu-A60k-aug", "pan-cpu-looks60k-aug"))
+register(Figure(
+    "costmap-score-readings", "stage 1 of docs/looks.md: the three networks read three ways (kernel mean, decision-weighted, "
+    "VisualBackProp), offline on the ten validation tracks", ("costmap_score_readings.csv", "costmap_score_readings.md"),
+    (f"airl costmap-score --methods {_READINGS} --tracks " + " ".join(f"random:{s}" for s in range(200, 210)) + " --frames 100 "
+     "--out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_readings.csv",
+     "python benches/score_table.py {out}/costmap_score_readings.csv --markdown {out}/costmap_score_readings.md"),
+    ("airl costmap-score --methods airl:::pan-cpu-A-aug-dagger::weighted airl:conv6::pan-cpu-A-aug-dagger::vbp --tracks random:200 "
+     "--frames 5 --out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_readings.csv",
+     "python benches/score_table.py {out}/costmap_score_readings.csv --markdown {out}/costmap_score_readings.md"),
+    5))
+register(Figure(
+    "validation-networks", "stage 2 of docs/looks.md: the candidates (network and reading) on the validation suite, one start each way",
+    ("validation_networks_runs.csv", "validation_networks.md"),
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl:::pan-cpu-A-aug-dagger "
+     "airl:::pan-cpu-A-aug-dagger::weighted airl:::pan-cpu-A60k-aug airl:::pan-cpu-looks60k-aug "
+     "airl:::pan-cpu-looks60k-aug::weighted",
+     "cp {work}/eval/runs.csv {out}/validation_networks_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_networks_runs.csv --markdown {out}/validation_networks.md"),
+    ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
+     "--methods airl:::pan-cpu-A-aug-dagger::weighted", "cp {work}/eval/runs.csv {out}/validation_networks_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_networks_runs.csv --markdown {out}/validation_networks.md"),
+    40))
 register(Figure(
     "ladder", "the generalisation ladder: shifts 0-4 of the look on B and random:7, 10 starts each way",
     ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),

@@ -19,8 +19,10 @@ Torch-free.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Sequence
+
+import numpy as np
 
 from airl.settings import EXPERIMENT_SEED, TUNING_SEED
 
@@ -28,6 +30,48 @@ from airl.settings import EXPERIMENT_SEED, TUNING_SEED
 TRAINING_RANDOM_SEEDS = range(1000, 2000)
 TRAINING_SHIFT_SEEDS = range(1000, 2**32)
 TRAINING_TRACKS = ("A",)
+
+#: The look shifts training data may draw (the ladder's range, ``airl eval --shift 0 ... 4``).
+TRAINING_SHIFTS = range(0, 5)
+
+
+@dataclass(frozen=True)
+class Look:
+    """What one episode is driven on and how it looks: ``TrackEnv(track, shift=, shift_seed=)``."""
+
+    track: str
+    shift: int = 0
+    shift_seed: int = 0
+
+
+@dataclass(frozen=True)
+class TrainingLooks:
+    """The training distribution of looks (``airl collect --looks across``): each episode draws
+    track A with probability ``a_share``, else a random training track (``random:1000`` to
+    ``random:1999``, each with its own look), and a shift of that look, uniform over
+    ``TRAINING_SHIFTS``, on a shift seed from 1000 on. The draw is a function of (seed, episode)
+    alone, so a resumed collection draws the same looks; ``tests/test_splits.py`` checks every
+    draw stays in the training split."""
+
+    a_share: float = 0.25
+
+    def draw(self, seed: int, episode: int) -> Look:
+        rng = np.random.default_rng([0x1004, seed, episode])
+        track = "A" if rng.random() < self.a_share else f"random:{int(rng.integers(TRAINING_RANDOM_SEEDS.start, TRAINING_RANDOM_SEEDS.stop))}"
+        shift = int(rng.integers(TRAINING_SHIFTS.start, TRAINING_SHIFTS.stop))
+        shift_seed = int(rng.integers(TRAINING_SHIFT_SEEDS.start, 2**31)) if shift else 0
+        return Look(track, shift, shift_seed)
+
+    def meta(self) -> dict:
+        return {"name": "across", **asdict(self), "random_tracks": [TRAINING_RANDOM_SEEDS.start, TRAINING_RANDOM_SEEDS.stop - 1],
+                "shifts": [TRAINING_SHIFTS.start, TRAINING_SHIFTS.stop - 1], "shift_seeds_from": TRAINING_SHIFT_SEEDS.start}
+
+
+def is_training_look(look: Look) -> bool:
+    """Whether a look is one training data may use (a shift of 0 needs no seed)."""
+    return (is_training_track(look.track) and look.shift in TRAINING_SHIFTS
+            and (look.shift == 0 or look.shift_seed in TRAINING_SHIFT_SEEDS))
+
 
 #: Candidate validation tracks, fixed before any run; the suite is these less the dropped.
 VALIDATION_CANDIDATES = tuple(f"random:{s}" for s in range(200, 210))

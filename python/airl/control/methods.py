@@ -10,7 +10,8 @@ expert). Adding a method is one ``register(Method(...))``:
 
 A method with ``options`` takes variants as ``name:value:value``, given to its factory by
 keyword: ``airl:conv4:adaptive`` (layer and rule), ``airl:::pan-cpu-A`` (bundled weights by
-name), ``airl:pool3:otsu::auto`` (the polarity). Trailing options may be left out and an
+name), ``airl:pool3:otsu::auto`` (the polarity), ``airl:conv6::::vbp`` (how the kernels are
+reduced: ``mean``, ``max``, ``weighted``, ``vbp``). Trailing options may be left out and an
 empty one keeps its default.
 """
 
@@ -159,7 +160,7 @@ def _weights(weights: str | None, network: Any) -> Any:
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,
           polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None, border: int | None = None,
-          islands: int | None = None, ahead: Any = None):
+          islands: int | None = None, ahead: Any = None, reduce: str | None = None):
     from airl.control.sources import ExtractorSource
 
     if polarity is not None:
@@ -176,7 +177,7 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
             # The free patch just ahead of the car, as the planner's own camera sees it.
             ahead = ground_patch(camera)
     return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
-                           invert=invert, border=border, islands=islands, ahead=ahead)
+                           invert=invert, border=border, islands=islands, ahead=ahead, reduce=reduce)
 
 
 def _acp(track: Any, camera: Any):
@@ -205,7 +206,7 @@ def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None =
 
 
 register(Method("airl", "the paper's method: image-space MPPI on the forward-heatmap costmap (bundled weights)",
-                source=_airl, options=("layer", "binarize", "weights", "polarity")))
+                source=_airl, options=("layer", "binarize", "weights", "polarity", "reduce")))
 register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP)", source=_acp))
 register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e, options=("weights",)))
 register(Method("expert", "privileged: world-mode MPPI on the track map with the true state", controller=_expert,

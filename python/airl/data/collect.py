@@ -16,6 +16,7 @@ from tqdm import tqdm
 from airl import DT
 from airl.data.format import DatasetWriter
 from airl.sim import MapExpert, TrackEnv, expert_config
+from airl.splits import Look, TrainingLooks
 
 #: A learner for DAgger: observation in, [throttle, steering] out.
 Driver = Callable[[dict], np.ndarray]
@@ -23,7 +24,7 @@ Driver = Callable[[dict], np.ndarray]
 
 def collect(
     out: str,
-    tracks: Sequence[str] = ("A",),
+    tracks: Sequence[str] | None = None,
     frames: int = 20_000,
     seed: int = 0,
     noise: tuple[float, float] = (0.1, 0.1),
@@ -34,10 +35,13 @@ def collect(
     learner_share: float = 0.0,
     progress: bool = True,
     shard_frames: int = 500,
+    looks: str | TrainingLooks | None = None,
 ) -> dict:
     """Collects until the dataset at ``out`` holds ``frames`` frames; resumes if it exists.
 
-    Episodes cycle through ``tracks``, each from a seeded random start and direction, and end
+    Episodes cycle through ``tracks`` (default A), each in its own look, or with
+    ``looks="across"`` (a ``splits.TrainingLooks``) each draws its track, look shift and shift
+    seed from the training split (``tracks`` is then left out); each from a seeded random start and direction, and end
     at a crash, at the end of an open course, or after ``episode_seconds``. The speed is
     5 m/s, or 2.5 m/s on C, unless ``desired_speed`` is given. With a ``learner`` (DAgger),
     each step is driven by it with probability ``learner_share`` (the paper's mixing leaves
@@ -45,14 +49,23 @@ def collect(
     """
     if frames < 1:
         raise ValueError(f"frames: expected >= 1, got {frames}")
-    if not tracks:
+    if isinstance(looks, str):
+        if looks not in ("own", "across"):
+            raise ValueError(f"looks: expected 'own' or 'across', got {looks!r}")
+        looks = TrainingLooks() if looks == "across" else None
+    if looks is not None and not isinstance(looks, TrainingLooks):
+        raise TypeError(f"looks: expected 'own', 'across' or a TrainingLooks, got {type(looks).__name__}")
+    if looks is not None and tracks is not None:
+        raise ValueError("tracks: leave it out with looks='across' (each episode draws its track)")
+    tracks = ("A",) if tracks is None and looks is None else tracks
+    if looks is None and not tracks:
         raise ValueError("tracks: expected at least one track")
     if not 0.0 <= learner_share <= 1.0:
         raise ValueError(f"learner_share: expected a share in [0, 1], got {learner_share}")
     if learner_share > 0 and learner is None:
         raise ValueError("learner_share > 0 needs a learner")
     meta = {
-        "tracks": list(tracks),
+        "tracks": list(tracks) if looks is None else [],
         "seed": seed,
         "noise": list(noise),
         "desired_speed": desired_speed,
@@ -60,6 +73,8 @@ def collect(
         "episode_seconds": episode_seconds,
         "learner_share": learner_share,
     }
+    if looks is not None:
+        meta["looks"] = looks.meta()
     writer = DatasetWriter(out, meta, shard_frames=shard_frames)
     if writer.repaired and progress:
         print(f"{out}: {len(writer.repaired)} damaged or missing shard(s) from {writer.repaired[0]} on are collected again", flush=True)
@@ -69,8 +84,9 @@ def collect(
     resume = writer.last_frame()
     if resume is not None:
         writer.set_episodes(resume[0])
-    envs = {name: TrackEnv(name) for name in dict.fromkeys(tracks)}
-    experts = {}
+    # An env and an expert per look; drawn looks rarely repeat, so only the last few are kept.
+    envs: dict[Look, TrackEnv] = {}
+    experts: dict[Look, MapExpert] = {}
     start_frames = writer.frames
     bar = tqdm(total=frames, initial=start_frames, unit="frame", disable=not progress, desc="collect")
     t0 = time.perf_counter()
@@ -78,12 +94,17 @@ def collect(
         while writer.frames < frames:
             episode = writer.new_episode()
             skip = resume[1] if resume is not None and episode == resume[0] else -1
-            name = tracks[episode % len(tracks)]
-            env = envs[name]
-            speed = desired_speed or env.track.desired_speed
-            if name not in experts:
-                experts[name] = MapExpert(env.track, expert_config(num_samples=num_samples, seed=seed), desired_speed=speed)
-            expert = experts[name]
+            look = Look(tracks[episode % len(tracks)]) if looks is None else looks.draw(seed, episode)
+            name = look.track
+            if look not in envs:
+                if len(envs) >= 8:
+                    oldest = next(iter(envs))
+                    del envs[oldest], experts[oldest]
+                env = TrackEnv(name, shift=look.shift, shift_seed=look.shift_seed)
+                speed = desired_speed or env.track.desired_speed
+                envs[look] = env
+                experts[look] = MapExpert(env.track, expert_config(num_samples=num_samples, seed=seed), desired_speed=speed)
+            env, expert = envs[look], experts[look]
             expert.reset()
             episode_seed = seed * 1_000_003 + episode
             rng = np.random.default_rng(episode_seed)

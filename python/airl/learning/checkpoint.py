@@ -69,6 +69,16 @@ def save_checkpoint(path: str | os.PathLike, model: PanNet, info: dict[str, Any]
     return stem
 
 
+def update_info(path: str | os.PathLike, updates: dict[str, Any]) -> Path:
+    """Merges ``updates`` into a checkpoint's recorded ``info`` (its JSON, replaced atomically);
+    the weights are untouched. Returns the JSON's path."""
+    meta = read_meta(path)
+    meta["info"] = {**meta.get("info", {}), **updates}
+    json_path = _stem(path).with_suffix(".json")
+    _write_atomic(json_path, json.dumps(meta, indent=2).encode())
+    return json_path
+
+
 def read_meta(path: str | os.PathLike) -> dict[str, Any]:
     stem = _stem(path)
     json_path = stem.with_suffix(".json")

@@ -25,6 +25,10 @@ from airl.learning.pretrained import load_model
 #: The binarisation rules (``binarize=``). The extractor's defaults are AIRL's frozen layer
 #: and rule (``airl.settings.AIRL_LAYER``, ``AIRL_BINARIZE``); the paper's text names conv6.
 BINARIZE = ("positive", "literal", "adaptive", "otsu", "triangle", "fixed")
+#: How a layer's kernels become one heatmap (``reduce=``): the paper's mean, the max, the mean
+#: weighted by each kernel's share in the network's decision (``kernel_weights``), and
+#: VisualBackProp (Bojarski et al., ICRA 2018).
+REDUCE = ("mean", "max", "weighted", "vbp")
 #: The patch ``invert="auto"`` takes as free: ground metres ahead of the CG, and half its width
 #: (m). The car drives on it in every expert frame and nearly every frame of its own.
 AHEAD, AHEAD_HALF_WIDTH = (0.8, 2.0), 0.3
@@ -60,7 +64,13 @@ class CostmapExtractor:
       (= pool3); or two or more joined by ``+`` (``"conv4+pool3"``, AIRL's frozen layers,
       a PanNet only): each layer's kernel-reduced heatmap is resized and divided by its own
       per-image standard deviation, and the average is the heatmap.
-    - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``.
+    - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``; ``"weighted"``: the mean
+      weighted per kernel by ``kernel_weights`` (a ``{layer: weights}`` mapping, by default the
+      network's own, stored in its checkpoint's JSON by ``airl kernel-weights``: the Taylor
+      criterion, ``kernel_weights``); ``"vbp"``: VisualBackProp, a PanNet only: each conv
+      layer's post-ReLU kernel mean, from ``layer`` down to conv1, the deeper map upsampled
+      and multiplied into the next shallower one, so only what deep layers confirm remains
+      (one layer, not joined ones).
     - ``binarize``:
       - ``"positive"``: 1 where the standardised heatmap is > 0 (above its per-image mean),
         the project's reading of the paper's "activation > 0";
@@ -96,7 +106,7 @@ class CostmapExtractor:
         self,
         model_or_checkpoint: Any = "pretrained",
         layer: str = settings.AIRL_LAYER,
-        reduce: str = "mean",
+        reduce: str = settings.AIRL_REDUCE,
         binarize: str | None = settings.AIRL_BINARIZE,
         out_size: tuple[int, int] | None = None,
         threshold: float = 0.5,
@@ -108,6 +118,7 @@ class CostmapExtractor:
         ahead: Any = None,
         border: int = settings.AIRL_BORDER,
         islands: int = settings.AIRL_ISLANDS,
+        kernel_weights: Any = None,
     ):
         model = load_model(model_or_checkpoint)
         # A copy: eval mode and channels-last are set on it, never on the caller's model.
@@ -135,8 +146,19 @@ class CostmapExtractor:
                                  "alone or joined by '+'")
             self._normalize = normalize or self.model.normalize
             self.image_shape = (self.model.config.height, self.model.config.image_width, 3)
-        if reduce not in ("mean", "max"):
-            raise ValueError(f"reduce: expected 'mean' or 'max', got {reduce!r}")
+        if reduce not in REDUCE:
+            raise ValueError(f"reduce: expected one of {', '.join(REDUCE)}, got {reduce!r}")
+        if reduce == "vbp":
+            if self._generic or len(self.layers) > 1:
+                raise ValueError(f"reduce='vbp' needs a PanNet and one layer, got layer {self.layer!r}")
+            deepest = LAYERS.index(self.layers[0])
+            # VisualBackProp's chain: every conv at or above the layer, and the layer itself.
+            self._chain = tuple(n for n in LAYERS[: deepest + 1] if n.startswith("conv") or n == self.layers[0])
+        self._kernel_weights = None
+        if reduce == "weighted":
+            self._kernel_weights = self._weights_for(kernel_weights)
+        elif kernel_weights is not None:
+            raise ValueError("kernel_weights: are what reduce='weighted' reads; give reduce='weighted' with them")
         if binarize is not None and binarize not in BINARIZE:
             raise ValueError(f"binarize: expected one of {', '.join(BINARIZE)} or None, got {binarize!r}")
         # The costmap is as large as the image the network reads (MPPI needs the camera's size);
@@ -182,6 +204,24 @@ class CostmapExtractor:
         if not self._generic:  # channels-last convs are faster on CPU; a foreign model is left as given
             self.model.to(memory_format=torch.channels_last)
 
+    def _weights_for(self, given: Any) -> dict[str, torch.Tensor]:
+        if given is None:
+            given = getattr(self.model, "info", {}).get("kernel_weights")
+            if given is None:
+                raise ValueError("kernel_weights: reduce='weighted' needs them; this network has none stored "
+                                 "(airl kernel-weights writes them into a checkpoint's JSON)")
+        if not isinstance(given, dict):
+            raise TypeError(f"kernel_weights: expected a mapping of layer to weights, got {type(given).__name__}")
+        out = {}
+        for name in self.layers:
+            if name not in given:
+                raise ValueError(f"kernel_weights: no weights for layer {name!r} (it has {', '.join(map(str, given)) or 'none'})")
+            w = np.asarray(given[name], dtype=np.float64)
+            if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+                raise ValueError(f"kernel_weights[{name!r}]: expected finite, non-negative weights per kernel, not all 0")
+            out[name] = torch.from_numpy((w / w.sum()).astype(np.float32)).view(1, -1, 1, 1)
+        return out
+
     # -- input ---------------------------------------------------------------------------
     def _batch(self, image: Any) -> tuple[torch.Tensor, bool]:
         if isinstance(image, torch.Tensor):
@@ -215,6 +255,8 @@ class CostmapExtractor:
         x = self._normalize(images.permute(0, 3, 1, 2)).contiguous(memory_format=torch.channels_last)
         with torch.inference_mode():
             if not self._generic:
+                if self.reduce == "vbp":
+                    return self.model.taps(x, self._chain)
                 if len(self.layers) > 1:
                     return self.model.taps(x, self.layers)
                 return self.model.features(x, self.layer)
@@ -236,11 +278,19 @@ class CostmapExtractor:
         layers their scale-free average at ``out_size``."""
         batch, single = self._batch(image)
         acts = self.activations(batch)
+        if self.reduce == "vbp":
+            return self._visual_backprop(acts), single
         reds = []
         for name, act in zip(self.layers, acts if isinstance(acts, list) else [acts]):
             if act.ndim != 4:
                 raise ValueError(f"layer {name!r} gives shape {tuple(act.shape)}; a heatmap needs (N, C, h, w)")
-            red = act.mean(dim=1) if self.reduce == "mean" else act.amax(dim=1)
+            if self.reduce == "weighted":
+                w = self._kernel_weights[name]
+                if w.shape[1] != act.shape[1]:
+                    raise ValueError(f"kernel_weights[{name!r}]: {w.shape[1]} weights for {act.shape[1]} kernels")
+                red = (act * w).sum(dim=1)
+            else:
+                red = act.mean(dim=1) if self.reduce == "mean" else act.amax(dim=1)
             reds.append(red.float().numpy())
         if len(reds) == 1:
             return reds[0], single
@@ -252,6 +302,16 @@ class CostmapExtractor:
 
         maps = [sum(scale_free(self._resize(m)) for m in per_layer) / len(per_layer) for per_layer in zip(*reds)]
         return np.stack(maps).astype(np.float32), single
+
+    def _visual_backprop(self, acts: list[torch.Tensor]) -> np.ndarray:
+        """VisualBackProp's mask (N, h, w) at the shallowest conv's resolution."""
+        means = [a.mean(dim=1, keepdim=True).float() for a in acts]
+        mask = means[-1]
+        for m in reversed(means[:-1]):
+            if mask.shape[-2:] != m.shape[-2:]:
+                mask = torch.nn.functional.interpolate(mask, size=m.shape[-2:], mode="bilinear", align_corners=False)
+            mask = mask * m
+        return mask[:, 0].numpy()
 
     def _resize(self, m: np.ndarray) -> np.ndarray:
         if m.shape[::-1] == self.out_size:
@@ -348,3 +408,49 @@ def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:
     if maps.ndim == 2:
         maps = maps[None]
     return bool(maps[:, ahead].mean() > 0.5)
+
+
+def kernel_weights(model: PanNet, images: Any, wheel_speeds: Any, layers: tuple[str, ...], output: int = 1,
+                   batch: int = 64) -> dict[str, list[float]]:
+    """Each kernel's share in the network's decision, once, over training frames: the Taylor
+    criterion (Molchanov et al., ICLR 2017) ``mean over frames of |mean over pixels of
+    a_k * d output / d a_k|``, Grad-CAM's channel weighting (Selvaraju et al., ICCV 2017)
+    with the activation kept in, so ``reduce="weighted"`` needs no backward pass at run time.
+    ``output`` 1 is the steering (the decision the costmap's borders govern), 0 the throttle.
+    ``images`` uint8 (N, H, W, 3), ``wheel_speeds`` (N, k). The model is left as it was."""
+    if not isinstance(model, PanNet):
+        raise TypeError(f"model: expected a PanNet, got {type(model).__name__}")
+    unknown = [n for n in layers if n not in LAYERS]
+    if unknown or not layers:
+        raise ValueError(f"layers: expected names from {', '.join(LAYERS)}, got {list(layers)}")
+    output = _check.integer(output, "output", 0, 1)
+    images = np.asarray(images)
+    speeds = np.asarray(wheel_speeds, np.float32)
+    if images.dtype != np.uint8 or images.ndim != 4 or images.shape[-1] != 3 or len(images) == 0:
+        raise ValueError(f"images: expected uint8 (N, H, W, 3) with N >= 1, got {images.dtype} {images.shape}")
+    if speeds.ndim != 2 or len(speeds) != len(images):
+        raise ValueError(f"wheel_speeds: expected (N, k) for N = {len(images)} images, got {speeds.shape}")
+    batch = _check.integer(batch, "batch", 1, 4096)
+    was_training = model.training
+    model.eval()
+    sums = {n: None for n in layers}
+    try:
+        for i in range(0, len(images), batch):
+            x = model.normalize(torch.from_numpy(np.require(images[i:i + batch], requirements="CW")))
+            taps: dict[str, torch.Tensor] = {}
+            for name in LAYERS:
+                layer = getattr(model, name)
+                x = layer(x) if name.startswith("pool") else torch.relu(layer(x))
+                if name in layers:
+                    x.retain_grad()
+                    taps[name] = x
+            y = model.head(x, torch.from_numpy(speeds[i:i + batch]))
+            model.zero_grad(set_to_none=True)
+            y[:, output].sum().backward()
+            for name, a in taps.items():
+                score = (a * a.grad).mean(dim=(2, 3)).abs().sum(dim=0).detach().double()
+                sums[name] = score if sums[name] is None else sums[name] + score
+    finally:
+        model.zero_grad(set_to_none=True)
+        model.train(was_training)
+    return {n: (s / len(images)).tolist() for n, s in sums.items()}

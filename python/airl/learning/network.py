@@ -191,7 +191,11 @@ class PanNet(nn.Module):
         return [out[n] for n in layers]
 
     def forward(self, images: torch.Tensor, wheel_speeds: torch.Tensor) -> torch.Tensor:
-        x = self.features(images, "pool3").flatten(1)
+        return self.head(self.features(images, "pool3"), wheel_speeds)
+
+    def head(self, pool3: torch.Tensor, wheel_speeds: torch.Tensor) -> torch.Tensor:
+        """The layers after the image branch: pool3's output and the speed input -> the output."""
+        x = pool3.flatten(1)
         x = self.drop1(torch.relu(self.fc1(x)))
         x = self.drop2(torch.relu(self.fc2(x)))
         s = torch.relu(self.speed_fc(wheel_speeds * self.config.speed_scale))
