@@ -55,6 +55,9 @@ def test_the_training_looks_stay_in_the_training_split():
     drawn = [looks.draw(seed, e) for seed in (0, 1) for e in range(400)]
     assert all(is_training_look(lk) for lk in drawn)
     assert drawn[:5] == [looks.draw(0, e) for e in range(5)]  # a function of (seed, episode) alone
+    for bad in (-0.1, 1.5, "half", True, float("nan")):
+        with pytest.raises(ValueError, match="a_share"):
+            TrainingLooks(a_share=bad)
     share_a = sum(lk.track == "A" for lk in drawn) / len(drawn)
     assert abs(share_a - looks.a_share) < 0.06
     assert {lk.shift for lk in drawn} == set(range(5))

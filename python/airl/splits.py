@@ -55,6 +55,10 @@ class TrainingLooks:
 
     a_share: float = 0.25
 
+    def __post_init__(self) -> None:
+        if isinstance(self.a_share, bool) or not isinstance(self.a_share, (int, float)) or not 0.0 <= self.a_share <= 1.0:
+            raise ValueError(f"a_share: expected a share in [0, 1], got {self.a_share!r}")
+
     def draw(self, seed: int, episode: int) -> Look:
         rng = np.random.default_rng([0x1004, seed, episode])
         track = "A" if rng.random() < self.a_share else f"random:{int(rng.integers(TRAINING_RANDOM_SEEDS.start, TRAINING_RANDOM_SEEDS.stop))}"
