@@ -125,7 +125,9 @@ def _cmd_kernel_weights(args: argparse.Namespace) -> int:
     if n < 1:
         raise ValueError(f"--frames: expected >= 1, got {args.frames}")
     picks = np.linspace(0, len(reader) - 1, n).round().astype(np.int64)
-    images, speeds = reader.field("image")[picks], reader.field("wheel_speeds")[picks]
+    # Only the picked frames are read (memory-mapped), not the whole dataset.
+    frames = [reader[int(i)] for i in picks]
+    images, speeds = np.stack([f["image"] for f in frames]), np.stack([f["wheel_speeds"] for f in frames])
     weights = kernel_weights(model, images, speeds, tuple(args.layers), output=("throttle", "steering").index(args.output))
     path = update_info(args.checkpoint, {"kernel_weights": weights, "kernel_weights_from": {
         "data": str(args.data), "frames": int(n), "output": args.output, "criterion": "taylor"}})

@@ -85,8 +85,7 @@ def collect(
     if resume is not None:
         writer.set_episodes(resume[0])
     # An env and an expert per look; drawn looks rarely repeat, so only the last few are kept.
-    envs: dict[Look, TrackEnv] = {}
-    experts: dict[Look, MapExpert] = {}
+    made: dict[Look, tuple[TrackEnv, MapExpert]] = {}
     start_frames = writer.frames
     bar = tqdm(total=frames, initial=start_frames, unit="frame", disable=not progress, desc="collect")
     t0 = time.perf_counter()
@@ -95,16 +94,14 @@ def collect(
             episode = writer.new_episode()
             skip = resume[1] if resume is not None and episode == resume[0] else -1
             look = Look(tracks[episode % len(tracks)]) if looks is None else looks.draw(seed, episode)
-            name = look.track
-            if look not in envs:
-                if len(envs) >= 8:
-                    oldest = next(iter(envs))
-                    del envs[oldest], experts[oldest]
-                env = TrackEnv(name, shift=look.shift, shift_seed=look.shift_seed)
+            if look not in made:
+                if len(made) >= 8:
+                    del made[next(iter(made))]
+                env = TrackEnv(look.track, shift=look.shift, shift_seed=look.shift_seed)
                 speed = desired_speed or env.track.desired_speed
-                envs[look] = env
-                experts[look] = MapExpert(env.track, expert_config(num_samples=num_samples, seed=seed), desired_speed=speed)
-            env, expert = envs[look], experts[look]
+                made[look] = env, MapExpert(env.track, expert_config(num_samples=num_samples, seed=seed), desired_speed=speed)
+            env, expert = made[look]
+            name = look.track
             expert.reset()
             episode_seed = seed * 1_000_003 + episode
             rng = np.random.default_rng(episode_seed)

@@ -436,15 +436,12 @@ def kernel_weights(model: PanNet, images: Any, wheel_speeds: Any, layers: tuple[
     sums = {n: None for n in layers}
     try:
         for i in range(0, len(images), batch):
-            x = model.normalize(torch.from_numpy(np.require(images[i:i + batch], requirements="CW")))
-            taps: dict[str, torch.Tensor] = {}
-            for name in LAYERS:
-                layer = getattr(model, name)
-                x = layer(x) if name.startswith("pool") else torch.relu(layer(x))
-                if name in layers:
-                    x.retain_grad()
-                    taps[name] = x
-            y = model.head(x, torch.from_numpy(speeds[i:i + batch]))
+            # One pass to pool3, the head's input, tapping the layers on the way.
+            *acts, pool3 = model.taps(torch.from_numpy(np.require(images[i:i + batch], requirements="CW")), (*layers, "pool3"))
+            taps = dict(zip(layers, acts))
+            for a in taps.values():
+                a.retain_grad()
+            y = model.head(pool3, torch.from_numpy(speeds[i:i + batch]))
             model.zero_grad(set_to_none=True)
             y[:, output].sum().backward()
             for name, a in taps.items():
