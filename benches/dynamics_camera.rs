@@ -7,7 +7,7 @@ use airl::camera::Camera;
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, Dynamics, Lanes, VehicleParams, LANES, VX};
 use airl::simd::{WideLanes, WIDE};
-use airl::mppi::{ClearanceCost, CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler, Observation};
+use airl::mppi::{ClearanceCost, CostContext, CostTerm, Footprint, ImageCrashCost, NoiseSampler, Observation, Sampler};
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -18,9 +18,12 @@ fn bench_pieces(c: &mut Criterion) {
     let mut group = c.benchmark_group("rollout_pieces");
     group.throughput(Throughput::Elements((T * LANES) as u64));
 
-    let sampler = NoiseSampler::new(0, [0.35, 0.3]);
+    // The planners' noise (`noise_fill`, the name of every earlier record) and the expert's.
     let mut noise = vec![[[0.0f32; LANES]; 2]; T];
-    group.bench_function("noise_fill", |b| b.iter(|| sampler.fill_lanes(1, 0, black_box(8), &mut noise)));
+    for (name, kind) in [("noise_fill", Sampler::Fast), ("noise_fill_box_muller", Sampler::BoxMuller)] {
+        let sampler = NoiseSampler::with_kind(0, [0.35, 0.3], kind);
+        group.bench_function(name, |b| b.iter(|| sampler.fill_lanes(1, 0, black_box(8), &mut noise)));
+    }
 
     let controls: Vec<[Lanes; 2]> = (0..T).map(|t| [[0.5; LANES], [((t as f32) * 0.1).sin(); LANES]]).collect();
     // The models as MPPI steps them: two groups side by side (`step_wide`), on this crate's

@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use airl::mppi::cost::{ClearanceCost, CostTerm, Footprint, ImageCrashCost, SpeedCost};
+use airl::mppi::Sampler;
 use airl::{BicycleModel, Camera, ImageCostmap, Mppi, MppiConfig, VehicleParams, WorldMap};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -39,6 +40,13 @@ fn bench_command(c: &mut Criterion) {
         let mut mppi = Mppi::new(config.clone(), model, None, Some(Arc::new(corridor_map()))).unwrap();
         group.bench_function(BenchmarkId::new("world_K2048_T60", name), |b| b.iter(|| mppi.command(&state, None).unwrap()));
     }
+    // The noise the map expert draws (the default before the sampler was a setting), beside
+    // the planners' default above: the sampler's share of a command.
+    let expert_noise = MppiConfig { sampler: Sampler::BoxMuller, ..config.clone() };
+    let mut mppi = Mppi::new(expert_noise, BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam.clone()), None).unwrap();
+    group.bench_function(BenchmarkId::new("image_K2048_T60_box_muller", "kinematic"), |b| {
+        b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+    });
     // The image-space methods' crash term: the simulator's 1.0 x 0.6 m body (8 outline points).
     let body = Footprint::new(1.0, 0.6, 0.055).unwrap();
     let costs: Vec<Box<dyn CostTerm>> = vec![Box::new(SpeedCost::default()), Box::new(ImageCrashCost { footprint: Some(body), ..Default::default() })];

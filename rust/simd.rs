@@ -192,6 +192,37 @@ impl<const N: usize> F32s<N> {
     }
 }
 
+/// `data[index[l]]` for eight lanes, 0 where an index is negative or past the end (as
+/// `data.get(i).copied().unwrap_or(0.0)` gives it, lane by lane). On the AVX2 path one masked
+/// `vgatherdps` instead of eight scalar loads and inserts: the same values, so the same bits.
+/// `simd` is the path the caller runs on: pass the one its copy was compiled for.
+#[inline(always)]
+pub fn gather(simd: Simd, data: &[f32], index: [i32; LANES]) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 && data.len() <= i32::MAX as usize && simd.is_supported() {
+        // SAFETY: AVX2 was found on this CPU just above; the mask keeps every load in bounds.
+        return unsafe { gather_avx2(data, index) };
+    }
+    let _ = simd;
+    std::array::from_fn(|l| data.get(index[l] as usize).copied().unwrap_or(0.0))
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn gather_avx2(data: &[f32], index: [i32; LANES]) -> Lanes {
+    use std::arch::x86_64::*;
+    let idx = _mm256_loadu_si256(index.as_ptr().cast());
+    // 0 <= index < len, in signed 32-bit compares (len <= i32::MAX, checked by the caller).
+    let below = _mm256_cmpgt_epi32(_mm256_set1_epi32(data.len() as i32), idx);
+    let negative = _mm256_cmpgt_epi32(_mm256_setzero_si256(), idx);
+    let ok = _mm256_castsi256_ps(_mm256_andnot_si256(negative, below));
+    let v = _mm256_mask_i32gather_ps::<4>(_mm256_setzero_ps(), data.as_ptr(), idx, ok);
+    let mut out = [0.0f32; LANES];
+    _mm256_storeu_ps(out.as_mut_ptr(), v);
+    out
+}
+
 impl f32x16 {
     /// Two groups side by side: `a`'s lanes, then `b`'s.
     #[inline(always)]

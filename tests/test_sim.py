@@ -187,3 +187,26 @@ def test_a_shifted_env_is_deterministic_and_keeps_the_track():
         TrackEnv("B", shift=7)
     with pytest.raises(TypeError, match="shift"):
         TrackEnv("B", shift="strong")
+
+
+def _expert_digest(config) -> str:
+    import hashlib
+
+    env = TrackEnv("A", direction="ccw", start=0.0)
+    expert = MapExpert(env.track, config)
+    _, info = env.reset(seed=0)
+    commands = []
+    for _ in range(100):
+        u = expert(info)
+        commands.append(np.asarray(u, np.float32))
+        _, _, _, _, info = env.step(u)
+    return hashlib.sha256(np.stack(commands).tobytes()).hexdigest()
+
+
+def test_the_expert_keeps_the_noise_its_datasets_were_made_with():
+    """The datasets and the networks trained on them stay valid: the map expert's first 100
+    commands on A are bit for bit those of the build before the sampler became a setting
+    (issue 34), kept here as a digest. The planners' default sampler draws other noise."""
+    assert expert_config().sampler == "box_muller" and airl.MppiConfig().sampler == "fast"
+    assert _expert_digest(expert_config(num_samples=256, seed=3)) == "cd15d2c980dd9edd9121a6f15e81a24052de1d32d32a83b8ad99c46a3af5745a"
+    assert _expert_digest(expert_config(num_samples=256, seed=3, sampler="fast")) != "cd15d2c980dd9edd9121a6f15e81a24052de1d32d32a83b8ad99c46a3af5745a"

@@ -384,6 +384,14 @@ class MppiConfig:
     @pure_noise_fraction.setter
     def pure_noise_fraction(self, /, value: Any) -> None: ...
     @property
+    def sampler(self, /) -> str:
+        """
+        How the control noise is drawn: 'fast' (the planners'), or 'box_muller' (the bits
+        the map expert's datasets were collected with).
+        """
+    @sampler.setter
+    def sampler(self, /, value: Any) -> None: ...
+    @property
     def seed(self, /) -> int:
         """
         Seed of the noise: the same seed and inputs give bit-identical commands.

@@ -189,6 +189,20 @@ register(Figure(
      "w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_tuning_runs.csv --markdown {out}/clearance_tuning.md",),
     20))
 register(Figure(
+    "sampler-validation", "the planners' noise, fast against Box-Muller: the oracle on the validation suite, AIRL and ACP on half of it",
+    ("sampler_validation_oracle_runs.csv", "sampler_validation_oracle.md", "sampler_validation_vision_runs.csv", "sampler_validation_vision.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --variants box_muller=mppi.sampler=box_muller fast=mppi.sampler=fast "
+     "--csv {out}/sampler_validation_oracle_runs.csv --markdown {out}/sampler_validation_oracle.md",
+     "python benches/suite_tuning.py --out {work}/v --methods airl acp --tracks random:200 random:201 random:202 random:203 random:204 "
+     "--shift 0 --attempts 1 --variants box_muller=mppi.sampler=box_muller fast=mppi.sampler=fast "
+     "--csv {out}/sampler_validation_vision_runs.csv --markdown {out}/sampler_validation_vision.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants box_muller=mppi.sampler=box_muller "
+     "fast=mppi.sampler=fast --csv {out}/sampler_validation_oracle_runs.csv --markdown {out}/sampler_validation_oracle.md",
+     "python benches/suite_tuning.py --out {work}/v --methods airl acp --shift 0 --attempts 1 --tracks random:200 --laps 0.1 "
+     "--variants box_muller=mppi.sampler=box_muller fast=mppi.sampler=fast --csv {out}/sampler_validation_vision_runs.csv "
+     "--markdown {out}/sampler_validation_vision.md"),
+    45))
+register(Figure(
     "clearance-learned", "the clearance term for AIRL and ACP, with and without, on half the validation suite (random:200-204)",
     ("clearance_learned_runs.csv", "clearance_learned.md"),
     (_SUITE_TUNE + "--methods airl acp --tracks random:200 random:201 random:202 random:203 random:204 --attempts 1 "
@@ -657,6 +671,11 @@ register(Figure(
     ("criterion_aa.md",),
     ("cargo bench --no-run --profile release",
      "python benches/criterion_ab.py target target --rounds 5 --seconds 2 --markdown {out}/criterion_aa.md"), (), 14))
+register(Figure(
+    "sampler-ab", "the MPPI commands with the planners' fast sampler and with the expert's Box-Muller, one build against itself in turns",
+    ("sampler_ab.md",),
+    ("cargo bench --no-run --profile release",
+     "python benches/criterion_ab.py target target --rounds 3 --seconds 2 --suites mppi --markdown {out}/sampler_ab.md"), (), 12))
 register(Figure(
     "build-time", "how long a fresh clone's build takes: pip install, then cargo test and cargo bench on the same target",
     ("build_time.md",), ("python benches/build_time.py HEAD --markdown {out}/build_time.md",), (), 12))

@@ -27,6 +27,10 @@ OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
 #: only where ``target_ess`` is 0.
 IMAGE_TEMPERATURE = 10.0
+#: How the map expert's MPPI draws its noise (``MppiConfig(sampler=)``): the transform the
+#: datasets were collected with, so that they and the networks trained on them stay valid.
+#: The image-space planners keep the core's default (``"fast"``).
+EXPERT_SAMPLER = "box_muller"
 #: The image-space planner's settings beyond the paper's.
 IMAGE_PLANNER: dict[str, Any] = {
     "footprint": True,    # the simulator's 1.0 x 0.6 m body, not the CG alone
@@ -55,6 +59,8 @@ PROVENANCE: dict[str, str] = {
     "AIRL_ISLANDS": "the paper's (none): islands of up to 300 pixels, and every island, lost on the tuning cells (55.9 and "
                     "52.0 m against 59.9 m), docs/results/islands_tuning_table.md and docs/results/islands_tuning_runs.csv "
                     "(airl reproduce islands-tuning)",
+    "EXPERT_SAMPLER": "the noise every dataset and network was made with (issue 34): the expert's commands are bit for bit "
+                      "those of before the sampler became a setting (tests/test_expert.py)",
     "AIRL_REDUCE": "the paper's (the mean over kernels); the decision-weighted mean and VisualBackProp are scored in docs/looks.md",
     "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "

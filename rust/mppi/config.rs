@@ -1,6 +1,7 @@
 //! MPPI configuration, with the paper's defaults (PAPER.md, "MPPI").
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
+pub use super::sampler::Sampler;
 
 /// The bounds every config is held to, so that no setting allocates without limit or runs
 /// without end.
@@ -52,6 +53,9 @@ pub struct MppiConfig {
     /// through u_a += dt / (lag + dt) (u - u_a), from the last command sent. For a car whose
     /// throttle and steering respond slowly.
     pub actuator_lag: f32,
+    /// How the control noise is drawn: [`Sampler::Fast`] for planning, [`Sampler::BoxMuller`]
+    /// for the bits the map expert's datasets were collected with.
+    pub sampler: Sampler,
 }
 
 impl Default for MppiConfig {
@@ -71,6 +75,7 @@ impl Default for MppiConfig {
             seed: 0,
             num_threads: 0,
             actuator_lag: 0.0,
+            sampler: Sampler::default(),
         }
     }
 }

@@ -24,7 +24,7 @@ use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
 pub use config::MppiConfig;
 pub use cost::{ClearanceCost, CostContext, CostTerm, EgoMask, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
-pub use sampler::NoiseSampler;
+pub use sampler::{NoiseSampler, Sampler};
 
 /// Savitzky-Golay smoothing window (AutoRally), applied to the updated plan.
 const SAVGOL: [f32; 5] = [-3.0 / 35.0, 12.0 / 35.0, 17.0 / 35.0, 12.0 / 35.0, -3.0 / 35.0];
@@ -111,7 +111,7 @@ impl Mppi {
         };
         let (k, t) = (config.num_samples, config.horizon);
         Ok(Self {
-            sampler: NoiseSampler::new(config.seed, config.noise_std),
+            sampler: NoiseSampler::with_kind(config.seed, config.noise_std, config.sampler),
             executed: VecDeque::from(vec![[0.0; 2]; config.delay_steps.max(2)]),
             step: 0,
             work: Work {

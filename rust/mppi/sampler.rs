@@ -5,6 +5,10 @@
 //! xoshiro128++ streams side by side in SIMD registers and a Box-Muller transform. Each lane's
 //! stream is exactly rand_xoshiro's `Xoshiro128PlusPlus` (tested against it); rand's own
 //! generators and `StandardNormal` are scalar and cost more than the whole rollout step.
+//!
+//! Two transforms ([`Sampler`]): `wide`'s ln and sin_cos, the bits the project has always
+//! drawn and the map expert keeps (its datasets and networks were made with them), and a
+//! cheaper one for the image-space planners.
 
 use crate::rng::splitmix64;
 use crate::dynamics::{Lanes, LANES};
@@ -47,6 +51,13 @@ impl u32x8 {
     #[inline(always)]
     fn rotl(self, k: u32) -> Self {
         self.map(|x| x.rotate_left(k))
+    }
+    /// Values below 2^24 as exact floats.
+    #[inline(always)]
+    fn top24_of_low(self) -> f32x8 {
+        let mut out = f32x8::ZERO.to_array();
+        each_lane!(LANES, |l| out[l] = self.0[l] as i32 as f32);
+        f32x8::from(out)
     }
     /// The top 24 bits as an exact float in [0, 2^24).
     #[inline(always)]
@@ -128,6 +139,41 @@ impl LaneRng {
         s3 = s3.rotl(11);
         self.s = [word(s0), word(s1), word(s2), word(s3)];
         out
+    }
+
+    /// Two independent standard normals per lane, the cheaper way ([`Sampler::Fast`]): the
+    /// radius from 24 bits as in [`LaneRng::next_normal_pair`], with ln by the series of
+    /// atanh (error below 3e-8), and the angle in quarter turns read off the bits: the top two
+    /// bits pick the quadrant, the next 24 an angle in (-pi/4, pi/4), whose sine and cosine
+    /// are Taylor polynomials (error below 3e-7 and 3e-8). No range reduction and no float
+    /// quadrant logic; the angle is still uniform on the circle.
+    #[inline(always)]
+    pub fn next_normal_pair_fast(&mut self) -> (f32x8, f32x8) {
+        let c = f32x8::splat;
+        let unit = c(1.0 / 16_777_216.0); // 2^-24
+        let u1 = (self.next_u32().top24() + c(0.5)) * unit;
+        let r = (c(-2.0) * ln_fast(u1)).sqrt();
+        let b = self.next_u32();
+        // The angle: quadrant q = the top two bits, then theta = (f + 1/2) 2^-24 pi/2 - pi/4
+        // for the next 24 bits f.
+        let f = b.map(|x| (x >> 6) & 0x00FF_FFFF).top24_of_low();
+        let theta = (f + c(0.5)) * c(std::f32::consts::FRAC_PI_2 / 16_777_216.0) - c(std::f32::consts::FRAC_PI_4);
+        let t2 = theta * theta;
+        let s = theta + theta * t2 * (c(-1.0 / 6.0) + t2 * (c(1.0 / 120.0) + t2 * c(-1.0 / 5040.0)));
+        let co = f32x8::ONE + t2 * (c(-0.5) + t2 * (c(1.0 / 24.0) + t2 * (c(-1.0 / 720.0) + t2 * c(1.0 / 40320.0))));
+        // Rotate (sin, cos) by q quarter turns: q = 1 swaps them, q = 2 negates both.
+        let q = b.to_array();
+        let (mut swap, mut sin_sign, mut cos_sign) = (f32x8::ZERO.to_array(), f32x8::ZERO.to_array(), f32x8::ZERO.to_array());
+        each_lane!(LANES, |l| {
+            let q = q[l] >> 30;
+            swap[l] = f32::from_bits((q & 1).wrapping_neg());
+            sin_sign[l] = f32::from_bits((q >> 1) << 31);
+            cos_sign[l] = f32::from_bits(((q ^ (q >> 1)) & 1) << 31);
+        });
+        let swap = f32x8::from(swap);
+        let sin = swap.select(co, s) ^ f32x8::from(sin_sign);
+        let cos = swap.select(s, co) ^ f32x8::from(cos_sign);
+        (r * cos, r * sin)
     }
 
     /// Two independent standard normals per lane (Box-Muller on two 24-bit uniforms; the
@@ -226,15 +272,57 @@ pub fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
     (sin ^ f32x8::from(sin_sign), swap.select(s, cs) ^ f32x8::from(cos_sign))
 }
 
+/// ln x for the fast sampler's u1 in (0, 1): x = 2^e m with m in [sqrt(1/2), sqrt(2)), and
+/// ln m = 2 atanh(z), z = (m - 1) / (m + 1), |z| < 0.172, by its series to z^7 (the next
+/// term is below 3e-8).
+#[inline(always)]
+#[doc(hidden)] // for rust/tests
+pub fn ln_fast(x: f32x8) -> f32x8 {
+    let c = f32x8::splat;
+    // The mantissa in [1, 2) and the unbiased exponent, from the bits.
+    let m = bits(x, |b| (b & 0x007F_FFFF) | 0x3F80_0000);
+    let e = bits(x, |b| (b >> 23) | 0x4B00_0000) - c(8_388_608.0 + 127.0);
+    let big = m.simd_gt(c(std::f32::consts::SQRT_2));
+    let m = big.select(m * c(0.5), m);
+    let e = big.select(e + f32x8::ONE, e);
+    let z = (m - f32x8::ONE) / (m + f32x8::ONE);
+    let z2 = z * z;
+    let series = z * (c(2.0) + z2 * (c(2.0 / 3.0) + z2 * (c(2.0 / 5.0) + z2 * c(2.0 / 7.0))));
+    e * c(std::f32::consts::LN_2) + series
+}
+
+/// How the control noise is drawn. Both use the same xoshiro128++ stream per (seed, control
+/// step, iteration, sample), so neither depends on the thread count or the SIMD path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Sampler {
+    /// Box-Muller on `wide`'s ln and sin_cos: the noise the project has always drawn. The map
+    /// expert keeps it, so its datasets and the networks trained on them stay valid.
+    BoxMuller,
+    /// Box-Muller with the cheaper ln and sin/cos of [`LaneRng::next_normal_pair_fast`]: other
+    /// bits from the same streams, normal to within 3e-7. The image-space planners' default.
+    #[default]
+    Fast,
+}
+
 #[derive(Clone, Debug)]
 pub struct NoiseSampler {
     seed: u64,
     std: [f32; 2],
+    kind: Sampler,
 }
 
 impl NoiseSampler {
+    /// The default transform ([`Sampler::Fast`]); [`NoiseSampler::with_kind`] picks one.
     pub fn new(seed: u64, std: [f32; 2]) -> Self {
-        Self { seed, std }
+        Self::with_kind(seed, std, Sampler::default())
+    }
+
+    pub fn with_kind(seed: u64, std: [f32; 2], kind: Sampler) -> Self {
+        Self { seed, std, kind }
+    }
+
+    pub fn kind(&self) -> Sampler {
+        self.kind
     }
 
     /// The stream key of one sample.
@@ -253,7 +341,10 @@ impl NoiseSampler {
     /// standard deviations.
     #[inline(always)]
     pub fn draw(&self, rng: &mut LaneRng) -> [f32x8; 2] {
-        let (a, b) = rng.next_normal_pair();
+        let (a, b) = match self.kind {
+            Sampler::BoxMuller => rng.next_normal_pair(),
+            Sampler::Fast => rng.next_normal_pair_fast(),
+        };
         [a * f32x8::splat(self.std[0]), b * f32x8::splat(self.std[1])]
     }
 

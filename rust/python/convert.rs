@@ -8,6 +8,7 @@ use crate::errors::Py as _;
 
 use super::errors::{type_error, value_error};
 use airl::dynamics::Integrator;
+use airl::mppi::Sampler;
 use airl::world::{Border, Surface};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
@@ -157,6 +158,7 @@ macro_rules! named_enum {
 }
 
 named_enum!("integrator", Integrator { Integrator::SemiImplicitEuler => "semi_implicit_euler" | "euler", Integrator::Rk4 => "rk4", Integrator::Midpoint => "midpoint" | "rk2" });
+named_enum!("sampler", Sampler { Sampler::Fast => "fast", Sampler::BoxMuller => "box_muller" });
 named_enum!("surface", Surface { Surface::Dirt => "dirt", Surface::Tarmac => "tarmac" });
 named_enum!("border", Border { Border::Tubes => "tubes", Border::Lines => "lines", Border::None => "none" });
 
@@ -238,6 +240,38 @@ impl Arg for bool {
             return Err(type_error(what, "True or False", describe(obj)));
         }
         obj.extract()
+    }
+}
+
+impl Arg for Sampler {
+    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+        let s: String = obj.extract().map_err(|_| type_error(what, "a string", describe(obj)))?;
+        Wrap::<Sampler>::parse(&s)
+    }
+}
+
+/// A config field as Python reads it: the value itself, or an enum's name.
+pub trait Field {
+    type Out;
+    fn to_field(&self) -> Self::Out;
+}
+
+macro_rules! plain_field {
+    ($($t:ty),+) => { $(impl Field for $t { type Out = $t; fn to_field(&self) -> $t { self.clone() } })+ };
+}
+plain_field!(usize, u64, u32, f64, f32, bool);
+
+impl<const N: usize> Field for [f32; N] {
+    type Out = [f32; N];
+    fn to_field(&self) -> [f32; N] {
+        *self
+    }
+}
+
+impl Field for Sampler {
+    type Out = &'static str;
+    fn to_field(&self) -> &'static str {
+        Wrap::<Sampler>::name(*self)
     }
 }
 
@@ -398,8 +432,8 @@ macro_rules! py_config {
                 $(
                     $(#[doc = $fdoc])*
                     #[getter]
-                    fn $field(&self) -> $t {
-                        self.inner.$field.clone()
+                    fn $field(&self) -> <$t as $crate::convert::Field>::Out {
+                        $crate::convert::Field::to_field(&self.inner.$field)
                     }
 
                     #[setter($field)]
@@ -416,7 +450,7 @@ macro_rules! py_config {
                 /// Every field, by name.
                 fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
                     let d = pyo3::types::PyDict::new(py);
-                    $(d.set_item(stringify!($field), self.inner.$field.clone())?;)+
+                    $(d.set_item(stringify!($field), $crate::convert::Field::to_field(&self.inner.$field))?;)+
                     Ok(d)
                 }
 

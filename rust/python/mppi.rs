@@ -13,7 +13,7 @@ use super::dynamics::PyBicycleModel;
 use super::errors::{type_error, value_error};
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, State, VehicleParams};
-use airl::mppi::{Mppi, MppiConfig};
+use airl::mppi::{Mppi, MppiConfig, Sampler};
 
 super::convert::py_config! {
     /// MPPI's optimiser settings, with the paper's defaults; any field can be given by keyword.
@@ -47,6 +47,9 @@ super::convert::py_config! {
         num_threads: usize,
         /// The actuators' first-order lag (s; 0: none): rollouts apply the commands through it.
         actuator_lag: f32,
+        /// How the control noise is drawn: 'fast' (the planners'), or 'box_muller' (the bits
+        /// the map expert's datasets were collected with).
+        sampler: Sampler,
     }
 }
 

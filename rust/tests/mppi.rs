@@ -143,14 +143,14 @@ fn clearance_keeps_the_car_nearer_the_middle() {
     assert!(with < 0.6 * without && with < 0.3, "mean offset {with} m with the clearance term, {without} m without");
 }
 
-fn commands_with_threads(threads: usize, image_mode: bool) -> Vec<Control> {
-    commands_with(threads, image_mode, None, BicycleModel::dynamic(VehicleParams::default()).unwrap())
+fn commands_with_threads(threads: usize, image_mode: bool, sampler: Sampler) -> Vec<Control> {
+    commands_with(threads, image_mode, None, BicycleModel::dynamic(VehicleParams::default()).unwrap(), sampler)
 }
 
 /// Five steps of commands, plans, sample sizes and cost sums, on a SIMD path (None: the
-/// process's) with `model`.
-fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd>, model: BicycleModel) -> Vec<Control> {
-    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, ..Default::default() };
+/// process's) with `model` and `sampler`.
+fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd>, model: BicycleModel, sampler: Sampler) -> Vec<Control> {
+    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, sampler, ..Default::default() };
     let cam = Camera::autorally(160, 128).unwrap();
     let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
     let body = Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap());
@@ -180,18 +180,22 @@ fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd
 
 #[test]
 fn same_seed_gives_bit_identical_commands_with_1_or_2_threads() {
-    for image_mode in [false, true] {
-        let one = commands_with_threads(1, image_mode);
-        let two = commands_with_threads(2, image_mode);
-        let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
-        assert_eq!(bits(&one), bits(&two));
-        assert_eq!(bits(&one), bits(&commands_with_threads(1, image_mode)));
+    let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
+    for sampler in [Sampler::BoxMuller, Sampler::Fast] {
+        for image_mode in [false, true] {
+            let one = commands_with_threads(1, image_mode, sampler);
+            let two = commands_with_threads(2, image_mode, sampler);
+            assert_eq!(bits(&one), bits(&two));
+            assert_eq!(bits(&one), bits(&commands_with_threads(1, image_mode, sampler)));
+        }
     }
+    // The two samplers draw other noise, so other commands.
+    assert_ne!(bits(&commands_with_threads(1, true, Sampler::BoxMuller)), bits(&commands_with_threads(1, true, Sampler::Fast)));
 }
 
 /// Every SIMD path this CPU has gives the baseline's bits: no operation is fused, so the
 /// tolerance is zero. Both models (the dynamic one with RK4 and the midpoint rule), both
-/// modes, the footprint and the costmap memory.
+/// modes, both samplers, the footprint and the costmap memory.
 #[test]
 fn every_simd_path_gives_the_baseline_bits() {
     use airl::simd::Simd;
@@ -200,10 +204,12 @@ fn every_simd_path_gives_the_baseline_bits() {
     for image_mode in [false, true] {
         let dynamic = BicycleModel::dynamic(VehicleParams::default()).unwrap();
         for model in [BicycleModel::kinematic(VehicleParams::default()).unwrap(), dynamic.clone().with_integrator(Integrator::Midpoint), dynamic] {
-            let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), model.clone()));
-            for simd in airl::simd::supported() {
-                let name = format!("{} {:?}", model.name(), model.integrator());
-                assert_eq!(bits(&commands_with(2, image_mode, Some(simd), model.clone())), baseline, "{simd:?}, image {image_mode}, {name}");
+            for sampler in [Sampler::BoxMuller, Sampler::Fast] {
+                let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), model.clone(), sampler));
+                for simd in airl::simd::supported() {
+                    let name = format!("{} {:?} {sampler:?}", model.name(), model.integrator());
+                    assert_eq!(bits(&commands_with(2, image_mode, Some(simd), model.clone(), sampler)), baseline, "{simd:?}, image {image_mode}, {name}");
+                }
             }
         }
     }

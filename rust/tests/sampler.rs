@@ -83,3 +83,76 @@ fn noise_is_gaussian_with_the_requested_spread() {
     let corr: f64 = buf.iter().flat_map(|e| (0..LANES).map(move |l| e[0][l] as f64 * e[1][l] as f64)).sum::<f64>() / (buf.len() * LANES) as f64 / (0.35 * 0.3);
     assert!(corr.abs() < 0.01, "{corr}");
 }
+
+/// 2^24 standard normals from one sampler (half throttle, half steering).
+fn draws(kind: Sampler) -> Vec<f64> {
+    let s = NoiseSampler::with_kind(11, [1.0, 1.0], kind);
+    let mut buf = vec![[[0.0; LANES]; 2]; 1024];
+    let mut out = Vec::with_capacity(1 << 24);
+    for first in 0..(1u64 << 24) / (2 * LANES as u64 * 1024) {
+        s.fill_lanes(5, 0, first * LANES as u64, &mut buf);
+        out.extend(buf.iter().flat_map(|e| e.iter().flatten().map(|x| *x as f64)));
+    }
+    out
+}
+
+/// The standard normal CDF, from erfc by its Chebyshev fit (Numerical Recipes' erfcc,
+/// relative error below 1.2e-7): far finer than the test below resolves.
+fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68 + t * (0.374_091_96 + t * (0.096_784_18 + t * (-0.186_288_06 + t * (0.278_868_07
+        + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 { 1.0 - 0.5 * erfc } else { 0.5 * erfc }
+}
+
+/// Both samplers over 2^24 draws: the first four moments within five standard errors of the
+/// normal's, and the Kolmogorov-Smirnov distance to the normal CDF below the 1 % critical
+/// value (1.63 / sqrt(n) = 4e-4).
+#[test]
+fn both_samplers_are_standard_normal_over_2_24_draws() {
+    for kind in [Sampler::BoxMuller, Sampler::Fast] {
+        let mut v = draws(kind);
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let m = |k: i32| v.iter().map(|x| (x - mean).powi(k)).sum::<f64>() / n;
+        let (var, skew, kurt) = (m(2), m(3) / m(2).powf(1.5), m(4) / m(2).powi(2));
+        let se = |k: f64| (k / n).sqrt();
+        assert!(mean.abs() < 5.0 * se(1.0), "{kind:?}: mean {mean}");
+        assert!((var - 1.0).abs() < 5.0 * se(2.0), "{kind:?}: variance {var}");
+        assert!(skew.abs() < 5.0 * se(6.0), "{kind:?}: skewness {skew}");
+        assert!((kurt - 3.0).abs() < 5.0 * se(24.0), "{kind:?}: kurtosis {kurt}");
+        v.sort_by(|a, b| a.total_cmp(b));
+        let ks = v.iter().enumerate().map(|(i, x)| {
+            let f = normal_cdf(*x);
+            (f - i as f64 / n).abs().max(((i + 1) as f64 / n - f).abs())
+        }).fold(0.0f64, f64::max);
+        assert!(ks < 1.63 / n.sqrt(), "{kind:?}: KS distance {ks}");
+    }
+}
+
+/// The fast transform is Box-Muller on the same bits, to within 1e-6 per unit of |z| (f32's
+/// own rounding of r sin and r cos is 6e-8 of it): checked against f64 over 2^20 pairs.
+#[test]
+fn the_fast_transform_is_box_muller_on_the_same_bits() {
+    let keys = std::array::from_fn(|l| 77 + l as u64);
+    let (mut fast, mut bits) = (LaneRng::from_keys(keys), LaneRng::from_keys(keys));
+    let mut worst = 0.0f64;
+    for _ in 0..(1 << 20) / LANES {
+        let (zc, zs) = fast.next_normal_pair_fast();
+        let (a, b) = (bits.next_u32().to_array(), bits.next_u32().to_array());
+        for l in 0..LANES {
+            // u1 as both transforms round it in f32 (to 1 at the top, as Box-Muller's does).
+            let u1 = (((a[l] >> 8) as f32 + 0.5) * (1.0 / 16_777_216.0)) as f64;
+            let f = ((b[l] >> 6) & 0x00FF_FFFF) as f64;
+            let angle = (b[l] >> 30) as f64 * std::f64::consts::FRAC_PI_2 + (f + 0.5) / 16_777_216.0 * std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4;
+            let r = (-2.0 * u1.ln()).sqrt();
+            for (z, want) in [(zc.to_array()[l] as f64, r * angle.cos()), (zs.to_array()[l] as f64, r * angle.sin())] {
+                worst = worst.max((z - want).abs() / want.abs().max(1.0));
+            }
+        }
+    }
+    assert!(worst < 1e-6, "worst error {worst} per unit of |z|");
+}

@@ -10,7 +10,7 @@
 //! lookup at its reference point. The car's half-width is part of `reach`: the body itself is
 //! the crash term's to check.
 
-use crate::simd::f32x8;
+use crate::simd::{f32x8, gather, Simd};
 
 use super::{lanes_on_every_path, CostContext, CostTerm, Observation};
 use crate::camera::Projection;
@@ -309,7 +309,7 @@ impl CostTerm for ClearanceCost {
 
 impl ClearanceCost {
     #[inline(always)]
-    fn lanes(&self, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+    fn lanes(&self, simd: Simd, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let g = &self.grid;
         if g.cost.is_empty() {
             return [0.0; LANES];
@@ -328,7 +328,7 @@ impl ClearanceCost {
             // the grid has at most MAX_CELLS^2 < 2^24 cells, so the flat index is exact.
             let (col, row) = unsafe { (inside.select(gx, zero).trunc_in_range(), inside.select(gy, zero).trunc_in_range()) };
             let index = std::hint::black_box(unsafe { (row * stride + col).to_i32_in_range() });
-            let values: Lanes = std::array::from_fn(|l| g.cost.get(index[l] as usize).copied().unwrap_or(0.0));
+            let values = gather(simd, &g.cost, index);
             total += inside.select(f32x8::from(values), zero);
         }
         total.to_array()

@@ -1,7 +1,7 @@
 //! Image mode: predicted positions, relative to the pose at which the image was taken, go
 //! through the camera into the costmap; a high-cost pixel is a crash.
 
-use crate::simd::f32x8;
+use crate::simd::{f32x8, gather, Simd};
 
 use super::memory::MAX_MEMORY;
 use super::footprint;
@@ -98,6 +98,8 @@ struct Lookup<'a> {
     share: f32x8,
     remember: bool,
     ego: Option<&'a EgoMask>,
+    /// The path the pricing runs on (for its gathers).
+    simd: Simd,
 }
 
 impl ImageCrashCost {
@@ -111,7 +113,7 @@ impl ImageCrashCost {
         let inv = one / front.select(hp[2], one);
         let (u, v) = (hp[0] * inv, hp[1] * inv);
         let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(k.size[0]) & v.simd_lt(k.size[1]);
-        // The gather is eight scalar loads, at pixel (0, 0) for lanes out of view. The flat
+        // The gather reads pixel (0, 0) for lanes out of view (one vgatherdps on AVX2). The flat
         // index is made in the vector unit, floored by truncation (u, v >= 0): exact in f32
         // below 2^24 pixels, which `rollout_cost_lanes` checks.
         // SAFETY: lanes out of view are 0; in view, 0 <= u < width and 0 <= v < height (so
@@ -120,7 +122,7 @@ impl ImageCrashCost {
         // black_box keeps the index arithmetic in the vector unit: left alone, the compiler
         // would redo it lane by lane for the loads below.
         let index = std::hint::black_box(unsafe { (row * k.stride + col).to_i32_in_range() });
-        let mut values: Lanes = std::array::from_fn(|l| k.data.get(index[l] as usize).copied().unwrap_or(0.0));
+        let mut values = gather(k.simd, k.data, index);
         if let Some(ego) = k.ego {
             for l in 0..LANES {
                 if ego.ignores(index[l] as usize) {
@@ -234,7 +236,7 @@ const NO_GROUND: [[f32x8; 2]; footprint::OUTLINE] = [[f32x8::ZERO; 2]; footprint
 
 impl ImageCrashCost {
     #[inline(always)]
-    fn lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+    fn lanes(&self, simd: Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
         let (Some(projection), Some(costmap)) = (ctx.projection, ctx.costmap) else { return [0.0; LANES] };
         let rows = projection.rows.map(|r| r.map(f32x8::splat));
         let [a, b, c] = rows;
@@ -252,6 +254,7 @@ impl ImageCrashCost {
             share: f32x8::splat(self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32)),
             remember,
             ego: self.ego_mask.as_ref(),
+            simd,
         };
         crash_sum_lanes(states.len(), self.coeff, self.sticky, true, #[inline(always)] |t, _| {
             let s = &states[t];

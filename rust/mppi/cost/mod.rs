@@ -100,18 +100,21 @@ pub trait CostTerm: Send + Sync + std::fmt::Debug {
 }
 
 /// The `rollout_cost_lanes` and `rollout_cost_lanes_on` of a built-in term whose inherent
-/// `#[inline(always)] fn lanes(&self, ctx, states, controls) -> Lanes` holds the vector loop.
+/// `#[inline(always)] fn lanes(&self, simd, ctx, states, controls) -> Lanes` holds the vector
+/// loop; `simd` is the path its copy runs on (for [`crate::simd::gather`]).
 macro_rules! lanes_on_every_path {
     ($term:ty) => {
         #[inline]
         fn rollout_cost_lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
-            self.lanes(ctx, states, controls)
+            self.lanes($crate::simd::Simd::Baseline, ctx, states, controls)
         }
 
         fn rollout_cost_lanes_on(&self, simd: $crate::simd::Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
             let term = self;
-            $crate::simd::multiversion!(simd, fn(term: &$term, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
-                term.lanes(ctx, states, controls)
+            // The path the copy below runs on, which `lanes` may use for instructions of its own.
+            let path = if simd.is_supported() { simd } else { $crate::simd::Simd::Baseline };
+            $crate::simd::multiversion!(path, fn(term: &$term, path: $crate::simd::Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
+                term.lanes(path, ctx, states, controls)
             })
         }
     };

@@ -1,6 +1,6 @@
 //! C_speed (v_d - v_x)^2 at every step: the paper's speed term.
 
-use crate::simd::f32x8;
+use crate::simd::{f32x8, Simd};
 
 use super::{lanes_on_every_path, CostContext, CostTerm};
 use crate::dynamics::{Control, Lanes, State, VX};
@@ -45,7 +45,7 @@ impl CostTerm for SpeedCost {
 
 impl SpeedCost {
     #[inline(always)]
-    fn lanes(&self, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+    fn lanes(&self, _: Simd, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let desired = f32x8::splat(self.desired);
         let mut sum = f32x8::ZERO;
         for s in states {

@@ -1,7 +1,7 @@
 //! World mode: the metric track map (0 centre line, 1 border, above 1 off the track), for the
 //! expert that knows the map.
 
-use crate::simd::f32x8;
+use crate::simd::{f32x8, Simd};
 
 use super::{crash_sum, crash_sum_lanes, lanes_on_every_path, CostContext, CostTerm, Footprint, Mode};
 use crate::dynamics::{Control, Lanes, State, LANES, X, Y, YAW};
@@ -74,7 +74,7 @@ impl CostTerm for WorldMapCost {
 
 impl WorldMapCost {
     #[inline(always)]
-    fn lanes(&self, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
+    fn lanes(&self, _: Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let Some(map) = ctx.world_map else { return [0.0; LANES] };
         crash_sum_lanes(states.len(), self.coeff, self.sticky, false, #[inline(always)] |t, _| {
             let s = &states[t];
