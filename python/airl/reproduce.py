@@ -677,6 +677,11 @@ register(Figure(
     ("cargo bench --no-run --profile release",
      "python benches/criterion_ab.py target target --rounds 3 --seconds 2 --suites mppi --markdown {out}/sampler_ab.md"), (), 12))
 register(Figure(
+    "costmap-ort", "AIRL's network to its taps in ONNX Runtime against torch, one thread: time, and the costmaps on validation frames",
+    ("costmap_stage_ort.md",),
+    ("python benches/costmap_ort.py --markdown {out}/costmap_stage_ort.md",),
+    ("python benches/costmap_ort.py --calls 10 --frames 1 --markdown {out}/costmap_stage_ort.md",), 4))
+register(Figure(
     "build-time", "how long a fresh clone's build takes: pip install, then cargo test and cargo bench on the same target",
     ("build_time.md",), ("python benches/build_time.py HEAD --markdown {out}/build_time.md",), (), 12))
 register(Figure(
