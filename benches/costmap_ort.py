@@ -17,27 +17,21 @@ import torch
 
 from airl import Track
 from airl.learning.costmap import CostmapExtractor
-from airl.learning.network import LAYERS
 from airl.sim import MapExpert, TrackEnv, expert_config
 from airl.splits import VALIDATION
 from bench_python import cpu_name
 
 
 class Taps(torch.nn.Module):
-    """``PanNet.taps`` on an input already normalised, as an exportable module."""
+    """``PanNet.taps`` as an exportable module (its input already normalised, which
+    ``PanNet.normalize`` passes through)."""
 
     def __init__(self, model: torch.nn.Module, layers: tuple[str, ...]):
         super().__init__()
         self.model, self.layers = model, layers
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        out = {}
-        for name in LAYERS[: max(LAYERS.index(n) for n in self.layers) + 1]:
-            layer = getattr(self.model, name)
-            x = layer(x) if name.startswith("pool") else layer(x).relu()
-            if name in self.layers:
-                out[name] = x
-        return tuple(out[n] for n in self.layers)
+        return tuple(self.model.taps(x, self.layers))
 
 
 def frames(per_track: int) -> np.ndarray:

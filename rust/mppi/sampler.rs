@@ -52,13 +52,6 @@ impl u32x8 {
     fn rotl(self, k: u32) -> Self {
         self.map(|x| x.rotate_left(k))
     }
-    /// Values below 2^24 as exact floats.
-    #[inline(always)]
-    fn top24_of_low(self) -> f32x8 {
-        let mut out = f32x8::ZERO.to_array();
-        each_lane!(LANES, |l| out[l] = self.0[l] as i32 as f32);
-        f32x8::from(out)
-    }
     /// The top 24 bits as an exact float in [0, 2^24).
     #[inline(always)]
     fn top24(self) -> f32x8 {
@@ -156,7 +149,7 @@ impl LaneRng {
         let b = self.next_u32();
         // The angle: quadrant q = the top two bits, then theta = (f + 1/2) 2^-24 pi/2 - pi/4
         // for the next 24 bits f.
-        let f = b.map(|x| (x >> 6) & 0x00FF_FFFF).top24_of_low();
+        let f = b.map(|x| x << 2).top24();
         let theta = (f + c(0.5)) * c(std::f32::consts::FRAC_PI_2 / 16_777_216.0) - c(std::f32::consts::FRAC_PI_4);
         let t2 = theta * theta;
         let s = theta + theta * t2 * (c(-1.0 / 6.0) + t2 * (c(1.0 / 120.0) + t2 * c(-1.0 / 5040.0)));
@@ -276,8 +269,7 @@ pub fn sin_cos_turn(x: f32x8) -> (f32x8, f32x8) {
 /// ln m = 2 atanh(z), z = (m - 1) / (m + 1), |z| < 0.172, by its series to z^7 (the next
 /// term is below 3e-8).
 #[inline(always)]
-#[doc(hidden)] // for rust/tests
-pub fn ln_fast(x: f32x8) -> f32x8 {
+fn ln_fast(x: f32x8) -> f32x8 {
     let c = f32x8::splat;
     // The mantissa in [1, 2) and the unbiased exponent, from the bits.
     let m = bits(x, |b| (b & 0x007F_FFFF) | 0x3F80_0000);
@@ -319,10 +311,6 @@ impl NoiseSampler {
 
     pub fn with_kind(seed: u64, std: [f32; 2], kind: Sampler) -> Self {
         Self { seed, std, kind }
-    }
-
-    pub fn kind(&self) -> Sampler {
-        self.kind
     }
 
     /// The stream key of one sample.

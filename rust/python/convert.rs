@@ -154,6 +154,21 @@ macro_rules! named_enum {
                 Ok(Wrap(Self::parse(&s)?))
             }
         }
+
+        /// As a config field (`py_config!`): set from its name, read back as its name.
+        impl Arg for $t {
+            fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
+                let s: String = obj.extract().map_err(|_| type_error(what, "a string", describe(obj)))?;
+                Wrap::<$t>::parse(&s)
+            }
+        }
+
+        impl Field for $t {
+            type Out = &'static str;
+            fn to_field(&self) -> &'static str {
+                Wrap::<$t>::name(*self)
+            }
+        }
     };
 }
 
@@ -243,13 +258,6 @@ impl Arg for bool {
     }
 }
 
-impl Arg for Sampler {
-    fn arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Self> {
-        let s: String = obj.extract().map_err(|_| type_error(what, "a string", describe(obj)))?;
-        Wrap::<Sampler>::parse(&s)
-    }
-}
-
 /// A config field as Python reads it: the value itself, or an enum's name.
 pub trait Field {
     type Out;
@@ -265,13 +273,6 @@ impl<const N: usize> Field for [f32; N] {
     type Out = [f32; N];
     fn to_field(&self) -> [f32; N] {
         *self
-    }
-}
-
-impl Field for Sampler {
-    type Out = &'static str;
-    fn to_field(&self) -> &'static str {
-        Wrap::<Sampler>::name(*self)
     }
 }
 
