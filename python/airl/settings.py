@@ -39,6 +39,7 @@ IMAGE_PLANNER: dict[str, Any] = {
     "delay_steps": 0,
     "memory": 0,          # earlier costmaps for points out of view
     "model": "kinematic",
+    "dynamic_integrator": "rk4",  # how the planner steps the dynamic model, where model=dynamic (the simulator: RK4)
     "outside_cost": OUTSIDE_IMAGE_COST,   # per predicted point the camera cannot see
     "temperature": IMAGE_TEMPERATURE,     # in force only where target_ess is 0
     "clearance": 2.0,     # the clearance term's weight (ClearanceCost, its reach 2 m); 0 leaves it out

@@ -83,7 +83,21 @@ def image_mppi(camera: Any, desired_speed: float | None = None, seed: int = 0, c
     p = _planner(planner)
     config = config or image_mppi_config(seed, planner, **config_changes)
     costs = costs if costs is not None else image_costs(desired_speed, planner)
-    return airl.Mppi(config, model or airl.BicycleModel(p["model"]), camera=camera, costs=costs)
+    return airl.Mppi(config, model or planner_model(planner), camera=camera, costs=costs)
+
+
+def planner_model(planner: Mapping | None = None):
+    """The image-space planner's motion model: ``model``, and for the dynamic one its
+    integrator ``dynamic_integrator`` (the kinematic model keeps its semi-implicit Euler)."""
+    import airl
+
+    p = _planner(planner)
+    if p["model"] != "dynamic":
+        return airl.BicycleModel(p["model"])
+    try:
+        return airl.BicycleModel("dynamic", integrator=p["dynamic_integrator"])
+    except ValueError as e:
+        raise ValueError(f"dynamic_integrator: {e}") from None
 
 
 def refuse_cost_settings(planner: Mapping | None, desired_speed: Any, also: tuple[str, ...] = ()) -> None:
