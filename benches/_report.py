@@ -2,7 +2,17 @@
 
 from __future__ import annotations
 
+import platform
 from pathlib import Path
+
+
+def cpu() -> str:
+    """The CPU's model name and core count, for a table's header."""
+    try:
+        names = [line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")]
+        return f"{names[0]}, {len(names)} cores"
+    except (OSError, IndexError):
+        return platform.machine()
 
 
 def emit(text: str, markdown: str | None) -> int:
@@ -29,3 +39,13 @@ def write_runs(rows: list[dict], path: str | None) -> None:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+
+
+def corridor_costmap(cam):
+    """The 2 m corridor of benches/mppi.rs as an image costmap of ``cam``: cost where the
+    ground is more than 1 m to either side, and where the camera sees no ground."""
+    import numpy as np
+
+    px = np.stack(np.meshgrid(np.arange(cam.width) + 0.5, np.arange(cam.height) + 0.5), -1).reshape(-1, 2)
+    ground, ok = cam.ground_points(px)
+    return (ok & (np.abs(ground[:, 1]) > 1.0)).astype(np.float32).reshape(cam.height, cam.width)

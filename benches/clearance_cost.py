@@ -9,19 +9,14 @@ drift falls on both alike; the medians and the median of the paired differences.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-
-def _cpu() -> str:
-    try:
-        return next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        return platform.machine()
+sys.path.insert(0, str(Path(__file__).parent))
+from _report import corridor_costmap, cpu  # noqa: E402
 
 
 def main() -> int:
@@ -36,9 +31,7 @@ def main() -> int:
     from airl.sim.env import body_footprint
 
     cam = Camera()
-    px = np.stack(np.meshgrid(np.arange(cam.width) + 0.5, np.arange(cam.height) + 0.5), -1).reshape(-1, 2)
-    ground, ok = cam.ground_points(px)
-    costmap = (ok & (np.abs(ground[:, 1]) > 1.0)).astype(np.float32).reshape(cam.height, cam.width)
+    costmap = corridor_costmap(cam)
     state = np.array([0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0])
     config = MppiConfig(num_threads=args.threads)
     base = [SpeedCost(), ImageCrashCost(**body_footprint())]
@@ -56,7 +49,7 @@ def main() -> int:
             times[name].append((time.perf_counter_ns() - t0) / 1e6)
     a, b = np.array(times["plain"]), np.array(times["clearance"])
     lines = [f"`python benches/clearance_cost.py {' '.join(sys.argv[1:])}`", "",
-             f"{_cpu()}, {args.threads} threads, {args.pairs} pairs in turns (order alternated); ms per command",
+             f"{cpu()}, {args.threads} threads, {args.pairs} pairs in turns (order alternated); ms per command",
              "", "| command | median | p10 | p90 |", "| --- | --- | --- | --- |",
              *(f"| {n} | {np.median(v):.3f} | {np.percentile(v, 10):.3f} | {np.percentile(v, 90):.3f} |" for n, v in (("footprint", a), ("footprint + clearance", b))),
              "", f"The term adds {np.median(b - a):.3f} ms per command (median of the paired differences; "

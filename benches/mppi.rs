@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use airl::mppi::cost::{ClearanceCost, CostTerm, Footprint, ImageCrashCost, SpeedCost};
-use airl::mppi::Sampler;
+use airl::mppi::{Arithmetic, Sampler};
 use airl::{BicycleModel, Camera, ImageCostmap, Mppi, MppiConfig, VehicleParams, WorldMap};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -47,6 +47,18 @@ fn bench_command(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("image_K2048_T60_box_muller", "kinematic"), |b| {
         b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
     });
+    // The simulator's arithmetic (the map expert's), beside the planners' default above: what
+    // the fast arithmetic saves, for either model.
+    let exact = MppiConfig { arithmetic: Arithmetic::Exact, ..config.clone() };
+    for (name, model) in [
+        ("kinematic", BicycleModel::kinematic(VehicleParams::default()).unwrap()),
+        ("dynamic", BicycleModel::dynamic(VehicleParams::default()).unwrap()),
+    ] {
+        let mut mppi = Mppi::new(exact.clone(), model, Some(cam.clone()), None).unwrap();
+        group.bench_function(BenchmarkId::new("image_K2048_T60_exact", name), |b| {
+            b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+        });
+    }
     // The image-space methods' crash term: the simulator's 1.0 x 0.6 m body (8 outline points).
     let body = Footprint::new(1.0, 0.6, 0.055).unwrap();
     let costs: Vec<Box<dyn CostTerm>> = vec![Box::new(SpeedCost::default()), Box::new(ImageCrashCost { footprint: Some(body), ..Default::default() })];

@@ -22,11 +22,7 @@ pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     // so that k * P1 and k * P2 are exact (Cephes' constants).
     let k = round_nearest(x * T::splat(std::f32::consts::FRAC_2_PI));
     let r = ((x - k * T::splat(1.570_312_5)) - k * T::splat(4.837_513e-4)) - k * T::splat(7.549_79e-8);
-    let r2 = r * r;
-    // Taylor series to r^7 and r^8: truncation below 3e-7 on the reduced range.
-    let s = r + r * r2 * (T::splat(-1.0 / 6.0) + r2 * (T::splat(1.0 / 120.0) + r2 * T::splat(-1.0 / 5040.0)));
-    let c = T::splat(1.0)
-        + r2 * (T::splat(-0.5) + r2 * (T::splat(1.0 / 24.0) + r2 * (T::splat(-1.0 / 720.0) + r2 * T::splat(1.0 / 40320.0))));
+    let (s, c) = sin_cos_reduced(r);
     // The quadrant q = k mod 4, in floating point so that it is the same code for one lane or
     // eight: floor(k / 4) = round(k / 4 - 3/8) for integral k.
     let q = k - T::splat(4.0) * round_nearest(k * T::splat(0.25) - T::splat(0.375));
@@ -35,6 +31,17 @@ pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     let sin = T::select(q.gt(T::splat(1.5)), -a, a);
     let cos = T::select(q.gt(T::splat(0.5)) & q.lt(T::splat(2.5)), -b, b);
     (sin, cos)
+}
+
+/// (sin r, cos r) for |r| <= pi/4, with no range reduction: Taylor series to r^7 and r^8,
+/// truncation below 3e-7. [`sin_cos`]'s polynomials, so its bits on the reduced range.
+#[inline(always)]
+pub fn sin_cos_reduced<T: Real>(r: T) -> (T, T) {
+    let r2 = r * r;
+    let s = r + r * r2 * (T::splat(-1.0 / 6.0) + r2 * (T::splat(1.0 / 120.0) + r2 * T::splat(-1.0 / 5040.0)));
+    let c = T::splat(1.0)
+        + r2 * (T::splat(-0.5) + r2 * (T::splat(1.0 / 24.0) + r2 * (T::splat(-1.0 / 720.0) + r2 * T::splat(1.0 / 40320.0))));
+    (s, c)
 }
 
 /// tan x for |x| < pi/2.

@@ -196,6 +196,26 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
             make_controller(method, planner=bad, desired_speed=5.0)
 
 
+def test_the_planners_motion_model_and_arithmetic_are_settings():
+    from airl.control.methods import make_controller
+    from airl.settings import parse_settings
+
+    plain = make_controller("oracle", desired_speed=5.0, track="A")
+    assert plain.mppi.model.kind == "kinematic" and plain.mppi.config.arithmetic == "fast"
+    given = parse_settings(["model=dynamic", "dynamic_integrator=midpoint", "mppi.arithmetic=exact"])
+    c = make_controller("oracle", planner=given, desired_speed=5.0, track="A")
+    assert (c.mppi.model.kind, c.mppi.model.integrator, c.mppi.config.arithmetic) == ("dynamic", "midpoint", "exact")
+    # The dynamic planner's own default: the midpoint rule (the simulator steps RK4).
+    dyn = make_controller("oracle", planner=parse_settings(["model=dynamic"]), desired_speed=5.0, track="A")
+    assert dyn.mppi.model.integrator == "midpoint"
+    # The kinematic model keeps its semi-implicit Euler whatever the dynamic one is given.
+    kin = make_controller("oracle", planner=parse_settings(["dynamic_integrator=midpoint"]), desired_speed=5.0, track="A")
+    assert kin.mppi.model.integrator == "semi_implicit_euler"
+    for bad, match in ((["model=dynamic", "dynamic_integrator=rk5"], "dynamic_integrator"), (["mppi.arithmetic=quick"], "arithmetic")):
+        with pytest.raises(ValueError, match=match):
+            make_controller("oracle", planner=parse_settings(bad), desired_speed=5.0, track="A")
+
+
 def test_eval_set_records_the_settings_and_refuses_other_ones(tmp_path):
     import json
 

@@ -205,8 +205,11 @@ def _expert_digest(config) -> str:
 
 def test_the_expert_keeps_the_noise_its_datasets_were_made_with():
     """The datasets and the networks trained on them stay valid: the map expert's first 100
-    commands on A are bit for bit those of the build before the sampler became a setting
-    (issue 34), kept here as a digest. The planners' default sampler draws other noise."""
+    commands on A are bit for bit those of the build before the sampler and the arithmetic
+    became settings (issue 34), kept here as a digest. The planners' default sampler and
+    arithmetic give other commands."""
     assert expert_config().sampler == "box_muller" and airl.MppiConfig().sampler == "fast"
+    assert expert_config().arithmetic == "exact" and airl.MppiConfig().arithmetic == "fast"
     assert _expert_digest(expert_config(num_samples=256, seed=3)) == "cd15d2c980dd9edd9121a6f15e81a24052de1d32d32a83b8ad99c46a3af5745a"
     assert _expert_digest(expert_config(num_samples=256, seed=3, sampler="fast")) != "cd15d2c980dd9edd9121a6f15e81a24052de1d32d32a83b8ad99c46a3af5745a"
+    assert _expert_digest(expert_config(num_samples=256, seed=3, arithmetic="fast")) != "cd15d2c980dd9edd9121a6f15e81a24052de1d32d32a83b8ad99c46a3af5745a"

@@ -314,6 +314,15 @@ class MppiConfig:
     @actuator_lag.setter
     def actuator_lag(self, /, value: Any) -> None: ...
     @property
+    def arithmetic(self, /) -> str:
+        """
+        How the rollouts step the model: 'fast' (the planners': divisions by parameters as
+        products, the steering angle's sine and cosine unreduced), or 'exact' (the
+        simulator's operations, the map expert's bits).
+        """
+    @arithmetic.setter
+    def arithmetic(self, /, value: Any) -> None: ...
+    @property
     def control_max(self, /) -> list[float]:
         """
         Upper bounds of [throttle, steering].

@@ -677,6 +677,38 @@ register(Figure(
     ("cargo bench --no-run --profile release",
      "python benches/criterion_ab.py target target --rounds 3 --seconds 2 --suites mppi --markdown {out}/sampler_ab.md"), (), 12))
 register(Figure(
+    "arithmetic-validation", "the planners' arithmetic, fast against exact: the oracle on the validation suite at shift 0, AIRL and ACP "
+    "on half of it (the exact rows re-run the sampler-validation fast rows bit for bit)",
+    ("arithmetic_validation_oracle_runs.csv", "arithmetic_validation_oracle.md", "arithmetic_validation_vision_runs.csv",
+     "arithmetic_validation_vision.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --variants exact=mppi.arithmetic=exact fast=mppi.arithmetic=fast "
+     "--csv {out}/arithmetic_validation_oracle_runs.csv --markdown {out}/arithmetic_validation_oracle.md",
+     "python benches/suite_tuning.py --out {work}/v --methods airl acp --tracks random:200 random:201 random:202 random:203 random:204 "
+     "--shift 0 --attempts 1 --variants exact=mppi.arithmetic=exact fast=mppi.arithmetic=fast "
+     "--csv {out}/arithmetic_validation_vision_runs.csv --markdown {out}/arithmetic_validation_vision.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants exact=mppi.arithmetic=exact "
+     "fast=mppi.arithmetic=fast --csv {out}/arithmetic_validation_oracle_runs.csv --markdown {out}/arithmetic_validation_oracle.md",
+     "python benches/suite_tuning.py --out {work}/v --methods airl acp --shift 0 --attempts 1 --tracks random:200 --laps 0.1 "
+     "--variants exact=mppi.arithmetic=exact fast=mppi.arithmetic=fast --csv {out}/arithmetic_validation_vision_runs.csv "
+     "--markdown {out}/arithmetic_validation_vision.md"),
+    45))
+register(Figure(
+    "midpoint-validation", "the dynamic planner at 8 m/s on the validation suite at shift 0, RK4 against the midpoint rule "
+    "(the simulator's arithmetic for both)", ("midpoint_validation_runs.csv", "midpoint_validation.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --variants "
+     "rk4=speed.desired_speed=8,model=dynamic,dynamic_integrator=rk4,mppi.arithmetic=exact "
+     "midpoint=speed.desired_speed=8,model=dynamic,dynamic_integrator=midpoint,mppi.arithmetic=exact "
+     "--csv {out}/midpoint_validation_runs.csv --markdown {out}/midpoint_validation.md",),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants "
+     "rk4=speed.desired_speed=8,model=dynamic,dynamic_integrator=rk4 midpoint=speed.desired_speed=8,model=dynamic,dynamic_integrator=midpoint "
+     "--csv {out}/midpoint_validation_runs.csv --markdown {out}/midpoint_validation.md",),
+    30))
+register(Figure(
+    "arithmetic-ab", "image-space commands in turns: the planners' arithmetic against the simulator's, and the dynamic planner's "
+    "midpoint rule against RK4", ("arithmetic_ab.md",),
+    ("python benches/arithmetic_ab.py --pairs 300 --markdown {out}/arithmetic_ab.md",),
+    ("python benches/arithmetic_ab.py --pairs 5 --markdown {out}/arithmetic_ab.md",), 2))
+register(Figure(
     "costmap-ort", "AIRL's network to its taps in ONNX Runtime against torch, one thread: time, and the costmaps on validation frames",
     ("costmap_stage_ort.md",),
     ("python benches/costmap_ort.py --markdown {out}/costmap_stage_ort.md",),

@@ -27,10 +27,11 @@ OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
 #: only where ``target_ess`` is 0.
 IMAGE_TEMPERATURE = 10.0
-#: How the map expert's MPPI draws its noise (``MppiConfig(sampler=)``): the transform the
-#: datasets were collected with, so that they and the networks trained on them stay valid.
-#: The image-space planners keep the core's default (``"fast"``).
-EXPERT_SAMPLER = "box_muller"
+#: How the map expert's MPPI draws its noise and steps its model (``MppiConfig(sampler=,
+#: arithmetic=)``): as when the datasets were collected, so that they and the networks
+#: trained on them stay valid. The image-space planners keep the core's defaults (both
+#: ``"fast"``).
+EXPERT_MPPI: dict[str, str] = {"sampler": "box_muller", "arithmetic": "exact"}
 #: The image-space planner's settings beyond the paper's.
 IMAGE_PLANNER: dict[str, Any] = {
     "footprint": True,    # the simulator's 1.0 x 0.6 m body, not the CG alone
@@ -39,7 +40,7 @@ IMAGE_PLANNER: dict[str, Any] = {
     "delay_steps": 0,
     "memory": 0,          # earlier costmaps for points out of view
     "model": "kinematic",
-    "dynamic_integrator": "rk4",  # how the planner steps the dynamic model, where model=dynamic (the simulator: RK4)
+    "dynamic_integrator": "midpoint",  # how the planner steps the dynamic model (model=dynamic); the simulator steps RK4
     "outside_cost": OUTSIDE_IMAGE_COST,   # per predicted point the camera cannot see
     "temperature": IMAGE_TEMPERATURE,     # in force only where target_ess is 0
     "clearance": 2.0,     # the clearance term's weight (ClearanceCost, its reach 2 m); 0 leaves it out
@@ -60,8 +61,8 @@ PROVENANCE: dict[str, str] = {
     "AIRL_ISLANDS": "the paper's (none): islands of up to 300 pixels, and every island, lost on the tuning cells (55.9 and "
                     "52.0 m against 59.9 m), docs/results/islands_tuning_table.md and docs/results/islands_tuning_runs.csv "
                     "(airl reproduce islands-tuning)",
-    "EXPERT_SAMPLER": "the noise every dataset and network was made with (issue 34): the expert's commands are bit for bit "
-                      "those of before the sampler became a setting (tests/test_expert.py)",
+    "EXPERT_MPPI": "the noise and arithmetic every dataset and network was made with (issue 34): the expert's commands are bit for bit "
+                   "those of before the sampler and the arithmetic became settings (tests/test_sim.py)",
     "AIRL_REDUCE": "the paper's (the mean over kernels); the decision-weighted mean and VisualBackProp are scored in docs/looks.md",
     "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
@@ -71,7 +72,8 @@ PROVENANCE: dict[str, str] = {
     "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101; "
                      "clearance: docs/clearance.md, the validation suite: the oracle's weight and reach in "
                      "docs/results/clearance_tuning.md (airl reproduce clearance-tuning), AIRL's and ACP's in "
-                     "docs/results/clearance_learned.md (airl reproduce clearance-learned)",
+                     "docs/results/clearance_learned.md (airl reproduce clearance-learned); dynamic_integrator: the oracle at 8 m/s "
+                     "on the validation suite, docs/results/midpoint_validation.md (airl reproduce midpoint-validation)",
     "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); for today's costmap, AIRL's every planner setting "
                       "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced",
     "EXPERIMENT_SEED": "fixed before any run: the experiment's starts",

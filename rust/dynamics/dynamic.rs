@@ -1,5 +1,6 @@
 //! The dynamic bicycle.
 
+use super::arith::Arith;
 use super::integrate::{clamp_control, dynamics_via_generic, pose_rates, GenericModel, Integrator, Steering};
 use super::params::{VehicleParams, GRAVITY};
 use super::state::*;
@@ -28,7 +29,7 @@ impl GenericModel for DynamicBicycle {
     }
 
     #[inline(always)]
-    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7] {
+    fn derivative_t<T: Real, A: Arith>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7] {
         let p = &self.params;
         let c = T::splat;
         let (delta, sd, cd) = (steer.delta, steer.sin, steer.cos);
@@ -36,8 +37,9 @@ impl GenericModel for DynamicBicycle {
         let (vx, vy, r) = (s[VX], s[VY], s[YAW_RATE]);
 
         let vx_safe = vx.max(c(p.low_speed));
-        let alpha_f = delta - math::atan((vy + c(p.lf) * r) / vx_safe);
-        let alpha_r = -math::atan((vy - c(p.lr) * r) / vx_safe);
+        let (tan_f, tan_r) = A::div_pair(vy + c(p.lf) * r, vy - c(p.lr) * r, vx_safe);
+        let alpha_f = delta - math::atan(tan_f);
+        let alpha_r = -math::atan(tan_r);
         let l = p.wheelbase();
         // Local functions, not closures: a closure the compiler leaves out of line runs on the
         // baseline SIMD path.
@@ -52,7 +54,7 @@ impl GenericModel for DynamicBicycle {
         let ay_dyn = (fy_r + fy_f * cd) * inv_m;
         let dvx_dyn = (fx - fy_f * sd) * inv_m + vy * r;
         let dvy_dyn = ay_dyn - vx * r;
-        let dr_dyn = (c(p.lf) * fy_f * cd - c(p.lr) * fy_r) / c(p.iz);
+        let dr_dyn = A::div_const(c(p.lf) * fy_f * cd - c(p.lr) * fy_r, p.iz);
 
         // Kinematic limit: v_y and yaw rate relax towards the no-slip values.
         let kappa = steer.curvature;
@@ -63,7 +65,7 @@ impl GenericModel for DynamicBicycle {
         let ay_kin = vx * vx * kappa;
 
         let half_low = c(0.5 * p.low_speed);
-        let w = ((vx - half_low) / half_low).max(c(0.0)).min(c(1.0));
+        let w = A::div_const(vx - half_low, 0.5 * p.low_speed).max(c(0.0)).min(c(1.0));
         #[inline(always)]
         fn blend<T: Real>(w: T, dyn_: T, kin: T) -> T {
             kin + w * (dyn_ - kin)
@@ -73,7 +75,7 @@ impl GenericModel for DynamicBicycle {
             dx,
             dy,
             r,
-            p.roll_rate_t(s[ROLL], blend(w, ay_dyn, ay_kin)),
+            p.roll_rate_t::<T, A>(s[ROLL], blend(w, ay_dyn, ay_kin)),
             blend(w, dvx_dyn, dvx_kin),
             blend(w, dvy_dyn, dvy_kin),
             blend(w, dr_dyn, dr_kin),

@@ -1,6 +1,7 @@
 //! Integration: the integrators, the public [`Dynamics`] trait that steps any model, and the
 //! generic code the built-in models share between one lane (`f32`) and eight (`f32x8`).
 
+use super::arith::{Arith, Exact};
 use super::params::VehicleParams;
 use super::state::*;
 use crate::math;
@@ -105,20 +106,21 @@ pub(crate) struct Steering<T> {
 }
 
 impl<T: Real> Steering<T> {
-    /// For a clamped steering command in [-1, 1].
+    /// For a clamped steering command in [-1, 1], with the arithmetic `A`.
     #[inline(always)]
-    pub fn new(p: &VehicleParams, steer: T) -> Self {
+    pub fn new<A: Arith>(p: &VehicleParams, steer: T) -> Self {
         let delta = steer * T::splat(p.max_steer);
-        let (sin, cos) = math::sin_cos(delta);
-        Self { delta, sin, cos, curvature: sin / cos / T::splat(p.wheelbase()) }
+        let (sin, cos) = A::steer_sin_cos(delta, p.max_steer);
+        Self { delta, sin, cos, curvature: A::curvature(sin, cos, p.wheelbase()) }
     }
 }
 
 /// The built-in models, written once for one lane (`f32`) or eight (`f32x8`).
 pub(crate) trait GenericModel {
     fn params_t(&self) -> &VehicleParams;
-    /// The derivative under the clamped control `u`, whose steering terms are `steer`.
-    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7];
+    /// The derivative under the clamped control `u`, whose steering terms are `steer`, with
+    /// the arithmetic `A`.
+    fn derivative_t<T: Real, A: Arith>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7];
     /// Re-imposes algebraic relations (the kinematic model's v_y and yaw rate).
     fn constrain_t<T: Real>(&self, _s: &mut [T; 7], _steer: &Steering<T>) {}
     fn integrator_t(&self) -> Integrator;
@@ -126,30 +128,30 @@ pub(crate) trait GenericModel {
 
     #[inline(always)]
     fn step_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
-        self.step_t_with(self.integrator_t(), s, u, dt)
+        self.step_t_with::<T, Exact>(self.integrator_t(), s, u, dt)
     }
 
     /// [`GenericModel::step_t`] with the integrator given: the rollout kernels pass it as a
     /// constant, so that each (model, integrator) pair compiles to a kernel of its own, with
     /// the same operations.
     #[inline(always)]
-    fn step_t_with<T: Real>(&self, integrator: Integrator, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
+    fn step_t_with<T: Real, A: Arith>(&self, integrator: Integrator, s: &[T; 7], u: &[T; 2], dt: f32) -> [T; 7] {
         let u = clamp_control(u);
-        let steer = Steering::new(self.params_t(), u[STEERING]);
+        let steer = Steering::new::<A>(self.params_t(), u[STEERING]);
         let n = self.substeps_t().max(1);
         let h = dt / n as f32;
         let mut x = *s;
         for _ in 0..n {
             x = match integrator {
                 // The semi-implicit step leaves the state constrained.
-                Integrator::SemiImplicitEuler => self.euler_t(&x, &u, &steer, h),
+                Integrator::SemiImplicitEuler => self.euler_t::<T, A>(&x, &u, &steer, h),
                 Integrator::Rk4 => {
-                    let mut x = rk4(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, &u, &steer), &x, h);
+                    let mut x = rk4(#[inline(always)] |q: &[T; 7]| self.derivative_t::<T, A>(q, &u, &steer), &x, h);
                     self.constrain_t(&mut x, &steer);
                     x
                 }
                 Integrator::Midpoint => {
-                    let mut x = midpoint(#[inline(always)] |q: &[T; 7]| self.derivative_t(q, &u, &steer), &x, h);
+                    let mut x = midpoint(#[inline(always)] |q: &[T; 7]| self.derivative_t::<T, A>(q, &u, &steer), &x, h);
                     self.constrain_t(&mut x, &steer);
                     x
                 }
@@ -159,10 +161,10 @@ pub(crate) trait GenericModel {
     }
 
     #[inline(always)]
-    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>, h: f32) -> [T; 7] {
+    fn euler_t<T: Real, A: Arith>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>, h: f32) -> [T; 7] {
         semi_implicit_euler(
             #[inline(always)]
-            |q: &[T; 7]| self.derivative_t(q, u, steer),
+            |q: &[T; 7]| self.derivative_t::<T, A>(q, u, steer),
             #[inline(always)]
             |q: &mut [T; 7]| self.constrain_t(q, steer),
             s,
@@ -174,15 +176,16 @@ pub(crate) trait GenericModel {
     /// (`step_wide`).
     #[inline(always)]
     fn step_simd_t<const N: usize>(&self, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
-        self.step_simd_with(self.integrator_t(), s, u, dt)
+        self.step_simd_with::<Exact, N>(self.integrator_t(), s, u, dt)
     }
 
-    /// [`GenericModel::step_simd_t`] with the integrator given (see `step_t_with`).
+    /// [`GenericModel::step_simd_t`] with the integrator and the arithmetic given (see
+    /// `step_t_with`).
     #[inline(always)]
-    fn step_simd_with<const N: usize>(&self, integrator: Integrator, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
+    fn step_simd_with<A: Arith, const N: usize>(&self, integrator: Integrator, s: &mut [[f32; N]; 7], u: &[[f32; N]; 2], dt: f32) {
         // Written out: `[ZERO; 7]` and a loop would be two more loops in every kernel.
         let sv = [F32s::from(s[0]), F32s::from(s[1]), F32s::from(s[2]), F32s::from(s[3]), F32s::from(s[4]), F32s::from(s[5]), F32s::from(s[6])];
-        let n = self.step_t_with(integrator, &sv, &[F32s::from(u[0]), F32s::from(u[1])], dt);
+        let n = self.step_t_with::<F32s<N>, A>(integrator, &sv, &[F32s::from(u[0]), F32s::from(u[1])], dt);
         for i in 0..7 {
             s[i] = n[i].to_array();
         }
@@ -268,11 +271,11 @@ macro_rules! dynamics_via_generic {
             #[inline]
             fn derivative(&self, s: &State, u: &Control) -> State {
                 let u = clamp_control(u);
-                self.derivative_t(s, &u, &Steering::new(self.params_t(), u[STEERING]))
+                self.derivative_t::<f32, $crate::dynamics::arith::Exact>(s, &u, &Steering::new::<$crate::dynamics::arith::Exact>(self.params_t(), u[STEERING]))
             }
             #[inline]
             fn constrain(&self, s: &mut State, u: &Control) {
-                self.constrain_t(s, &Steering::new(self.params_t(), clamp_control(u)[STEERING]))
+                self.constrain_t(s, &Steering::new::<$crate::dynamics::arith::Exact>(self.params_t(), clamp_control(u)[STEERING]))
             }
             fn integrator(&self) -> Integrator {
                 self.integrator_t()
@@ -291,6 +294,20 @@ macro_rules! dynamics_via_generic {
             #[inline(always)]
             fn step_wide(&self, s: &mut [$crate::simd::WideLanes; 7], u: &[$crate::simd::WideLanes; 2], dt: f32) {
                 self.step_simd_t(s, u, dt)
+            }
+        }
+
+        impl $model {
+            /// [`Dynamics::step_lanes`] with the arithmetic given, as the rollout kernels step
+            /// (for the tests; inlined, so compiled only where it is called).
+            #[doc(hidden)]
+            #[inline]
+            pub fn step_lanes_with(&self, arithmetic: $crate::dynamics::Arithmetic, s: &mut [$crate::simd::Lanes; 7], u: &[$crate::simd::Lanes; 2], dt: f32) {
+                use $crate::dynamics::arith::{Exact, Fast};
+                match arithmetic {
+                    $crate::dynamics::Arithmetic::Exact => self.step_simd_with::<Exact, { $crate::simd::LANES }>(self.integrator_t(), s, u, dt),
+                    $crate::dynamics::Arithmetic::Fast => self.step_simd_with::<Fast, { $crate::simd::LANES }>(self.integrator_t(), s, u, dt),
+                }
             }
         }
     };

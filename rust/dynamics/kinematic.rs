@@ -1,5 +1,6 @@
 //! The kinematic bicycle.
 
+use super::arith::Arith;
 use super::integrate::{clamp_control, dynamics_via_generic, GenericModel, Integrator, Steering};
 use super::params::VehicleParams;
 use super::state::*;
@@ -23,10 +24,10 @@ impl GenericModel for KinematicBicycle {
     }
 
     #[inline(always)]
-    fn derivative_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7] {
+    fn derivative_t<T: Real, A: Arith>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>) -> [T; 7] {
         let p = &self.params;
         let kappa = steer.curvature;
-        let ax = p.longitudinal_force_t(u[THROTTLE], s[VX]) / T::splat(p.mass);
+        let ax = A::div_const(p.longitudinal_force_t(u[THROTTLE], s[VX]), p.mass);
         let r = s[VX] * kappa;
         let vy = T::splat(p.lr) * r;
         let (sy, cy) = math::sin_cos(s[YAW]);
@@ -34,7 +35,7 @@ impl GenericModel for KinematicBicycle {
             s[VX] * cy - vy * sy,
             s[VX] * sy + vy * cy,
             r,
-            p.roll_rate_t(s[ROLL], s[VX] * r),
+            p.roll_rate_t::<T, A>(s[ROLL], s[VX] * r),
             ax,
             T::splat(p.lr) * kappa * ax,
             kappa * ax,
@@ -59,13 +60,13 @@ impl GenericModel for KinematicBicycle {
     /// sine and cosine once: the same scheme as [`GenericModel::euler_t`], its result
     /// constrained (v_y and the yaw rate from the new v_x).
     #[inline(always)]
-    fn euler_t<T: Real>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>, dt: f32) -> [T; 7] {
+    fn euler_t<T: Real, A: Arith>(&self, s: &[T; 7], u: &[T; 2], steer: &Steering<T>, dt: f32) -> [T; 7] {
         let p = &self.params;
         let (h, half) = (T::splat(dt), T::splat(0.5));
         let kappa = steer.curvature;
         let vx0 = s[VX];
         let r0 = vx0 * kappa;
-        let vx1 = vx0 + h * (p.longitudinal_force_t(u[THROTTLE], vx0) / T::splat(p.mass));
+        let vx1 = vx0 + h * A::div_const(p.longitudinal_force_t(u[THROTTLE], vx0), p.mass);
         let r1 = vx1 * kappa;
         let r = half * (r0 + r1);
         let vx = half * (vx0 + vx1);
@@ -75,7 +76,7 @@ impl GenericModel for KinematicBicycle {
             s[X] + h * (vx * cy - vy * sy),
             s[Y] + h * (vx * sy + vy * cy),
             s[YAW] + h * r,
-            s[ROLL] + h * p.roll_rate_t(s[ROLL], vx0 * r0),
+            s[ROLL] + h * p.roll_rate_t::<T, A>(s[ROLL], vx0 * r0),
             vx1,
             T::splat(p.lr) * r1,
             r1,

@@ -11,6 +11,7 @@
 //! `models!` list of `model.rs`: [`BicycleModel`], which MPPI holds, and the bindings (by
 //! name) then know it.
 
+pub(crate) mod arith;
 mod dynamic;
 mod integrate;
 mod kinematic;
@@ -18,6 +19,7 @@ mod model;
 mod params;
 mod state;
 
+pub use arith::Arithmetic;
 pub use dynamic::DynamicBicycle;
 pub use integrate::{Dynamics, Integrator};
 pub(crate) use integrate::GenericModel;

@@ -1,5 +1,7 @@
 //! The model registry: [`BicycleModel`], the enum of every model, with its names.
 
+use super::arith::{Arithmetic, Fast};
+use super::integrate::GenericModel;
 use super::{DynamicBicycle, Dynamics, Integrator, KinematicBicycle, Lanes, VehicleParams};
 use super::state::{Control, State};
 use crate::simd::WideLanes;
@@ -57,6 +59,26 @@ macro_rules! models {
             pub fn with_integrator(mut self, integrator: Integrator) -> Self {
                 match &mut self { $(BicycleModel::$variant(m) => m.set_integrator(integrator)),+ }
                 self
+            }
+
+            /// [`Dynamics::step`] with the arithmetic given: [`Arithmetic::Exact`] is `step`
+            /// itself, [`Arithmetic::Fast`] the planners' (the rollout kernels' operations).
+            pub fn step_with(&self, arithmetic: Arithmetic, s: &State, u: &Control, dt: f32) -> State {
+                match (self, arithmetic) {
+                    $(
+                        (BicycleModel::$variant(m), Arithmetic::Exact) => m.step(s, u, dt),
+                        (BicycleModel::$variant(m), Arithmetic::Fast) => m.step_t_with::<f32, Fast>(m.integrator_t(), s, u, dt),
+                    )+
+                }
+            }
+
+            /// [`Dynamics::rollout`] with the arithmetic given.
+            pub fn rollout_with(&self, arithmetic: Arithmetic, s0: &State, controls: &[Control], dt: f32, out: &mut [State]) {
+                let mut s = *s0;
+                for (u, o) in controls.iter().zip(out.iter_mut()) {
+                    s = self.step_with(arithmetic, &s, u, dt);
+                    *o = s;
+                }
             }
 
             pub fn with_substeps(mut self, substeps: u32) -> Result<Self> {

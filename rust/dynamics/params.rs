@@ -1,5 +1,6 @@
 //! The vehicle's physical parameters, and the forces both models share.
 
+use super::arith::{Arith, Exact};
 use crate::error::{check_range, Error, Result};
 use crate::simd::Real;
 
@@ -131,13 +132,13 @@ impl VehicleParams {
     /// Roll rate (rad/s) of a massless spring-damper driven by the lateral acceleration:
     /// c * roll' + k * roll = m * h * a_y. Positive roll is right side down, as in a left turn.
     pub fn roll_rate(&self, roll: f32, lateral_accel: f32) -> f32 {
-        self.roll_rate_t(roll, lateral_accel)
+        self.roll_rate_t::<f32, Exact>(roll, lateral_accel)
     }
 
     #[inline(always)]
-    pub(crate) fn roll_rate_t<T: Real>(&self, roll: T, lateral_accel: T) -> T {
+    pub(crate) fn roll_rate_t<T: Real, A: Arith>(&self, roll: T, lateral_accel: T) -> T {
         let c = T::splat;
-        (c(self.mass * self.cg_height) * lateral_accel - c(self.roll_stiffness) * roll) / c(self.roll_damping)
+        A::div_const(c(self.mass * self.cg_height) * lateral_accel - c(self.roll_stiffness) * roll, self.roll_damping)
     }
 }
 

@@ -2,6 +2,7 @@
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 pub use super::sampler::Sampler;
+pub use crate::dynamics::Arithmetic;
 
 /// The bounds every config is held to, so that no setting allocates without limit or runs
 /// without end.
@@ -56,6 +57,9 @@ pub struct MppiConfig {
     /// How the control noise is drawn: [`Sampler::Fast`] for planning, [`Sampler::BoxMuller`]
     /// for the bits the map expert's datasets were collected with.
     pub sampler: Sampler,
+    /// How the rollouts step the model: [`Arithmetic::Fast`] for planning, [`Arithmetic::Exact`]
+    /// for the simulator's operations (the map expert's bits).
+    pub arithmetic: Arithmetic,
 }
 
 impl Default for MppiConfig {
@@ -76,6 +80,7 @@ impl Default for MppiConfig {
             num_threads: 0,
             actuator_lag: 0.0,
             sampler: Sampler::default(),
+            arithmetic: Arithmetic::default(),
         }
     }
 }

@@ -12,6 +12,7 @@ pub mod config;
 pub mod cost;
 pub mod sampler;
 
+use std::marker::PhantomData;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -19,10 +20,11 @@ use crate::simd::{f32x16, f32x8, multiversion_module, Simd, WideLanes, WIDE};
 
 use crate::camera::Camera;
 use crate::costmap::{ImageCostmap, WorldMap};
+use crate::dynamics::arith::{self, Arith};
 use crate::dynamics::{BicycleModel, Control, DynamicBicycle, Dynamics, GenericModel, Integrator, KinematicBicycle, Lanes, State, LANES, ROLL, VX, VY, YAW_RATE};
 use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
-pub use config::MppiConfig;
+pub use config::{Arithmetic, MppiConfig};
 pub use cost::{ClearanceCost, CostContext, CostTerm, EgoMask, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
 pub use sampler::{NoiseSampler, Sampler};
 
@@ -229,7 +231,7 @@ impl Mppi {
             }
             let mut states = vec![[0.0f32; 7]; t];
             let applied = lagged(&controls, self.sampled_from, lag_alpha(&self.config));
-            self.model.rollout(&self.sampled_start, &applied, self.config.dt, &mut states);
+            self.model.rollout_with(self.config.arithmetic, &self.sampled_start, &applied, self.config.dt, &mut states);
             out.push(states);
         }
         Ok(out)
@@ -282,7 +284,7 @@ impl Mppi {
         let mut start = measured;
         let pending = self.executed.len() - self.config.delay_steps;
         for u in self.executed.iter().skip(pending) {
-            start = self.model.step(&start, u, self.config.dt);
+            start = self.model.step_with(self.config.arithmetic, &start, u, self.config.dt);
         }
         let terms: Vec<&dyn CostTerm> = self.costs.iter().map(|b| b.as_ref()).collect();
 
@@ -311,7 +313,7 @@ impl Mppi {
         let u0 = plan[0];
         self.nominal.resize(self.config.horizon, [0.0; 7]);
         let applied = lagged(plan, self.sampled_from, lag_alpha(&self.config));
-        self.model.rollout(&start, &applied, self.config.dt, &mut self.nominal);
+        self.model.rollout_with(self.config.arithmetic, &start, &applied, self.config.dt, &mut self.nominal);
         self.nominal_pixels = match context.projection {
             Some(p) => self.nominal.iter().map(|s| p.ground_pixel(s[0], s[1])).collect(),
             None => Vec::new(),
@@ -363,7 +365,8 @@ impl Context<'_> {
         let alpha = lag_alpha(self.config);
         let from = self.executed[1];
         let simd = self.simd;
-        let rollouts = Rollouts { model, sampler, terms, start, context, plan_now, lo, hi, pure_from, alpha, from, dt, step, iteration, simd };
+        let arithmetic = self.config.arithmetic;
+        let rollouts = Rollouts { model, sampler, terms, start, context, plan_now, lo, hi, pure_from, alpha, from, dt, step, iteration, simd, arithmetic };
         // Two groups per task, side by side in the lanes (`Rollouts::pair`).
         noise
             .par_chunks_mut(PAIR * t)
@@ -438,6 +441,7 @@ struct Rollouts<'a> {
     step: u64,
     iteration: u64,
     simd: Simd,
+    arithmetic: Arithmetic,
 }
 
 /// Groups per rollout task: [`WIDE`] lanes.
@@ -462,25 +466,35 @@ impl Scratch {
     }
 }
 
-/// One rollout kernel per (model, integrator) pair and SIMD path: the model's step is
-/// inlined into the kernel with its integrator fixed, so each kernel holds one model's
-/// arithmetic (one kernel holding all of them took the compiler minutes), with the very
-/// operations, and so the bits, of the model's own `step`. Each kernel is a module of its own
-/// (`multiversion_module!`), so the compiler builds them in parallel.
+/// One rollout kernel per (model, integrator) pair, arithmetic and SIMD path: the model's step
+/// is inlined into the kernel with its integrator fixed, so each kernel holds one model's
+/// arithmetic (one kernel holding all of them took the compiler minutes); with
+/// [`Arithmetic::Exact`] these are the very operations, and so the bits, of the model's own
+/// `step`. Each kernel is a module of its own (`multiversion_module!`), so the compiler builds
+/// them in parallel.
 macro_rules! rollout_kernels {
+    (@kernel $name:ident: $arith:ident, $model:ty, $integrator:ident) => {
+        multiversion_module!(pub(super) mod $name: fn(r: &Rollouts<'_>, m: &$model, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
+            r.pair(&Stepper { model: m, integrator: Integrator::$integrator, arith: PhantomData::<arith::$arith> }, pair, noise, cost, scratch)
+        });
+    };
     ($($kernel:ident: $variant:ident($model:ty), $integrator:ident;)+) => {
         $(
-            multiversion_module!(mod $kernel: fn(r: &Rollouts<'_>, m: &$model, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) -> () {
-                r.pair(&Stepper { model: m, integrator: Integrator::$integrator }, pair, noise, cost, scratch)
-            });
+            /// The kernel with either arithmetic, each a module (so a codegen unit) of its own.
+            mod $kernel {
+                use super::*;
+                rollout_kernels!(@kernel exact: Exact, $model, $integrator);
+                rollout_kernels!(@kernel fast: Fast, $model, $integrator);
+            }
         )+
 
         impl Rollouts<'_> {
-            /// The kernel of this model and integrator, on the chosen SIMD path.
+            /// The kernel of this model, integrator and arithmetic, on the chosen SIMD path.
             fn pair_kernel(&self, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
-                match (self.model, self.model.integrator()) {
+                match (self.model, self.model.integrator(), self.arithmetic) {
                     $(
-                        (BicycleModel::$variant(m), Integrator::$integrator) => $kernel::call(self.simd, self, m, pair, noise, cost, scratch),
+                        (BicycleModel::$variant(m), Integrator::$integrator, Arithmetic::Exact) => $kernel::exact::call(self.simd, self, m, pair, noise, cost, scratch),
+                        (BicycleModel::$variant(m), Integrator::$integrator, Arithmetic::Fast) => $kernel::fast::call(self.simd, self, m, pair, noise, cost, scratch),
                     )+
                 }
             }
@@ -497,16 +511,17 @@ rollout_kernels! {
     dynamic_midpoint: Dynamic(DynamicBicycle), Midpoint;
 }
 
-/// A model with its integrator, as a rollout kernel steps it.
-struct Stepper<'a, M> {
+/// A model with its integrator and arithmetic, as a rollout kernel steps it.
+struct Stepper<'a, M, A> {
     model: &'a M,
     integrator: Integrator,
+    arith: PhantomData<A>,
 }
 
-impl<M: GenericModel> Stepper<'_, M> {
+impl<M: GenericModel, A: Arith> Stepper<'_, M, A> {
     #[inline(always)]
     fn step_wide(&self, s: &mut [WideLanes; 7], u: &[WideLanes; 2], dt: f32) {
-        self.model.step_simd_with(self.integrator, s, u, dt)
+        self.model.step_simd_with::<A, WIDE>(self.integrator, s, u, dt)
     }
 }
 
@@ -516,7 +531,7 @@ impl Rollouts<'_> {
     /// lane computes what it would alone, so the bits do not depend on the pairing. The hot
     /// loop: compiled once per SIMD path (`multiversion!`), with all it calls inlined.
     #[inline(always)]
-    fn pair<M: GenericModel>(&self, model: &Stepper<'_, M>, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
+    fn pair<M: GenericModel, A: Arith>(&self, model: &Stepper<'_, M, A>, pair: usize, noise: &mut [[Lanes; 2]], cost: &mut [Lanes], scratch: &mut Scratch) {
         let (lo, hi) = (self.lo, self.hi);
         let t = self.plan_now.len();
         let Scratch { states, controls, spare } = scratch;

@@ -8,7 +8,7 @@ use crate::errors::Py as _;
 
 use super::errors::{type_error, value_error};
 use airl::dynamics::Integrator;
-use airl::mppi::Sampler;
+use airl::mppi::{Arithmetic, Sampler};
 use airl::world::{Border, Surface};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
@@ -174,6 +174,7 @@ macro_rules! named_enum {
 
 named_enum!("integrator", Integrator { Integrator::SemiImplicitEuler => "semi_implicit_euler" | "euler", Integrator::Rk4 => "rk4", Integrator::Midpoint => "midpoint" | "rk2" });
 named_enum!("sampler", Sampler { Sampler::Fast => "fast", Sampler::BoxMuller => "box_muller" });
+named_enum!("arithmetic", Arithmetic { Arithmetic::Fast => "fast", Arithmetic::Exact => "exact" });
 named_enum!("surface", Surface { Surface::Dirt => "dirt", Surface::Tarmac => "tarmac" });
 named_enum!("border", Border { Border::Tubes => "tubes", Border::Lines => "lines", Border::None => "none" });
 

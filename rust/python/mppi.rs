@@ -13,7 +13,7 @@ use super::dynamics::PyBicycleModel;
 use super::errors::{type_error, value_error};
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, State, VehicleParams};
-use airl::mppi::{Mppi, MppiConfig, Sampler};
+use airl::mppi::{Arithmetic, Mppi, MppiConfig, Sampler};
 
 super::convert::py_config! {
     /// MPPI's optimiser settings, with the paper's defaults; any field can be given by keyword.
@@ -50,6 +50,10 @@ super::convert::py_config! {
         /// How the control noise is drawn: 'fast' (the planners'), or 'box_muller' (the bits
         /// the map expert's datasets were collected with).
         sampler: Sampler,
+        /// How the rollouts step the model: 'fast' (the planners': divisions by parameters as
+        /// products, the steering angle's sine and cosine unreduced), or 'exact' (the
+        /// simulator's operations, the map expert's bits).
+        arithmetic: Arithmetic,
     }
 }
 

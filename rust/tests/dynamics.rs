@@ -169,15 +169,7 @@ use airl::error::Error;
     /// one integrator's arithmetic there (through `BicycleModel`, every model and integrator
     /// would be inlined into one function, which LLVM takes minutes over on one core).
     fn lanes_equal_scalar(m: &impl Dynamics, name: &str) {
-        let mut lanes = [[0.0f32; LANES]; 7];
-        let mut u = [[0.0f32; LANES]; 2];
-        for l in 0..LANES {
-            lanes[VX][l] = 0.7 * l as f32;
-            lanes[YAW][l] = -3.0 + l as f32;
-            lanes[YAW_RATE][l] = 0.1 * l as f32;
-            u[0][l] = -1.0 + 0.3 * l as f32;
-            u[1][l] = 1.0 - 0.27 * l as f32;
-        }
+        let (mut lanes, u) = lane_inputs();
         let before = lanes;
         m.step_lanes(&mut lanes, &u, 0.02);
         for l in 0..LANES {
@@ -225,4 +217,98 @@ fn the_registry_names_every_model_and_builds_it_by_name() {
     assert_eq!(BicycleModel::dynamic(VehicleParams::default()).unwrap().integrator(), Integrator::Rk4);
     let e = BicycleModel::from_name("unicycle", VehicleParams::default()).unwrap_err().to_string();
     assert!(e.contains("'kinematic', 'dynamic'") && e.contains("unicycle"), "{e}");
+}
+
+/// Eight states and controls that span the models' range: speeds from rest to 4.9 m/s,
+/// headings over two turns, full brake to full throttle, full lock both ways.
+fn lane_inputs() -> ([Lanes; 7], [Lanes; 2]) {
+    let mut lanes = [[0.0f32; LANES]; 7];
+    let mut u = [[0.0f32; LANES]; 2];
+    for l in 0..LANES {
+        lanes[VX][l] = 0.7 * l as f32;
+        lanes[YAW][l] = -3.0 + l as f32;
+        lanes[YAW_RATE][l] = 0.1 * l as f32;
+        u[0][l] = -1.0 + 0.3 * l as f32;
+        u[1][l] = 1.0 - 0.27 * l as f32;
+    }
+    (lanes, u)
+}
+
+/// The planners' arithmetic (`Arithmetic::Fast`), lane by lane against one state at a time,
+/// and within a bound of the simulator's (`Exact`) over the MPPI horizon.
+mod arithmetic {
+    use airl::dynamics::*;
+
+    fn start() -> State {
+        [0.3, -0.2, 0.4, 0.0, 5.0, 0.0, 0.0]
+    }
+
+    fn weaving(t: usize) -> Control {
+        [0.6, (t as f32 * 0.15).sin()]
+    }
+
+    /// Fast lanes equal fast scalar steps bit for bit, and Exact lanes the model's own step.
+    fn lanes_equal_scalar(lanes_step: impl Fn(Arithmetic, &mut [Lanes; 7], &[Lanes; 2]), model: &BicycleModel, name: &str) {
+        for arithmetic in [Arithmetic::Exact, Arithmetic::Fast] {
+            let (mut lanes, u) = super::lane_inputs();
+            let before = lanes;
+            lanes_step(arithmetic, &mut lanes, &u);
+            for l in 0..LANES {
+                let s: State = std::array::from_fn(|i| before[i][l]);
+                let n = model.step_with(arithmetic, &s, &[u[0][l], u[1][l]], 0.02);
+                if arithmetic == Arithmetic::Exact {
+                    assert_eq!(n, model.step(&s, &[u[0][l], u[1][l]], 0.02), "{name}: Exact is the model's step");
+                }
+                for i in 0..7 {
+                    assert_eq!(n[i].to_bits(), lanes[i][l].to_bits(), "{name} {arithmetic:?} lane {l} component {i}");
+                }
+            }
+        }
+    }
+
+    /// The largest difference of position (m) and heading (rad) between the two arithmetics
+    /// over 60 steps of weaving controls.
+    fn horizon_difference(model: &BicycleModel) -> (f32, f32) {
+        let (mut a, mut b) = (start(), start());
+        let (mut dp, mut dyaw): (f32, f32) = (0.0, 0.0);
+        for t in 0..60 {
+            a = model.step_with(Arithmetic::Exact, &a, &weaving(t), 0.02);
+            b = model.step_with(Arithmetic::Fast, &b, &weaving(t), 0.02);
+            dp = dp.max(((a[X] - b[X]).powi(2) + (a[Y] - b[Y]).powi(2)).sqrt());
+            dyaw = dyaw.max((a[YAW] - b[YAW]).abs());
+        }
+        (dp, dyaw)
+    }
+
+    macro_rules! arithmetic_tests {
+        ($($test:ident: $model:expr, $variant:ident;)+) => {$(
+            #[test]
+            fn $test() {
+                let m = $model;
+                let model = BicycleModel::$variant(m.clone());
+                lanes_equal_scalar(|a, s, u| m.step_lanes_with(a, s, u, 0.02), &model, stringify!($test));
+                // A few f32 roundings a step: far below a millimetre over the 6 m horizon.
+                let (dp, dyaw) = horizon_difference(&model);
+                assert!(dp < 1e-4 && dyaw < 1e-5, "{}: fast against exact, {dp} m and {dyaw} rad", stringify!($test));
+            }
+        )+};
+    }
+
+    arithmetic_tests! {
+        kinematic_euler_fast_arithmetic: KinematicBicycle { params: VehicleParams::default(), integrator: Integrator::SemiImplicitEuler }, Kinematic;
+        kinematic_rk4_fast_arithmetic: KinematicBicycle { params: VehicleParams::default(), integrator: Integrator::Rk4 }, Kinematic;
+        dynamic_rk4_fast_arithmetic: DynamicBicycle { params: VehicleParams::default(), integrator: Integrator::Rk4, substeps: 1 }, Dynamic;
+        dynamic_midpoint_fast_arithmetic: DynamicBicycle { params: VehicleParams::default(), integrator: Integrator::Midpoint, substeps: 1 }, Dynamic;
+    }
+
+    #[test]
+    fn fast_and_exact_differ_and_a_wide_steering_range_keeps_the_reduction() {
+        let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+        let (dp, _) = horizon_difference(&model);
+        assert!(dp > 0.0, "the fast arithmetic is other operations");
+        // max_steer beyond pi/4 takes the reduced sine and cosine: still within the bound.
+        let wide = BicycleModel::kinematic(VehicleParams { max_steer: 1.2, ..Default::default() }).unwrap();
+        let (dp, dyaw) = horizon_difference(&wide);
+        assert!(dp < 1e-4 && dyaw < 1e-5, "max_steer 1.2: {dp} m, {dyaw} rad");
+    }
 }

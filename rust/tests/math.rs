@@ -47,3 +47,15 @@ fn atan_matches_libm() {
     assert_eq!(atan(0.0), 0.0);
     assert!((atan(f32::INFINITY) - FRAC_PI_2).abs() < 1e-7);
 }
+
+#[test]
+fn the_unreduced_polynomials_are_sin_cos_on_the_reduced_range() {
+    // The planners' steering angle (|delta| <= pi/4) skips the reduction: the same bits.
+    let quarter = std::f32::consts::FRAC_PI_4;
+    for i in -100_000..=100_000 {
+        let x = i as f32 * (quarter / 100_000.0);
+        let (a, b) = sin_cos(x);
+        let (s, c) = sin_cos_reduced(x);
+        assert_eq!((a.to_bits(), b.to_bits()), (s.to_bits(), c.to_bits()), "{x}");
+    }
+}

@@ -143,14 +143,18 @@ fn clearance_keeps_the_car_nearer_the_middle() {
     assert!(with < 0.6 * without && with < 0.3, "mean offset {with} m with the clearance term, {without} m without");
 }
 
-fn commands_with_threads(threads: usize, image_mode: bool, sampler: Sampler) -> Vec<Control> {
-    commands_with(threads, image_mode, None, BicycleModel::dynamic(VehicleParams::default()).unwrap(), sampler)
+/// The map expert's noise and arithmetic, and the planners'.
+const KINDS: [(Sampler, Arithmetic); 2] = [(Sampler::BoxMuller, Arithmetic::Exact), (Sampler::Fast, Arithmetic::Fast)];
+
+fn commands_with_threads(threads: usize, image_mode: bool, kind: (Sampler, Arithmetic)) -> Vec<Control> {
+    commands_with(threads, image_mode, None, BicycleModel::dynamic(VehicleParams::default()).unwrap(), kind)
 }
 
 /// Five steps of commands, plans, sample sizes and cost sums, on a SIMD path (None: the
-/// process's) with `model` and `sampler`.
-fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd>, model: BicycleModel, sampler: Sampler) -> Vec<Control> {
-    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, sampler, ..Default::default() };
+/// process's) with `model` and the sampler and arithmetic `kind`.
+fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd>, model: BicycleModel, kind: (Sampler, Arithmetic)) -> Vec<Control> {
+    let (sampler, arithmetic) = kind;
+    let config = MppiConfig { num_threads: threads, seed: 42, iterations: 2, target_ess: 300.0, delay_steps: 1, sampler, arithmetic, ..Default::default() };
     let cam = Camera::autorally(160, 128).unwrap();
     let (camera, map) = if image_mode { (Some(cam.clone()), None) } else { (None, Some(Arc::new(ring_map()))) };
     let body = Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap());
@@ -181,21 +185,24 @@ fn commands_with(threads: usize, image_mode: bool, simd: Option<airl::simd::Simd
 #[test]
 fn same_seed_gives_bit_identical_commands_with_1_or_2_threads() {
     let bits = |v: &[Control]| v.iter().flat_map(|c| [c[0].to_bits(), c[1].to_bits()]).collect::<Vec<_>>();
-    for sampler in [Sampler::BoxMuller, Sampler::Fast] {
+    for kind in KINDS {
         for image_mode in [false, true] {
-            let one = commands_with_threads(1, image_mode, sampler);
-            let two = commands_with_threads(2, image_mode, sampler);
+            let one = commands_with_threads(1, image_mode, kind);
+            let two = commands_with_threads(2, image_mode, kind);
             assert_eq!(bits(&one), bits(&two));
-            assert_eq!(bits(&one), bits(&commands_with_threads(1, image_mode, sampler)));
+            assert_eq!(bits(&one), bits(&commands_with_threads(1, image_mode, kind)));
         }
     }
-    // The two samplers draw other noise, so other commands.
-    assert_ne!(bits(&commands_with_threads(1, true, Sampler::BoxMuller)), bits(&commands_with_threads(1, true, Sampler::Fast)));
+    // The two samplers draw other noise, and the two arithmetics round otherwise, so other
+    // commands.
+    let planners = bits(&commands_with_threads(1, true, (Sampler::Fast, Arithmetic::Fast)));
+    assert_ne!(bits(&commands_with_threads(1, true, (Sampler::BoxMuller, Arithmetic::Fast))), planners);
+    assert_ne!(bits(&commands_with_threads(1, true, (Sampler::Fast, Arithmetic::Exact))), planners);
 }
 
 /// Every SIMD path this CPU has gives the baseline's bits: no operation is fused, so the
 /// tolerance is zero. Both models (the dynamic one with RK4 and the midpoint rule), both
-/// modes, both samplers, the footprint and the costmap memory.
+/// modes, the expert's and the planners' sampler and arithmetic, the footprint and the costmap memory.
 #[test]
 fn every_simd_path_gives_the_baseline_bits() {
     use airl::simd::Simd;
@@ -204,11 +211,11 @@ fn every_simd_path_gives_the_baseline_bits() {
     for image_mode in [false, true] {
         let dynamic = BicycleModel::dynamic(VehicleParams::default()).unwrap();
         for model in [BicycleModel::kinematic(VehicleParams::default()).unwrap(), dynamic.clone().with_integrator(Integrator::Midpoint), dynamic] {
-            for sampler in [Sampler::BoxMuller, Sampler::Fast] {
-                let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), model.clone(), sampler));
+            for kind in KINDS {
+                let baseline = bits(&commands_with(2, image_mode, Some(Simd::Baseline), model.clone(), kind));
                 for simd in airl::simd::supported() {
-                    let name = format!("{} {:?} {sampler:?}", model.name(), model.integrator());
-                    assert_eq!(bits(&commands_with(2, image_mode, Some(simd), model.clone(), sampler)), baseline, "{simd:?}, image {image_mode}, {name}");
+                    let name = format!("{} {:?} {kind:?}", model.name(), model.integrator());
+                    assert_eq!(bits(&commands_with(2, image_mode, Some(simd), model.clone(), kind)), baseline, "{simd:?}, image {image_mode}, {name}");
                 }
             }
         }
@@ -328,7 +335,9 @@ fn with_a_delay_the_plan_starts_where_the_pending_command_takes_the_car() {
     let second = mppi.command(&s, Some(ImageCostmap::new(&map, 160, 128).unwrap())).unwrap();
     // Image mode plans from the image pose: the pending `first` moves the car from there.
     let measured = [0.0, 0.0, 0.0, s[ROLL], s[VX], s[VY], s[YAW_RATE]];
-    let want = model.step(&model.step(&measured, &first, 0.02), &second, 0.02);
+    // The prediction steps with the planner's arithmetic.
+    let a = mppi.config().arithmetic;
+    let want = model.step_with(a, &model.step_with(a, &measured, &first, 0.02), &second, 0.02);
     assert_eq!(mppi.nominal_trajectory()[0], want);
     assert!(want[X] > 0.03, "the delay moved the start: {want:?}");
     // Without the delay the plan starts at the image pose.

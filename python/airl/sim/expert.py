@@ -7,13 +7,13 @@ import numpy as np
 
 from airl import BicycleModel, Mppi, MppiConfig, Track
 from airl.costs import SpeedCost, WorldMapCost
-from airl.settings import EXPERT_SAMPLER
+from airl.settings import EXPERT_MPPI
 
 
 def expert_config(**changes) -> MppiConfig:
     """The expert's MPPI optimiser settings: the paper's (temperature 1, one iteration), with
-    the noise its datasets were collected with (``settings.EXPERT_SAMPLER``)."""
-    return MppiConfig(**{"sampler": EXPERT_SAMPLER, **changes})
+    the noise and arithmetic its datasets were collected with (``settings.EXPERT_MPPI``)."""
+    return MppiConfig(**{**EXPERT_MPPI, **changes})
 
 
 def expert_costs(desired_speed: float | None = None) -> list:
