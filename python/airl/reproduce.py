@@ -258,14 +258,26 @@ register(Figure(
      "--augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_looks60k_aug.png"),
     75, extra_files=("weights/pan-cpu-looks60k-aug.json",)))
 register(Figure(
+    "looks-weights-e8", "round 2 of docs/looks.md: the across-looks run of looks-weights extended to 8 epochs in a copy of its "
+    "folder (Adam's state and the data order continue), bundled as pan-cpu-looks60k-aug-e8, the default since round 2",
+    ("figures/training_loss_cpu_looks60k_aug_e8.png",),
+    ("cp -r runs/cpu-looks60k-aug runs/cpu-looks60k-aug-e8", _LOOKS_TRAIN.replace("cpu-looks60k-aug ", "cpu-looks60k-aug-e8 ").replace(
+        "--epochs 5", "--epochs 8"), "cp runs/cpu-looks60k-aug-e8/loss.png {out}/figures/training_loss_cpu_looks60k_aug_e8.png",
+     "airl export runs/cpu-looks60k-aug-e8/best --out python/airl/weights/pan-cpu-looks60k-aug-e8"),
+    ("airl collect --out {work}/data --looks across --frames 600 --episode-seconds 2 --seed 0",
+     "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 --threads 2 "
+     "--augment --quiet", "airl train --data {work}/data --out {work}/run --preset cpu --epochs 2 --lr 3e-4 --weight-init glorot "
+     "--seed 0 --threads 2 --augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_looks60k_aug_e8.png"),
+    45, extra_files=("python/airl/weights/pan-cpu-looks60k-aug-e8.json",)))
+register(Figure(
     "kernel-weights", "the decision weights (Taylor criterion, steering) of the A-only networks over 2000 frames of A's training data "
     "(the first 6000 frames of A20k and A60k: the same seed)", (),
     ("airl collect --out data/A6k --tracks A --frames 6000 --seed 0",
-     _KERNELS.format(net="python/airl/weights/pan-cpu-A-aug-dagger", data="data/A6k"),
+     _KERNELS.format(net="weights/pan-cpu-A-aug-dagger", data="data/A6k"),
      _KERNELS.format(net="weights/pan-cpu-A60k-aug", data="data/A6k")),
-    (_COLLECT_QUICK, "cp python/airl/weights/pan-cpu-A-aug-dagger.json python/airl/weights/pan-cpu-A-aug-dagger.safetensors {work}/",
+    (_COLLECT_QUICK, "cp weights/pan-cpu-A-aug-dagger.json weights/pan-cpu-A-aug-dagger.safetensors {work}/",
      _KERNELS.format(net="{work}/pan-cpu-A-aug-dagger", data="{work}/data") + " --frames 50"),
-    3, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger.json", "weights/pan-cpu-A60k-aug.json")))
+    3, extra_files=("weights/pan-cpu-A-aug-dagger.json", "weights/pan-cpu-A60k-aug.json")))
 _READINGS = " ".join(f"airl:::{n} airl:::{n}::weighted airl:conv6::{n}::vbp" for n in ("pan-cpu-A-aug-dagger", "pan-cpu-A60k-aug", "pan-cpu-looks60k-aug"))
 register(Figure(
     "costmap-score-readings", "stage 1 of docs/looks.md: the three networks read three ways (kernel mean, decision-weighted, "
@@ -289,6 +301,17 @@ register(Figure(
      "--methods airl:::pan-cpu-A-aug-dagger::weighted", "cp {work}/eval/runs.csv {out}/validation_networks_runs.csv",
      "python benches/suite_tuning.py --table-from {out}/validation_networks_runs.csv --markdown {out}/validation_networks.md"),
     40))
+register(Figure(
+    "validation-networks-2", "round 2 of docs/looks.md: today's default against the across-looks network trained to 8 epochs, "
+    "on the validation suite with one start each way (the planner of the rule: the simulator's arithmetic)",
+    ("validation_networks2_runs.csv", "validation_networks2.md"),
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl:::pan-cpu-A-aug-dagger "
+     "airl:::pan-cpu-looks60k-aug-e8 --set mppi.arithmetic=exact", "cp {work}/eval/runs.csv {out}/validation_networks2_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_networks2_runs.csv --markdown {out}/validation_networks2.md"),
+    ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
+     "--methods airl:::pan-cpu-A-aug-dagger --set mppi.arithmetic=exact", "cp {work}/eval/runs.csv {out}/validation_networks2_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_networks2_runs.csv --markdown {out}/validation_networks2.md"),
+    25))
 register(Figure(
     "ladder", "the generalisation ladder: shifts 0-4 of the look on B and random:7, 10 starts each way",
     ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),
@@ -446,11 +469,11 @@ register(Figure(
     "each) whose frames were held out for validation, not trained on; bundled as pan-cpu-A-aug-dagger, the default",
     ("figures/training_loss_cpu_A_aug_dagger.png",),
     (_COLLECT, _DAGGER_TRAIN, "cp runs/cpu-A20k-aug-dagger/loss.png {out}/figures/training_loss_cpu_A_aug_dagger.png",
-     "airl export runs/cpu-A20k-aug-dagger/best --out python/airl/weights/pan-cpu-A-aug-dagger"),
+     "airl export runs/cpu-A20k-aug-dagger/best --out weights/pan-cpu-A-aug-dagger"),
     (_COLLECT_QUICK, "airl train --data {work}/data --out {work}/run --preset cpu --epochs 1 --lr 3e-4 --weight-init glorot --seed 0 "
      "--threads 2 --augment --dagger-rounds 1 --dagger-epochs 1 --dagger-frames 200 --quiet",
      "cp {work}/run/loss.png {out}/figures/training_loss_cpu_A_aug_dagger.png"),
-    43, made_at=_DAGGER_HELD_OUT, extra_files=("python/airl/weights/pan-cpu-A-aug-dagger.json",)))
+    43, made_at=_DAGGER_HELD_OUT, extra_files=("weights/pan-cpu-A-aug-dagger.json",)))
 _GLOROT_TRAIN = _AUG_TRAIN.replace("runs/cpu-A20k-aug", "runs/cpu-A20k-glorot").replace(" --augment", "")
 register(Figure(
     "glorot-weights", "the augmentation's control: the same init, rate and epochs without augmentation, bundled as pan-cpu-A-glorot",

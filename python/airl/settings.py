@@ -54,7 +54,9 @@ METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False}}
 PROVENANCE: dict[str, str] = {
     "AIRL_LAYER": "docs/results/heatmap_tuning_dagger_table.md and docs/results/heatmap_tuning_dagger_runs.csv (airl reproduce "
                   "heatmap-tuning-dagger) against docs/results/heatmap_tuning_table.md: tuning seed 1 on A, random:100 and random:101 "
-                  "at shifts 0 and 2, 4 attempts each way, by the rule written down before those runs (README); the weights too",
+                  "at shifts 0 and 2, 4 attempts each way, by the rule written down before those runs (README); the network since "
+                  "round 2 of docs/looks.md: docs/results/validation_networks2.md (airl reproduce validation-networks-2), the "
+                  "validation suite, the layer and rule kept",
     "AIRL_BINARIZE": "the same records as AIRL_LAYER",
     "AIRL_BORDER": "the paper's (none): 4, 6 and 16 lost on the tuning cells of heatmap-tuning-dagger, "
                    "docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger)",

@@ -18,7 +18,7 @@ from airl.learning.network import PanNet
 #: The weights ``"pretrained"`` means (AIRL's and E2E's, chosen with ``settings.AIRL_LAYER``);
 #: every other bundled E2E network stays reachable by its name (``bundled()``), as
 #: ``CostmapExtractor("pan-cpu-A")`` or ``airl:::pan-cpu-A``.
-NAME = "pan-cpu-A-aug-dagger"
+NAME = "pan-cpu-looks60k-aug-e8"
 
 
 #: The folder of a checkout that keeps the networks of past experiments, outside the package
