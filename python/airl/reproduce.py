@@ -313,6 +313,14 @@ register(Figure(
      "python benches/suite_tuning.py --table-from {out}/validation_networks2_runs.csv --markdown {out}/validation_networks2.md"),
     25))
 register(Figure(
+    "test-preview", "after round 2's choice, a first look at the test suite: the new default and the previous one with today's "
+    "planner, 2 starts each way (48 runs; the experiment has 20)", ("test_preview_runs.csv", "test_preview_table.md"),
+    ("airl eval --suite test --attempts 2 --out {work}/eval --quiet --methods airl airl:::pan-cpu-A-aug-dagger",
+     "cp {work}/eval/runs.csv {out}/test_preview_runs.csv", "cp {work}/eval/table.md {out}/test_preview_table.md"),
+    ("airl eval --suite test --tracks B --directions ccw --attempts 1 --laps 0.1 --out {work}/eval --quiet --methods airl",
+     "cp {work}/eval/runs.csv {out}/test_preview_runs.csv", "cp {work}/eval/table.md {out}/test_preview_table.md"),
+    25))
+register(Figure(
     "ladder", "the generalisation ladder: shifts 0-4 of the look on B and random:7, 10 starts each way",
     ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),
     (_EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
