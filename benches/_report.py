@@ -49,3 +49,21 @@ def corridor_costmap(cam):
     px = np.stack(np.meshgrid(np.arange(cam.width) + 0.5, np.arange(cam.height) + 0.5), -1).reshape(-1, 2)
     ground, ok = cam.ground_points(px)
     return (ok & (np.abs(ground[:, 1]) > 1.0)).astype(np.float32).reshape(cam.height, cam.width)
+
+
+def commands_in_turns(a, b, state, costmap, pairs: int, warmup: int = 20) -> tuple[list[float], list[float]]:
+    """Two controllers' ``command`` times (ms), alternated pair by pair (and the order within a
+    pair alternated too), so that the machine's drift falls on both alike."""
+    import time
+
+    for _ in range(warmup):
+        a.command(state, costmap)
+        b.command(state, costmap)
+    ta: list[float] = []
+    tb: list[float] = []
+    for i in range(pairs):
+        for m, out in ((a, ta), (b, tb)) if i % 2 == 0 else ((b, tb), (a, ta)):
+            t0 = time.perf_counter_ns()
+            m.command(state, costmap)
+            out.append((time.perf_counter_ns() - t0) / 1e6)
+    return ta, tb

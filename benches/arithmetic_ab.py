@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _report import command_table, corridor_costmap, cpu  # noqa: E402
+from _report import command_table, commands_in_turns, corridor_costmap, cpu  # noqa: E402
 
 #: (what, before: (model, integrator, arithmetic, footprint), after: the same).
 PAIRS = (
@@ -50,16 +49,7 @@ def main() -> int:
 
     rows = ["| pair | before (ms) | after (ms) | after / before, median of pairs (p25-p75) |", "| --- | --- | --- | --- |"]
     for what, a_spec, b_spec in PAIRS:
-        a, b = planner(*a_spec), planner(*b_spec)
-        for _ in range(20):  # warm up
-            a.command(state, costmap)
-            b.command(state, costmap)
-        ta, tb = [], []
-        for i in range(args.pairs):
-            for m, out in ((a, ta), (b, tb)) if i % 2 == 0 else ((b, tb), (a, ta)):
-                t0 = time.perf_counter_ns()
-                m.command(state, costmap)
-                out.append((time.perf_counter_ns() - t0) / 1e6)
+        ta, tb = commands_in_turns(planner(*a_spec), planner(*b_spec), state, costmap, args.pairs)
         ratio = np.array(tb) / np.array(ta)
         rows.append(f"| {what} | {np.median(ta):.3f} | {np.median(tb):.3f} | {np.median(ratio):.3f} "
                     f"({np.percentile(ratio, 25):.3f}-{np.percentile(ratio, 75):.3f}) |")

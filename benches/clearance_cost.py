@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _report import corridor_costmap, cpu  # noqa: E402
+from _report import commands_in_turns, corridor_costmap, cpu  # noqa: E402
 
 
 def main() -> int:
@@ -37,17 +36,7 @@ def main() -> int:
     base = [SpeedCost(), ImageCrashCost(**body_footprint())]
     plain = Mppi(config, BicycleModel("kinematic"), camera=cam, costs=base)
     clear = Mppi(config, BicycleModel("kinematic"), camera=cam, costs=[*base, ClearanceCost()])
-    times = {"plain": [], "clearance": []}
-    for _ in range(50):  # warm up
-        plain.command(state, costmap)
-        clear.command(state, costmap)
-    for i in range(args.pairs):
-        order = (("plain", plain), ("clearance", clear)) if i % 2 == 0 else (("clearance", clear), ("plain", plain))
-        for name, m in order:
-            t0 = time.perf_counter_ns()
-            m.command(state, costmap)
-            times[name].append((time.perf_counter_ns() - t0) / 1e6)
-    a, b = np.array(times["plain"]), np.array(times["clearance"])
+    a, b = map(np.array, commands_in_turns(plain, clear, state, costmap, args.pairs, warmup=50))
     lines = [f"`python benches/clearance_cost.py {' '.join(sys.argv[1:])}`", "",
              f"{cpu()}, {args.threads} threads, {args.pairs} pairs in turns (order alternated); ms per command",
              "", "| command | median | p10 | p90 |", "| --- | --- | --- | --- |",

@@ -313,18 +313,18 @@ fn the_clearance_transform_is_exact_within_reach() {
     let mut rng = 12345u64;
     for (w, h) in [(1, 1), (7, 3), (13, 17), (40, 9), (3, 40)] {
         for density in [1u64, 5, 30] {
-            for reach in [1, 4, 10] {
+            for reach in [1, 4, 10, MAX_REACH_CELLS] {
                 let cells: Vec<bool> = (0..w * h).map(|_| {
                     rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                     (rng >> 33) % 100 < density
                 }).collect();
                 let got = squared_distance_within(|i, j| cells[j * w + i], w, h, reach);
-                let limit = (reach * reach) as f32;
-                for (k, (got, want)) in got.iter().zip(brute_squared_distance(&cells, w, h)).enumerate() {
+                let (limit, cap) = ((reach * reach) as f32, ((reach + 1) * (reach + 1)) as f32);
+                for (k, (got, want)) in got.iter().map(|d| *d as f32).zip(brute_squared_distance(&cells, w, h)).enumerate() {
                     if want <= limit {
-                        assert_eq!(*got, want, "{w}x{h}, density {density}, reach {reach}, cell {k}");
+                        assert_eq!(got, want, "{w}x{h}, density {density}, reach {reach}, cell {k}");
                     } else {
-                        assert!(*got > limit, "{w}x{h}, density {density}, reach {reach}, cell {k}: {got} for {want}");
+                        assert!(got > limit && got <= cap, "{w}x{h}, density {density}, reach {reach}, cell {k}: {got} for {want}");
                     }
                 }
             }

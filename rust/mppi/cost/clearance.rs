@@ -20,8 +20,9 @@ use crate::error::{check_non_negative, check_positive, Error, Result};
 
 /// The most cells a side of the image-mode grid may have (the grid is at most this squared).
 pub const MAX_CELLS: usize = 2048;
-/// The most cells `reach` may span: the transform's work grows with it.
-pub const MAX_REACH_CELLS: usize = 256;
+/// The most cells `reach` may span: the transform's work grows with it, and its squared
+/// distances are u16 (181^2 + 180^2 < 2^16).
+pub const MAX_REACH_CELLS: usize = 180;
 
 /// The defaults were chosen on the validation suite with the oracle (`docs/clearance.md`).
 #[derive(Clone, Debug)]
@@ -222,7 +223,7 @@ impl ClearanceCost {
         let (w, h) = (i1 - i0 + 1, j1 - j0 + 1);
         let d2 = squared_distance_within(|i, j| cost_cells[(j0 + j) * cols + i0 + i], w, h, reach);
         // Squared distances are whole numbers of cells: one cost per value.
-        let table: Vec<f32> = (0..=2 * (reach + 1) * (reach + 1)).map(|d| self.cost_at((d as f32).sqrt() * res)).collect();
+        let table: Vec<f32> = (0..=(reach + 1) * (reach + 1)).map(|d| self.cost_at((d as f32).sqrt() * res)).collect();
         let cost = d2.iter().map(|d| table[*d as usize]).collect();
         self.grid = ClearanceGrid { origin: [origin[0] + i0 as f32 * res, origin[1] + j0 as f32 * res], resolution: res, cols: w, rows: h, cost, world: None };
     }
@@ -243,42 +244,51 @@ impl ClearanceCost {
 
 /// The squared Euclidean distance, in cells, from each cell of a `w` x `h` grid (row-major)
 /// to the nearest cell where `cost(i, j)`, exact up to `reach` cells and above `reach^2`
-/// beyond. Separable: the distance along each column (capped at reach + 1), then the least
-/// k^2 + g^2 over the row's cells within `reach`. Every pass is a loop over a whole row, which
-/// the compiler vectorises.
+/// beyond (at most `(reach + 1)^2`). Separable: the distance along each column (capped at
+/// reach + 1), then the least k^2 + g^2 over the row's cells within `reach`. Whole numbers in
+/// u16 (`reach` is at most [`MAX_REACH_CELLS`], so no sum overflows), and the rows padded by
+/// `reach` cells on each side, so that each k is one pass over the whole grid, which the
+/// compiler vectorises.
 #[doc(hidden)]
-pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> Vec<f32> {
-    let cap = (reach + 1) as f32;
-    let mut g = vec![cap; w * h];
+pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> Vec<u16> {
+    assert!(reach <= MAX_REACH_CELLS, "reach {reach} over {MAX_REACH_CELLS} cells");
+    if w == 0 || h == 0 {
+        return Vec::new();
+    }
+    let cap = (reach + 1) as u16;
+    // Shifts beyond the row's length see only padding.
+    let pad = reach.min(w - 1);
+    let stride = w + 2 * pad;
+    let mut g = vec![cap * cap; stride * h];
+    let mut column = vec![cap; w];
     for j in 0..h {
-        let (done, row) = g.split_at_mut(j * w);
-        let above = if j > 0 { Some(&done[(j - 1) * w..]) } else { None };
-        for (i, d) in row[..w].iter_mut().enumerate() {
-            *d = if cost(i, j) { 0.0 } else { above.map_or(cap, |a| (a[i] + 1.0).min(cap)) };
+        for (i, d) in column.iter_mut().enumerate() {
+            *d = if cost(i, j) { 0 } else { (*d + 1).min(cap) };
+        }
+        g[j * stride + pad..][..w].copy_from_slice(&column);
+    }
+    column.fill(cap);
+    for j in (0..h).rev() {
+        for (d, g) in column.iter_mut().zip(&mut g[j * stride + pad..][..w]) {
+            *d = (*d + 1).min(*g);
+            *g = *d;
         }
     }
-    for j in (0..h.saturating_sub(1)).rev() {
-        let (row, below) = g.split_at_mut((j + 1) * w);
-        for (d, b) in row[j * w..].iter_mut().zip(&below[..w]) {
-            *d = d.min(b + 1.0);
+    for j in 0..h {
+        for d in &mut g[j * stride + pad..][..w] {
+            *d *= *d;
         }
     }
-    for d in &mut g {
-        *d *= *d;
-    }
+    // Cell idx's neighbours idx +- k stay within its padded row for k <= pad.
     let mut d2 = g.clone();
-    for k in 1..reach.min(w.saturating_sub(1)) + 1 {
-        let kk = (k * k) as f32;
-        for (out, src) in d2.chunks_exact_mut(w).zip(g.chunks_exact(w)) {
-            for (o, s) in out[..w - k].iter_mut().zip(&src[k..]) {
-                *o = o.min(kk + s);
-            }
-            for (o, s) in out[k..].iter_mut().zip(&src[..w - k]) {
-                *o = o.min(kk + s);
-            }
+    let n = g.len();
+    for k in 1..=pad {
+        let kk = (k * k) as u16;
+        for ((o, a), b) in d2[pad..n - pad].iter_mut().zip(&g[pad + k..]).zip(&g[pad - k..]) {
+            *o = (*o).min(kk + *a).min(kk + *b);
         }
     }
-    d2
+    (0..h).flat_map(|j| d2[j * stride + pad..][..w].iter().copied()).collect()
 }
 
 impl CostTerm for ClearanceCost {
