@@ -344,7 +344,7 @@ def test_terms_keep_their_settings_and_defaults():
         (lambda: Mppi(camera=Camera(), costs=[WorldMapCost()]), "WorldMapCost.*world_map"),
         (lambda: ClearanceCost(weight=-1.0), "clearance weight"),
         (lambda: ClearanceCost(reach=0.0), "clearance reach"),
-        (lambda: ClearanceCost(reach=100.0), "clearance reach: must span at most 256 cells"),
+        (lambda: ClearanceCost(reach=100.0), "clearance reach: must span at most 180 cells"),
         (lambda: ClearanceCost(resolution=float("nan")), "resolution"),
         (lambda: ClearanceCost(resolution=0.0), "clearance resolution"),
         (lambda: ClearanceCost(extent=1e9), "clearance extent"),
