@@ -212,9 +212,12 @@ register(Figure(
      "w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_learned_runs.csv --markdown {out}/clearance_learned.md",),
     30))
 register(Figure(
-    "clearance-cost", "what the clearance term adds to one image-space command, the two commands in turns",
-    ("clearance_cost.md",), ("python benches/clearance_cost.py --markdown {out}/clearance_cost.md",),
-    ("python benches/clearance_cost.py --pairs 20 --markdown {out}/clearance_cost.md",), 0.5))
+    "clearance-cost", "what the clearance term adds to one image-space command: the two commands in turns, and criterion's "
+    "figures for both and for the term alone",
+    ("clearance_cost.md", "bench_clearance.txt"),
+    ("python benches/clearance_cost.py --markdown {out}/clearance_cost.md", "bash benches/bench_clearance.sh {out}/bench_clearance.txt"),
+    ("python benches/clearance_cost.py --pairs 20 --markdown {out}/clearance_cost.md",
+     "bash benches/bench_clearance.sh {out}/bench_clearance.txt --quick"), 3))
 register(Figure(
     "clearance-test", "the oracle with the clearance term on the test tracks A, B, C and random:7, 20 starts each way "
     "(D and E: A's and B's geometry, equal by construction)",
@@ -240,7 +243,27 @@ register(Figure(
      "python benches/speed_ladder.py --table-from {work}/kin.csv --csv {out}/speed_ladder_runs.csv --markdown {out}/speed_ladder_table.md",
      _SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants kinematic=speed.desired_speed=8 "
      "--csv {out}/speed_ladder_validation_runs.csv --markdown {out}/speed_ladder_validation.md"),
-    60))
+    60, made_at="1c54482"))
+register(Figure(
+    "speed-ladder-8", "the oracle at 8 m/s planning with the dynamic model (midpoint rule): the speed term's coefficient "
+    "chosen on the validation suite (1.8, 0.7, 0.3), then A and B with it, and B with the paper's 1.8",
+    ("speed_coeff_validation_runs.csv", "speed_coeff_validation.md", "speed_ladder8_runs.csv", "speed_ladder8_table.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 2 --variants c1.8=speed.desired_speed=8,model=dynamic "
+     "c0.7=speed.desired_speed=8,model=dynamic,speed.coeff=0.7 c0.3=speed.desired_speed=8,model=dynamic,speed.coeff=0.3 "
+     "--csv {out}/speed_coeff_validation_runs.csv --markdown {out}/speed_coeff_validation.md",
+     _LADDER + "--rung 8:B:20 --set model=dynamic --label dynamic --csv {work}/dyn.csv --markdown {work}/dyn.md",
+     _LADDER + "--rung 8:B,A:20 --set model=dynamic speed.coeff=0.3 --label dynamic+coeff0.3 --csv {work}/dyn03.csv "
+     "--markdown {work}/dyn03.md",
+     "python benches/speed_ladder.py --table-from {work}/dyn.csv {work}/dyn03.csv --csv {out}/speed_ladder8_runs.csv "
+     "--markdown {out}/speed_ladder8_table.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants "
+     "c0.3=speed.desired_speed=8,model=dynamic,speed.coeff=0.3 --csv {out}/speed_coeff_validation_runs.csv "
+     "--markdown {out}/speed_coeff_validation.md",
+     _LADDER + "--rung 8:B:1 --laps 0.2 --set model=dynamic speed.coeff=0.3 --label dynamic+coeff0.3 --csv {work}/dyn03.csv "
+     "--markdown {work}/dyn03.md",
+     "python benches/speed_ladder.py --table-from {work}/dyn03.csv --csv {out}/speed_ladder8_runs.csv "
+     "--markdown {out}/speed_ladder8_table.md"),
+    75))
 # Issue 32: the data across looks, the readings beyond the kernel mean, the networks on validation (docs/looks.md).
 _LOOKS_TRAIN = ("airl train --data data/looks60k --out runs/cpu-looks60k-aug --preset cpu --epochs 5 --lr 3e-4 --weight-init glorot "
                 "--seed 0 --threads 2 --augment")
@@ -352,6 +375,10 @@ register(Figure(
     "bench-mppi", "MPPI's command, criterion: image and world mode, kinematic and dynamic, footprint",
     ("bench_mppi.txt",), ("bash benches/bench_mppi.sh {out}/bench_mppi.txt",),
     ("bash benches/bench_mppi.sh {out}/bench_mppi.txt --quick",), 8))
+register(Figure(
+    "machine-calibration", "the speed records' code (7e0240b) built and run on the machine of 2026-12-20 beside today's, in turns: "
+    "how much slower that machine is (its commands are in the file)",
+    ("machine_calibration.md",), (), (), 12, made_at="6a88399"))
 register(Figure(
     "kernel-loop", "the rollout loop's instructions per sample-step, per cycle, and its share of the vector ports' peak (needs perf)",
     ("kernel_loop.md",), ("python benches/kernel_loop.py --markdown {out}/kernel_loop.md",),
