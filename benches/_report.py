@@ -51,6 +51,28 @@ def corridor_costmap(cam):
     return (ok & (np.abs(ground[:, 1]) > 1.0)).astype(np.float32).reshape(cam.height, cam.width)
 
 
+def turns_parser(doc: str, pairs: int):
+    """The arguments of a bench that times commands in turns: ``--pairs``, ``--threads``
+    (MPPI's, default 2) and ``--markdown``."""
+    import argparse
+
+    p = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    p.add_argument("--pairs", type=int, default=pairs)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--markdown")
+    return p
+
+
+def corridor_problem():
+    """The image-space problem of benches/mppi.rs: the default camera, its corridor costmap
+    and the state (at rest in the image's frame, 5 m/s forward)."""
+    import numpy as np
+    from airl import Camera
+
+    cam = Camera()
+    return cam, corridor_costmap(cam), np.array([0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0])
+
+
 def commands_in_turns(a, b, state, costmap, pairs: int, warmup: int = 20) -> tuple[list[float], list[float]]:
     """Two controllers' ``command`` times (ms), alternated pair by pair (and the order within a
     pair alternated too), so that the machine's drift falls on both alike."""

@@ -8,14 +8,13 @@ drift falls on both alike. Per pair: both medians and the median of the per-pair
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _report import command_table, commands_in_turns, corridor_costmap, cpu  # noqa: E402
+from _report import command_table, commands_in_turns, corridor_problem, cpu, turns_parser  # noqa: E402
 
 #: (what, before: (model, integrator, arithmetic, footprint), after: the same).
 PAIRS = (
@@ -28,19 +27,13 @@ PAIRS = (
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--pairs", type=int, default=200)
-    p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--markdown")
-    args = p.parse_args()
+    args = turns_parser(__doc__, pairs=200).parse_args()
 
-    from airl import BicycleModel, Camera, Mppi, MppiConfig
+    from airl import BicycleModel, Mppi, MppiConfig
     from airl.costs import ImageCrashCost, SpeedCost
     from airl.sim.env import body_footprint
 
-    cam = Camera()
-    costmap = corridor_costmap(cam)
-    state = np.array([0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0])
+    cam, costmap, state = corridor_problem()
 
     def planner(model: str, integrator: str | None, arithmetic: str, footprint: bool) -> Mppi:
         costs = [SpeedCost(), ImageCrashCost(**(body_footprint() if footprint else {}))]

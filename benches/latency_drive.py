@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
-import platform
+import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _report import cpu  # noqa: E402
 
 
 def main() -> int:
@@ -50,7 +53,7 @@ def _run(args: argparse.Namespace) -> int:
 
     threads = f"{args.torch_threads} torch threads" if args.torch_threads else "1 torch thread (the sources' default)"
     load = f"; {args.load} busy process{'es' if args.load > 1 else ''} beside it" if args.load else ""
-    lines = [f"{_cpu()}; one lap of {args.track} (or {args.seconds:g} s), seeds 0..{args.runs - 1}; {threads}{load}; ms",
+    lines = [f"{cpu()}; one lap of {args.track} (or {args.seconds:g} s), seeds 0..{args.runs - 1}; {threads}{load}; ms",
              "", "| method | run | distance (m) | total p50 / p99 | costmap p50 / p99 | MPPI p50 / p99 |", "| --- | --- | --- | --- | --- | --- |"]
     print("\n".join(lines), flush=True)
     for method in args.methods:
@@ -69,14 +72,6 @@ def _run(args: argparse.Namespace) -> int:
     if args.markdown:
         Path(args.markdown).write_text("\n".join(lines) + "\n")
     return 0
-
-
-def _cpu() -> str:
-    try:
-        names = [line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")]
-        return f"{names[0]}, {len(names)} cores"
-    except (OSError, IndexError):
-        return platform.machine()
 
 
 if __name__ == "__main__":
