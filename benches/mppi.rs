@@ -91,7 +91,10 @@ fn bench_command(c: &mut Criterion) {
 /// The clearance term alone, as a command runs it: its grid and distance transform from the
 /// costmap, then one lookup per sample-step of K = 2048 rollouts over T = 60 steps, all on one
 /// thread (a command splits the lookups over its threads). What the term adds to a command,
-/// without the rest of the command's noise.
+/// without the rest of the command's noise. A command's cost terms read each group's states
+/// from its scratch, just written and in cache; so the groups here cycle through
+/// `DISTINCT` stored rollouts (215 kB, in L2) rather than 3.4 MB that would make the bench
+/// measure the memory instead of the term.
 fn bench_clearance(c: &mut Criterion) {
     let cam = Camera::autorally(160, 128).unwrap();
     let costmap = corridor_costmap(&cam);
@@ -99,13 +102,15 @@ fn bench_clearance(c: &mut Criterion) {
     let (k, t) = (config.num_samples, config.horizon);
     let state = [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0];
     // Rollouts at 5 m/s fanning out over +-1.2 m by the horizon's end: some reach the cost.
-    let rollouts: Vec<Vec<[Lanes; 7]>> = (0..k / LANES)
-        .map(|g| {
+    const DISTINCT: usize = 16;
+    let groups = k / LANES;
+    let rollouts: Vec<Vec<[Lanes; 7]>> = (0..DISTINCT)
+        .map(|d| {
             (0..t)
                 .map(|s| {
                     let mut st = [[0.0f32; LANES]; 7];
                     for l in 0..LANES {
-                        let spread = (g * LANES + l) as f32 / k as f32 * 2.0 - 1.0;
+                        let spread = (d * LANES + l) as f32 / (DISTINCT * LANES) as f32 * 2.0 - 1.0;
                         let along = (s + 1) as f32 / t as f32;
                         (st[X][l], st[Y][l], st[VX][l]) = (6.0 * along, 1.2 * spread * along, 5.0);
                     }
@@ -117,20 +122,18 @@ fn bench_clearance(c: &mut Criterion) {
     let controls = vec![[[0.0f32; LANES]; 2]; t];
     let simd = airl::simd::active();
     let mut term = ClearanceCost::default();
+    // The command checks the costmap (ImageCostmap::new) whether the term is there or not.
+    let context = CostContext { costmap: Some(ImageCostmap::new(&costmap, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
     let mut group = c.benchmark_group("clearance_term");
     group.bench_function("K2048_T60", |b| {
         b.iter(|| {
-            let context = CostContext { costmap: Some(ImageCostmap::new(&costmap, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
             term.observe(&Observation { context, state: &state, dt: config.dt }).unwrap();
-            rollouts.iter().map(|r| term.rollout_cost_lanes_on(simd, &context, r, &controls)[0]).sum::<f32>()
+            (0..groups).map(|g| term.rollout_cost_lanes_on(simd, &context, &rollouts[g % DISTINCT], &controls)[0]).sum::<f32>()
         })
     });
     // Its once-per-command part alone: the grid and the distance transform.
     group.bench_function("observe", |b| {
-        b.iter(|| {
-            let context = CostContext { costmap: Some(ImageCostmap::new(&costmap, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
-            term.observe(&Observation { context, state: &state, dt: config.dt }).unwrap();
-        })
+        b.iter(|| term.observe(&Observation { context, state: &state, dt: config.dt }).unwrap())
     });
     group.finish();
 }

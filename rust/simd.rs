@@ -207,6 +207,35 @@ pub fn gather(simd: Simd, data: &[f32], index: [i32; LANES]) -> Lanes {
     std::array::from_fn(|l| data.get(index[l] as usize).copied().unwrap_or(0.0))
 }
 
+/// `data[index[l]]` for eight lanes whose indices are all in bounds: [`gather`] without its
+/// mask (one unmasked `vgatherdps` on AVX2, eight loads elsewhere).
+///
+/// # Safety
+/// Every `index[l]` is in `0..data.len()`.
+#[inline(always)]
+pub unsafe fn gather_in_bounds(simd: Simd, data: &[f32], index: [i32; LANES]) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 && simd.is_supported() {
+        // SAFETY: AVX2 was found on this CPU just above; the caller keeps every load in bounds.
+        return unsafe { gather_avx2_in_bounds(data, index) };
+    }
+    let _ = simd;
+    // SAFETY: the caller's contract.
+    std::array::from_fn(|l| unsafe { *data.get_unchecked(index[l] as usize) })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn gather_avx2_in_bounds(data: &[f32], index: [i32; LANES]) -> Lanes {
+    use std::arch::x86_64::*;
+    let idx = _mm256_loadu_si256(index.as_ptr().cast());
+    let v = _mm256_i32gather_ps::<4>(data.as_ptr(), idx);
+    let mut out = [0.0f32; LANES];
+    _mm256_storeu_ps(out.as_mut_ptr(), v);
+    out
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]

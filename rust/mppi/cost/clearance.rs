@@ -10,7 +10,7 @@
 //! lookup at its reference point. The car's half-width is part of `reach`: the body itself is
 //! the crash term's to check.
 
-use crate::simd::{f32x8, gather, Simd};
+use crate::simd::{f32x8, gather_in_bounds, Simd};
 
 use super::{lanes_on_every_path, CostContext, CostTerm, Observation};
 use crate::camera::Projection;
@@ -85,6 +85,8 @@ pub struct ClearanceGrid {
     resolution: f32,
     cols: usize,
     rows: usize,
+    /// `(cols + 2) x (rows + 2)` costs, row-major: the grid inside a ring of zeros, which a
+    /// point off the grid reads (so a lookup needs no mask). Empty when nothing is near cost.
     cost: Vec<f32>,
     /// World mode: the map the grid was built from (its address and shape; a controller's
     /// map never changes), so it is transformed once.
@@ -221,10 +223,17 @@ impl ClearanceCost {
         let (i0, j0) = (lo[0].saturating_sub(reach), lo[1].saturating_sub(reach));
         let (i1, j1) = ((hi[0] + reach).min(cols - 1), (hi[1] + reach).min(rows - 1));
         let (w, h) = (i1 - i0 + 1, j1 - j0 + 1);
-        let d2 = squared_distance_within(|i, j| cost_cells[(j0 + j) * cols + i0 + i], w, h, reach);
+        let (d2, stride, pad) = padded_squared_distance(|i, j| cost_cells[(j0 + j) * cols + i0 + i], w, h, reach);
         // Squared distances are whole numbers of cells: one cost per value.
         let table: Vec<f32> = (0..=(reach + 1) * (reach + 1)).map(|d| self.cost_at((d as f32).sqrt() * res)).collect();
-        let cost = d2.iter().map(|d| table[*d as usize]).collect();
+        let mut cost = std::mem::take(&mut self.grid.cost);
+        cost.clear();
+        cost.resize((w + 2) * (h + 2), 0.0);
+        for (out, row) in cost.chunks_exact_mut(w + 2).skip(1).zip(d2.chunks_exact(stride)) {
+            for (o, d) in out[1..=w].iter_mut().zip(&row[pad..pad + w]) {
+                *o = table[*d as usize];
+            }
+        }
         self.grid = ClearanceGrid { origin: [origin[0] + i0 as f32 * res, origin[1] + j0 as f32 * res], resolution: res, cols: w, rows: h, cost, world: None };
     }
 
@@ -238,7 +247,7 @@ impl ClearanceCost {
         if !(gx >= 0.0 && gy >= 0.0 && gx < g.cols as f32 && gy < g.rows as f32) {
             return 0.0;
         }
-        g.cost[(gy as usize).min(g.rows - 1) * g.cols + (gx as usize).min(g.cols - 1)]
+        g.cost[((gy as usize).min(g.rows - 1) + 1) * (g.cols + 2) + (gx as usize).min(g.cols - 1) + 1]
     }
 }
 
@@ -251,10 +260,17 @@ impl ClearanceCost {
 /// compiler vectorises.
 #[doc(hidden)]
 pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> Vec<u16> {
-    assert!(reach <= MAX_REACH_CELLS, "reach {reach} over {MAX_REACH_CELLS} cells");
     if w == 0 || h == 0 {
         return Vec::new();
     }
+    let (d2, stride, pad) = padded_squared_distance(cost, w, h, reach);
+    d2.chunks_exact(stride).flat_map(|row| row[pad..pad + w].iter().copied()).collect()
+}
+
+/// [`squared_distance_within`] in its working layout: rows of `stride` values, the grid's
+/// row at offset `pad` in each (`w` and `h` at least 1).
+fn padded_squared_distance(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> (Vec<u16>, usize, usize) {
+    assert!(reach <= MAX_REACH_CELLS, "reach {reach} over {MAX_REACH_CELLS} cells");
     let cap = (reach + 1) as u16;
     // Shifts beyond the row's length see only padding.
     let pad = reach.min(w - 1);
@@ -288,7 +304,7 @@ pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h:
             *o = (*o).min(kk + *a).min(kk + *b);
         }
     }
-    (0..h).flat_map(|j| d2[j * stride + pad..][..w].iter().copied()).collect()
+    (d2, stride, pad)
 }
 
 impl CostTerm for ClearanceCost {
@@ -327,19 +343,21 @@ impl ClearanceCost {
         let zero = f32x8::ZERO;
         let inv = f32x8::splat(1.0 / g.resolution);
         let origin = [f32x8::splat(g.origin[0]), f32x8::splat(g.origin[1])];
-        let size = [f32x8::splat(g.cols as f32), f32x8::splat(g.rows as f32)];
-        let stride = f32x8::splat(g.cols as f32);
+        let (below, last) = (f32x8::splat(-1.0), [f32x8::splat(g.cols as f32), f32x8::splat(g.rows as f32)]);
+        // Cell (col, row) is at (row + 1) (cols + 2) + col + 1 inside the ring.
+        let (stride, corner) = (f32x8::splat((g.cols + 2) as f32), f32x8::splat((g.cols + 3) as f32));
         let mut total = zero;
         for s in states {
             let gx = (f32x8::from(s[X]) - origin[0]) * inv;
             let gy = (f32x8::from(s[Y]) - origin[1]) * inv;
-            let inside = gx.simd_ge(zero) & gy.simd_ge(zero) & gx.simd_lt(size[0]) & gy.simd_lt(size[1]);
-            // SAFETY: lanes off the grid are 0; on it 0 <= gx < cols and 0 <= gy < rows, and
-            // the grid has at most MAX_CELLS^2 < 2^24 cells, so the flat index is exact.
-            let (col, row) = unsafe { (inside.select(gx, zero).trunc_in_range(), inside.select(gy, zero).trunc_in_range()) };
-            let index = std::hint::black_box(unsafe { (row * stride + col).to_i32_in_range() });
-            let values = gather(simd, &g.cost, index);
-            total += inside.select(f32x8::from(values), zero);
+            // Off the grid (or NaN) goes to the ring: -1 below, cols (rows) above; on it, the
+            // cell is truncated as `at` truncates it.
+            let cx = gx.simd_ge(zero).select(gx.min(last[0]), below);
+            let cy = gy.simd_ge(zero).select(gy.min(last[1]), below);
+            // SAFETY: -1 <= cx <= cols and -1 <= cy <= rows, and the ringed grid has at most
+            // (MAX_CELLS + 2)^2 < 2^24 cells, so the flat index is exact and in bounds.
+            let index = unsafe { (cy.trunc_in_range() * stride + cx.trunc_in_range() + corner).to_i32_in_range() };
+            total += f32x8::from(unsafe { gather_in_bounds(simd, &g.cost, index) });
         }
         total.to_array()
     }
