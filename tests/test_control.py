@@ -283,6 +283,21 @@ def test_acp_controller_plans_on_its_own_costmap():
         c({**obs, "pose": np.zeros(3)})
 
 
+def test_acp_names_its_weights_and_the_plain_method_pairs_with_the_default_network():
+    import torch
+
+    from airl.learning.acp import load_acp
+    from airl.learning.pretrained import ACP_NAME, bundled_acp, weights_path
+
+    assert ACP_NAME in bundled_acp() and "acp-A" in bundled_acp()
+    for spec, name in (("acp", ACP_NAME), ("acp:acp-A", "acp-A")):
+        want = load_acp(weights_path(name)).state_dict()
+        got = make_controller(spec).source.net.state_dict()
+        assert all(torch.equal(got[k], v) for k, v in want.items()), spec
+    a, b = (load_acp(weights_path(n)).state_dict() for n in ("acp-A", ACP_NAME))
+    assert not all(torch.equal(a[k], b[k]) for k in a), "the two bundled ACPs are one network"
+
+
 def test_the_oracle_plans_on_the_true_costmap_and_is_marked_privileged():
     from airl.sim.labels import BORDER, OFF_TRACK
 
@@ -341,10 +356,12 @@ def test_a_new_costmap_source_and_method_through_the_registry_alone():
 
 
 def test_unknown_methods_and_bad_registrations_are_clear_errors():
-    with pytest.raises(ValueError, match="unknown method 'nope'; choose from airl .or airl:LAYER:BINARIZE:WEIGHTS:POLARITY:REDUCE, trailing ones optional., acp, "
+    with pytest.raises(ValueError, match="unknown method 'nope'; choose from airl .or airl:LAYER:BINARIZE:WEIGHTS:POLARITY:REDUCE, trailing ones optional., acp .or acp:WEIGHTS., "
                        "e2e .or e2e:WEIGHTS., expert, oracle"):
         make_controller("nope")
-    with pytest.raises(ValueError, match="unknown method 'acp:x'"):
+    with pytest.raises(ValueError, match="unknown method 'acp:acp-A:x'"):
+        make_controller("acp:acp-A:x")
+    with pytest.raises(ValueError, match="weights 'x': no such ACP checkpoint; the bundled ones are acp-A, acp-looks60k"):
         make_controller("acp:x")
     with pytest.raises(ValueError, match="needs the track"):
         make_controller("oracle")

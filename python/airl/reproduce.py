@@ -281,6 +281,15 @@ register(Figure(
      "--augment --quiet", "cp {work}/run/loss.png {out}/figures/training_loss_cpu_looks60k_aug.png"),
     75, extra_files=("weights/pan-cpu-looks60k-aug.json",)))
 register(Figure(
+    "acp-looks-weights", "the bundled ACP of the across-looks protocol: ACP's recipe on the across-looks AIRL network's "
+    "data (docs/looks.md, \"ACP on the across-looks data\")", (),
+    ("airl train-acp --data data/looks60k --out runs/acp-looks60k --epochs 3 --seed 0",
+     "cp runs/acp-looks60k/acp.safetensors python/airl/weights/acp-looks60k.safetensors",
+     "cp runs/acp-looks60k/acp.json python/airl/weights/acp-looks60k.json"),
+    ("airl collect --out {work}/data --looks across --frames 600 --episode-seconds 2 --seed 0",
+     "airl train-acp --data {work}/data --out {work}/acp --epochs 1 --seed 0"),
+    20, extra_files=("python/airl/weights/acp-looks60k.json",)))
+register(Figure(
     "looks-weights-e8", "round 2 of docs/looks.md: the across-looks run of looks-weights extended to 8 epochs in a copy of its "
     "folder (Adam's state and the data order continue), bundled as pan-cpu-looks60k-aug-e8, the default since round 2",
     ("figures/training_loss_cpu_looks60k_aug_e8.png",),
@@ -335,6 +344,27 @@ register(Figure(
      "--methods airl:::pan-cpu-A-aug-dagger --set mppi.arithmetic=exact", "cp {work}/eval/runs.csv {out}/validation_networks2_runs.csv",
      "python benches/suite_tuning.py --table-from {out}/validation_networks2_runs.csv --markdown {out}/validation_networks2.md"),
     25))
+register(Figure(
+    "validation-acp", "ACP trained on A alone against ACP trained across looks (the default network's data), on the "
+    "validation suite with one start each way (docs/looks.md, \"ACP on the across-looks data\")",
+    ("validation_acp_runs.csv", "validation_acp.md"),
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods acp:acp-A acp:acp-looks60k",
+     "cp {work}/eval/runs.csv {out}/validation_acp_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_acp_runs.csv --markdown {out}/validation_acp.md"),
+    ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
+     "--methods acp:acp-looks60k", "cp {work}/eval/runs.csv {out}/validation_acp_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_acp_runs.csv --markdown {out}/validation_acp.md"),
+    20))
+register(Figure(
+    "costmap-score-acp", "the two ACPs and AIRL's default offline on the ten validation tracks (docs/looks.md, "
+    "\"ACP on the across-looks data\")", ("costmap_score_acp.csv", "costmap_score_acp.md"),
+    ("airl costmap-score --methods acp:acp-A acp:acp-looks60k airl --tracks " + " ".join(f"random:{s}" for s in range(200, 210))
+     + " --frames 100 --out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_acp.csv",
+     "python benches/score_table.py {out}/costmap_score_acp.csv --markdown {out}/costmap_score_acp.md"),
+    ("airl costmap-score --methods acp:acp-looks60k --tracks random:200 --frames 5 --out {work}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_acp.csv",
+     "python benches/score_table.py {out}/costmap_score_acp.csv --markdown {out}/costmap_score_acp.md"),
+    8))
 register(Figure(
     "test-preview", "after round 2's choice, a first look at the test suite: the new default and the previous one with today's "
     "planner, 2 starts each way (48 runs; the experiment has 20)", ("test_preview_runs.csv", "test_preview_table.md"),

@@ -180,10 +180,14 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
                            invert=invert, border=border, islands=islands, ahead=ahead, reduce=reduce)
 
 
-def _acp(track: Any, camera: Any):
+def _acp(track: Any, camera: Any, weights: str | None = None):
     from airl.control.sources import AcpSource
 
-    return AcpSource()
+    if weights is None:
+        return AcpSource()
+    from airl.learning.pretrained import check_acp, weights_path
+
+    return AcpSource(weights_path(check_acp(weights)))
 
 
 def _oracle(track: Any, camera: Any, labels: Callable | None = None, costmap: Callable | None = None):
@@ -207,7 +211,8 @@ def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None =
 
 register(Method("airl", "the paper's method: image-space MPPI on the forward-heatmap costmap (bundled weights)",
                 source=_airl, options=("layer", "binarize", "weights", "polarity", "reduce")))
-register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP)", source=_acp))
+register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP; acp:acp-A the A-only one)",
+                source=_acp, options=("weights",)))
 register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e, options=("weights",)))
 register(Method("expert", "privileged: world-mode MPPI on the track map with the true state", controller=_expert,
                 needs_track=True, privileged=True))

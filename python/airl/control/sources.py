@@ -106,7 +106,8 @@ class ExtractorSource:
 class AcpSource:
     """The ACP baseline's costmap: predicted directly from the image by a network trained on
     the true costmaps (ConvLSTM state carried from frame to frame), thresholded at 0.5.
-    ``acp`` is an ACP checkpoint or ``"pretrained"`` (the bundled one, trained on Track A)."""
+    ``acp`` is an ACP checkpoint or ``"pretrained"`` (the bundled one trained on the default
+    network's data, ``airl.learning.pretrained.ACP_NAME``)."""
 
     privileged = False
     #: ACP reads no speed, but was trained on this project's car: four wheel speeds.
@@ -118,10 +119,10 @@ class AcpSource:
         from airl.learning.acp import load_acp
 
         set_torch_threads(torch_threads)
-        if acp == "pretrained":
-            from airl.learning.pretrained import weights_path
+        if isinstance(acp, str) and acp == "pretrained":
+            from airl.learning.pretrained import ACP_NAME, weights_path
 
-            acp = weights_path().with_name("acp-A")
+            acp = weights_path(ACP_NAME)
         self.net = load_acp(acp)
         self._torch = torch
         self.reset()

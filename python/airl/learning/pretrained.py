@@ -21,6 +21,10 @@ from airl.learning.network import PanNet
 NAME = "pan-cpu-looks60k-aug-e8"
 
 
+#: The ACP checkpoint the plain ``acp`` method loads: the one trained on the same data as
+#: ``NAME`` (docs/looks.md, "ACP on the across-looks data"); ``acp-A`` is the A-only one.
+ACP_NAME = "acp-looks60k"
+
 #: The folder of a checkout that keeps the networks of past experiments, outside the package
 #: (so the wheel carries only what a documented method loads by default).
 ARCHIVE = "weights"
@@ -48,10 +52,25 @@ def _archive() -> Path | None:
     return None
 
 
-def _networks(folder: Path | None) -> list[str]:
+def _networks(folder: Path | None, acp: bool = False) -> list[str]:
     if folder is None or not folder.is_dir():
         return []
-    return sorted(p.stem for p in folder.glob("*.safetensors") if not p.stem.startswith("acp-"))
+    return sorted(p.stem for p in folder.glob("*.safetensors") if p.stem.startswith("acp-") == acp)
+
+
+def bundled_acp() -> list[str]:
+    """The names of the ACP checkpoints in the package and in the checkout's archive."""
+    package = _networks(Path(str(resources.files("airl") / "weights")), acp=True)
+    return package + [n for n in _networks(_archive(), acp=True) if n not in package]
+
+
+def check_acp(name: str) -> str:
+    """``name`` if a bundled or archived ACP checkpoint has it, else a ValueError listing them."""
+    if not isinstance(name, str):
+        raise TypeError(f"weights: expected an ACP checkpoint's name (str), got {type(name).__name__}")
+    if name not in bundled_acp():
+        raise ValueError(f"weights {name!r}: no such ACP checkpoint; the bundled ones are {', '.join(bundled_acp()) or 'none'}")
+    return name
 
 
 def bundled() -> list[str]:
