@@ -183,7 +183,7 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     plain = make_controller("airl", desired_speed=5.0)
     assert plain.mppi.config.num_samples == setting_names()["mppi.num_samples"] == 2048
     frozen = (plain.source.extractor.layer, plain.source.extractor.binarize, plain.source.extractor.border)
-    assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE, settings.AIRL_BORDER) == ("conv4+pool3", "otsu", 0)
+    assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE, settings.AIRL_BORDER) == ("pool3", "otsu", 0)
     assert plain.source.extractor.islands == settings.AIRL_ISLANDS == 0
     force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
     assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["footprint"] is False

@@ -365,6 +365,27 @@ register(Figure(
      "cp {work}/score/costmap_score.csv {out}/costmap_score_acp.csv",
      "python benches/score_table.py {out}/costmap_score_acp.csv --markdown {out}/costmap_score_acp.md"),
     8))
+_ROUND3 = " ".join(f"airl:{layer}:{rule}" for layer in ("conv4", "conv6", "pool3", "conv4+pool3") for rule in ("otsu", "positive"))
+register(Figure(
+    "costmap-score-round3", "round 3 of docs/looks.md, stage 1: the default network read at four layers and two rules, offline "
+    "on the ten validation tracks", ("costmap_score_round3.csv", "costmap_score_round3.md"),
+    (f"airl costmap-score --methods {_ROUND3} --tracks " + " ".join(f"random:{s}" for s in range(200, 210))
+     + " --frames 100 --out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_round3.csv",
+     "python benches/score_table.py {out}/costmap_score_round3.csv --markdown {out}/costmap_score_round3.md"),
+    ("airl costmap-score --methods airl:pool3:otsu --tracks random:200 --frames 5 --out {work}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_round3.csv",
+     "python benches/score_table.py {out}/costmap_score_round3.csv --markdown {out}/costmap_score_round3.md"),
+    8))
+register(Figure(
+    "validation-round3", "round 3 of docs/looks.md, stage 2: today's reading of the default network and stage 1's two on the "
+    "validation suite, one start each way", ("validation_round3_runs.csv", "validation_round3.md"),
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl airl:pool3:otsu airl:conv4:otsu",
+     "cp {work}/eval/runs.csv {out}/validation_round3_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_round3_runs.csv --markdown {out}/validation_round3.md"),
+    ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
+     "--methods airl:pool3:otsu", "cp {work}/eval/runs.csv {out}/validation_round3_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_round3_runs.csv --markdown {out}/validation_round3.md"),
+    30))
 register(Figure(
     "test-preview", "after round 2's choice, a first look at the test suite: the new default and the previous one with today's "
     "planner, 2 starts each way (48 runs; the experiment has 20)", ("test_preview_runs.csv", "test_preview_table.md"),

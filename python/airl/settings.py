@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-#: The AIRL costmap's layer (two depths, each divided by its own spread), binarisation rule
-#: and polarity (``CostmapExtractor(invert=)``), for the bundled network ``pretrained.NAME``.
-AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "conv4+pool3", "otsu", False
+#: The AIRL costmap's layer (20x16, the paper's coarser depth), binarisation rule and polarity
+#: (``CostmapExtractor(invert=)``), for the bundled network ``pretrained.NAME``.
+AIRL_LAYER, AIRL_BINARIZE, AIRL_INVERT = "pool3", "otsu", False
 #: The heatmap's outer ring, in costmap pixels, replaced by its nearest pixel inside
 #: (``CostmapExtractor(border=)``): where the convolutions' zero padding draws a frame.
 AIRL_BORDER = 0
@@ -56,7 +56,10 @@ PROVENANCE: dict[str, str] = {
                   "heatmap-tuning-dagger) against docs/results/heatmap_tuning_table.md: tuning seed 1 on A, random:100 and random:101 "
                   "at shifts 0 and 2, 4 attempts each way, by the rule written down before those runs (README); the network since "
                   "round 2 of docs/looks.md: docs/results/validation_networks2.md (airl reproduce validation-networks-2), the "
-                  "validation suite, the layer and rule kept",
+                  "validation suite, the layer and rule kept; the layer since round 3 of docs/looks.md: "
+                  "docs/results/costmap_score_round3.md (airl reproduce costmap-score-round3) offline, then "
+                  "docs/results/validation_round3.md (airl reproduce validation-round3), the validation suite: pool3 0.475 "
+                  "against conv4+pool3 0.375",
     "AIRL_BINARIZE": "the same records as AIRL_LAYER",
     "AIRL_BORDER": "the paper's (none): 4, 6 and 16 lost on the tuning cells of heatmap-tuning-dagger, "
                    "docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger)",

@@ -61,7 +61,7 @@ class CostmapExtractor:
       ``normalize`` then; the default scales uint8 to [0, 1]).
     - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
       paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``
-      (= pool3); or two or more joined by ``+`` (``"conv4+pool3"``, AIRL's frozen layers,
+      (= pool3); or two or more joined by ``+`` (``"conv4+pool3"``, the frozen layers before round 3 of docs/looks.md,
       a PanNet only): each layer's kernel-reduced heatmap is resized and divided by its own
       per-image standard deviation, and the average is the heatmap.
     - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``; ``"weighted"``: the mean
