@@ -392,9 +392,11 @@ def test_the_bundled_weights_load_and_see_the_borders():
     extractor = airl.CostmapExtractor("pretrained")
     costmaps = extractor(images)
     assert costmaps.shape == (len(images), 128, 160) and set(np.unique(costmaps)) <= {0.0, 1.0}
-    # Assumption 1 on frames of the training track: the heatmap's mass sits on the borders
-    # far more than a uniform heatmap's would.
-    assert heatmap_scores(extractor.heatmap(images), labels)["lift"] > 2.0
+    # Assumption 1 on frames of the training track: the frozen reading's heatmap puts its mass
+    # on the borders well above a uniform heatmap's share (lift 1). pool3's 20x16 map, scaled
+    # up, spreads the border's mass onto its neighbours, so its lift is lower than the finer
+    # layers' (conv4+pool3 held > 2 here).
+    assert heatmap_scores(extractor.heatmap(images), labels)["lift"] > 1.5
 
 
 def test_acp_trains_on_ground_truth_costmaps_and_resumes(tiny_dataset, tmp_path):
@@ -873,10 +875,12 @@ def test_training_starts_from_given_weights_or_glorot_and_refuses_a_mismatch(tin
         TrainConfig(data=[tiny_dataset], weight_init="he")
 
 
-def test_the_bundled_weights_costmap_beats_a_fixed_threshold_on_a_random_look():
-    """The frozen layer, rule and polarity on the bundled network, against the [0, 1] heatmap
-    cut at 0.5, on the expert's frames of a random track in a random look (IoU in the near
-    field, against the true costmap)."""
+def test_the_bundled_weights_costmap_beats_the_papers_rule_on_a_random_look():
+    """The frozen layer, rule and polarity on the bundled network, against the paper's
+    "activation > 0" read as above the heatmap's mean (``positive``), on the expert's frames of
+    a random track in a random look (IoU in the near field, against the true costmap). At
+    pool3 a fixed cut of the [0, 1] heatmap at 0.5 scores as Otsu does here (0.26); the
+    closed loop chose the rule (docs/looks.md, round 3)."""
     import airl
     from airl import settings
     from airl.evaluation.costmap_score import expert_frames, near_field, score
@@ -890,8 +894,8 @@ def test_the_bundled_weights_costmap_beats_a_fixed_threshold_on_a_random_look():
         return score([ex(f["obs"]["image"]) for f in frames], labels, mask)["iou"]
 
     frozen = iou(binarize=settings.AIRL_BINARIZE, invert=settings.AIRL_INVERT)
-    fixed = iou(binarize="fixed")
-    assert frozen > fixed + 0.1, (frozen, fixed)
+    papers = iou(binarize="positive", invert=settings.AIRL_INVERT)
+    assert frozen > papers + 0.1, (frozen, papers)
 
 
 def test_the_package_carries_the_default_networks_and_a_checkout_the_archived_ones(tmp_path, monkeypatch):
