@@ -358,7 +358,7 @@ register(Figure(
 register(Figure(
     "costmap-score-acp", "the two ACPs and AIRL's default offline on the ten validation tracks (docs/looks.md, "
     "\"ACP on the across-looks data\")", ("costmap_score_acp.csv", "costmap_score_acp.md"),
-    ("airl costmap-score --methods acp:acp-A acp:acp-looks60k airl --tracks " + " ".join(f"random:{s}" for s in range(200, 210))
+    ("airl costmap-score --methods acp:acp-A acp:acp-looks60k airl:conv4+pool3:otsu --tracks " + " ".join(f"random:{s}" for s in range(200, 210))
      + " --frames 100 --out {work}/score --quiet", "cp {work}/score/costmap_score.csv {out}/costmap_score_acp.csv",
      "python benches/score_table.py {out}/costmap_score_acp.csv --markdown {out}/costmap_score_acp.md"),
     ("airl costmap-score --methods acp:acp-looks60k --tracks random:200 --frames 5 --out {work}/score --quiet",
@@ -379,7 +379,7 @@ register(Figure(
 register(Figure(
     "validation-round3", "round 3 of docs/looks.md, stage 2: today's reading of the default network and stage 1's two on the "
     "validation suite, one start each way", ("validation_round3_runs.csv", "validation_round3.md"),
-    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl airl:pool3:otsu airl:conv4:otsu",
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl:conv4+pool3:otsu airl:pool3:otsu airl:conv4:otsu",
      "cp {work}/eval/runs.csv {out}/validation_round3_runs.csv",
      "python benches/suite_tuning.py --table-from {out}/validation_round3_runs.csv --markdown {out}/validation_round3.md"),
     ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
