@@ -79,6 +79,18 @@ fn bench_command(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("image_K2048_T60_footprint_clearance", "kinematic"), |b| {
         b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
     });
+    // The plain command with the clearance term read at every step, and at every 2nd and 4th
+    // (each lookup counted so many times): what the term adds, beside the plain command above
+    // in the same run.
+    for stride in [1, 2, 4] {
+        let costs: Vec<Box<dyn CostTerm>> =
+            vec![Box::new(SpeedCost::default()), Box::new(ImageCrashCost::default()), Box::new(ClearanceCost { stride, ..Default::default() })];
+        let kinematic = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+        let mut mppi = Mppi::with_costs(config.clone(), kinematic, Some(cam.clone()), None, costs).unwrap();
+        group.bench_function(BenchmarkId::new(format!("image_K2048_T60_clearance_stride{stride}"), "kinematic"), |b| {
+            b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+        });
+    }
     // One thread: the per-core cost, comparable with Nav2's single-threaded figure.
     let single = MppiConfig { num_threads: 1, ..config };
     let mut mppi = Mppi::new(single, BicycleModel::kinematic(VehicleParams::default()).unwrap(), Some(cam), None).unwrap();

@@ -203,7 +203,7 @@ def _renderer():
 def test_fuzz_cost_terms(a, b, c, d):
     for cls, keys in ((SpeedCost, ("desired_speed", "coeff")), (ImageCrashCost, ("coeff", "threshold", "outside_cost", "sticky", "footprint", "footprint_offset", "memory")),
                       (WorldMapCost, ("track_coeff", "coeff", "threshold", "sticky", "footprint")),
-                      (ClearanceCost, ("weight", "reach", "threshold", "resolution", "extent"))):
+                      (ClearanceCost, ("weight", "reach", "threshold", "resolution", "extent", "stride"))):
         for key, value in zip(keys, (a, b, c, d, a, b, c)):
             check(cls, **{key: value})
     check(airl.Mppi, SMALL, costs=a)

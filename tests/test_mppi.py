@@ -349,6 +349,9 @@ def test_terms_keep_their_settings_and_defaults():
         (lambda: ClearanceCost(resolution=0.0), "clearance resolution"),
         (lambda: ClearanceCost(extent=1e9), "clearance extent"),
         (lambda: ClearanceCost(threshold=float("inf")), "threshold"),
+        (lambda: ClearanceCost(stride=0), "clearance stride: must be 1 to 16"),
+        (lambda: ClearanceCost(stride=17), "clearance stride"),
+        (lambda: ClearanceCost(stride=-1), "stride"),
     ],
 )
 def test_bad_terms_raise_value_error_naming_the_argument(make, match):
@@ -363,6 +366,25 @@ def test_the_clearance_term_keeps_its_settings_and_fits_either_mode(camera):
     assert repr(t).startswith("ClearanceCost(weight=2, reach=1.5, threshold=None")
     assert Mppi(camera=camera, costs=[SpeedCost(), ImageCrashCost(), t]).cost_names == ["SpeedCost", "ImageCrashCost", "ClearanceCost"]
     assert Mppi(world_map=ring_world_map(), costs=[SpeedCost(), WorldMapCost(), t]).cost_names[-1] == "ClearanceCost"
+
+
+def test_a_strided_clearance_term_prices_the_same_corridor_nearly_alike(camera):
+    """Every 4th step, counted 4 times: a different sum from the same field, so the planner
+    still keeps to the middle; the stride is part of the term's identity."""
+    strided = ClearanceCost(stride=4)
+    assert strided.stride == 4 and strided != ClearanceCost() and "stride=4" in repr(strided)
+    with pytest.raises(TypeError, match="stride"):
+        ClearanceCost(stride=2.5)
+    h, w = camera.height, camera.width
+    costmap = np.zeros((h, w), np.float32)
+    costmap[:, : w // 3] = costmap[:, 2 * w // 3 :] = 1.0
+    state = np.array([0, 0, 0, 0, 5.0, 0, 0], np.float32)
+    steer = {}
+    for k in (1, 4):
+        mppi = Mppi(MppiConfig(seed=3), camera=camera, costs=[SpeedCost(), ImageCrashCost(), ClearanceCost(stride=k)])
+        steer[k] = [float(mppi.command(state, costmap)[0]) for _ in range(5)]
+    assert steer[1] != steer[4]
+    assert max(abs(a - b) for a, b in zip(steer[1], steer[4])) < 0.2, steer
 
 
 def _mean_offset(mppi: Mppi, steps: int, renderer: RingCorridorSource | None) -> float:

@@ -97,7 +97,7 @@ _MPPI_ELSEWHERE = ("temperature", "target_ess", "iterations", "delay_steps", "se
 _CRASH_KEYS = ("coeff", "threshold", "sticky")
 #: The clearance term's parameters that ``--set clearance.KEY`` reaches; its weight is the
 #: planner's key ``clearance``.
-_CLEARANCE_KEYS = ("reach", "resolution")
+_CLEARANCE_KEYS = ("reach", "resolution", "stride")
 
 
 def setting_names() -> dict[str, Any]:

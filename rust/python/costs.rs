@@ -227,7 +227,7 @@ impl PyWorldMapCost {
 /// on the ground from the nearest cost (a costmap pixel, or a map value, at or above
 /// `threshold`), 0 beyond `reach`. Once per command the costmap goes onto a metric grid of
 /// `resolution` m cells, [-extent, extent) m about the car; a cell the camera cannot see is
-/// not cost.
+/// not cost. A rollout is read at every `stride`-th step, each lookup counted `stride` times.
 #[pyclass(name = "ClearanceCost", module = "airl._core", frozen)]
 pub struct PyClearanceCost {
     pub inner: ClearanceCost,
@@ -237,13 +237,14 @@ pub struct PyClearanceCost {
 impl PyClearanceCost {
     #[new]
     #[pyo3(signature = (*, weight: "float | None" = None, reach: "float | None" = None, threshold: "float | None" = None,
-                        resolution: "float | None" = None, extent: "float | None" = None))]
+                        resolution: "float | None" = None, extent: "float | None" = None, stride: "int | None" = None))]
     fn new(
         weight: Option<&Bound<'_, PyAny>>,
         reach: Option<&Bound<'_, PyAny>>,
         threshold: Option<&Bound<'_, PyAny>>,
         resolution: Option<&Bound<'_, PyAny>>,
         extent: Option<&Bound<'_, PyAny>>,
+        stride: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = ClearanceCost::default();
         let threshold = match threshold {
@@ -256,6 +257,7 @@ impl PyClearanceCost {
             threshold,
             opt(resolution, "resolution", d.resolution)?,
             opt(extent, "extent", d.extent)?,
+            opt(stride, "stride", d.stride)?,
         )
         .py()?;
         Ok(Self { inner })
@@ -281,15 +283,20 @@ impl PyClearanceCost {
     fn extent(&self) -> f32 {
         self.inner.extent
     }
+    #[getter]
+    fn stride(&self) -> usize {
+        self.inner.stride
+    }
     fn __repr__(&self) -> String {
         let i = &self.inner;
         format!(
-            "ClearanceCost(weight={}, reach={}, threshold={}, resolution={}, extent={})",
+            "ClearanceCost(weight={}, reach={}, threshold={}, resolution={}, extent={}, stride={})",
             i.weight,
             i.reach,
             i.threshold.map_or("None".into(), |t| t.to_string()),
             i.resolution,
-            i.extent
+            i.extent,
+            i.stride
         )
     }
     fn __eq__(&self, other: &Self) -> bool {

@@ -57,6 +57,9 @@ fn lane_costs_equal_scalar_costs() {
     let mut clear_world = ClearanceCost { weight: 0.7, reach: 1.2, threshold: Some(1.5), ..Default::default() };
     let context = CostContext { costmap: None, projection: None, world_map: Some(&world) };
     clear_world.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
+    // Every 4th step of the 60 (and every 7th, which does not divide them).
+    let (mut clear_4, mut clear_7) = (clear_image.clone(), clear_world.clone());
+    (clear_4.stride, clear_7.stride) = (4, 7);
     let terms: Vec<Box<dyn CostTerm>> = vec![
         Box::new(SpeedCost { coeff: 1.8, desired: 5.0 }),
         Box::new(ImageCrashCost { outside_cost: 0.25, ..Default::default() }),
@@ -68,6 +71,8 @@ fn lane_costs_equal_scalar_costs() {
         Box::new(WorldMapCost { track_coeff: 0.5, footprint: Some(body()), ..Default::default() }),
         Box::new(clear_image),
         Box::new(clear_world),
+        Box::new(clear_4),
+        Box::new(clear_7),
     ];
     let ctx = CostContext {
         costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()),
@@ -277,6 +282,11 @@ fn clearance_prices_nearness_to_seen_cost_in_metres() {
     assert_eq!(cost(-1.2), 0.0);
     // Summed over the steps, and 0 off the grid.
     assert_eq!(term.rollout_cost(&context, &[at(3.0, 0.5, 5.0), at(3.0, 0.5, 5.0), at(50.0, 0.0, 5.0)], &[[0.0; 2]; 3]), 4.0);
+    // With stride 2 only steps 1, 3, ... are read, each counted twice.
+    let strided = ClearanceCost { stride: 2, ..term.clone() };
+    let (near, far) = (at(3.0, 0.5, 5.0), at(3.0, -1.5, 5.0));
+    assert_eq!(strided.rollout_cost(&context, &[far, near, far, near, far], &[[0.0; 2]; 5]), 8.0);
+    assert_eq!(strided.rollout_cost(&context, &[near, far, near, far, near], &[[0.0; 2]; 5]), 0.0);
     term.reset();
     assert_eq!(term.rollout_cost(&context, &[at(3.0, 0.5, 5.0)], &[[0.0; 2]]), 0.0);
 }
@@ -289,6 +299,8 @@ fn bad_clearances_are_errors() {
         ClearanceCost { resolution: f32::NAN, ..Default::default() },
         ClearanceCost { extent: 1e6, ..Default::default() },
         ClearanceCost { threshold: Some(f32::INFINITY), ..Default::default() },
+        ClearanceCost { stride: 0, ..Default::default() },
+        ClearanceCost { stride: airl::mppi::cost::MAX_STRIDE + 1, ..Default::default() },
     ] {
         assert!(bad.validate().is_err(), "{bad:?}");
     }

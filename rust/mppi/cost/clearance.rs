@@ -8,7 +8,10 @@
 //! the cost cells (exact within `reach`) turns it into the per-step cost
 //! `weight (1 - d / reach)^2` at distance d < reach, stored per cell, so a rollout step is one
 //! lookup at its reference point. The car's half-width is part of `reach`: the body itself is
-//! the crash term's to check.
+//! the crash term's to check. With `stride` k a rollout is read at every k-th step, each
+//! lookup counted k times: the cost changes over `reach` (metres), while a step moves the car
+//! 0.1-0.16 m, so most lookups repeat their neighbour's (Nav2's path critics skip points the
+//! same way, `trajectory_point_step`).
 
 use crate::simd::{f32x8, gather_in_bounds, Simd};
 
@@ -20,6 +23,9 @@ use crate::error::{check_non_negative, check_positive, Error, Result};
 
 /// The most cells a side of the image-mode grid may have (the grid is at most this squared).
 pub const MAX_CELLS: usize = 2048;
+/// The largest `stride`: a rollout read more sparsely than every 16 steps (0.32 s) would
+/// skip what it passes.
+pub const MAX_STRIDE: usize = 16;
 /// The most cells `reach` may span: the transform's work grows with it, and its squared
 /// distances are u16 (181^2 + 180^2 < 2^16).
 pub const MAX_REACH_CELLS: usize = 180;
@@ -39,20 +45,23 @@ pub struct ClearanceCost {
     /// Image mode: the grid covers [-extent, extent) m on both ground axes about the reference
     /// point at which the image was taken.
     pub extent: f32,
+    /// A rollout is read at steps k - 1, 2k - 1, ... (so its last step is read when k divides
+    /// the horizon), each lookup counted k times; 1 reads every step.
+    pub stride: usize,
     /// This control step's costs, built by `observe` (start from `ClearanceGrid::default()`).
     pub grid: ClearanceGrid,
 }
 
 impl Default for ClearanceCost {
     fn default() -> Self {
-        Self { weight: 2.0, reach: 2.0, threshold: None, resolution: 0.2, extent: 8.0, grid: ClearanceGrid::default() }
+        Self { weight: 2.0, reach: 2.0, threshold: None, resolution: 0.2, extent: 8.0, stride: 1, grid: ClearanceGrid::default() }
     }
 }
 
 impl PartialEq for ClearanceCost {
     fn eq(&self, other: &Self) -> bool {
-        (self.weight, self.reach, self.threshold, self.resolution, self.extent)
-            == (other.weight, other.reach, other.threshold, other.resolution, other.extent)
+        (self.weight, self.reach, self.threshold, self.resolution, self.extent, self.stride)
+            == (other.weight, other.reach, other.threshold, other.resolution, other.extent, other.stride)
     }
 }
 
@@ -94,8 +103,8 @@ pub struct ClearanceGrid {
 }
 
 impl ClearanceCost {
-    pub fn new(weight: f32, reach: f32, threshold: Option<f32>, resolution: f32, extent: f32) -> Result<Self> {
-        let term = Self { weight, reach, threshold, resolution, extent, grid: ClearanceGrid::default() };
+    pub fn new(weight: f32, reach: f32, threshold: Option<f32>, resolution: f32, extent: f32, stride: usize) -> Result<Self> {
+        let term = Self { weight, reach, threshold, resolution, extent, stride, grid: ClearanceGrid::default() };
         term.validate()?;
         Ok(term)
     }
@@ -109,6 +118,9 @@ impl ClearanceCost {
             if !t.is_finite() {
                 return Err(Error::config("clearance threshold", format!("must be finite, got {t}")));
             }
+        }
+        if !(1..=MAX_STRIDE).contains(&self.stride) {
+            return Err(Error::config("clearance stride", format!("must be 1 to {MAX_STRIDE}, got {}", self.stride)));
         }
         self.check_reach(self.resolution)?;
         let cells = self.side_cells();
@@ -144,7 +156,9 @@ impl ClearanceCost {
     }
 
     /// Image mode: the cost cells are those whose centre the camera sees on a cost pixel.
-    fn build_image(&mut self, costmap: ImageCostmap<'_>, projection: &Projection) {
+    /// (Inlined into `observe`'s copy for each SIMD path.)
+    #[inline(always)]
+    fn build_image(&mut self, simd: Simd, costmap: ImageCostmap<'_>, projection: &Projection) {
         let threshold = self.threshold.unwrap_or(0.5);
         let n = self.side_cells().expect("validated");
         let (res, origin) = (self.resolution, [-self.extent, -self.extent]);
@@ -156,6 +170,9 @@ impl ClearanceCost {
         let [a, b, c] = projection.rows.map(|r| r.map(f32x8::splat));
         let (one, zero) = (f32x8::ONE, f32x8::ZERO);
         let size = [f32x8::splat(projection.width), f32x8::splat(projection.height)];
+        // The last column and row of the costmap (its index() clamps to them), its row length.
+        let last = [f32x8::splat((costmap.width() - 1) as f32), f32x8::splat((costmap.height() - 1) as f32)];
+        let (width, threshold8) = (f32x8::splat(costmap.width() as f32), f32x8::splat(threshold));
         let lane = f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| l as f32));
         let (res8, x0) = (f32x8::splat(res), f32x8::splat(origin[0] + 0.5 * res));
         for j in 0..n {
@@ -173,15 +190,22 @@ impl ClearanceCost {
                 let (u, v) = ((a[0] * x + a0) * inv, (b[0] * x + b0) * inv);
                 let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(size[0]) & v.simd_lt(size[1]);
                 let lanes_in_row = if n - i0 >= LANES { u32::MAX } else { (1 << (n - i0)) - 1 };
-                let mut bits = inside.to_bitmask() & lanes_in_row;
-                let (u, v) = (u.to_array(), v.to_array());
+                if inside.to_bitmask() & lanes_in_row == 0 {
+                    continue;
+                }
+                // The pixel `costmap.index` gives, for the 8 lanes at once (pixel (0, 0) out of
+                // view, then masked), and one gather instead of a load per lane.
+                let (u, v) = (inside.select(u, zero).min(last[0]), inside.select(v, zero).min(last[1]));
+                // SAFETY: 0 <= u <= width - 1 and 0 <= v <= height - 1, so the flat index is
+                // exact in f32 (an image has < 2^24 pixels) and in bounds.
+                let index = unsafe { (v.trunc_in_range() * width + u.trunc_in_range()).to_i32_in_range() };
+                let value = f32x8::from(unsafe { gather_in_bounds(simd, data, index) });
+                let mut bits = (inside & value.simd_ge(threshold8)).to_bitmask() & lanes_in_row;
                 while bits != 0 {
                     let l = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    if data[costmap.index(u[l], v[l])] >= threshold {
-                        cost_cells[j * n + i0 + l] = true;
-                        bounds.add(i0 + l, j);
-                    }
+                    cost_cells[j * n + i0 + l] = true;
+                    bounds.add(i0 + l, j);
                 }
             }
         }
@@ -212,6 +236,7 @@ impl ClearanceCost {
 
     /// The grid of costs from the cost cells of a `cols` x `rows` grid at `origin`, within
     /// `bounds`: only their box grown by `reach` is transformed, the rest is 0.
+    #[inline(always)]
     fn set_grid(&mut self, cost_cells: &[bool], cols: usize, rows: usize, origin: [f32; 2], res: f32, bounds: Bounds) {
         let Bounds { lo, hi } = bounds;
         if lo[0] > hi[0] {
@@ -269,6 +294,7 @@ pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h:
 
 /// [`squared_distance_within`] in its working layout: rows of `stride` values, the grid's
 /// row at offset `pad` in each (`w` and `h` at least 1).
+#[inline(always)]
 fn padded_squared_distance(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> (Vec<u16>, usize, usize) {
     assert!(reach <= MAX_REACH_CELLS, "reach {reach} over {MAX_REACH_CELLS} cells");
     let cap = (reach + 1) as u16;
@@ -314,7 +340,14 @@ impl CostTerm for ClearanceCost {
 
     fn observe(&mut self, obs: &Observation<'_>) -> Result<()> {
         match (obs.context.costmap, obs.context.projection, obs.context.world_map) {
-            (Some(map), Some(p), _) => self.build_image(map, &p),
+            // Once per command, on the command's critical path: compiled for the SIMD path
+            // (the same operations, so the same bits), not the baseline's 4-lane halves.
+            (Some(map), Some(p), _) => {
+                let (term, projection, simd) = (self, &p, crate::simd::active());
+                crate::simd::multiversion!(simd, fn(term: &mut ClearanceCost, simd: Simd, map: ImageCostmap<'_>, projection: &Projection) -> () {
+                    term.build_image(simd, map, projection)
+                })
+            }
             (_, _, Some(map)) => self.build_world(map)?,
             _ => self.grid = ClearanceGrid::default(),
         }
@@ -327,13 +360,22 @@ impl CostTerm for ClearanceCost {
 
     #[inline]
     fn rollout_cost(&self, _: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
-        states.iter().map(|s| self.at(s[X], s[Y])).sum()
+        let sum: f32 = self.read(states).map(|s| self.at(s[X], s[Y])).sum();
+        sum * self.stride as f32
     }
 
     lanes_on_every_path!(ClearanceCost);
 }
 
 impl ClearanceCost {
+    /// The steps a rollout is read at.
+    #[inline(always)]
+    fn read<'a, T>(&self, states: &'a [T]) -> impl Iterator<Item = &'a T> + use<'a, T> {
+        // validate keeps stride >= 1; max(1) keeps a hand-built term from panicking.
+        let k = self.stride.max(1);
+        states.iter().skip(k - 1).step_by(k)
+    }
+
     #[inline(always)]
     fn lanes(&self, simd: Simd, _: &CostContext<'_>, states: &[[Lanes; 7]], _: &[[Lanes; 2]]) -> Lanes {
         let g = &self.grid;
@@ -347,7 +389,7 @@ impl ClearanceCost {
         // Cell (col, row) is at (row + 1) (cols + 2) + col + 1 inside the ring.
         let (stride, corner) = (f32x8::splat((g.cols + 2) as f32), f32x8::splat((g.cols + 3) as f32));
         let mut total = zero;
-        for s in states {
+        for s in self.read(states) {
             let gx = (f32x8::from(s[X]) - origin[0]) * inv;
             let gy = (f32x8::from(s[Y]) - origin[1]) * inv;
             // Off the grid (or NaN) goes to the ring: -1 below, cols (rows) above; on it, the
@@ -359,6 +401,6 @@ impl ClearanceCost {
             let index = unsafe { (cy.trunc_in_range() * stride + cx.trunc_in_range() + corner).to_i32_in_range() };
             total += f32x8::from(unsafe { gather_in_bounds(simd, &g.cost, index) });
         }
-        total.to_array()
+        (total * f32x8::splat(self.stride as f32)).to_array()
     }
 }

@@ -14,7 +14,7 @@ mod memory;
 mod speed;
 mod world_map;
 
-pub use clearance::{squared_distance_within, ClearanceCost, ClearanceGrid, MAX_REACH_CELLS};
+pub use clearance::{squared_distance_within, ClearanceCost, ClearanceGrid, MAX_REACH_CELLS, MAX_STRIDE};
 pub use footprint::Footprint;
 pub use image_crash::{EgoMask, ImageCrashCost};
 pub use memory::CostmapMemory;
