@@ -68,8 +68,8 @@ fn bench_command(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("image_K2048_T60_footprint", "kinematic"), |b| {
         b.iter(|| mppi.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
     });
-    // The same with the clearance term: its grid and distance transform once per command, one
-    // lookup per sample-step.
+    // The same with the clearance term (its default stride): its grid and distance transform
+    // once per command, one lookup per `stride` sample-steps.
     let costs: Vec<Box<dyn CostTerm>> = vec![
         Box::new(SpeedCost::default()),
         Box::new(ImageCrashCost { footprint: Some(body), ..Default::default() }),
@@ -100,9 +100,9 @@ fn bench_command(c: &mut Criterion) {
     group.finish();
 }
 
-/// The clearance term alone, as a command runs it: its grid and distance transform from the
-/// costmap, then one lookup per sample-step of K = 2048 rollouts over T = 60 steps, all on one
-/// thread (a command splits the lookups over its threads). What the term adds to a command,
+/// The clearance term alone (its default stride), as a command runs it: its grid and distance
+/// transform from the costmap, then its lookups into K = 2048 rollouts of T = 60 steps, all on
+/// one thread (a command splits the lookups over its threads). What the term adds to a command,
 /// without the rest of the command's noise. A command's cost terms read each group's states
 /// from its scratch, just written and in cache; so the groups here cycle through
 /// `DISTINCT` stored rollouts (215 kB, in L2) rather than 3.4 MB that would make the bench

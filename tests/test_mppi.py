@@ -372,7 +372,7 @@ def test_a_strided_clearance_term_prices_the_same_corridor_nearly_alike(camera):
     """Every 4th step, counted 4 times: a different sum from the same field, so the planner
     still keeps to the middle; the stride is part of the term's identity."""
     strided = ClearanceCost(stride=4)
-    assert strided.stride == 4 and strided != ClearanceCost() and "stride=4" in repr(strided)
+    assert strided.stride == 4 and strided != ClearanceCost(stride=1) and "stride=4" in repr(strided)
     with pytest.raises(TypeError, match="stride"):
         ClearanceCost(stride=2.5)
     h, w = camera.height, camera.width

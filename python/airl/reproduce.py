@@ -188,6 +188,32 @@ register(Figure(
     (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants none=clearance=0 "
      "w2r2=clearance=2,clearance.reach=2 --csv {out}/clearance_tuning_runs.csv --markdown {out}/clearance_tuning.md",),
     20))
+_STRIDE8 = "speed.desired_speed=8,model=dynamic,speed.coeff=0.3"
+register(Figure(
+    "clearance-stride", "the clearance term read at every step, every 2nd and every 4th: the oracle on the validation suite at "
+    "the tracks' own speeds and at 8 m/s (docs/clearance.md, \"Reading every k-th step\")",
+    ("clearance_stride_runs.csv", "clearance_stride.md", "clearance_stride8_runs.csv", "clearance_stride8.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --variants s1=clearance.stride=1 s2=clearance.stride=2 "
+     "s4=clearance.stride=4 --csv {out}/clearance_stride_runs.csv --markdown {out}/clearance_stride.md",
+     "python benches/suite_tuning.py --out {work}/t8 --methods oracle --shift 0 --attempts 1 --variants "
+     f"s1=clearance.stride=1,{_STRIDE8} s2=clearance.stride=2,{_STRIDE8} s4=clearance.stride=4,{_STRIDE8} "
+     "--csv {out}/clearance_stride8_runs.csv --markdown {out}/clearance_stride8.md"),
+    (_SUITE_TUNE + "--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants s1=clearance.stride=1 "
+     "s4=clearance.stride=4 --csv {out}/clearance_stride_runs.csv --markdown {out}/clearance_stride.md",
+     "python benches/suite_tuning.py --out {work}/t8 --methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 "
+     f"--variants s4=clearance.stride=4,{_STRIDE8} --csv {{out}}/clearance_stride8_runs.csv --markdown {{out}}/clearance_stride8.md"),
+    35))
+register(Figure(
+    "clearance-stride-learned", "AIRL and ACP on the validation suite with the clearance term read at every 4th step, against "
+    "their stride-1 records (validation-round3, validation-acp): docs/clearance.md, \"Reading every k-th step\"",
+    ("clearance_stride_learned_runs.csv", "clearance_stride_learned.md"),
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl acp --set clearance.stride=4",
+     "cp {work}/eval/runs.csv {out}/clearance_stride_learned_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/clearance_stride_learned_runs.csv --markdown {out}/clearance_stride_learned.md"),
+    ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
+     "--methods acp --set clearance.stride=4", "cp {work}/eval/runs.csv {out}/clearance_stride_learned_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/clearance_stride_learned_runs.csv --markdown {out}/clearance_stride_learned.md"),
+    20))
 register(Figure(
     "sampler-validation", "the planners' noise, fast against Box-Muller: the oracle on the validation suite, AIRL and ACP on half of it",
     ("sampler_validation_oracle_runs.csv", "sampler_validation_oracle.md", "sampler_validation_vision_runs.csv", "sampler_validation_vision.md"),

@@ -47,8 +47,9 @@ IMAGE_PLANNER: dict[str, Any] = {
 }
 #: Per method, where its settings differ from ``IMAGE_PLANNER`` (chosen on its own tuning
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
-#: the CG, as in the paper.
-METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False}}
+#: the CG, as in the paper; and it lost two validation runs with the clearance term read at
+#: every 4th step, so it reads every step (docs/clearance.md).
+METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False, "clearance.stride": 1}}
 
 #: Which record chose each setting (a committed file, and where in it).
 PROVENANCE: dict[str, str] = {
@@ -77,10 +78,14 @@ PROVENANCE: dict[str, str] = {
     "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101; "
                      "clearance: docs/clearance.md, the validation suite: the oracle's weight and reach in "
                      "docs/results/clearance_tuning.md (airl reproduce clearance-tuning), AIRL's and ACP's in "
-                     "docs/results/clearance_learned.md (airl reproduce clearance-learned); dynamic_integrator: the oracle at 8 m/s "
+                     "docs/results/clearance_learned.md (airl reproduce clearance-learned), its stride (ClearanceCost's default) in "
+                     "docs/results/clearance_stride.md and docs/results/clearance_stride8.md (airl reproduce clearance-stride); "
+                     "dynamic_integrator: the oracle at 8 m/s "
                      "on the validation suite, docs/results/midpoint_validation.md (airl reproduce midpoint-validation)",
     "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); for today's costmap, AIRL's every planner setting "
-                      "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced",
+                      "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced; "
+                      "clearance.stride: docs/results/clearance_stride_learned.md (airl reproduce clearance-stride-learned), AIRL "
+                      "17 of 40 at stride 4 against its stride-1 record's 19 (docs/results/validation_round3.md)",
     "EXPERIMENT_SEED": "fixed before any run: the experiment's starts",
     "TUNING_SEED": "fixed before any run: disjoint from the experiment's starts",
 }

@@ -51,10 +51,10 @@ fn lane_costs_equal_scalar_costs() {
     }
     assert_eq!(remembering.memory.len(), 3);
     let sparse: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 61 == 0) as u8 as f32).collect();
-    let mut clear_image = ClearanceCost { weight: 0.7, reach: 1.2, ..Default::default() };
+    let mut clear_image = ClearanceCost { weight: 0.7, reach: 1.2, stride: 1, ..Default::default() };
     let context = CostContext { costmap: Some(ImageCostmap::new(&sparse, 160, 128).unwrap()), projection: Some(projection), world_map: None };
     clear_image.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
-    let mut clear_world = ClearanceCost { weight: 0.7, reach: 1.2, threshold: Some(1.5), ..Default::default() };
+    let mut clear_world = ClearanceCost { weight: 0.7, reach: 1.2, threshold: Some(1.5), stride: 1, ..Default::default() };
     let context = CostContext { costmap: None, projection: None, world_map: Some(&world) };
     clear_world.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
     // Every 4th step of the 60 (and every 7th, which does not divide them).
@@ -270,7 +270,7 @@ fn clearance_prices_nearness_to_seen_cost_in_metres() {
     let cam = Camera::autorally(160, 128).unwrap();
     let data = left_half();
     let context = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
-    let mut term = ClearanceCost { weight: 2.0, reach: 1.0, ..Default::default() };
+    let mut term = ClearanceCost { weight: 2.0, reach: 1.0, stride: 1, ..Default::default() };
     // Before any costmap was seen there is nothing to be near.
     assert_eq!(term.rollout_cost(&context, &[at(3.0, 0.0, 5.0)], &[[0.0; 2]]), 0.0);
     term.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
@@ -350,7 +350,7 @@ fn world_clearance_falls_from_the_border_to_the_middle() {
     let (rows, cols, res) = (81, 201, 0.05f32);
     let data = (0..rows).flat_map(|j| (0..cols).map(move |_| (j as f32 * res - 2.0).abs() / 1.5)).collect();
     let map = WorldMap::new(data, rows, cols, [-5.0, -2.0], res).unwrap();
-    let mut term = ClearanceCost { weight: 1.0, reach: 1.0, ..Default::default() };
+    let mut term = ClearanceCost { weight: 1.0, reach: 1.0, stride: 1, ..Default::default() };
     let context = CostContext { costmap: None, projection: None, world_map: Some(&map) };
     term.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).unwrap();
     let at = |y: f32| term.rollout_cost(&context, &[at(0.0, y, 5.0)], &[[0.0; 2]]);

@@ -30,7 +30,8 @@ pub const MAX_STRIDE: usize = 16;
 /// distances are u16 (181^2 + 180^2 < 2^16).
 pub const MAX_REACH_CELLS: usize = 180;
 
-/// The defaults were chosen on the validation suite with the oracle (`docs/clearance.md`).
+/// The defaults were chosen on the validation suite with the oracle (`docs/clearance.md`): the
+/// weight and reach, then the stride.
 #[derive(Clone, Debug)]
 pub struct ClearanceCost {
     /// The per-step cost on a cost cell; it falls to 0 at `reach`.
@@ -46,7 +47,8 @@ pub struct ClearanceCost {
     /// point at which the image was taken.
     pub extent: f32,
     /// A rollout is read at steps k - 1, 2k - 1, ... (so its last step is read when k divides
-    /// the horizon), each lookup counted k times; 1 reads every step.
+    /// the horizon), each lookup counted k times; 1 reads every step. The default 4 was
+    /// chosen on the validation suite with the oracle (`docs/clearance.md`).
     pub stride: usize,
     /// This control step's costs, built by `observe` (start from `ClearanceGrid::default()`).
     pub grid: ClearanceGrid,
@@ -54,7 +56,7 @@ pub struct ClearanceCost {
 
 impl Default for ClearanceCost {
     fn default() -> Self {
-        Self { weight: 2.0, reach: 2.0, threshold: None, resolution: 0.2, extent: 8.0, stride: 1, grid: ClearanceGrid::default() }
+        Self { weight: 2.0, reach: 2.0, threshold: None, resolution: 0.2, extent: 8.0, stride: 4, grid: ClearanceGrid::default() }
     }
 }
 
