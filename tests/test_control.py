@@ -178,6 +178,10 @@ def test_costs_given_with_the_default_terms_settings_are_refused():
     # With a track, its v_d is not a conflict: the given terms carry their own.
     c = make_controller("acp", track="B", costs=costs)
     assert c(observation()).shape == (2,)
+    # A method's own setting of a default term (AIRL's clearance stride) is no conflict either:
+    # the given terms replace the defaults; the caller's own setting of one still is.
+    with pytest.raises(ValueError, match="costs: .*clearance.stride"):
+        make_controller("oracle", track="B", planner={"clearance.stride": 2}, costs=costs)
     from airl.control.methods import settings_in_force
 
     record = settings_in_force("acp", None, costs=costs)

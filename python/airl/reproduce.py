@@ -708,6 +708,17 @@ _TUNE_DAGGER = "python benches/planner_tuning.py --out {work}/t --methods airl -
 _PLANNER_DAGGER = ("current=footprint=0 ess200=target_ess=200 ess800=target_ess=800 iter2=iterations=2 delay1=delay_steps=1 "
                    "memory10=memory=10 outside0=outside_cost=0 outside3=outside_cost=3 body=footprint=1 dynamic=model=dynamic "
                    "lambda10=target_ess=0")
+_S4 = "clearance.stride=4"
+register(Figure(
+    "planner-validation", "the image planner's settings re-made on the validation suite (issue 35): each varied alone against "
+    "today's planner, the oracle at shift 0 (docs/planner_tuning.md)",
+    ("planner_validation_runs.csv", "planner_validation.md"),
+    (_SUITE_TUNE + f"--methods oracle --shift 0 --attempts 1 --variants today={_S4} point={_S4},footprint=0 "
+     f"lambda10={_S4},target_ess=0 iter2={_S4},iterations=2 delay1={_S4},delay_steps=1 memory10={_S4},memory=10 "
+     f"dynamic={_S4},model=dynamic --csv {{out}}/planner_validation_runs.csv --markdown {{out}}/planner_validation.md",),
+    (_SUITE_TUNE + f"--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants today={_S4} "
+     f"iter2={_S4},iterations=2 --csv {{out}}/planner_validation_runs.csv --markdown {{out}}/planner_validation.md",),
+    45))
 register(Figure(
     "planner-tuning-dagger", "AIRL's planner settings and the costmap's border, each varied alone for today's costmap on the tuning "
     "cells of heatmap-tuning-dagger (seed 1; A, random:100, random:101 at shifts 0 and 2)",

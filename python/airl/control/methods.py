@@ -121,6 +121,10 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
         return m.controller(track=track, desired_speed=desired_speed, seed=seed, **options, **source_kwargs)
     camera = kwargs.pop("camera", None) or airl.Camera()
     chosen = settings.planner_settings(m.name, planner)
+    if kwargs.get("costs") is not None:
+        # The given terms are the whole cost: the method's own settings of the default terms
+        # (METHOD_PLANNER's) do not apply; the caller's were refused above.
+        chosen = {k: v for k, v in chosen.items() if not k.startswith(("crash.", "speed.", "clearance."))}
     # extractor.layer and extractor.binarize go to the costmap source, as airl:LAYER:RULE does.
     extractor = {k.split(".", 1)[1]: chosen.pop(k) for k in [k for k in chosen if k.startswith("extractor.")]}
     if extractor:
