@@ -100,11 +100,16 @@ def planner_model(planner: Mapping | None = None):
         raise ValueError(f"dynamic_integrator: {e}") from None
 
 
+#: The prefixes of the default terms' settings (crash, speed, clearance): with ``costs=`` given
+#: they have no term to set.
+DEFAULT_TERM_SETTINGS = ("crash.", "speed.", "clearance.")
+
+
 def refuse_cost_settings(planner: Mapping | None, desired_speed: Any, also: tuple[str, ...] = ()) -> None:
     """With ``costs=`` given, the terms are the whole cost: a setting of the default terms
     beside them (``crash.*``, ``speed.*``, the keys ``also``, ``desired_speed``) would be
     ignored, so it is refused."""
-    clash = sorted(k for k in (planner or {}) if k.startswith(("crash.", "speed.", "clearance.")) or k in also)
+    clash = sorted(k for k in (planner or {}) if k.startswith(DEFAULT_TERM_SETTINGS) or k in also)
     clash += ["desired_speed"] if desired_speed is not None else []
     if clash:
         raise ValueError(f"costs: the given cost terms are the whole cost, so {', '.join(clash)} would be ignored; "

@@ -91,7 +91,7 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     ``labels=`` or ``costmap=`` callable, for a world without a project ``Track``) or
     ``ImageMppiController``; any other is a TypeError that lists what the method takes.
     ``seed`` is every run's: E2E IL is deterministic, so it changes nothing there."""
-    from airl.control.controllers import ImageMppiController, refuse_cost_settings
+    from airl.control.controllers import DEFAULT_TERM_SETTINGS, ImageMppiController, refuse_cost_settings
 
     import airl
 
@@ -124,7 +124,7 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     if kwargs.get("costs") is not None:
         # The given terms are the whole cost: the method's own settings of the default terms
         # (METHOD_PLANNER's) do not apply; the caller's were refused above.
-        chosen = {k: v for k, v in chosen.items() if not k.startswith(("crash.", "speed.", "clearance."))}
+        chosen = {k: v for k, v in chosen.items() if not k.startswith(DEFAULT_TERM_SETTINGS)}
     # extractor.layer and extractor.binarize go to the costmap source, as airl:LAYER:RULE does.
     extractor = {k.split(".", 1)[1]: chosen.pop(k) for k in [k for k in chosen if k.startswith("extractor.")]}
     if extractor:

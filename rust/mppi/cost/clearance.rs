@@ -126,7 +126,7 @@ impl ClearanceCost {
         }
         self.check_reach(self.resolution)?;
         let cells = self.side_cells();
-        if cells.is_none_or(|n| n > MAX_CELLS) {
+        if cells.map_or(true, |n| n > MAX_CELLS) {
             return Err(Error::config(
                 "clearance extent",
                 format!("2 x extent / resolution must be at most {MAX_CELLS} cells, got 2 x {} / {}", self.extent, self.resolution),
@@ -250,13 +250,13 @@ impl ClearanceCost {
         let (i0, j0) = (lo[0].saturating_sub(reach), lo[1].saturating_sub(reach));
         let (i1, j1) = ((hi[0] + reach).min(cols - 1), (hi[1] + reach).min(rows - 1));
         let (w, h) = (i1 - i0 + 1, j1 - j0 + 1);
-        let (d2, stride, pad) = padded_squared_distance(|i, j| cost_cells[(j0 + j) * cols + i0 + i], w, h, reach);
+        let (d2, row_len, pad) = padded_squared_distance(|i, j| cost_cells[(j0 + j) * cols + i0 + i], w, h, reach);
         // Squared distances are whole numbers of cells: one cost per value.
         let table: Vec<f32> = (0..=(reach + 1) * (reach + 1)).map(|d| self.cost_at((d as f32).sqrt() * res)).collect();
         let mut cost = std::mem::take(&mut self.grid.cost);
         cost.clear();
         cost.resize((w + 2) * (h + 2), 0.0);
-        for (out, row) in cost.chunks_exact_mut(w + 2).skip(1).zip(d2.chunks_exact(stride)) {
+        for (out, row) in cost.chunks_exact_mut(w + 2).skip(1).zip(d2.chunks_exact(row_len)) {
             for (o, d) in out[1..=w].iter_mut().zip(&row[pad..pad + w]) {
                 *o = table[*d as usize];
             }
@@ -290,11 +290,11 @@ pub fn squared_distance_within(cost: impl Fn(usize, usize) -> bool, w: usize, h:
     if w == 0 || h == 0 {
         return Vec::new();
     }
-    let (d2, stride, pad) = padded_squared_distance(cost, w, h, reach);
-    d2.chunks_exact(stride).flat_map(|row| row[pad..pad + w].iter().copied()).collect()
+    let (d2, row_len, pad) = padded_squared_distance(cost, w, h, reach);
+    d2.chunks_exact(row_len).flat_map(|row| row[pad..pad + w].iter().copied()).collect()
 }
 
-/// [`squared_distance_within`] in its working layout: rows of `stride` values, the grid's
+/// [`squared_distance_within`] in its working layout: rows of `row_len` values, the grid's
 /// row at offset `pad` in each (`w` and `h` at least 1).
 #[inline(always)]
 fn padded_squared_distance(cost: impl Fn(usize, usize) -> bool, w: usize, h: usize, reach: usize) -> (Vec<u16>, usize, usize) {
@@ -302,24 +302,24 @@ fn padded_squared_distance(cost: impl Fn(usize, usize) -> bool, w: usize, h: usi
     let cap = (reach + 1) as u16;
     // Shifts beyond the row's length see only padding.
     let pad = reach.min(w - 1);
-    let stride = w + 2 * pad;
-    let mut g = vec![cap * cap; stride * h];
+    let row_len = w + 2 * pad;
+    let mut g = vec![cap * cap; row_len * h];
     let mut column = vec![cap; w];
     for j in 0..h {
         for (i, d) in column.iter_mut().enumerate() {
             *d = if cost(i, j) { 0 } else { (*d + 1).min(cap) };
         }
-        g[j * stride + pad..][..w].copy_from_slice(&column);
+        g[j * row_len + pad..][..w].copy_from_slice(&column);
     }
     column.fill(cap);
     for j in (0..h).rev() {
-        for (d, g) in column.iter_mut().zip(&mut g[j * stride + pad..][..w]) {
+        for (d, g) in column.iter_mut().zip(&mut g[j * row_len + pad..][..w]) {
             *d = (*d + 1).min(*g);
             *g = *d;
         }
     }
     for j in 0..h {
-        for d in &mut g[j * stride + pad..][..w] {
+        for d in &mut g[j * row_len + pad..][..w] {
             *d *= *d;
         }
     }
@@ -332,7 +332,7 @@ fn padded_squared_distance(cost: impl Fn(usize, usize) -> bool, w: usize, h: usi
             *o = (*o).min(kk + *a).min(kk + *b);
         }
     }
-    (d2, stride, pad)
+    (d2, row_len, pad)
 }
 
 impl CostTerm for ClearanceCost {
@@ -389,7 +389,7 @@ impl ClearanceCost {
         let origin = [f32x8::splat(g.origin[0]), f32x8::splat(g.origin[1])];
         let (below, last) = (f32x8::splat(-1.0), [f32x8::splat(g.cols as f32), f32x8::splat(g.rows as f32)]);
         // Cell (col, row) is at (row + 1) (cols + 2) + col + 1 inside the ring.
-        let (stride, corner) = (f32x8::splat((g.cols + 2) as f32), f32x8::splat((g.cols + 3) as f32));
+        let (row_len, corner) = (f32x8::splat((g.cols + 2) as f32), f32x8::splat((g.cols + 3) as f32));
         let mut total = zero;
         for s in self.read(states) {
             let gx = (f32x8::from(s[X]) - origin[0]) * inv;
@@ -400,7 +400,7 @@ impl ClearanceCost {
             let cy = gy.simd_ge(zero).select(gy.min(last[1]), below);
             // SAFETY: -1 <= cx <= cols and -1 <= cy <= rows, and the ringed grid has at most
             // (MAX_CELLS + 2)^2 < 2^24 cells, so the flat index is exact and in bounds.
-            let index = unsafe { (cy.trunc_in_range() * stride + cx.trunc_in_range() + corner).to_i32_in_range() };
+            let index = unsafe { (cy.trunc_in_range() * row_len + cx.trunc_in_range() + corner).to_i32_in_range() };
             total += f32x8::from(unsafe { gather_in_bounds(simd, &g.cost, index) });
         }
         (total * f32x8::splat(self.stride as f32)).to_array()
