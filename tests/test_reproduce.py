@@ -121,3 +121,54 @@ def test_a_failing_step_stops_the_figure_with_its_status(tmp_path):
     assert done.returncode == 1 and "step 1 of 'look-difference' failed" in done.stderr
     assert record.read_text() == "the committed record"  # a failed step leaves it as it was
     assert sorted(p.name for p in record.parent.iterdir()) == ["figures", "look_difference.md"]
+
+
+def _git(root, *args):
+    subprocess.run(["git", "-C", str(root), *args], check=True, capture_output=True)
+
+
+def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(tmp_path):
+    # A figure too long for one machine: its runs so far go to unfinished/NAME (committed),
+    # and a fresh clone resumes from them, unless the code has changed since.
+    first, second = tmp_path / "first", tmp_path / "second"
+    root = _skeleton(first, ".gitignore")
+    (root / "python/airl").mkdir(parents=True)
+    (root / "python/airl/code.py").write_text("A = 1\n")
+    _git(root, "init", "-q")
+    _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A")
+    _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "code")
+    name = "test-carried"
+    reproduce.register(reproduce.Figure(name, "a test figure", ("carried_runs.csv",), ("cp {work}/eval/runs.csv {out}/carried_runs.csv",)))
+    try:
+        with pytest.raises(ValueError, match="no runs to carry"):
+            reproduce.carry(name, root, echo=lambda _: None)
+        work = root / "results/reproduce" / name / "eval"
+        work.mkdir(parents=True)
+        (work / "runs.csv").write_text("method,distance\nairl,12.5\n")
+        (work / "travel_distance.png").write_bytes(b"not carried")
+        (root / "python/airl/code.py").write_text("A = 2\n")
+        with pytest.raises(ValueError, match="not committed"):
+            reproduce.carry(name, root, echo=lambda _: None)
+        (root / "python/airl/code.py").write_text("A = 1\n")
+        dest = reproduce.carry(name, root, echo=lambda _: None)
+        assert sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file()) == ["carried.json", "eval/runs.csv"]
+        _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A")
+        _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "carried")
+        subprocess.run(["git", "clone", "-q", str(root), str(second)], check=True)
+        # On the clone (no results/ folder), the figure resumes from the carried runs and,
+        # once made, drops them.
+        assert not (second / "results").exists()
+        reproduce.run(name, second, echo=lambda _: None)
+        assert (second / "docs/results/carried_runs.csv").read_text() == "method,distance\nairl,12.5\n"
+        assert not (second / reproduce.UNFINISHED).exists()
+        # Carried runs of other code are refused, not resumed; --fresh drops them.
+        subprocess.run(["git", "-C", str(second), "checkout", "-q", "HEAD", "--", reproduce.UNFINISHED], check=True)
+        (second / "results").rename(second / "old-results")
+        (second / "python/airl/code.py").write_text("A = 3\n")
+        with pytest.raises(ValueError, match="changed since.*--fresh"):
+            reproduce.run(name, second, echo=lambda _: None)
+        with pytest.raises(FileNotFoundError):  # started over: no runs to copy
+            reproduce.run(name, second, fresh=True, echo=lambda _: None)
+        assert not (second / reproduce.UNFINISHED / name).exists()
+    finally:
+        del reproduce.FIGURES[name]

@@ -96,7 +96,7 @@ def _cmd_heatmaps(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from airl import reproduce
 
-    return reproduce.main(args.names, args.list, args.quick, args.dry_run, args.root, args.fresh)
+    return reproduce.main(args.names, args.list, args.quick, args.dry_run, args.root, args.fresh, args.carry)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -487,7 +487,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--list", action="store_true", help="print every figure, its files and its commands (the default without NAME)")
     p.add_argument("--quick", action="store_true", help="a small version of each step, written to results/quick/NAME/")
     p.add_argument("--dry-run", action="store_true", help="print the steps and run nothing")
-    p.add_argument("--fresh", action="store_true", help="delete the figure's intermediate runs first (run again, a figure resumes them)")
+    p.add_argument("--fresh", action="store_true", help="delete the figure's intermediate runs first, and any carried ones "
+                   "(run again, a figure resumes them)")
+    p.add_argument("--carry", action="store_true", help="copy the figures' runs so far to unfinished/NAME/, to commit: "
+                   "airl reproduce NAME on another clone resumes from them while the code is unchanged")
     p.add_argument("--root", default=None, help="the repository (default: found from the working directory)")
     p.set_defaults(func=_cmd_reproduce)
 

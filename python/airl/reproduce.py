@@ -6,12 +6,16 @@ A figure's files live under ``docs/results/`` (CSV, JSON, Markdown or text, with
 and writes the files in place, so ``git diff`` shows what changed; ``--quick`` runs a smaller
 version into ``results/quick/NAME/`` and never touches the committed files. Intermediate
 runs go to ``results/reproduce/NAME/``, so an interrupted figure resumes; ``--fresh``
-starts it over. A record made by code that no longer exists (an earlier planner) is listed
+starts it over. A figure too long for one machine's session is carried to the next:
+``airl reproduce NAME --carry`` copies its runs so far to ``unfinished/NAME/`` (to commit),
+and ``airl reproduce NAME`` on another clone resumes from them, if the code is the code that
+made them. A record made by code that no longer exists (an earlier planner) is listed
 with the commit that made it and is not re-run: its steps would make other runs today.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import shlex
 import shutil
@@ -24,6 +28,12 @@ from typing import Sequence
 
 #: Where the README's records live, relative to the repository root.
 RESULTS = "docs/results"
+#: A figure's runs so far, carried to another machine (``airl reproduce NAME --carry``).
+UNFINISHED = "unfinished"
+#: What is carried of a scratch folder: the evaluations' records, from which they resume.
+_CARRIED = ("runs.csv", "eval.json", "settings.json")
+#: The paths whose change makes other runs: carried runs resume only if these are unchanged.
+_CODE = ("rust", "python/airl", "benches", "Cargo.toml", "Cargo.lock", "pyproject.toml")
 
 
 @dataclass(frozen=True)
@@ -941,6 +951,64 @@ def _argv(step: str) -> tuple[list[str], str | None]:
     return words, stdout
 
 
+def _git(root: Path, *args: str) -> subprocess.CompletedProcess:
+    try:
+        return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True)
+    except OSError as e:
+        raise ValueError(f"carrying runs needs git: {e}") from None
+
+
+def carry(name: str, root: Path, echo=print) -> Path:
+    """Copies a figure's runs so far (every ``runs.csv``, ``eval.json`` and ``settings.json``
+    of its scratch folder) to ``unfinished/NAME/`` with the commit whose code made them, for
+    ``airl reproduce NAME`` to resume on another clone. Refused while the code differs from
+    the commit, which would then not say what made the runs."""
+    if name not in FIGURES:
+        raise ValueError(f"figure {name!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+    work = root / "results" / "reproduce" / name
+    files = sorted(p for p in work.rglob("*") if p.is_file() and p.name in _CARRIED) if work.is_dir() else []
+    if not files:
+        raise ValueError(f"figure {name!r}: no runs to carry in {work.relative_to(root)}/ (run airl reproduce {name} first)")
+    head = _git(root, "rev-parse", "HEAD")
+    if head.returncode != 0:
+        raise ValueError(f"{root}: not a git repository, so no commit can say which code made the runs")
+    if _git(root, "diff", "--quiet", "HEAD", "--", *_CODE).returncode != 0:
+        raise ValueError(f"the code ({', '.join(_CODE)}) has changes not committed: commit them first, so that a commit "
+                         "names the code that made the runs")
+    dest = root / UNFINISHED / name
+    if dest.exists():
+        shutil.rmtree(dest)
+    for p in files:
+        (dest / p.relative_to(work)).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(p, dest / p.relative_to(work))
+    (dest / "carried.json").write_text(json.dumps({"figure": name, "commit": head.stdout.strip()}, indent=1) + "\n")
+    echo(f"[{name}] carried {len(files)} files to {dest.relative_to(root)}/ (commit them; airl reproduce {name} resumes there)")
+    return dest
+
+
+def _resume_carried(name: str, root: Path, work: Path, echo=print) -> None:
+    """Restores the runs carried in ``unfinished/NAME/`` into the scratch folder, where a file
+    is missing there; refused if the code has changed since the commit that made them."""
+    src = root / UNFINISHED / name
+    if not (src / "carried.json").is_file():
+        return
+    try:
+        commit = json.loads((src / "carried.json").read_text())["commit"]
+    except (ValueError, KeyError, TypeError):
+        raise ValueError(f"{src / 'carried.json'}: damaged; restore it from git, or run with --fresh") from None
+    if _git(root, "diff", "--quiet", str(commit), "--", *_CODE).returncode != 0:
+        raise ValueError(f"{src.relative_to(root)}/ holds runs made by commit {commit}, and the code ({', '.join(_CODE)}) has "
+                         f"changed since, so they cannot be resumed: run airl reproduce {name} --fresh to start over")
+    restored = 0
+    for p in sorted(src.rglob("*")):
+        target = work / p.relative_to(src)
+        if p.is_file() and p.name in _CARRIED and not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(p, target)
+            restored += 1
+    echo(f"[{name}] resuming from {src.relative_to(root)}/ (commit {commit[:10]}): {restored} files restored")
+
+
 def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh: bool = False, echo=print) -> Path:
     """Runs a figure's steps; returns the folder its files were written to. Its scratch folder
     is kept, so running it again resumes its evaluations; ``fresh`` deletes it first (after a
@@ -956,12 +1024,17 @@ def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh
         raise ValueError(f"figure {name!r} has no {'quick ' if quick else ''}steps")
     out = root / "results" / "quick" / name if quick else root / RESULTS
     work = out / "work" if quick else root / "results" / "reproduce" / name
-    if fresh and not dry_run and work.exists():
-        echo(f"[{name}] removing {work.relative_to(root)}")
-        shutil.rmtree(work)
+    carried = root / UNFINISHED / name
+    if fresh and not dry_run:
+        for old in (work, *(() if quick else (carried,))):
+            if old.exists():
+                echo(f"[{name}] removing {old.relative_to(root)}")
+                shutil.rmtree(old)
     if not dry_run:
         (out / "figures").mkdir(parents=True, exist_ok=True)
         work.mkdir(parents=True, exist_ok=True)
+        if not quick:
+            _resume_carried(name, root, work, echo)
     for i, step in enumerate(steps, 1):
         text = step.format(out=os.path.relpath(out, root), work=os.path.relpath(work, root))
         echo(f"[{name} {i}/{len(steps)}] {text}")
@@ -984,18 +1057,32 @@ def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh
         if part:
             os.replace(part, root / stdout)
         echo(f"[{name} {i}/{len(steps)}] done in {time.perf_counter() - t:.0f} s")
+    if not quick and not dry_run and carried.exists():
+        # The figure is made: its carried runs are in the records now.
+        shutil.rmtree(carried)
+        if not any((root / UNFINISHED).iterdir()):
+            (root / UNFINISHED).rmdir()
+        echo(f"[{name}] finished: removed {carried.relative_to(root)}/ (commit the removal with the records)")
     return out
 
 
 def main(names: Sequence[str], list_only: bool = False, quick: bool = False, dry_run: bool = False, root: str | None = None,
-         fresh: bool = False) -> int:
+         fresh: bool = False, carry_only: bool = False) -> int:
     where = repo_root(root)
     if list_only or not names:
+        if carry_only:
+            raise ValueError("--carry: name the figures whose runs to carry")
         print(listing(where))
         return 0
     for n in names:  # every name is checked before anything runs
         if n not in FIGURES:
             raise ValueError(f"figure {n!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+    if carry_only:
+        if quick or dry_run or fresh:
+            raise ValueError("--carry copies runs already made: it takes no --quick, --dry-run or --fresh")
+        for n in names:
+            carry(n, where)
+        return 0
     for n in names:
         try:
             out = run(n, where, quick=quick, dry_run=dry_run, fresh=fresh)
