@@ -22,7 +22,9 @@ def test_list_names_only_files_that_exist():
     assert done.returncode == 0, done.stderr
     named = re.findall(r"^  file     (\S+)$", done.stdout, flags=re.M)
     assert len(named) == sum(len(reproduce.paths(f, REPO)) for f in reproduce.FIGURES.values())
-    missing = [p for p in named if not (REPO / p).is_file()]
+    # A figure under way (its runs so far carried in unfinished/NAME) may lack its files.
+    pending = {str(p.relative_to(REPO)) for f in reproduce.FIGURES.values() if reproduce.under_way(f, REPO) for p in reproduce.paths(f, REPO)}
+    missing = [p for p in named if not (REPO / p).is_file() and p not in pending]
     assert not missing, f"listed but not committed: {missing}"
     for name in reproduce.FIGURES:
         assert re.search(rf"^{re.escape(name)}: ", done.stdout, flags=re.M)
@@ -146,11 +148,9 @@ def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(t
         work.mkdir(parents=True)
         (work / "runs.csv").write_text("method,distance\nairl,12.5\n")
         (work / "travel_distance.png").write_bytes(b"not carried")
-        (root / "python/airl/code.py").write_text("A = 2\n")
-        with pytest.raises(ValueError, match="not committed"):
-            reproduce.carry(name, root, echo=lambda _: None)
-        (root / "python/airl/code.py").write_text("A = 1\n")
         dest = reproduce.carry(name, root, echo=lambda _: None)
+        assert reproduce.under_way(reproduce.FIGURES[name], root)
+        assert f"under way, its runs so far in unfinished/{name}/" in reproduce.listing(root)
         assert sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file()) == ["carried.json", "eval/runs.csv"]
         _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A")
         _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "carried")
@@ -165,7 +165,7 @@ def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(t
         subprocess.run(["git", "-C", str(second), "checkout", "-q", "HEAD", "--", reproduce.UNFINISHED], check=True)
         (second / "results").rename(second / "old-results")
         (second / "python/airl/code.py").write_text("A = 3\n")
-        with pytest.raises(ValueError, match="changed since.*--fresh"):
+        with pytest.raises(ValueError, match="other code.*--fresh"):
             reproduce.run(name, second, echo=lambda _: None)
         with pytest.raises(FileNotFoundError):  # started over: no runs to copy
             reproduce.run(name, second, fresh=True, echo=lambda _: None)

@@ -8,7 +8,7 @@ version into ``results/quick/NAME/`` and never touches the committed files. Inte
 runs go to ``results/reproduce/NAME/``, so an interrupted figure resumes; ``--fresh``
 starts it over. A figure too long for one machine's session is carried to the next:
 ``airl reproduce NAME --carry`` copies its runs so far to ``unfinished/NAME/`` (to commit),
-and ``airl reproduce NAME`` on another clone resumes from them, if the code is the code that
+and ``airl reproduce NAME`` on another clone resumes from them, if its code is the code that
 made them. A record made by code that no longer exists (an earlier planner) is listed
 with the commit that made it and is not re-run: its steps would make other runs today.
 """
@@ -729,6 +729,18 @@ register(Figure(
     (_SUITE_TUNE + f"--methods oracle --shift 0 --attempts 1 --tracks random:200 --laps 0.1 --variants today={_S4} "
      f"iter2={_S4},iterations=2 --csv {{out}}/planner_validation_runs.csv --markdown {{out}}/planner_validation.md",),
     45))
+_LEARNED = "lambda10=target_ess=0 iter2=iterations=2 delay1=delay_steps=1 memory10=memory=10 dynamic=model=dynamic"
+register(Figure(
+    "planner-validation-learned", "AIRL's and ACP's rows of the planner re-made on the validation suite (issue 35): each setting "
+    "varied alone against the method's own planner, 40 runs each (docs/planner_tuning.md)",
+    ("planner_validation_airl_runs.csv", "planner_validation_airl.md", "planner_validation_acp_runs.csv", "planner_validation_acp.md"),
+    tuple(f"python benches/suite_tuning.py --out {{work}}/{m} --methods {m} --shift 0 2 --attempts 1 --variants today= {own} {_LEARNED} "
+          f"--csv {{out}}/planner_validation_{m}_runs.csv --markdown {{out}}/planner_validation_{m}.md"
+          for m, own in (("airl", "body=footprint=1"), ("acp", "point=footprint=0"))),
+    tuple(f"python benches/suite_tuning.py --out {{work}}/{m} --methods {m} --tracks random:200 --shift 0 --attempts 1 --laps 0.1 "
+          f"--variants today= iter2=iterations=2 --csv {{out}}/planner_validation_{m}_runs.csv --markdown {{out}}/planner_validation_{m}.md"
+          for m in ("airl", "acp")),
+    90))
 register(Figure(
     "planner-tuning-dagger", "AIRL's planner settings and the costmap's border, each varied alone for today's costmap on the tuning "
     "cells of heatmap-tuning-dagger (seed 1; A, random:100, random:101 at shifts 0 and 2)",
@@ -924,10 +936,18 @@ def paths(figure: Figure, root: Path) -> list[Path]:
     return [root / RESULTS / f for f in figure.files] + [root / f for f in figure.extra_files]
 
 
+def under_way(figure: Figure, root: Path) -> bool:
+    """A figure whose runs so far are carried in ``unfinished/NAME/``: its files may not exist
+    yet (a new figure, registered with its steps before it is made)."""
+    return (root / UNFINISHED / figure.name / "carried.json").is_file()
+
+
 def listing(root: Path) -> str:
     lines = []
     for f in FIGURES.values():
         size = f"made at {f.made_at}, not re-run" if f.made_at else f"about {f.minutes:g} min"
+        if under_way(f, root):
+            size += f"; under way, its runs so far in {UNFINISHED}/{f.name}/"
         lines.append(f"{f.name}: {f.summary} ({size})")
         for p in paths(f, root):
             lines.append(f"  file     {p.relative_to(root)}")
@@ -951,54 +971,60 @@ def _argv(step: str) -> tuple[list[str], str | None]:
     return words, stdout
 
 
-def _git(root: Path, *args: str) -> subprocess.CompletedProcess:
+def _code_hash(root: Path) -> str:
+    """A hash of the code as it is in the working tree (the files git would track under
+    ``_CODE``, committed or not): runs carried with one hash resume only under the same."""
+    import hashlib
+
     try:
-        return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True)
-    except OSError as e:
-        raise ValueError(f"carrying runs needs git: {e}") from None
+        listed = subprocess.run(["git", "-C", str(root), "ls-files", "--cached", "--others", "--exclude-standard", "-z", "--", *_CODE],
+                                capture_output=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError) as e:
+        raise ValueError(f"carrying runs needs git and a git repository at {root}: {e}") from None
+    h = hashlib.sha256()
+    for rel in sorted({p for p in listed.decode().split("\0") if p}):
+        path = root / rel
+        if path.is_file():  # a file deleted but not yet committed is not code
+            h.update(rel.encode() + b"\0" + hashlib.sha256(path.read_bytes()).digest())
+    return h.hexdigest()
 
 
 def carry(name: str, root: Path, echo=print) -> Path:
     """Copies a figure's runs so far (every ``runs.csv``, ``eval.json`` and ``settings.json``
-    of its scratch folder) to ``unfinished/NAME/`` with the commit whose code made them, for
-    ``airl reproduce NAME`` to resume on another clone. Refused while the code differs from
-    the commit, which would then not say what made the runs."""
+    of its scratch folder) to ``unfinished/NAME/`` with a hash of the code, for
+    ``airl reproduce NAME`` to resume on another clone whose code is the same. Carry from the
+    code that made the runs: the hash is of the code as it is now."""
     if name not in FIGURES:
         raise ValueError(f"figure {name!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
     work = root / "results" / "reproduce" / name
     files = sorted(p for p in work.rglob("*") if p.is_file() and p.name in _CARRIED) if work.is_dir() else []
     if not files:
         raise ValueError(f"figure {name!r}: no runs to carry in {work.relative_to(root)}/ (run airl reproduce {name} first)")
-    head = _git(root, "rev-parse", "HEAD")
-    if head.returncode != 0:
-        raise ValueError(f"{root}: not a git repository, so no commit can say which code made the runs")
-    if _git(root, "diff", "--quiet", "HEAD", "--", *_CODE).returncode != 0:
-        raise ValueError(f"the code ({', '.join(_CODE)}) has changes not committed: commit them first, so that a commit "
-                         "names the code that made the runs")
+    code = _code_hash(root)
     dest = root / UNFINISHED / name
     if dest.exists():
         shutil.rmtree(dest)
     for p in files:
         (dest / p.relative_to(work)).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(p, dest / p.relative_to(work))
-    (dest / "carried.json").write_text(json.dumps({"figure": name, "commit": head.stdout.strip()}, indent=1) + "\n")
+    (dest / "carried.json").write_text(json.dumps({"figure": name, "code": code}, indent=1) + "\n")
     echo(f"[{name}] carried {len(files)} files to {dest.relative_to(root)}/ (commit them; airl reproduce {name} resumes there)")
     return dest
 
 
 def _resume_carried(name: str, root: Path, work: Path, echo=print) -> None:
     """Restores the runs carried in ``unfinished/NAME/`` into the scratch folder, where a file
-    is missing there; refused if the code has changed since the commit that made them."""
+    is missing there; refused if the code is not the code that made them."""
     src = root / UNFINISHED / name
     if not (src / "carried.json").is_file():
         return
     try:
-        commit = json.loads((src / "carried.json").read_text())["commit"]
+        code = json.loads((src / "carried.json").read_text())["code"]
     except (ValueError, KeyError, TypeError):
         raise ValueError(f"{src / 'carried.json'}: damaged; restore it from git, or run with --fresh") from None
-    if _git(root, "diff", "--quiet", str(commit), "--", *_CODE).returncode != 0:
-        raise ValueError(f"{src.relative_to(root)}/ holds runs made by commit {commit}, and the code ({', '.join(_CODE)}) has "
-                         f"changed since, so they cannot be resumed: run airl reproduce {name} --fresh to start over")
+    if code != _code_hash(root):
+        raise ValueError(f"{src.relative_to(root)}/ holds runs made by other code ({', '.join(_CODE)} have changed since), "
+                         f"so they cannot be resumed: run airl reproduce {name} --fresh to start over")
     restored = 0
     for p in sorted(src.rglob("*")):
         target = work / p.relative_to(src)
@@ -1006,7 +1032,7 @@ def _resume_carried(name: str, root: Path, work: Path, echo=print) -> None:
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(p, target)
             restored += 1
-    echo(f"[{name}] resuming from {src.relative_to(root)}/ (commit {commit[:10]}): {restored} files restored")
+    echo(f"[{name}] resuming from {src.relative_to(root)}/: {restored} files restored")
 
 
 def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh: bool = False, echo=print) -> Path:
