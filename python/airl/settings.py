@@ -76,13 +76,18 @@ PROVENANCE: dict[str, str] = {
     "IMAGE_TEMPERATURE": "docs/results/temperature.md and docs/results/temperature_runs.csv (airl reproduce temperature): Track A, "
                          "tuning seed 1, attempts 0-3 each way, AIRL with target_ess 0; in force only where target_ess is 0",
     "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101; "
+                     "re-made on the validation suite with the clearance term, every setting kept: docs/results/planner_validation.md "
+                     "(the oracle, airl reproduce planner-validation) and docs/results/planner_validation_acp.md (airl reproduce "
+                     "planner-validation-learned); "
                      "clearance: docs/clearance.md, the validation suite: the oracle's weight and reach in "
                      "docs/results/clearance_tuning.md (airl reproduce clearance-tuning), AIRL's and ACP's in "
                      "docs/results/clearance_learned.md (airl reproduce clearance-learned), its stride (ClearanceCost's default) in "
                      "docs/results/clearance_stride.md and docs/results/clearance_stride8.md (airl reproduce clearance-stride); "
                      "dynamic_integrator: the oracle at 8 m/s "
                      "on the validation suite, docs/results/midpoint_validation.md (airl reproduce midpoint-validation)",
-    "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); for today's costmap, AIRL's every planner setting "
+    "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); re-made on the validation suite, every setting kept: "
+                      "docs/results/planner_validation_airl.md (airl reproduce planner-validation-learned); "
+                      "for today's costmap, AIRL's every planner setting "
                       "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced; "
                       "clearance.stride: docs/results/clearance_stride_learned.md (airl reproduce clearance-stride-learned), AIRL "
                       "17 of 40 at stride 4 against its stride-1 record's 19 (docs/results/validation_round3.md)",
