@@ -936,6 +936,13 @@ def paths(figure: Figure, root: Path) -> list[Path]:
     return [root / RESULTS / f for f in figure.files] + [root / f for f in figure.extra_files]
 
 
+def _figure(name: str) -> Figure:
+    """The registered figure of that name; a ValueError listing them otherwise."""
+    if name not in FIGURES:
+        raise ValueError(f"figure {name!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+    return FIGURES[name]
+
+
 def under_way(figure: Figure, root: Path) -> bool:
     """A figure whose runs so far are carried in ``unfinished/NAME/``: its files may not exist
     yet (a new figure, registered with its steps before it is made)."""
@@ -994,8 +1001,7 @@ def carry(name: str, root: Path, echo=print) -> Path:
     of its scratch folder) to ``unfinished/NAME/`` with a hash of the code, for
     ``airl reproduce NAME`` to resume on another clone whose code is the same. Carry from the
     code that made the runs: the hash is of the code as it is now."""
-    if name not in FIGURES:
-        raise ValueError(f"figure {name!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+    _figure(name)
     work = root / "results" / "reproduce" / name
     files = sorted(p for p in work.rglob("*") if p.is_file() and p.name in _CARRIED) if work.is_dir() else []
     if not files:
@@ -1039,9 +1045,7 @@ def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh
     """Runs a figure's steps; returns the folder its files were written to. Its scratch folder
     is kept, so running it again resumes its evaluations; ``fresh`` deletes it first (after a
     change to the code, whose runs would otherwise be resumed, not redone)."""
-    if name not in FIGURES:
-        raise ValueError(f"figure {name!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
-    f = FIGURES[name]
+    f = _figure(name)
     if f.made_at:
         raise ValueError(f"figure {name!r} is a record of earlier code (commit {f.made_at}); today's code makes other runs, "
                          f"so it is not re-run: git checkout {f.made_at} to see the code that made it")
@@ -1101,8 +1105,7 @@ def main(names: Sequence[str], list_only: bool = False, quick: bool = False, dry
         print(listing(where))
         return 0
     for n in names:  # every name is checked before anything runs
-        if n not in FIGURES:
-            raise ValueError(f"figure {n!r}: expected one of {', '.join(FIGURES)} (airl reproduce --list)")
+        _figure(n)
     if carry_only:
         if quick or dry_run or fresh:
             raise ValueError("--carry copies runs already made: it takes no --quick, --dry-run or --fresh")
