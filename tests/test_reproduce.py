@@ -1,5 +1,6 @@
 """`airl reproduce`: every README table and figure has a committed file and a command."""
 
+import json
 import re
 import shutil
 import subprocess
@@ -152,6 +153,9 @@ def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(t
         assert reproduce.under_way(reproduce.FIGURES[name], root)
         assert f"under way, its runs so far in unfinished/{name}/" in reproduce.listing(root)
         assert sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file()) == ["carried.json", "eval/runs.csv"]
+        carried_from = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                      check=True).stdout.strip()
+        assert json.loads((dest / "carried.json").read_text())["commit"] == carried_from
         _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A")
         _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "carried")
         subprocess.run(["git", "clone", "-q", str(root), str(second)], check=True)
@@ -165,7 +169,7 @@ def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(t
         subprocess.run(["git", "-C", str(second), "checkout", "-q", "HEAD", "--", reproduce.UNFINISHED], check=True)
         (second / "results").rename(second / "old-results")
         (second / "python/airl/code.py").write_text("A = 3\n")
-        with pytest.raises(ValueError, match="other code.*--fresh"):
+        with pytest.raises(ValueError, match=f"other code.*commit {carried_from}.*--fresh"):
             reproduce.run(name, second, echo=lambda _: None)
         with pytest.raises(FileNotFoundError):  # started over: no runs to copy
             reproduce.run(name, second, fresh=True, echo=lambda _: None)

@@ -157,16 +157,26 @@ register(Figure(
     ("python benches/planner_tuning.py --out {work} --methods airl --tracks A --attempts 1 --variants "
      "lambda1=footprint=0,target_ess=0,temperature=1 --markdown {out}/temperature.md --csv {out}/temperature_runs.csv",),
     3, made_at=_PAN_CPU_A))
+#: The paper's protocol beside ours in the final re-run (docs/looks.md): the bundled networks
+#: trained on Track A alone, each with the reading it was chosen with.
+_A_ONLY = "airl:pool3:positive:pan-cpu-A e2e:pan-cpu-A acp:acp-A"
+_TEST = " --tracks A B C D E random:7 --attempts 20 --laps 1"
 register(Figure(
-    "experiment", "the paper's experiment: five methods on A-E and random:7, 20 starts each way, one-lap cap",
+    "experiment", "the paper's experiment, both protocols: across looks (airl, acp, e2e) and A only (the paper's), with the "
+    "expert and the oracle, on A-E and random:7, 20 starts each way, one-lap cap",
     ("eval_runs.csv", "eval_table.md", "figures/travel_distance.png", "figures/costmaps.png"),
-    (_EVAL + " --methods airl acp e2e expert oracle --tracks A B C D E random:7 --attempts 20 --laps 1",
+    # In three steps, each extending the one before: the vision methods of ours first, then the
+    # paper's protocol, then the expert and the oracle (a figure carried part-way has its
+    # answers first).
+    (_EVAL + " --methods airl acp e2e" + _TEST,
+     _EVAL + " --methods airl acp e2e " + _A_ONLY + _TEST,
+     _EVAL + " --methods airl acp e2e " + _A_ONLY + " expert oracle" + _TEST,
      "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
      "cp {work}/eval/travel_distance.png {out}/figures/travel_distance.png", "cp {work}/eval/costmaps.png {out}/figures/costmaps.png"),
-    (_EVAL + " --methods airl acp e2e expert oracle --tracks A B C D E random:7 --attempts 1 --laps 0.15",
+    (_EVAL + " --methods airl acp e2e e2e:pan-cpu-A expert oracle --tracks A B C D E random:7 --attempts 1 --laps 0.15",
      "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
      "cp {work}/eval/travel_distance.png {out}/figures/travel_distance.png", "cp {work}/eval/costmaps.png {out}/figures/costmaps.png"),
-    70))
+    330))
 register(Figure(
     "clean-starts", "the experiment's Track A rows on the starts no setting was ever chosen on (attempts 10-19)",
     ("eval_A_clean.md",),
@@ -431,19 +441,21 @@ register(Figure(
      "cp {work}/eval/runs.csv {out}/test_preview_runs.csv", "cp {work}/eval/table.md {out}/test_preview_table.md"),
     25))
 register(Figure(
-    "ladder", "the generalisation ladder: shifts 0-4 of the look on B and random:7, 10 starts each way",
+    "ladder", "the generalisation ladder, both protocols: shifts 0-4 of the look on B and random:7, 10 starts each way",
     ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),
     (_EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
+     _EVAL + " --methods airl acp e2e " + _A_ONLY + " --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
      "cp {work}/eval/runs.csv {out}/ladder_runs.csv", "cp {work}/eval/table.md {out}/ladder_table.md",
      "cp {work}/eval/generalisation.png {out}/figures/generalisation.png"),
     (_EVAL + " --methods airl acp --tracks B --shift 0 4 --attempts 1 --laps 0.15",
      "cp {work}/eval/runs.csv {out}/ladder_runs.csv", "cp {work}/eval/table.md {out}/ladder_table.md",
      "cp {work}/eval/generalisation.png {out}/figures/generalisation.png"),
-    13))
+    190))
 register(Figure(
     "costmap-score", "the offline costmap score along the expert's path: precision, recall, IoU, border mass",
     ("costmap_score.csv", "figures/costmap_score.png"),
-    ("airl costmap-score --methods airl acp oracle --tracks A B C D E random:7 --frames 200 --out {work}/score",
+    ("airl costmap-score --methods airl acp oracle airl:pool3:positive:pan-cpu-A acp:acp-A --tracks A B C D E random:7 --frames 200 "
+     "--out {work}/score",
      "cp {work}/score/costmap_score.csv {out}/costmap_score.csv", "cp {work}/score/costmap_score.png {out}/figures/costmap_score.png"),
     ("airl costmap-score --methods airl oracle --tracks B --frames 5 --out {work}/score --quiet",
      "cp {work}/score/costmap_score.csv {out}/costmap_score.csv", "cp {work}/score/costmap_score.png {out}/figures/costmap_score.png"),
@@ -451,7 +463,8 @@ register(Figure(
 register(Figure(
     "costmap-score-ladder", "the offline costmap score on B at shifts 0-4 of its look",
     ("costmap_score_ladder.csv", "figures/costmap_score_ladder.png"),
-    ("airl costmap-score --methods airl acp oracle --tracks B --shift 0 1 2 3 4 --frames 200 --out {work}/score",
+    ("airl costmap-score --methods airl acp oracle airl:pool3:positive:pan-cpu-A acp:acp-A --tracks B --shift 0 1 2 3 4 --frames 200 "
+     "--out {work}/score",
      "cp {work}/score/costmap_score.csv {out}/costmap_score_ladder.csv",
      "cp {work}/score/costmap_score.png {out}/figures/costmap_score_ladder.png"),
     ("airl costmap-score --methods airl oracle --tracks B --shift 0 4 --frames 5 --out {work}/score --quiet",
@@ -913,6 +926,13 @@ register(Figure(
      "history/ladder_runs_pan_cpu_A.csv", "history/ladder_table_pan_cpu_A.md", "history/costmap_score_pan_cpu_A.csv",
      "history/costmap_score_ladder_pan_cpu_A.csv"), made_at=_PAN_CPU_A))
 register(Figure(
+    "history-experiment-A-aug-dagger", "the experiment, its Track A clean starts, the ladder and the offline score with the "
+    "default before the across-looks network: pan-cpu-A-aug-dagger, conv4+pool3:otsu, the planner before the clearance term",
+    ("history/eval_runs_A_aug_dagger.csv", "history/eval_table_A_aug_dagger.md", "history/eval_A_clean_A_aug_dagger.md",
+     "history/ladder_runs_A_aug_dagger.csv", "history/ladder_table_A_aug_dagger.md", "history/costmap_score_A_aug_dagger.csv",
+     "history/costmap_score_ladder_A_aug_dagger.csv", "history/figures/travel_distance_A_aug_dagger.png",
+     "history/figures/generalisation_A_aug_dagger.png", "history/figures/costmap_score_A_aug_dagger.png"), made_at="78ca7cb"))
+register(Figure(
     "spot-runs", "36 short runs on A, C and random:7 that a refactor must leave bit-identical (benches/compare_runs.py)",
     ("spot_runs.csv",),
     ("airl eval --out {work}/spot --methods airl acp e2e expert oracle airl:conv4:adaptive --tracks A C random:7 --attempts 1 --laps 0.15",
@@ -1013,7 +1033,13 @@ def carry(name: str, root: Path, echo=print) -> Path:
     for p in files:
         (dest / p.relative_to(work)).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(p, dest / p.relative_to(work))
-    (dest / "carried.json").write_text(json.dumps({"figure": name, "code": code}, indent=1) + "\n")
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, check=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = ""
+    # The commit is a pointer for a person (its code, checked out in a worktree, resumes them);
+    # the hash is what decides.
+    (dest / "carried.json").write_text(json.dumps({"figure": name, "code": code, "commit": commit}, indent=1) + "\n")
     echo(f"[{name}] carried {len(files)} files to {dest.relative_to(root)}/ (commit them; airl reproduce {name} resumes there)")
     return dest
 
@@ -1025,12 +1051,14 @@ def _resume_carried(name: str, root: Path, work: Path, echo=print) -> None:
     if not (src / "carried.json").is_file():
         return
     try:
-        code = json.loads((src / "carried.json").read_text())["code"]
-    except (ValueError, KeyError, TypeError):
+        carried = json.loads((src / "carried.json").read_text())
+        code, commit = carried["code"], carried.get("commit", "")
+    except (ValueError, KeyError, TypeError, AttributeError):
         raise ValueError(f"{src / 'carried.json'}: damaged; restore it from git, or run with --fresh") from None
     if code != _code_hash(root):
-        raise ValueError(f"{src.relative_to(root)}/ holds runs made by other code ({', '.join(_CODE)} have changed since), "
-                         f"so they cannot be resumed: run airl reproduce {name} --fresh to start over")
+        where = f" (they were carried from commit {commit}: resume them in a worktree of it)" if commit else ""
+        raise ValueError(f"{src.relative_to(root)}/ holds runs made by other code ({', '.join(_CODE)} have changed since){where}, "
+                         f"so they cannot be resumed here: run airl reproduce {name} --fresh to start over")
     restored = 0
     for p in sorted(src.rglob("*")):
         target = work / p.relative_to(src)
