@@ -974,6 +974,74 @@ def test_decision_weighted_kernels_are_the_taylor_criterion_stored_with_the_netw
         CostmapExtractor(net, kernel_weights=w)  # only with reduce="weighted"
 
 
+def test_a_per_pixel_baseline_is_measured_once_and_taken_off_the_heatmap(tmp_path):
+    from airl.learning.checkpoint import update_info
+    from airl.learning.costmap import heatmap_baseline
+
+    net, pics = small_net(), images(4)
+    b = heatmap_baseline(net, pics, ("pool3", "conv4"), batch=3)
+    assert not net.training
+    plain = CostmapExtractor(net, layer="pool3", binarize=None)
+    raw, _ = plain._raw(pics)
+    mean, std = np.asarray(b["pool3"]["mean"]), np.asarray(b["pool3"]["std"])
+    assert mean.shape == std.shape == raw.shape[1:] == (16, 20)
+    np.testing.assert_allclose(mean, raw.mean(0), rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(std, raw.std(0), rtol=1e-3, atol=1e-6)
+    # Stored in the checkpoint's JSON and read back by baseline=...
+    stem = save_checkpoint(tmp_path / "net", net)
+    update_info(stem, {"heatmap_baseline": b})
+    sub, _ = CostmapExtractor(str(stem), layer="pool3", binarize=None, baseline="subtract")._raw(pics)
+    np.testing.assert_allclose(sub, raw - mean.astype(np.float32), rtol=1e-5, atol=1e-7)
+    z, _ = CostmapExtractor(str(stem), layer="pool3", binarize=None, baseline="standardise")._raw(pics)
+    floor = std.mean() * 1e-3
+    np.testing.assert_allclose(z, (raw - mean) / np.maximum(std, floor), rtol=1e-4, atol=1e-4)
+    # Over the frames it was measured on, each pixel's z-score has mean 0 (where it varies).
+    varies = std > floor
+    np.testing.assert_allclose(z.mean(0)[varies], 0.0, atol=1e-3)
+    costmap = CostmapExtractor(str(stem), layer="conv4+pool3", baseline="subtract")(pics)
+    assert costmap.shape == (4, 128, 160) and set(np.unique(costmap)) <= {0.0, 1.0}
+    assert "baseline='subtract'" in repr(CostmapExtractor(str(stem), layer="pool3", baseline="subtract"))
+    from airl.control.methods import parse_method
+
+    assert parse_method("airl::::::subtract")[1] == {"baseline": "subtract"}  # the method spec's sixth option
+    with pytest.raises(ValueError, match="heatmap_baseline"):
+        CostmapExtractor(net, baseline="subtract")  # none stored
+    with pytest.raises(ValueError, match="heatmap_baseline.*conv6"):
+        CostmapExtractor(net, layer="conv6", baseline="subtract", heatmap_baseline=b)
+    with pytest.raises(ValueError, match="heatmap_baseline"):
+        CostmapExtractor(net, layer="pool3", baseline="subtract", heatmap_baseline={"pool3": {"mean": [[1.0]], "std": [[-1.0]]}})
+    with pytest.raises(ValueError, match="measured at"):
+        CostmapExtractor(net, layer="pool3", baseline="subtract", heatmap_baseline={"pool3": b["conv4"]})._raw(pics)
+    with pytest.raises(ValueError, match="heatmap_baseline"):
+        CostmapExtractor(net, layer="pool3", heatmap_baseline=b)  # only with a baseline
+    with pytest.raises(ValueError, match="reduce='mean'"):
+        CostmapExtractor(net, layer="pool3", reduce="max", baseline="subtract", heatmap_baseline=b)
+    with pytest.raises(ValueError, match="baseline: expected one of none, subtract, standardise"):
+        CostmapExtractor(net, baseline="divide")
+    with pytest.raises(TypeError, match="heatmap_baseline"):
+        CostmapExtractor(net, layer="pool3", baseline="subtract", heatmap_baseline=[1.0])
+
+
+def test_the_heatmap_baseline_command_writes_it_into_the_checkpoint(tiny_dataset, tmp_path):
+    import subprocess
+    import sys
+
+    stem = save_checkpoint(tmp_path / "net", small_net(), {"epoch": 1})
+    weights_before = (tmp_path / "net.safetensors").read_bytes()
+    done = subprocess.run([sys.executable, "-m", "airl.cli", "heatmap-baseline", str(stem), "--data", tiny_dataset, "--frames", "20",
+                           "--layers", "pool3"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "pool3: 20x16" in done.stdout
+    info = load_checkpoint(stem).info
+    assert info["epoch"] == 1 and np.asarray(info["heatmap_baseline"]["pool3"]["mean"]).shape == (16, 20)
+    assert info["heatmap_baseline_from"] == {"data": tiny_dataset, "frames": 20}
+    assert (tmp_path / "net.safetensors").read_bytes() == weights_before
+    assert CostmapExtractor(str(stem), layer="pool3", baseline="standardise")(images(1)[0]).shape == (128, 160)
+    bad = subprocess.run([sys.executable, "-m", "airl.cli", "heatmap-baseline", str(stem), "--data", str(tmp_path / "none")],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "none" in bad.stderr
+
+
 def test_the_kernel_weights_command_writes_them_into_the_checkpoint_and_the_weighted_reading_reads_them(tiny_dataset, tmp_path):
     import subprocess
     import sys

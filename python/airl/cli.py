@@ -111,22 +111,51 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_kernel_weights(args: argparse.Namespace) -> int:
+def _spread_frames(data: str, frames: int) -> list[dict]:
+    """Images of ``frames`` frames spread evenly through a dataset (memory-mapped: only those are read)."""
     import numpy as np
 
     from airl.data.format import DatasetReader
+
+    reader = DatasetReader(data)
+    n = min(frames, len(reader))
+    if n < 1:
+        raise ValueError(f"--frames: expected >= 1, got {frames}")
+    picks = np.linspace(0, len(reader) - 1, n).round().astype(np.int64)
+    return [reader[int(i)] for i in picks]
+
+
+def _cmd_heatmap_baseline(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from airl.learning.checkpoint import update_info
+    from airl.learning.costmap import heatmap_baseline
+    from airl.learning.pretrained import load_model
+
+    from airl import settings
+
+    frames = _spread_frames(args.data, args.frames)
+    layers = tuple(args.layers or settings.AIRL_LAYER.split("+"))
+    baseline = heatmap_baseline(load_model(args.checkpoint), np.stack([f["image"] for f in frames]), layers)
+    path = update_info(args.checkpoint, {"heatmap_baseline": baseline, "heatmap_baseline_from": {
+        "data": str(args.data), "frames": len(frames)}})
+    for name, b in baseline.items():
+        mean = np.asarray(b["mean"])
+        print(f"{name}: {mean.shape[1]}x{mean.shape[0]}; the per-pixel mean spans {mean.min():.3g} to {mean.max():.3g}")
+    print(f"wrote the baseline into {path}")
+    return 0
+
+
+def _cmd_kernel_weights(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from airl.learning.checkpoint import update_info
     from airl.learning.costmap import kernel_weights
     from airl.learning.pretrained import load_model
 
     model = load_model(args.checkpoint)
-    reader = DatasetReader(args.data)
-    n = min(args.frames, len(reader))
-    if n < 1:
-        raise ValueError(f"--frames: expected >= 1, got {args.frames}")
-    picks = np.linspace(0, len(reader) - 1, n).round().astype(np.int64)
-    # Only the picked frames are read (memory-mapped), not the whole dataset.
-    frames = [reader[int(i)] for i in picks]
+    frames = _spread_frames(args.data, args.frames)
+    n = len(frames)
     images, speeds = np.stack([f["image"] for f in frames]), np.stack([f["wheel_speeds"] for f in frames])
     weights = kernel_weights(model, images, speeds, tuple(args.layers), output=("throttle", "steering").index(args.output))
     path = update_info(args.checkpoint, {"kernel_weights": weights, "kernel_weights_from": {
@@ -511,6 +540,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--layers", nargs="+", default=["conv4", "pool3", "conv6"], help="layers to weigh")
     p.add_argument("--output", choices=("steering", "throttle"), default="steering", help="the output whose decision is weighed")
     p.set_defaults(func=_cmd_kernel_weights)
+
+    p = sub.add_parser("heatmap-baseline", help="store the per-pixel mean and spread of the kernel-mean heatmap over training "
+                                                "frames in a checkpoint, for CostmapExtractor(baseline=...)",
+                       description="Each layer's kernel-mean heatmap, its per-pixel mean and standard deviation over frames spread "
+                                   "evenly through a dataset (the network's training data), written into the checkpoint's JSON "
+                                   "(info.heatmap_baseline), the weights untouched. No label is read.")
+    p.add_argument("checkpoint", help="a checkpoint (path stem, .safetensors or .json); its JSON is updated")
+    p.add_argument("--data", required=True, help="a dataset folder (airl collect)")
+    p.add_argument("--frames", type=int, default=2000, help="frames used, spread evenly")
+    p.add_argument("--layers", nargs="+", default=None, help="layers to measure (default: AIRL's frozen layer, airl.settings.AIRL_LAYER)")
+    p.set_defaults(func=_cmd_heatmap_baseline)
     return parser
 
 

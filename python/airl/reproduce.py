@@ -432,6 +432,27 @@ register(Figure(
      "--methods airl:pool3:otsu", "cp {work}/eval/runs.csv {out}/validation_round3_runs.csv",
      "python benches/suite_tuning.py --table-from {out}/validation_round3_runs.csv --markdown {out}/validation_round3.md"),
     30))
+_ROUND4 = "airl airl::::::subtract airl::::::standardise"
+_VALIDATION_TRACKS = " ".join(f"random:{s}" for s in range(200, 210))
+register(Figure(
+    "heatmap-baseline", "round 4 of docs/looks.md: the default network's per-pixel heatmap baseline at pool3 (mean and spread over "
+    "2000 frames of its training data), stored in its JSON", (),
+    ("airl collect --out data/looks60k --looks across --frames 60000 --episode-seconds 8 --seed 0",
+     "airl heatmap-baseline python/airl/weights/pan-cpu-looks60k-aug-e8 --data data/looks60k --layers pool3"),
+    ("airl collect --out {work}/data --looks across --frames 200 --episode-seconds 2 --seed 0",
+     "cp python/airl/weights/pan-cpu-looks60k-aug-e8.json python/airl/weights/pan-cpu-looks60k-aug-e8.safetensors {work}/",
+     "airl heatmap-baseline {work}/pan-cpu-looks60k-aug-e8 --data {work}/data --layers pool3 --frames 50"),
+    1, extra_files=("python/airl/weights/pan-cpu-looks60k-aug-e8.json",)))
+register(Figure(
+    "costmap-score-round4", "round 4 of docs/looks.md, stage 1: the default reading with and without the per-pixel baseline, "
+    "offline on the ten validation tracks", ("costmap_score_round4.csv", "costmap_score_round4.md"),
+    (f"airl costmap-score --methods {_ROUND4} --tracks {_VALIDATION_TRACKS} --frames 100 --out {{work}}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_round4.csv",
+     "python benches/score_table.py {out}/costmap_score_round4.csv --markdown {out}/costmap_score_round4.md"),
+    (f"airl costmap-score --methods {_ROUND4} --tracks random:200 --frames 5 --out {{work}}/score --quiet",
+     "cp {work}/score/costmap_score.csv {out}/costmap_score_round4.csv",
+     "python benches/score_table.py {out}/costmap_score_round4.csv --markdown {out}/costmap_score_round4.md"),
+    6))
 register(Figure(
     "test-preview", "after round 2's choice, a first look at the test suite: the new default and the previous one with today's "
     "planner, 2 starts each way (48 runs; the experiment has 20)", ("test_preview_runs.csv", "test_preview_table.md"),

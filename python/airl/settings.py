@@ -22,6 +22,8 @@ AIRL_BORDER = 0
 AIRL_ISLANDS = 0
 #: How the layer's kernels become one heatmap (``CostmapExtractor(reduce=)``): the paper's mean.
 AIRL_REDUCE = "mean"
+#: A per-pixel baseline taken off the heatmap (``CostmapExtractor(baseline=)``): the paper's none.
+AIRL_BASELINE = "none"
 #: The per-step cost of a predicted point outside the image, for the image-space methods.
 OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
@@ -70,6 +72,8 @@ PROVENANCE: dict[str, str] = {
     "EXPERT_MPPI": "the noise and arithmetic every dataset and network was made with (issue 34): the expert's commands are bit for bit "
                    "those of before the sampler and the arithmetic became settings (tests/test_sim.py)",
     "AIRL_REDUCE": "the paper's (the mean over kernels); the decision-weighted mean and VisualBackProp are scored in docs/looks.md",
+    "AIRL_BASELINE": "the paper's (none); the training frames' per-pixel mean subtracted, and the z-score, are round 4 of "
+                     "docs/looks.md",
     "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
     "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
                           "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
@@ -127,7 +131,7 @@ def setting_names() -> dict[str, Any]:
     speed = _core.SpeedCost()
     names.update({"speed.coeff": speed.coeff, "speed.desired_speed": None})  # None: the track's own
     names.update({"extractor.layer": AIRL_LAYER, "extractor.binarize": AIRL_BINARIZE, "extractor.border": AIRL_BORDER,
-                  "extractor.islands": AIRL_ISLANDS, "extractor.reduce": AIRL_REDUCE})
+                  "extractor.islands": AIRL_ISLANDS, "extractor.reduce": AIRL_REDUCE, "extractor.baseline": AIRL_BASELINE})
     # The Rust side stores f32: show 0.9, not 0.8999999761581421.
     short = lambda v: float(f"{v:.7g}") if isinstance(v, float) else [short(x) for x in v] if isinstance(v, list) else v  # noqa: E731
     return {k: short(v) for k, v in names.items()}

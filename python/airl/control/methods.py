@@ -11,8 +11,9 @@ expert). Adding a method is one ``register(Method(...))``:
 A method with ``options`` takes variants as ``name:value:value``, given to its factory by
 keyword: ``airl:conv4:adaptive`` (layer and rule), ``airl:::pan-cpu-A`` (bundled weights by
 name), ``airl:pool3:otsu::auto`` (the polarity), ``airl:conv6::::vbp`` (how the kernels are
-reduced: ``mean``, ``max``, ``weighted``, ``vbp``). Trailing options may be left out and an
-empty one keeps its default.
+reduced: ``mean``, ``max``, ``weighted``, ``vbp``), ``airl::::::subtract`` (a per-pixel baseline
+off the heatmap: ``none``, ``subtract``, ``standardise``). Trailing options may be left out and
+an empty one keeps its default.
 """
 
 from __future__ import annotations
@@ -164,7 +165,7 @@ def _weights(weights: str | None, network: Any) -> Any:
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,
           polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None, border: int | None = None,
-          islands: int | None = None, ahead: Any = None, reduce: str | None = None):
+          islands: int | None = None, ahead: Any = None, reduce: str | None = None, baseline: str | None = None):
     from airl.control.sources import ExtractorSource
 
     if polarity is not None:
@@ -181,7 +182,8 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
             # The free patch just ahead of the car, as the planner's own camera sees it.
             ahead = ground_patch(camera)
     return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
-                           invert=invert, border=border, islands=islands, ahead=ahead, reduce=reduce)
+                           invert=invert, border=border, islands=islands, ahead=ahead, reduce=reduce,
+                           baseline=baseline)
 
 
 def _acp(track: Any, camera: Any, weights: str | None = None):
@@ -214,7 +216,7 @@ def _expert(track: Any, desired_speed: Any, seed: int, num_samples: int | None =
 
 
 register(Method("airl", "the paper's method: image-space MPPI on the forward-heatmap costmap (bundled weights)",
-                source=_airl, options=("layer", "binarize", "weights", "polarity", "reduce")))
+                source=_airl, options=("layer", "binarize", "weights", "polarity", "reduce", "baseline")))
 register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP; acp:acp-A the A-only one)",
                 source=_acp, options=("weights",)))
 register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e, options=("weights",)))

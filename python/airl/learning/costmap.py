@@ -29,6 +29,11 @@ BINARIZE = ("positive", "literal", "adaptive", "otsu", "triangle", "fixed")
 #: weighted by each kernel's share in the network's decision (``kernel_weights``), and
 #: VisualBackProp (Bojarski et al., ICRA 2018).
 REDUCE = ("mean", "max", "weighted", "vbp")
+#: A per-pixel baseline taken off the kernel-mean heatmap (``baseline=``), measured once over
+#: training frames (``heatmap_baseline``): none (the paper), its mean subtracted, or the
+#: difference divided by its standard deviation (a per-pixel z-score). What it takes off is
+#: what every frame has, the zero padding's frame first among it.
+BASELINE = ("none", "subtract", "standardise")
 #: The patch ``invert="auto"`` takes as free: ground metres ahead of the CG, and half its width
 #: (m). The car drives on it in every expert frame and nearly every frame of its own.
 AHEAD, AHEAD_HALF_WIDTH = (0.8, 2.0), 0.3
@@ -71,6 +76,12 @@ class CostmapExtractor:
       layer's post-ReLU kernel mean, from ``layer`` down to conv1, the deeper map upsampled
       and multiplied into the next shallower one, so only what deep layers confirm remains
       (one layer, not joined ones).
+    - ``baseline``: ``"none"`` (the paper's), ``"subtract"`` or ``"standardise"``: each layer's
+      kernel mean less its per-pixel mean over training frames, and for ``standardise`` divided
+      by the per-pixel standard deviation, before the resize (``reduce="mean"`` only). The
+      maps are ``heatmap_baseline`` (``{layer: {"mean": rows, "std": rows}}`` at the layer's
+      resolution), by default the network's own, stored in its checkpoint's JSON by
+      ``airl heatmap-baseline``.
     - ``binarize``:
       - ``"positive"``: 1 where the standardised heatmap is > 0 (above its per-image mean),
         the project's reading of the paper's "activation > 0";
@@ -119,6 +130,8 @@ class CostmapExtractor:
         border: int = settings.AIRL_BORDER,
         islands: int = settings.AIRL_ISLANDS,
         kernel_weights: Any = None,
+        baseline: str = settings.AIRL_BASELINE,
+        heatmap_baseline: Any = None,
     ):
         model = load_model(model_or_checkpoint)
         # A copy: eval mode and channels-last are set on it, never on the caller's model.
@@ -159,6 +172,15 @@ class CostmapExtractor:
             self._kernel_weights = self._weights_for(kernel_weights)
         elif kernel_weights is not None:
             raise ValueError("kernel_weights: are what reduce='weighted' reads; give reduce='weighted' with them")
+        if baseline not in BASELINE:
+            raise ValueError(f"baseline: expected one of {', '.join(BASELINE)}, got {baseline!r}")
+        self.baseline, self._baseline = baseline, None
+        if baseline != "none":
+            if reduce != "mean":
+                raise ValueError(f"baseline={baseline!r}: the baseline is of the kernel mean; give reduce='mean', not {reduce!r}")
+            self._baseline = self._baseline_for(heatmap_baseline)
+        elif heatmap_baseline is not None:
+            raise ValueError("heatmap_baseline: is what baseline='subtract' or 'standardise' reads; give baseline with it")
         if binarize is not None and binarize not in BINARIZE:
             raise ValueError(f"binarize: expected one of {', '.join(BINARIZE)} or None, got {binarize!r}")
         # The costmap is as large as the image the network reads (MPPI needs the camera's size);
@@ -220,6 +242,30 @@ class CostmapExtractor:
             if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
                 raise ValueError(f"kernel_weights[{name!r}]: expected finite, non-negative weights per kernel, not all 0")
             out[name] = torch.from_numpy((w / w.sum()).astype(np.float32)).view(1, -1, 1, 1)
+        return out
+
+    def _baseline_for(self, given: Any) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        if given is None:
+            given = getattr(self.model, "info", {}).get("heatmap_baseline")
+            if given is None:
+                raise ValueError(f"heatmap_baseline: baseline={self.baseline!r} needs it; this network has none stored "
+                                 "(airl heatmap-baseline writes it into a checkpoint's JSON)")
+        if not isinstance(given, dict):
+            raise TypeError(f"heatmap_baseline: expected a mapping of layer to its mean and std, got {type(given).__name__}")
+        out = {}
+        for name in self.layers:
+            entry = given.get(name)
+            if not isinstance(entry, dict) or "mean" not in entry or "std" not in entry:
+                raise ValueError(f"heatmap_baseline: no mean and std for layer {name!r} (it has {', '.join(map(str, given)) or 'none'})")
+            mean, std = (np.asarray(entry[k], dtype=np.float64) for k in ("mean", "std"))
+            if mean.ndim != 2 or mean.shape != std.shape or not (np.all(np.isfinite(mean)) and np.all(np.isfinite(std))) \
+                    or np.any(std < 0):
+                raise ValueError(f"heatmap_baseline[{name!r}]: expected finite (h, w) mean and non-negative std of one shape, "
+                                 f"got {mean.shape} and {std.shape}")
+            # A pixel that never varies (std 0) is divided by a floor, not by zero: a thousandth
+            # of the layer's typical spread.
+            floor = max(float(std.mean()) * 1e-3, 1e-12)
+            out[name] = (mean.astype(np.float32), np.maximum(std, floor).astype(np.float32))
         return out
 
     # -- input ---------------------------------------------------------------------------
@@ -291,7 +337,15 @@ class CostmapExtractor:
                 red = (act * w).sum(dim=1)
             else:
                 red = act.mean(dim=1) if self.reduce == "mean" else act.amax(dim=1)
-            reds.append(red.float().numpy())
+            red = red.float().numpy()
+            if self._baseline is not None:
+                mean, std = self._baseline[name]
+                if mean.shape != red.shape[1:]:
+                    raise ValueError(f"heatmap_baseline[{name!r}]: measured at {mean.shape}, the layer gives {red.shape[1:]}")
+                red = red - mean
+                if self.baseline == "standardise":
+                    red = red / std
+            reds.append(red)
         if len(reds) == 1:
             return reds[0], single
         # Each depth divided by its own spread, so none outweighs the others by its scale; the
@@ -391,7 +445,7 @@ class CostmapExtractor:
     def __repr__(self) -> str:
         return (f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}"
                 f"{f', invert={self.invert!r}' if self.invert else ''}{f', border={self.border}' if self.border else ''}"
-                f"{f', islands={self.islands}' if self.islands else ''})")
+                f"{f', islands={self.islands}' if self.islands else ''}{f', baseline={self.baseline!r}' if self._baseline else ''})")
 
 
 def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:
@@ -451,3 +505,39 @@ def kernel_weights(model: PanNet, images: Any, wheel_speeds: Any, layers: tuple[
         model.zero_grad(set_to_none=True)
         model.train(was_training)
     return {n: (s / len(images)).tolist() for n, s in sums.items()}
+
+
+def heatmap_baseline(model: PanNet, images: Any, layers: tuple[str, ...], batch: int = 64) -> dict[str, dict[str, list]]:
+    """The per-pixel mean and standard deviation of each layer's kernel-mean heatmap over
+    ``images`` (uint8 (N, H, W, 3), training frames), at the layer's resolution: what
+    ``CostmapExtractor(baseline=...)`` takes off. No label is read. The model is left as it was."""
+    if not isinstance(model, PanNet):
+        raise TypeError(f"model: expected a PanNet, got {type(model).__name__}")
+    unknown = [n for n in layers if n not in LAYERS]
+    if unknown or not layers:
+        raise ValueError(f"layers: expected names from {', '.join(LAYERS)}, got {list(layers)}")
+    images = np.asarray(images)
+    if images.dtype != np.uint8 or images.ndim != 4 or images.shape[-1] != 3 or len(images) == 0:
+        raise ValueError(f"images: expected uint8 (N, H, W, 3) with N >= 1, got {images.dtype} {images.shape}")
+    batch = _check.integer(batch, "batch", 1, 4096)
+    was_training = model.training
+    model.eval()
+    sums: dict[str, list] = {n: [0.0, 0.0] for n in layers}
+    try:
+        with torch.inference_mode():
+            for i in range(0, len(images), batch):
+                x = torch.from_numpy(np.require(images[i:i + batch], requirements="CW")).permute(0, 3, 1, 2)
+                for name, act in zip(layers, model.taps(x, tuple(layers))):
+                    m = act.mean(dim=1).double()
+                    sums[name][0] = sums[name][0] + m.sum(dim=0)
+                    sums[name][1] = sums[name][1] + (m * m).sum(dim=0)
+    finally:
+        model.train(was_training)
+    out = {}
+    for name, (s1, s2) in sums.items():
+        mean = s1 / len(images)
+        std = (s2 / len(images) - mean * mean).clamp(min=0).sqrt()
+        # float32's precision is what the extractor reads: seven digits keep the JSON small.
+        short = lambda m: [[float(f"{v:.7g}") for v in row] for row in m.tolist()]  # noqa: E731
+        out[name] = {"mean": short(mean), "std": short(std)}
+    return out
