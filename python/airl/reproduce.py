@@ -311,6 +311,8 @@ register(Figure(
      "--markdown {out}/speed_ladder8_table.md"),
     75))
 # Issue 32: the data across looks, the readings beyond the kernel mean, the networks on validation (docs/looks.md).
+#: The across-looks network's data (docs/looks.md): 60000 frames, 150 episodes.
+_COLLECT_LOOKS = "airl collect --out data/looks60k --looks across --frames 60000 --episode-seconds 8 --seed 0"
 _LOOKS_TRAIN = ("airl train --data data/looks60k --out runs/cpu-looks60k-aug --preset cpu --epochs 5 --lr 3e-4 --weight-init glorot "
                 "--seed 0 --threads 2 --augment")
 _KERNELS = "airl kernel-weights {net} --data {data} --layers conv4 pool3"
@@ -318,7 +320,7 @@ register(Figure(
     "looks-weights", "the augmented recipe of frames60k-weights on 60k frames drawn across looks (airl collect --looks across: "
     "A and random:1000-1999, shifts 0-4), bundled as pan-cpu-looks60k-aug with its decision weights",
     ("figures/training_loss_cpu_looks60k_aug.png",),
-    ("airl collect --out data/looks60k --looks across --frames 60000 --episode-seconds 8 --seed 0", _LOOKS_TRAIN,
+    (_COLLECT_LOOKS, _LOOKS_TRAIN,
      "cp runs/cpu-looks60k-aug/loss.png {out}/figures/training_loss_cpu_looks60k_aug.png",
      "airl export runs/cpu-looks60k-aug/best --out weights/pan-cpu-looks60k-aug",
      _KERNELS.format(net="weights/pan-cpu-looks60k-aug", data="data/looks60k")),
@@ -437,7 +439,7 @@ _VALIDATION_TRACKS = " ".join(f"random:{s}" for s in range(200, 210))
 register(Figure(
     "heatmap-baseline", "round 4 of docs/looks.md: the default network's per-pixel heatmap baseline at pool3 (mean and spread over "
     "2000 frames of its training data), stored in its JSON", (),
-    ("airl collect --out data/looks60k --looks across --frames 60000 --episode-seconds 8 --seed 0",
+    (_COLLECT_LOOKS,
      "airl heatmap-baseline python/airl/weights/pan-cpu-looks60k-aug-e8 --data data/looks60k --layers pool3"),
     ("airl collect --out {work}/data --looks across --frames 200 --episode-seconds 2 --seed 0",
      "cp python/airl/weights/pan-cpu-looks60k-aug-e8.json python/airl/weights/pan-cpu-looks60k-aug-e8.safetensors {work}/",
@@ -453,6 +455,17 @@ register(Figure(
      "cp {work}/score/costmap_score.csv {out}/costmap_score_round4.csv",
      "python benches/score_table.py {out}/costmap_score_round4.csv --markdown {out}/costmap_score_round4.md"),
     6))
+register(Figure(
+    "validation-round4", "round 4 of docs/looks.md, stage 2: the per-pixel baseline subtracted, on the validation suite, one start "
+    "each way (today's reading: validation-round3's airl:pool3:otsu)", ("validation_round4_runs.csv", "validation_round4.md"),
+    # Stage 1 let subtract through (lane false cost 0.142); standardise marked 0.197 of the lane.
+    ("airl eval --suite validation --attempts 1 --out {work}/eval --quiet --methods airl::::::subtract",
+     "cp {work}/eval/runs.csv {out}/validation_round4_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_round4_runs.csv --markdown {out}/validation_round4.md"),
+    ("airl eval --suite validation --attempts 1 --tracks random:200 --directions ccw --shift 0 --laps 0.1 --out {work}/eval --quiet "
+     "--methods airl::::::subtract", "cp {work}/eval/runs.csv {out}/validation_round4_runs.csv",
+     "python benches/suite_tuning.py --table-from {out}/validation_round4_runs.csv --markdown {out}/validation_round4.md"),
+    20))
 register(Figure(
     "test-preview", "after round 2's choice, a first look at the test suite: the new default and the previous one with today's "
     "planner, 2 starts each way (48 runs; the experiment has 20)", ("test_preview_runs.csv", "test_preview_table.md"),
@@ -911,10 +924,12 @@ register(Figure(
     ("python benches/arithmetic_ab.py --pairs 300 --markdown {out}/arithmetic_ab.md",),
     ("python benches/arithmetic_ab.py --pairs 5 --markdown {out}/arithmetic_ab.md",), 2))
 register(Figure(
-    "costmap-ort", "AIRL's network to its taps in ONNX Runtime against torch, one thread: time, and the costmaps on validation frames",
-    ("costmap_stage_ort.md",),
-    ("python benches/costmap_ort.py --markdown {out}/costmap_stage_ort.md",),
-    ("python benches/costmap_ort.py --calls 10 --frames 1 --markdown {out}/costmap_stage_ort.md",), 4))
+    "costmap-ort", "AIRL's network to its taps in ONNX Runtime (float and int8) against torch, one thread: time, and the "
+    "costmaps on validation frames", ("costmap_stage_ort.md",),
+    (_COLLECT_LOOKS,
+     "python benches/costmap_ort.py --int8 data/looks60k --compile --markdown {out}/costmap_stage_ort.md"),
+    ("airl collect --out {work}/data --looks across --frames 200 --episode-seconds 2 --seed 0",
+     "python benches/costmap_ort.py --calls 10 --frames 1 --int8 {work}/data --markdown {out}/costmap_stage_ort.md"), 4))
 register(Figure(
     "build-time", "how long a fresh clone's build takes: pip install, then cargo test and cargo bench on the same target",
     ("build_time.md",), ("python benches/build_time.py HEAD --markdown {out}/build_time.md",), (), 12))
