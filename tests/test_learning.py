@@ -343,6 +343,31 @@ def test_dagger_round_collects_with_the_learner(tiny_dataset, tmp_path):
               tmp_path / "later", progress=False)
 
 
+def test_dagger_rounds_across_looks_draw_each_episode_from_the_training_split(tiny_dataset, tmp_path):
+    import json
+
+    from airl.data.format import DatasetReader
+    from airl.learning.train import TrainConfig, train
+    from airl.splits import TRAINING_RANDOM_SEEDS
+
+    config = TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32, dagger_rounds=1, dagger_epochs=1, dagger_frames=30,
+                         dagger_looks="across", dagger_episode_seconds=0.2)
+    # A run recorded before the two settings existed holds their defaults: rounds across looks may follow it.
+    train(TrainConfig(data=[tiny_dataset], width=0.125, epochs=1, batch_size=32), tmp_path / "run", progress=False)
+    state = json.loads((tmp_path / "run" / "train_state.json").read_text())
+    del state["config"]["dagger_looks"], state["config"]["dagger_episode_seconds"]
+    (tmp_path / "run" / "train_state.json").write_text(json.dumps(state))
+    train(config, tmp_path / "run", progress=False)
+    dagger = DatasetReader(tmp_path / "run" / "dagger-0")
+    assert len(dagger) == 30 and dagger.meta["looks"]["name"] == "across" and dagger.meta["episode_seconds"] == 0.2
+    tracks = {str(t) for t in dagger.field("track")}
+    assert tracks and all(t == "A" or int(t.split(":")[1]) in TRAINING_RANDOM_SEEDS for t in tracks), tracks
+    with pytest.raises(ValueError, match="dagger_looks"):
+        TrainConfig(data=[tiny_dataset], dagger_looks="everywhere")
+    with pytest.raises(ValueError, match="dagger_episode_seconds"):
+        TrainConfig(data=[tiny_dataset], dagger_episode_seconds=0.0)
+
+
 def test_heatmaps_cli_scores_a_run(tiny_dataset, tmp_path):
     import subprocess
     import sys

@@ -59,7 +59,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from airl.learning.train import TrainConfig, train
 
     names = ("preset", "width", "epochs", "batch_size", "lr", "seed", "val_episodes", "dagger_rounds", "dagger_epochs",
-             "dagger_frames", "dagger_tracks", "mixing", "image_size", "init", "weight_init")
+             "dagger_frames", "dagger_tracks", "dagger_looks", "dagger_episode_seconds", "mixing", "image_size", "init", "weight_init")
     kwargs = _given(args, **{n: n for n in names})
     if args.augment is not None:
         from airl.learning.augment import parse_augment
@@ -473,6 +473,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dagger-epochs", type=int, help="epochs per DAgger round")
     p.add_argument("--dagger-frames", type=int, help="frames collected per DAgger round")
     p.add_argument("--dagger-tracks", nargs="+", type=_track_name)
+    p.add_argument("--dagger-looks",
+                   help="where the rounds drive: own (the dagger tracks in their own looks, the default) or across (each "
+                        "episode in a look of the training split, as airl collect --looks across; --dagger-tracks is not read)")
+    p.add_argument("--dagger-episode-seconds", type=float, help="the rounds' episode length (default: airl collect's)")
     p.add_argument("--mixing", type=float, help="DAgger: the expert's share of steps")
     p.add_argument("--image-size", type=int, nargs=2, metavar=("HEIGHT", "WIDTH"),
                    help="the network's input; checked against the data's before training (default: the data's)")

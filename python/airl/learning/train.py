@@ -40,6 +40,8 @@ from airl.learning.network import NetConfig, NetworkDriver, PanNet
 
 #: ``TrainConfig.weight_init``'s choices.
 WEIGHT_INITS = ("torch", "glorot")
+#: Where DAgger rounds drive (``TrainConfig.dagger_looks``).
+DAGGER_LOOKS = ("own", "across")
 
 
 def glorot_(model: torch.nn.Module) -> torch.nn.Module:
@@ -69,6 +71,12 @@ class TrainConfig:
     dagger_epochs: int = 20
     dagger_frames: int = 5000
     dagger_tracks: list[str] = field(default_factory=lambda: ["A"])
+    #: Where the rounds drive: ``"own"``, ``dagger_tracks`` each in its own look; ``"across"``,
+    #: each episode in a look of the training split (``airl collect --looks across``;
+    #: ``dagger_tracks`` is then not read), for a network trained across looks.
+    dagger_looks: str = "own"
+    #: The rounds' episode length (s); None: ``collect``'s own. Short episodes meet more looks.
+    dagger_episode_seconds: float | None = None
     mixing: float = 0.6
     #: The network's input (height, width); None takes the data's (checked before training).
     image_size: tuple[int, int] | None = None
@@ -94,6 +102,10 @@ class TrainConfig:
             raise ValueError(f"lr: expected > 0, got {self.lr}")
         if self.val_episodes < 0 or self.dagger_rounds < 0:
             raise ValueError("val_episodes and dagger_rounds must be >= 0")
+        if self.dagger_looks not in DAGGER_LOOKS:
+            raise ValueError(f"dagger_looks: expected one of {', '.join(DAGGER_LOOKS)}, got {self.dagger_looks!r}")
+        if self.dagger_episode_seconds is not None and not self.dagger_episode_seconds > 0:
+            raise ValueError(f"dagger_episode_seconds: expected > 0 or None, got {self.dagger_episode_seconds}")
         if not 0.0 <= self.mixing <= 1.0:
             raise ValueError(f"mixing: expected the expert's share in [0, 1], got {self.mixing}")
         if not self.data:
@@ -271,8 +283,11 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
         # anything else must match.
         extendable = {"epochs"} if config.dagger_rounds == 0 else set()
         if state["epoch"] == state["config"].get("epochs") and not state["config"].get("dagger_rounds"):
-            extendable |= {"dagger_rounds", "dagger_epochs", "dagger_frames", "dagger_tracks", "mixing"}
+            extendable |= {"dagger_rounds", "dagger_epochs", "dagger_frames", "dagger_tracks", "dagger_looks",
+                           "dagger_episode_seconds", "mixing"}
         now = json.loads(json.dumps(asdict(config)))  # as the state holds it (tuples are lists)
+        for name in ("dagger_looks", "dagger_episode_seconds"):  # a run recorded before they were settings holds their defaults
+            state["config"].setdefault(name, TrainConfig.__dataclass_fields__[name].default)
         if state["config"].get("augment") is not None:  # a run recorded before a setting was added holds its default
             state["config"]["augment"] = Augment.from_dict(state["config"]["augment"]).to_dict()
         diff = {k: (state["config"].get(k), v) for k, v in now.items() if state["config"].get(k) != v and k not in extendable}
@@ -304,8 +319,11 @@ def train(config: TrainConfig, out: str | os.PathLike, progress: bool = True, th
             from airl.data.collect import collect
 
             r = rounds_done - 1
-            collect(str(out / f"dagger-{r}"), tracks=config.dagger_tracks, frames=config.dagger_frames,
-                    seed=config.seed * 1000 + r, learner=NetworkDriver(model), learner_share=1.0 - config.mixing, progress=progress)
+            across = config.dagger_looks == "across"
+            length = {} if config.dagger_episode_seconds is None else {"episode_seconds": config.dagger_episode_seconds}
+            collect(str(out / f"dagger-{r}"), tracks=None if across else config.dagger_tracks, frames=config.dagger_frames,
+                    seed=config.seed * 1000 + r, learner=NetworkDriver(model), learner_share=1.0 - config.mixing, progress=progress,
+                    looks="across" if across else None, **length)
         if data_at != roots:
             frames, data_at = Frames(config.data, config.val_episodes, progress, train_only=rounds), roots
         assert frames is not None
