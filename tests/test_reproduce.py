@@ -171,7 +171,7 @@ def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(t
         (second / "python/airl/code.py").write_text("A = 3\n")
         with pytest.raises(ValueError, match=f"other code.*commit {carried_from}.*--fresh"):
             reproduce.run(name, second, echo=lambda _: None)
-        with pytest.raises(FileNotFoundError):  # started over: no runs to copy
+        with pytest.raises(reproduce.StepFailed, match="does not exist"):  # started over: no runs to copy
             reproduce.run(name, second, fresh=True, echo=lambda _: None)
         assert not (second / reproduce.UNFINISHED / name).exists()
     finally:

@@ -1137,6 +1137,8 @@ def run(name: str, root: Path, quick: bool = False, dry_run: bool = False, fresh
         argv, stdout = _argv(text)
         t = time.perf_counter()
         if argv[0] == "cp":
+            if not (root / argv[1]).is_file():  # a step before it did not make it: the figure failed, as a command would
+                raise StepFailed(f"step {i} of {name!r} failed: {argv[1]} does not exist: {text}")
             shutil.copyfile(root / argv[1], root / argv[2])
             continue
         # Standard output goes to a side file renamed on success: a failed step leaves the
