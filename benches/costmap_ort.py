@@ -36,7 +36,8 @@ class Taps(torch.nn.Module):
         self.model, self.layers = model, layers
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        return tuple(self.model.taps(x, self.layers))
+        # The class's own method: the bench swaps the instance's taps for each runtime's.
+        return tuple(type(self.model).taps(self.model, x, self.layers))
 
 
 def frames(per_track: int) -> np.ndarray:
