@@ -360,7 +360,7 @@ def test_a_new_costmap_source_and_method_through_the_registry_alone():
 
 
 def test_unknown_methods_and_bad_registrations_are_clear_errors():
-    with pytest.raises(ValueError, match="unknown method 'nope'; choose from airl .or airl:LAYER:BINARIZE:WEIGHTS:POLARITY:REDUCE, trailing ones optional., acp .or acp:WEIGHTS., "
+    with pytest.raises(ValueError, match="unknown method 'nope'; choose from airl .or airl:LAYER:BINARIZE:WEIGHTS:POLARITY:REDUCE:BASELINE, trailing ones optional., acp .or acp:WEIGHTS., "
                        "e2e .or e2e:WEIGHTS., expert, oracle"):
         make_controller("nope")
     with pytest.raises(ValueError, match="unknown method 'acp:acp-A:x'"):
