@@ -184,6 +184,20 @@ register(Figure(
     ("python benches/subset_table.py docs/results/eval_runs.csv --tracks A --first-attempt 10 --markdown {out}/eval_A_clean.md",),
     0.1))
 register(Figure(
+    # The experiment's first step as a record of its own, so today's defaults have a test
+    # table while the rest of the experiment runs across sessions; its runs are the
+    # experiment's (the same starts and seed), so the full figure reproduces them.
+    "experiment-ours", "the experiment's first step: ours (airl, acp, e2e, trained across looks) on A-E and random:7, "
+    "20 starts each way, one-lap cap",
+    ("eval_ours_runs.csv", "eval_ours_table.md", "figures/travel_distance_ours.png"),
+    (_EVAL + " --methods airl acp e2e" + _TEST,
+     "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
+     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
+    (_EVAL + " --methods airl acp e2e --tracks B C --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
+     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
+    110))
+register(Figure(
     "oracle-random", "the oracle on two more random tracks (random:8, random:9)",
     ("eval_random_runs.csv", "eval_random_table.md"),
     (_EVAL + " --methods oracle --tracks random:8 random:9 --attempts 20 --laps 1",
