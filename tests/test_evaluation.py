@@ -422,3 +422,18 @@ def test_eval_suite_gives_its_cells_and_scores_them(tmp_path):
     assert "--suite" in subprocess.run([sys.executable, "-m", "airl.cli", "eval", "--help"], capture_output=True, text=True).stdout
     bad = subprocess.run([*cmd[:4], "--suite", "train", *cmd[6:]], capture_output=True, text=True)
     assert bad.returncode == 2 and "validation" in bad.stderr
+
+
+def test_the_sweeps_workers_share_the_cores_among_their_rayon_pools(monkeypatch):
+    import os
+
+    from airl.evaluation.experiment import _pool
+
+    monkeypatch.delenv("RAYON_NUM_THREADS", raising=False)
+    with _pool(2) as pool:
+        seen = pool.map(os.getenv, ["RAYON_NUM_THREADS"] * 2)
+    assert seen == [str(max(1, (os.cpu_count() or 1) // 2))] * 2
+    # The caller's own setting stands.
+    monkeypatch.setenv("RAYON_NUM_THREADS", "3")
+    with _pool(2) as pool:
+        assert pool.map(os.getenv, ["RAYON_NUM_THREADS"] * 2) == ["3", "3"]

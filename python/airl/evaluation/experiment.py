@@ -243,12 +243,24 @@ def _execute(todo: Sequence[RunSpec], workers: int, ray_address: str | None) -> 
         for s in todo:
             yield run_one(s)
         return
-    import multiprocessing
-
     # Leaving the block (an error, Ctrl-C, SIGTERM through the CLI) terminates the workers,
     # so no run goes on computing after the sweep has stopped.
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+    with _pool(workers) as pool:
         yield from pool.imap_unordered(run_one, todo)
+
+
+def _pool(workers: int):
+    """The sweep's worker processes, each with a share of the cores for its rayon pool (the
+    renderer's): rayon's default of every core per worker oversubscribes the machine. A
+    ``RAYON_NUM_THREADS`` set by the caller stands. Thread counts never change a run."""
+    import multiprocessing
+
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    return multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_threads, initargs=(threads,))
+
+
+def _worker_threads(threads: int) -> None:
+    os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
 
 
 def write_config(out: Path, config: dict) -> None:
