@@ -1,6 +1,7 @@
 """`airl eval`: the grid, the outputs, resume, and bad input."""
 
 import csv
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -76,8 +77,26 @@ def test_eval_extends_with_more_attempts_and_methods(tmp_path):
     rows = read_rows(tmp_path / "runs.csv")
     assert rows[0] == first[0] and len(rows) == 4
     assert sorted((r["method"], r["attempt"]) for r in rows) == [("expert", 0), ("expert", 1), ("oracle", 0), ("oracle", 1)]
-    fewer = subprocess.run(base + ["--methods", "oracle", "--attempts", "2"], capture_output=True, text=True)
-    assert fewer.returncode == 2 and "other settings" in fewer.stderr
+    # A narrower evaluation (a figure's earlier step, resumed) runs nothing new; its table is
+    # of the runs it names, and the folder keeps the union.
+    fewer = subprocess.run(base + ["--methods", "oracle", "--attempts", "1"], capture_output=True, text=True)
+    assert fewer.returncode == 0, fewer.stderr
+    assert read_rows(tmp_path / "runs.csv") == rows
+    table = (tmp_path / "table.md").read_text()
+    assert "| oracle |" in table and "| expert |" not in table
+    config = json.loads((tmp_path / "eval.json").read_text())
+    assert config["methods"] == ["expert", "oracle"] and config["attempts"] == 2
+    assert set(json.loads((tmp_path / "settings.json").read_text())["methods"]) == {"expert", "oracle"}
+    # The wider one again still finds every run done.
+    again = subprocess.run(base + ["--methods", "expert", "oracle", "--attempts", "2"], capture_output=True, text=True)
+    assert again.returncode == 0 and read_rows(tmp_path / "runs.csv") == rows
+    # Any other setting is refused beside a narrower one, whichever side names it.
+    planner = subprocess.run(base + ["--methods", "oracle", "--attempts", "1", "--planner", "iterations=2"], capture_output=True, text=True)
+    assert planner.returncode == 2 and "other settings" in planner.stderr
+    made_with = [*base[:5], str(tmp_path / "p"), *base[6:]]
+    assert subprocess.run(made_with + ["--methods", "expert", "--attempts", "1", "--planner", "iterations=2"], capture_output=True).returncode == 0
+    without = subprocess.run(made_with + ["--methods", "expert", "--attempts", "1"], capture_output=True, text=True)
+    assert without.returncode == 2 and "other settings" in without.stderr
 
 
 def test_the_same_sweep_runs_on_a_local_ray_instance(tmp_path):
@@ -437,3 +456,12 @@ def test_the_sweeps_workers_share_the_cores_among_their_rayon_pools(monkeypatch)
     monkeypatch.setenv("RAYON_NUM_THREADS", "3")
     with _pool(2) as pool:
         assert pool.map(os.getenv, ["RAYON_NUM_THREADS"] * 2) == ["3", "3"]
+
+
+@pytest.mark.parametrize("content", ["[1, 2]", "{\"methods\": 3, \"attempts\": 1}", "{\"attempts\": true}", "{\"tracks\": \"B\"}", "{"])
+def test_a_damaged_eval_json_is_a_clear_error(tmp_path, content):
+    from airl.evaluation.experiment import write_config
+
+    (tmp_path / "eval.json").write_text(content)
+    with pytest.raises(ValueError, match="damaged"):
+        write_config(tmp_path, {"methods": ["expert"], "tracks": ["B"], "directions": ["ccw"], "attempts": 1, "laps": 1.0, "seed": 0})

@@ -200,12 +200,19 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_settings(path: Path, by_method: dict) -> None:
+def _write_settings(path: Path, by_method: dict, keep: bool = False) -> None:
+    """``keep``: the methods already in the file stay (an evaluation extended or narrowed
+    keeps the settings of every method in its folder)."""
     import json
 
     from airl.settings import PROVENANCE
 
-    record = {"methods": by_method, "note": "every image-planner setting in force, per method (airl.settings); "
+    try:
+        kept = json.loads(path.read_text())["methods"] if keep and path.is_file() else {}
+        kept = kept if isinstance(kept, dict) else {}
+    except (OSError, ValueError, KeyError, TypeError):
+        kept = {}
+    record = {"methods": {**kept, **by_method}, "note": "every image-planner setting in force, per method (airl.settings); "
               "methods that are not image-space planners have their own and show {}", "provenance": PROVENANCE}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=1) + "\n")
@@ -244,7 +251,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         config["suite"] = named.name
     write_config(out, config)
     # The settings in force, every key, per method (written after the config check passed).
-    _write_settings(out / "settings.json", {m: settings_in_force(m, planner) for m in args.methods})
+    _write_settings(out / "settings.json", {m: settings_in_force(m, planner) for m in args.methods}, keep=True)
     if args.record_failures:
         from airl.control.record import require_rerun
 

@@ -263,6 +263,10 @@ def _worker_threads(threads: int) -> None:
     os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
 
 
+#: The keys of ``eval.json`` on which an evaluation may differ from the one in its folder.
+_WIDENS = ("attempts", "methods", "tracks", "shifts")
+
+
 def write_config(out: Path, config: dict) -> None:
     """Refuses to resume into a folder made with other settings."""
     path = out / "eval.json"
@@ -273,17 +277,23 @@ def write_config(out: Path, config: dict) -> None:
             raise ValueError(f"{path}: damaged ({type(e).__name__}); use a new --out folder or restore it") from None
         if not isinstance(old, dict):
             raise ValueError(f"{path}: damaged (not a JSON object); use a new --out folder or restore it")
-        # More attempts, methods or tracks extend an evaluation (the runs already written
-        # stay valid); anything else must match.
-        def extends(k: str, v: Any) -> bool:
-            if k == "attempts":
-                return v >= old.get(k, 0)
-            return k in ("methods", "tracks") and set(old.get(k, [])) <= set(v)
-
-        diff = {k: (old.get(k), v) for k, v in config.items() if old.get(k) != v and not extends(k, v)}
+        # Other attempts, methods, tracks or shifts extend or narrow an evaluation (a run is a
+        # function of its cell, attempt and the settings, so the runs already written stay
+        # valid, and the table is of the runs asked for); anything else must match. The file
+        # keeps the union, so a figure's earlier, narrower step runs again on resuming after
+        # a later step has extended the folder.
+        was, now = {"shifts": [0], **old}, {"shifts": [0], **config}
+        if isinstance(was.get("attempts", 0), bool) or not isinstance(was.get("attempts", 0), int) \
+                or any(not isinstance(was.get(k, []), list) for k in ("methods", "tracks", "shifts")):
+            raise ValueError(f"{path}: damaged (attempts, methods, tracks or shifts of the wrong type); use a new --out folder or restore it")
+        diff = {k: (was.get(k), now.get(k)) for k in {*was, *now} if was.get(k) != now.get(k) and k not in _WIDENS}
         if diff:
             raise ValueError(f"{out}: holds an evaluation with other settings {diff} (was, now); use a new --out folder")
-        path.write_text(json.dumps(config, indent=1))
+        merged = {**now, "attempts": max(now["attempts"], was.get("attempts", 0)),
+                  **{k: [*was.get(k, []), *(x for x in now[k] if x not in was.get(k, []))] for k in ("methods", "tracks", "shifts")}}
+        if merged["shifts"] == [0]:
+            del merged["shifts"]  # as the CLI writes it
+        path.write_text(json.dumps(merged, indent=1))
     else:
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(config, indent=1))
