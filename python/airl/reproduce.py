@@ -500,6 +500,18 @@ register(Figure(
      "cp {work}/eval/generalisation.png {out}/figures/generalisation.png"),
     190))
 register(Figure(
+    # The ladder's first step as a record of its own, as experiment-ours is the experiment's.
+    "ladder-ours", "the ladder's first step: ours (airl, acp, e2e, trained across looks), shifts 0-4 of the look on B and "
+    "random:7, 10 starts each way",
+    ("ladder_ours_runs.csv", "ladder_ours_table.md", "figures/generalisation_ours.png"),
+    (_EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
+     "cp {work}/eval/runs.csv {out}/ladder_ours_runs.csv", "cp {work}/eval/table.md {out}/ladder_ours_table.md",
+     "cp {work}/eval/generalisation.png {out}/figures/generalisation_ours.png"),
+    (_EVAL + " --methods airl acp --tracks B --shift 0 4 --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/ladder_ours_runs.csv", "cp {work}/eval/table.md {out}/ladder_ours_table.md",
+     "cp {work}/eval/generalisation.png {out}/figures/generalisation_ours.png"),
+    75))
+register(Figure(
     "costmap-score", "the offline costmap score along the expert's path: precision, recall, IoU, border mass",
     ("costmap_score.csv", "figures/costmap_score.png"),
     ("airl costmap-score --methods airl acp oracle airl:pool3:positive:pan-cpu-A acp:acp-A --tracks A B C D E random:7 --frames 200 "
