@@ -161,6 +161,9 @@ register(Figure(
 #: trained on Track A alone, each with the reading it was chosen with.
 _A_ONLY = "airl:pool3:positive:pan-cpu-A e2e:pan-cpu-A acp:acp-A"
 _TEST = " --tracks A B C D E random:7 --attempts 20 --laps 1"
+#: The first steps of the experiment and the ladder (ours), also records of their own.
+_EXPERIMENT_OURS = _EVAL + " --methods airl acp e2e" + _TEST
+_LADDER_OURS = _EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1"
 register(Figure(
     "experiment", "the paper's experiment, both protocols: across looks (airl, acp, e2e) and A only (the paper's), with the "
     "expert and the oracle, on A-E and random:7, 20 starts each way, one-lap cap",
@@ -168,7 +171,7 @@ register(Figure(
     # In three steps, each extending the one before: the vision methods of ours first, then the
     # paper's protocol, then the expert and the oracle (a figure carried part-way has its
     # answers first).
-    (_EVAL + " --methods airl acp e2e" + _TEST,
+    (_EXPERIMENT_OURS,
      _EVAL + " --methods airl acp e2e " + _A_ONLY + _TEST,
      _EVAL + " --methods airl acp e2e " + _A_ONLY + " expert oracle" + _TEST,
      "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
@@ -190,7 +193,7 @@ register(Figure(
     "experiment-ours", "the experiment's first step: ours (airl, acp, e2e, trained across looks) on A-E and random:7, "
     "20 starts each way, one-lap cap",
     ("eval_ours_runs.csv", "eval_ours_table.md", "figures/travel_distance_ours.png"),
-    (_EVAL + " --methods airl acp e2e" + _TEST,
+    (_EXPERIMENT_OURS,
      "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
      "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
     (_EVAL + " --methods airl acp e2e --tracks B C --attempts 1 --laps 0.15",
@@ -491,7 +494,7 @@ register(Figure(
 register(Figure(
     "ladder", "the generalisation ladder, both protocols: shifts 0-4 of the look on B and random:7, 10 starts each way",
     ("ladder_runs.csv", "ladder_table.md", "figures/generalisation.png"),
-    (_EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
+    (_LADDER_OURS,
      _EVAL + " --methods airl acp e2e " + _A_ONLY + " --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
      "cp {work}/eval/runs.csv {out}/ladder_runs.csv", "cp {work}/eval/table.md {out}/ladder_table.md",
      "cp {work}/eval/generalisation.png {out}/figures/generalisation.png"),
@@ -504,7 +507,7 @@ register(Figure(
     "ladder-ours", "the ladder's first step: ours (airl, acp, e2e, trained across looks), shifts 0-4 of the look on B and "
     "random:7, 10 starts each way",
     ("ladder_ours_runs.csv", "ladder_ours_table.md", "figures/generalisation_ours.png"),
-    (_EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1",
+    (_LADDER_OURS,
      "cp {work}/eval/runs.csv {out}/ladder_ours_runs.csv", "cp {work}/eval/table.md {out}/ladder_ours_table.md",
      "cp {work}/eval/generalisation.png {out}/figures/generalisation_ours.png"),
     (_EVAL + " --methods airl acp --tracks B --shift 0 4 --attempts 1 --laps 0.15",

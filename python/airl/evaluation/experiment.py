@@ -263,8 +263,10 @@ def _worker_threads(threads: int) -> None:
     os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
 
 
-#: The keys of ``eval.json`` on which an evaluation may differ from the one in its folder.
+#: The keys of ``eval.json`` on which an evaluation may differ from the one in its folder:
+#: the attempts, and lists of cells.
 _WIDENS = ("attempts", "methods", "tracks", "shifts")
+_CELL_LISTS = _WIDENS[1:]
 
 
 def write_config(out: Path, config: dict) -> None:
@@ -284,13 +286,13 @@ def write_config(out: Path, config: dict) -> None:
         # a later step has extended the folder.
         was, now = {"shifts": [0], **old}, {"shifts": [0], **config}
         if isinstance(was.get("attempts", 0), bool) or not isinstance(was.get("attempts", 0), int) \
-                or any(not isinstance(was.get(k, []), list) for k in ("methods", "tracks", "shifts")):
+                or any(not isinstance(was.get(k, []), list) for k in _CELL_LISTS):
             raise ValueError(f"{path}: damaged (attempts, methods, tracks or shifts of the wrong type); use a new --out folder or restore it")
         diff = {k: (was.get(k), now.get(k)) for k in {*was, *now} if was.get(k) != now.get(k) and k not in _WIDENS}
         if diff:
             raise ValueError(f"{out}: holds an evaluation with other settings {diff} (was, now); use a new --out folder")
         merged = {**now, "attempts": max(now["attempts"], was.get("attempts", 0)),
-                  **{k: [*was.get(k, []), *(x for x in now[k] if x not in was.get(k, []))] for k in ("methods", "tracks", "shifts")}}
+                  **{k: [*was.get(k, []), *(x for x in now[k] if x not in was.get(k, []))] for k in _CELL_LISTS}}
         if merged["shifts"] == [0]:
             del merged["shifts"]  # as the CLI writes it
         path.write_text(json.dumps(merged, indent=1))
