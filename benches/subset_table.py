@@ -4,11 +4,15 @@ of base seed 0; the first layer ablation used attempts 0-9).
 
     python benches/subset_table.py docs/results/eval_runs.csv --tracks A --first-attempt 10 \
         --markdown docs/results/eval_A_clean.md
+
+With --csv it also writes the rows it keeps, as they stand in the runs file (its header and
+lines unchanged), so a record derived from the experiment is a subset of it byte for byte.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 
 
@@ -23,10 +27,14 @@ def main() -> int:
     ap.add_argument("--first-attempt", type=int, default=0, help="keep attempts from this one on")
     ap.add_argument("--last-attempt", type=int, default=None, help="and up to this one (default all)")
     ap.add_argument("--markdown", help="also write the table here")
+    ap.add_argument("--csv", help="also write the rows it keeps here, as they stand in the runs file")
     args = ap.parse_args()
-    rows = [r for r in read_rows(Path(args.runs))
-            if (not args.tracks or r["track"] in args.tracks) and (not args.methods or r["method"] in args.methods)
-            and r["attempt"] >= args.first_attempt and (args.last_attempt is None or r["attempt"] <= args.last_attempt)]
+
+    def keep(r: dict) -> bool:
+        return ((not args.tracks or r["track"] in args.tracks) and (not args.methods or r["method"] in args.methods)
+                and int(r["attempt"]) >= args.first_attempt and (args.last_attempt is None or int(r["attempt"]) <= args.last_attempt))
+
+    rows = [r for r in read_rows(Path(args.runs)) if keep(r)]
     if not rows:
         raise SystemExit(f"{args.runs}: no runs match")
     attempts = sorted({r["attempt"] for r in rows})
@@ -34,6 +42,12 @@ def main() -> int:
     print(text)
     if args.markdown:
         Path(args.markdown).write_text(text)
+    if args.csv:
+        with open(args.runs, newline="") as f:
+            lines = f.read().splitlines(keepends=True)
+        header = next(csv.reader(lines[:1]))
+        kept = [line for line in lines[1:] if line.strip() and keep(dict(zip(header, next(csv.reader([line])))))]
+        Path(args.csv).write_text(lines[0] + "".join(kept))
     return 0
 
 

@@ -116,6 +116,22 @@ def test_quick_remakes_a_figure_beside_the_records_and_leaves_them_alone(tmp_pat
         "docs/results/eval_runs.csv", "X")
 
 
+def test_a_subset_of_the_runs_keeps_their_lines_as_they_stand(tmp_path):
+    runs = REPO / "docs/results/eval_runs.csv"
+    out = tmp_path / "sub.csv"
+    done = subprocess.run([sys.executable, str(REPO / "benches/subset_table.py"), str(runs), "--methods", "oracle",
+                           "--tracks", "A", "B", "--first-attempt", "3", "--csv", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    source = runs.read_text().splitlines()
+    kept = out.read_text().splitlines()
+    assert kept[0] == source[0]
+    expected = [line for line in source[1:] if line.split(",")[0] == "oracle" and line.split(",")[1] in ("A", "B")
+                and int(line.split(",")[4]) >= 3]
+    assert kept[1:] == expected and expected
+    # The table printed beside it counts the same runs.
+    assert f"({len(expected)} runs)" in done.stdout
+
+
 def test_a_failing_step_stops_the_figure_with_its_status(tmp_path):
     root = _skeleton(tmp_path)  # no benches/look_difference.py: the step fails
     record = root / "docs/results/look_difference.md"
