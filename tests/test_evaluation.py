@@ -308,6 +308,20 @@ def test_frames_off_the_path_move_the_car_sideways_and_the_truth_with_it():
         expert_frames("B", 1, offset=2.5)
 
 
+def test_frames_either_way_round_start_on_the_same_line_and_part():
+    from airl.evaluation.costmap_score import expert_frames
+
+    ccw, cw = expert_frames("B", 6), expert_frames("B", 6, direction="cw")
+    assert np.allclose(ccw[0]["info"]["state"][:2], cw[0]["info"]["state"][:2])
+    # Facing the other way: the headings differ by half a turn, and the car moves off the other way.
+    turn = np.angle(np.exp(1j * (ccw[0]["info"]["state"][2] - cw[0]["info"]["state"][2])))
+    assert abs(abs(turn) - np.pi) < 0.3
+    moved = [f[-1]["info"]["state"][:2] - f[0]["info"]["state"][:2] for f in (ccw, cw)]
+    assert np.dot(*moved) < 0
+    with pytest.raises(ValueError, match="direction"):
+        expert_frames("B", 1, direction="random")
+
+
 def test_costmap_score_cli_writes_its_files_and_refuses_bad_input(tmp_path):
     out = tmp_path / "score"
     done = subprocess.run([sys.executable, "-m", "airl.cli", "costmap-score", "--methods", "airl", "oracle", "--tracks", "B",

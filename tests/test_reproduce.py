@@ -116,6 +116,21 @@ def test_quick_remakes_a_figure_beside_the_records_and_leaves_them_alone(tmp_pat
         "docs/results/eval_runs.csv", "X")
 
 
+def test_the_costmap_by_side_names_each_border_and_the_laps_each_way(tmp_path):
+    root = _skeleton(tmp_path, "benches/costmap_sides.py", "docs/results/eval_ours_runs.csv")
+    done = cli("costmap-sides", "--quick", "--root", str(root))
+    assert done.returncode == 0, done.stderr
+    made = root / "results/quick/costmap-sides"
+    rows = (made / "costmap_sides.csv").read_text().splitlines()
+    assert rows[0] == "track,direction,half,border,frames,recall,precision,lane_false_cost,laps"
+    # Counter-clockwise the inner border is on the left; clockwise on the right.
+    assert [r.split(",")[1:4] for r in rows[1:]] == [["ccw", "left", "inner"], ["ccw", "right", "outer"],
+                                                     ["cw", "left", "outer"], ["cw", "right", "inner"]]
+    laps = {r.split(",")[1]: r.split(",")[-1] for r in rows[1:]}
+    assert laps == {"ccw": "0/20", "cw": "18/20"}  # AIRL on B in experiment-ours
+    assert (made / "figures/costmap_sides.png").stat().st_size > 0
+
+
 def test_a_subset_of_the_runs_keeps_their_lines_as_they_stand(tmp_path):
     runs = REPO / "docs/results/eval_runs.csv"
     out = tmp_path / "sub.csv"

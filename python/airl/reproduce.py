@@ -200,6 +200,14 @@ register(Figure(
      "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
      "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
     110))
+_SIDES = "python benches/costmap_sides.py --runs {out}/eval_ours_runs.csv --markdown {out}/costmap_sides.md --csv {out}/costmap_sides.csv "
+register(Figure(
+    "costmap-sides", "AIRL's costmap by image half and direction (the offline score drives counter-clockwise only), "
+    "beside its laps each way in experiment-ours",
+    ("costmap_sides.md", "costmap_sides.csv", "figures/costmap_sides.png"),
+    (_SIDES + "--png {out}/figures/costmap_sides.png --tracks A B D E random:7 --frames 60",),
+    (_SIDES.replace("{out}/eval_ours", "docs/results/eval_ours") + "--png {out}/figures/costmap_sides.png --tracks B --frames 4",),
+    3))
 register(Figure(
     "oracle-random", "the oracle on two more random tracks (random:8, random:9)",
     ("eval_random_runs.csv", "eval_random_table.md"),

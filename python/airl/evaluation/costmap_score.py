@@ -42,18 +42,21 @@ def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
     return ground_patch(camera, near, half_width=None)
 
 
-def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0, offset: float = 0.0) -> list[dict]:
+def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0, offset: float = 0.0,
+                  direction: str = "ccw") -> list[dict]:
     """``frames`` observations along the expert's path on a track (every ``every``-th step of
-    50 Hz, from the start line, counter-clockwise), each with the true labels and state. The
+    50 Hz, from the start line, in ``direction``), each with the true labels and state. The
     expert reads the map, so every ``shift`` of the look meets the same poses.
 
     ``offset`` (m, + to the left) renders each frame, image and labels, from the expert's pose
     moved sideways by that much with its heading kept; the state in ``info`` is that pose's.
     The camera noise then follows the frame's step instead of the episode's seed."""
     offset = _check.real(offset, "offset", -MAX_OFFSET, MAX_OFFSET)
+    if direction not in ("ccw", "cw"):
+        raise ValueError(f"direction: expected 'ccw' or 'cw', got {direction!r}")
     from airl.sim import MapExpert, TrackEnv, expert_config
 
-    env = TrackEnv(track_name, direction="ccw", start=0.0, shift=shift)
+    env = TrackEnv(track_name, direction=direction, start=0.0, shift=shift)
     expert = MapExpert(env.track, expert_config(num_samples=512, seed=seed))
     obs, info = env.reset(seed=seed)
     out: list[dict] = []
