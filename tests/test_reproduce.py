@@ -131,6 +131,18 @@ def test_the_costmap_by_side_names_each_border_and_the_laps_each_way(tmp_path):
     assert (made / "figures/costmap_sides.png").stat().st_size > 0
 
 
+def test_crash_places_put_each_crash_on_the_lap_beside_the_turns(tmp_path):
+    root = _skeleton(tmp_path, "benches/crash_places.py", "docs/results/eval_ours_runs.csv")
+    done = cli("crash-places", "--quick", "--root", str(root))
+    assert done.returncode == 0, done.stderr
+    rows = {r.split(" | ")[2]: r.split(" | ") for r in (root / "results/quick/crash-places/crash_places.md").read_text().splitlines()
+            if r.startswith("| airl | B")}
+    # B is an oval: two turns of equal length; AIRL crashed every counter-clockwise run, two clockwise.
+    assert rows["ccw"][3:5] == ["20", "20"] and rows["cw"][3:5] == ["20", "2"] and rows["ccw"][6] == "13-35, 48-70 |"
+    places = [float(x) for x in rows["ccw"][5].split(", ")]
+    assert all(0.0 <= p < 70.0 for p in places)
+
+
 def test_a_subset_of_the_runs_keeps_their_lines_as_they_stand(tmp_path):
     runs = REPO / "docs/results/eval_runs.csv"
     out = tmp_path / "sub.csv"

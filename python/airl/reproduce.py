@@ -200,6 +200,22 @@ register(Figure(
      "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
      "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
     110))
+register(Figure(
+    "crash-places", "where on each closed test track the runs of experiment-ours crashed (arc length), beside the turns",
+    ("crash_places.md",),
+    ("python benches/crash_places.py {out}/eval_ours_runs.csv --methods airl acp e2e --tracks A B D E random:7 "
+     "--markdown {out}/crash_places.md",),
+    ("python benches/crash_places.py docs/results/eval_ours_runs.csv --methods airl --tracks B --markdown {out}/crash_places.md",),
+    0.5))
+register(Figure(
+    "crash-frames-test", "the costmaps AIRL's closed loop met on B, three starts each way (experiment-ours' attempts 0-2): "
+    "recall and lane false cost over each run and its last second",
+    ("crash_frames_test_runs.csv", "crash_frames_test.md"),
+    ("python benches/crash_frames.py --methods airl --tracks B --attempts 3 --seed 0 --csv {work}/runs.csv "
+     "--markdown {out}/crash_frames_test.md", "cp {work}/runs.csv {out}/crash_frames_test_runs.csv"),
+    ("python benches/crash_frames.py --methods airl --tracks B --attempts 1 --laps 0.1 --seed 0 --csv {work}/runs.csv "
+     "--markdown {out}/crash_frames_test.md", "cp {work}/runs.csv {out}/crash_frames_test_runs.csv"),
+    2))
 _SIDES = "python benches/costmap_sides.py --runs {out}/eval_ours_runs.csv --markdown {out}/costmap_sides.md --csv {out}/costmap_sides.csv "
 register(Figure(
     "costmap-sides", "AIRL's costmap by image half and direction (the offline score drives counter-clockwise only), "
