@@ -201,6 +201,18 @@ register(Figure(
      "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
     110))
 register(Figure(
+    # The experiment's second step alone: its runs equal the experiment's, row for row.
+    "experiment-a-only", "the experiment's second step: the paper's protocol (AIRL of pan-cpu-A at pool3:positive, "
+    "E2E IL of pan-cpu-A, acp-A; all trained on A alone) on A-E and random:7, 20 starts each way, one-lap cap",
+    ("eval_a_only_runs.csv", "eval_a_only_table.md", "figures/travel_distance_a_only.png"),
+    (_EVAL + " --methods " + _A_ONLY + _TEST,
+     "cp {work}/eval/runs.csv {out}/eval_a_only_runs.csv", "cp {work}/eval/table.md {out}/eval_a_only_table.md",
+     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_a_only.png"),
+    (_EVAL + " --methods " + _A_ONLY + " --tracks B C --attempts 1 --laps 0.15",
+     "cp {work}/eval/runs.csv {out}/eval_a_only_runs.csv", "cp {work}/eval/table.md {out}/eval_a_only_table.md",
+     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_a_only.png"),
+    110))
+register(Figure(
     "crash-places", "where on each closed test track the runs of experiment-ours crashed (arc length), beside the turns",
     ("crash_places.md",),
     ("python benches/crash_places.py {out}/eval_ours_runs.csv --methods airl acp e2e --tracks A B D E random:7 "
