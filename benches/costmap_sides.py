@@ -32,11 +32,12 @@ def overlay(image: np.ndarray, costmap: np.ndarray, truth: np.ndarray) -> np.nda
 
 
 def laps(runs: Path, method: str) -> dict[tuple[str, str], str]:
-    done: dict[tuple[str, str], list[int]] = {}
-    with open(runs, newline="") as f:
-        for r in csv.DictReader(f):
-            if r["method"] == method:
-                done.setdefault((r["track"], r["direction"]), []).append(int(r["laps"]) >= 1)
+    from airl.evaluation.experiment import read_rows
+
+    done: dict[tuple[str, str], list[bool]] = {}
+    for r in read_rows(Path(runs)):
+        if r["method"] == method:
+            done.setdefault((r["track"], r["direction"]), []).append(r["laps"] >= 1)
     return {k: f"{sum(v)}/{len(v)}" for k, v in done.items()}
 
 

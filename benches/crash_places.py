@@ -10,7 +10,6 @@ a crash at one place (a turn's exit, say) from crashes spread along the lap.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +37,7 @@ def turns(track) -> list[tuple[float, float]]:
 
 def main() -> int:
     from airl import Track
+    from airl.evaluation.experiment import read_rows
     from airl.sim import TrackEnv
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -46,8 +46,7 @@ def main() -> int:
     ap.add_argument("--tracks", nargs="+", required=True, help="closed tracks (an open course has no lap to place a crash on)")
     ap.add_argument("--markdown", help="also write the table here")
     args = ap.parse_args()
-    with open(args.runs, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["method"] in args.methods and r["track"] in args.tracks]
+    rows = [r for r in read_rows(Path(args.runs)) if r["method"] in args.methods and r["track"] in args.tracks]
     lines = [f"Where the runs of `{args.runs}` crashed: arc length along the centre line (m from the start line, "
              "counter-clockwise) at each crash, from the run's start and its progress.", "",
              "| method | track | direction | runs | crashes | crash places (m) | turns (m) |", "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -58,17 +57,17 @@ def main() -> int:
                 raise SystemExit(f"tracks: {t!r} is an open course")
             bends = ", ".join(f"{a:.0f}-{b:.0f}" for a, b in turns(track))
             for d in ("ccw", "cw"):
-                runs = [r for r in rows if r["method"] == m and r["track"] == t and r["direction"] == d and int(r["shift"]) == 0]
+                runs = [r for r in rows if r["method"] == m and r["track"] == t and r["direction"] == d and r["shift"] == 0]
                 if not runs:
                     continue
                 env = TrackEnv(t, direction=d)
                 places = []
                 for r in runs:
-                    if not int(r["crashed"]):
+                    if not r["crashed"]:
                         continue
-                    _, info = env.reset(seed=int(r["seed"]))
+                    _, info = env.reset(seed=r["seed"])
                     start = float(track.locate(info["state"][None, :2])["s"][0])
-                    places.append((start + (1.0 if d == "ccw" else -1.0) * float(r["progress"])) % track.length)
+                    places.append((start + (1.0 if d == "ccw" else -1.0) * r["progress"]) % track.length)
                 shown = ", ".join(f"{p:.0f}" for p in sorted(places)) or "none"
                 lines.append(f"| {m} | {t} ({track.length:.0f} m) | {d} | {len(runs)} | {len(places)} | {shown} | {bends} |")
     text = "\n".join(lines) + "\n"

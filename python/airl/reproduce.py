@@ -674,14 +674,22 @@ register(Figure(
 register(Figure(
     "augmented-test", "the variant the tuning chose (the augmented network's conv4+pool3 heatmap, Otsu) and that network's E2E "
     "on the experiment's first 5 starts each way, beside the experiment's own rows on those starts",
-    ("augmented_test_runs.csv", "augmented_test_table.md", "eval_attempts_0_4.md"),
+    ("augmented_test_runs.csv", "augmented_test_table.md"),
     (_EVAL + " --tracks A B C D E random:7 --attempts 5 --laps 1 --methods airl:conv4+pool3:otsu:pan-cpu-A-aug e2e:pan-cpu-A-aug",
-     "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md",
-     "python benches/subset_table.py {out}/eval_runs.csv --methods airl e2e acp --last-attempt 4 --markdown {out}/eval_attempts_0_4.md"),
+     "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md"),
     (_EVAL + " --tracks C --attempts 1 --laps 0.15 --methods airl:conv4+pool3:otsu:pan-cpu-A-aug e2e:pan-cpu-A-aug",
-     "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md",
-     "python benches/subset_table.py docs/results/eval_runs.csv --methods airl e2e acp --last-attempt 4 --markdown {out}/eval_attempts_0_4.md"),
+     "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md"),
     12, made_at=_PAN_CPU_A))
+register(Figure(
+    # augmented-test's comparison rows: the experiment of its day, now in history.
+    "augmented-test-beside", "the experiment's rows on augmented-test's starts (attempts 0-4), from the experiment of its day "
+    "(pan-cpu-A, history/eval_runs_pan_cpu_A.csv)",
+    ("eval_attempts_0_4.md",),
+    ("python benches/subset_table.py docs/results/history/eval_runs_pan_cpu_A.csv --methods airl e2e acp --last-attempt 4 "
+     "--markdown {out}/eval_attempts_0_4.md",),
+    ("python benches/subset_table.py docs/results/history/eval_runs_pan_cpu_A.csv --methods airl e2e acp --last-attempt 4 "
+     "--markdown {out}/eval_attempts_0_4.md",),
+    0.1))
 register(Figure(
     "costmap-score-augmented", "the offline costmap score of the frozen AIRL and the augmented network's variants on the test "
     "tracks at shifts 0 and 2",
