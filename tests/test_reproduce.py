@@ -219,3 +219,15 @@ def test_runs_carried_to_another_clone_resume_there_while_the_code_is_the_same(t
         assert not (second / reproduce.UNFINISHED / name).exists()
     finally:
         del reproduce.FIGURES[name]
+
+
+def test_the_experiments_steps_and_the_clearance_record_are_its_runs_line_for_line():
+    # experiment-ours, experiment-a-only and clearance-test record steps of the experiment (the
+    # same starts, seed and code): each of their runs is a line of eval_runs.csv as it stands.
+    results = REPO / "docs/results"
+    whole = (results / "eval_runs.csv").read_text().splitlines()
+    lines = set(whole[1:])
+    for part in ("eval_ours_runs.csv", "eval_a_only_runs.csv", "clearance_test_runs.csv"):
+        rows = (results / part).read_text().splitlines()
+        assert rows[0] == whole[0] and len(rows) > 1, part
+        assert set(rows[1:]) <= lines, part

@@ -318,14 +318,16 @@ register(Figure(
     ("python benches/clearance_cost.py --pairs 20 --markdown {out}/clearance_cost.md",
      "bash benches/bench_clearance.sh {out}/bench_clearance.txt --quick"), 3))
 register(Figure(
-    "clearance-test", "the oracle with the clearance term on the test tracks A, B, C and random:7, 20 starts each way "
-    "(D and E: A's and B's geometry, equal by construction)",
+    # The experiment's oracle rows: today's oracle plans with the clearance term, so the test
+    # record is a subset of the experiment's runs, byte for byte.
+    "clearance-test", "the oracle with the clearance term on the test tracks A, B, C and random:7, 20 starts each way: "
+    "the experiment's oracle rows (D and E: B's and A's geometry, equal by construction)",
     ("clearance_test_runs.csv", "clearance_test_table.md"),
-    (_EVAL + " --methods oracle --tracks A B C random:7 --attempts 20 --laps 1",
-     "cp {work}/eval/runs.csv {out}/clearance_test_runs.csv", "cp {work}/eval/table.md {out}/clearance_test_table.md"),
-    (_EVAL + " --methods oracle --tracks B --directions ccw --attempts 1 --laps 0.15",
-     "cp {work}/eval/runs.csv {out}/clearance_test_runs.csv", "cp {work}/eval/table.md {out}/clearance_test_table.md"),
-    30))
+    ("python benches/subset_table.py {out}/eval_runs.csv --methods oracle --tracks A B C random:7 "
+     "--csv {out}/clearance_test_runs.csv --markdown {out}/clearance_test_table.md",),
+    ("python benches/subset_table.py docs/results/eval_runs.csv --methods oracle --tracks A B C random:7 "
+     "--csv {out}/clearance_test_runs.csv --markdown {out}/clearance_test_table.md",),
+    0.1))
 _LADDER = "python benches/speed_ladder.py --out {work}/l "
 register(Figure(
     "speed-ladder", "the oracle at 8 and 6.5 m/s with the clearance term, planning with the kinematic or the dynamic model, "
@@ -1035,12 +1037,18 @@ register(Figure(
      "history/ladder_runs_pan_cpu_A.csv", "history/ladder_table_pan_cpu_A.md", "history/costmap_score_pan_cpu_A.csv",
      "history/costmap_score_ladder_pan_cpu_A.csv"), made_at=_PAN_CPU_A))
 register(Figure(
+    "history-clearance-test", "the oracle with the clearance term read at every step on A, B, C and random:7, 20 starts each way "
+    "(the clearance term's first test record, before its stride 4)",
+    ("history/clearance_test_runs_every_step.csv", "history/clearance_test_table_every_step.md"), made_at="1c54482"))
+register(Figure(
     "history-experiment-A-aug-dagger", "the experiment, its Track A clean starts, the ladder and the offline score with the "
     "default before the across-looks network: pan-cpu-A-aug-dagger, conv4+pool3:otsu, the planner before the clearance term",
     ("history/eval_runs_A_aug_dagger.csv", "history/eval_table_A_aug_dagger.md", "history/eval_A_clean_A_aug_dagger.md",
      "history/ladder_runs_A_aug_dagger.csv", "history/ladder_table_A_aug_dagger.md", "history/costmap_score_A_aug_dagger.csv",
      "history/costmap_score_ladder_A_aug_dagger.csv", "history/figures/travel_distance_A_aug_dagger.png",
-     "history/figures/generalisation_A_aug_dagger.png", "history/figures/costmap_score_A_aug_dagger.png"), made_at="78ca7cb"))
+     "history/figures/generalisation_A_aug_dagger.png", "history/figures/costmap_score_A_aug_dagger.png",
+     "history/figures/costmaps_A_aug_dagger.png", "history/eval_random_runs_A_aug_dagger.csv",
+     "history/eval_random_table_A_aug_dagger.md"), made_at="78ca7cb"))
 register(Figure(
     "spot-runs", "36 short runs on A, C and random:7 that a refactor must leave bit-identical (benches/compare_runs.py)",
     ("spot_runs.csv",),
