@@ -164,6 +164,15 @@ _TEST = " --tracks A B C D E random:7 --attempts 20 --laps 1"
 #: The first steps of the experiment and the ladder (ours), also records of their own.
 _EXPERIMENT_OURS = _EVAL + " --methods airl acp e2e" + _TEST
 _LADDER_OURS = _EVAL + " --methods airl acp e2e --tracks B random:7 --shift 0 1 2 3 4 --attempts 10 --laps 1"
+
+
+def _experiment_copies(suffix: str) -> tuple[str, ...]:
+    """The steps that copy an experiment's runs, table and travel figure, named with ``suffix``."""
+    return (f"cp {{work}}/eval/runs.csv {{out}}/eval{suffix}_runs.csv", f"cp {{work}}/eval/table.md {{out}}/eval{suffix}_table.md",
+            f"cp {{work}}/eval/travel_distance.png {{out}}/figures/travel_distance{suffix}.png")
+
+
+_EXPERIMENT_COPIES = _experiment_copies("") + ("cp {work}/eval/costmaps.png {out}/figures/costmaps.png",)
 register(Figure(
     "experiment", "the paper's experiment, both protocols: across looks (airl, acp, e2e) and A only (the paper's), with the "
     "expert and the oracle, on A-E and random:7, 20 starts each way, one-lap cap",
@@ -173,12 +182,9 @@ register(Figure(
     # answers first).
     (_EXPERIMENT_OURS,
      _EVAL + " --methods airl acp e2e " + _A_ONLY + _TEST,
-     _EVAL + " --methods airl acp e2e " + _A_ONLY + " expert oracle" + _TEST,
-     "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
-     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance.png", "cp {work}/eval/costmaps.png {out}/figures/costmaps.png"),
-    (_EVAL + " --methods airl acp e2e e2e:pan-cpu-A expert oracle --tracks A B C D E random:7 --attempts 1 --laps 0.15",
-     "cp {work}/eval/runs.csv {out}/eval_runs.csv", "cp {work}/eval/table.md {out}/eval_table.md",
-     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance.png", "cp {work}/eval/costmaps.png {out}/figures/costmaps.png"),
+     _EVAL + " --methods airl acp e2e " + _A_ONLY + " expert oracle" + _TEST) + _EXPERIMENT_COPIES,
+    (_EVAL + " --methods airl acp e2e e2e:pan-cpu-A expert oracle --tracks A B C D E random:7 --attempts 1 --laps 0.15",)
+    + _EXPERIMENT_COPIES,
     330))
 register(Figure(
     "clean-starts", "the experiment's Track A rows on the starts no setting was ever chosen on (attempts 10-19)",
@@ -193,24 +199,16 @@ register(Figure(
     "experiment-ours", "the experiment's first step: ours (airl, acp, e2e, trained across looks) on A-E and random:7, "
     "20 starts each way, one-lap cap",
     ("eval_ours_runs.csv", "eval_ours_table.md", "figures/travel_distance_ours.png"),
-    (_EXPERIMENT_OURS,
-     "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
-     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
-    (_EVAL + " --methods airl acp e2e --tracks B C --attempts 1 --laps 0.15",
-     "cp {work}/eval/runs.csv {out}/eval_ours_runs.csv", "cp {work}/eval/table.md {out}/eval_ours_table.md",
-     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_ours.png"),
+    (_EXPERIMENT_OURS,) + _experiment_copies("_ours"),
+    (_EVAL + " --methods airl acp e2e --tracks B C --attempts 1 --laps 0.15",) + _experiment_copies("_ours"),
     110))
 register(Figure(
     # The experiment's second step alone: its runs equal the experiment's, row for row.
     "experiment-a-only", "the experiment's second step: the paper's protocol (AIRL of pan-cpu-A at pool3:positive, "
     "E2E IL of pan-cpu-A, acp-A; all trained on A alone) on A-E and random:7, 20 starts each way, one-lap cap",
     ("eval_a_only_runs.csv", "eval_a_only_table.md", "figures/travel_distance_a_only.png"),
-    (_EVAL + " --methods " + _A_ONLY + _TEST,
-     "cp {work}/eval/runs.csv {out}/eval_a_only_runs.csv", "cp {work}/eval/table.md {out}/eval_a_only_table.md",
-     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_a_only.png"),
-    (_EVAL + " --methods " + _A_ONLY + " --tracks B C --attempts 1 --laps 0.15",
-     "cp {work}/eval/runs.csv {out}/eval_a_only_runs.csv", "cp {work}/eval/table.md {out}/eval_a_only_table.md",
-     "cp {work}/eval/travel_distance.png {out}/figures/travel_distance_a_only.png"),
+    (_EVAL + " --methods " + _A_ONLY + _TEST,) + _experiment_copies("_a_only"),
+    (_EVAL + " --methods " + _A_ONLY + " --tracks B C --attempts 1 --laps 0.15",) + _experiment_copies("_a_only"),
     110))
 register(Figure(
     "crash-places", "where on each closed test track the runs of experiment-ours crashed (arc length), beside the turns",
@@ -682,16 +680,14 @@ register(Figure(
     (_EVAL + " --tracks C --attempts 1 --laps 0.15 --methods airl:conv4+pool3:otsu:pan-cpu-A-aug e2e:pan-cpu-A-aug",
      "cp {work}/eval/runs.csv {out}/augmented_test_runs.csv", "cp {work}/eval/table.md {out}/augmented_test_table.md"),
     12, made_at=_PAN_CPU_A))
+# augmented-test's comparison rows: the experiment of its day, now in history (the same step,
+# full or quick: it reads a committed record).
+_BESIDE = ("python benches/subset_table.py docs/results/history/eval_runs_pan_cpu_A.csv --methods airl e2e acp "
+           "--last-attempt 4 --markdown {out}/eval_attempts_0_4.md",)
 register(Figure(
-    # augmented-test's comparison rows: the experiment of its day, now in history.
     "augmented-test-beside", "the experiment's rows on augmented-test's starts (attempts 0-4), from the experiment of its day "
     "(pan-cpu-A, history/eval_runs_pan_cpu_A.csv)",
-    ("eval_attempts_0_4.md",),
-    ("python benches/subset_table.py docs/results/history/eval_runs_pan_cpu_A.csv --methods airl e2e acp --last-attempt 4 "
-     "--markdown {out}/eval_attempts_0_4.md",),
-    ("python benches/subset_table.py docs/results/history/eval_runs_pan_cpu_A.csv --methods airl e2e acp --last-attempt 4 "
-     "--markdown {out}/eval_attempts_0_4.md",),
-    0.1))
+    ("eval_attempts_0_4.md",), _BESIDE, _BESIDE, 0.1))
 register(Figure(
     "costmap-score-augmented", "the offline costmap score of the frozen AIRL and the augmented network's variants on the test "
     "tracks at shifts 0 and 2",
