@@ -23,22 +23,10 @@ def emit(text: str, markdown: str | None) -> int:
     return 0
 
 
-def command_table(script: str, argv: list[str], lines: list[str], markdown: str | None) -> int:
-    """The table's lines under the command that made them (``python benches/SCRIPT ARGV``),
+def command_table(script: str, argv: list[str], lines: list[str], markdown: str | None, folder: str = "benches") -> int:
+    """The table's lines under the command that made them (``python FOLDER/SCRIPT ARGV``),
     printed and written to ``markdown`` if given."""
-    return emit(f"`python benches/{script} {' '.join(argv)}`\n\n" + "\n".join(lines) + "\n", markdown)
-
-
-def write_runs(rows: list[dict], path: str | None) -> None:
-    """Every run as one CSV row, the first row's keys as the header (nothing if no path)."""
-    if not path:
-        return
-    import csv
-
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    return emit(f"`python {folder}/{script} {' '.join(argv)}`\n\n" + "\n".join(lines) + "\n", markdown)
 
 
 def corridor_costmap(cam):

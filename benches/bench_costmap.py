@@ -15,7 +15,8 @@ import numpy as np
 import torch
 
 from airl.learning import NetConfig, PanNet
-from airl.learning.costmap import BINARIZE, CostmapExtractor
+from airl.learning.binarize import BINARIZE
+from airl.learning.costmap import CostmapExtractor
 from airl.learning.lrp import backward_heatmap
 
 

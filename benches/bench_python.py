@@ -145,7 +145,7 @@ def main() -> None:
     med, lo, hi = timed(lambda: body.command(state, costmap), args.repeats)
     rows.append((f"airl: command, kinematic, footprint 1.0 x 0.6 m, K={K}, T={T}", med, lo, hi, med / (K * T)))
     # The frozen planners of the image-space methods (target ESS, outside-view cost).
-    from airl.control.controllers import image_mppi
+    from airl.control.planner import image_mppi
     from airl.settings import planner_settings
 
     for method in ("airl", "oracle"):

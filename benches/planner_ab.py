@@ -26,7 +26,7 @@ import numpy as np
 import airl
 sys.path.insert(0, sys.argv[2])
 from bench_python import corridor_costmap, cpu_name
-from airl.control.controllers import image_mppi
+from airl.control.planner import image_mppi
 from airl.settings import planner_settings
 camera = airl.Camera(); costmap = corridor_costmap(camera); state = np.array([0, 0, 0, 0, 5.0, 0, 0])
 makers = {"command": lambda: airl.Mppi(airl.MppiConfig(), camera=camera),

@@ -217,7 +217,7 @@ CANDIDATES = tuple((layer, rule) for layer in ("conv4", "conv6", "pool3") for ru
 def run(out: str | Path, episodes: int = 24, steps: int = 250, epochs: int = 8, seconds: float = 30.0, seed: int = 0,
         tune_seconds: float = 10.0, candidates: tuple = CANDIDATES, progress: bool = True) -> dict:
     from airl.data import dataset_from_arrays
-    from airl.learning.costmap import cost_sign
+    from airl.learning.calibrate import cost_sign
     from airl.learning.train import TrainConfig, train
 
     out = Path(out)

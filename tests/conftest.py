@@ -1,23 +1,16 @@
-"""Shared fixtures: the ring corridor (``airl.control.RingCorridorSource``), rendered by the
-test harness from the true pose, never by the controller."""
+"""Shared fixtures, and the networks of past experiments named as the records name them. The
+shared helpers are ``tests.helpers``; the tiers are the markers registered in pyproject.toml."""
 
-import numpy as np
+import os
+from pathlib import Path
+
 import pytest
 
 import airl
-from airl.control.sources import RingCorridorSource
 
-_RING = RingCorridorSource()
-RING_RADIUS, HALF_WIDTH = _RING.radius, _RING.half_width
-
-
-def ring_world_map() -> airl.WorldMap:
-    """|r - R| / half width on a 0.1 m grid: 0 on the centre line, 1 on the border."""
-    return _RING.world_map()
-
-
-def start_on_ring(speed: float = 2.0) -> np.ndarray:
-    return _RING.start(speed)
+# The networks of past experiments, by name, as the records name them (airl reproduce sets the
+# same for its steps); a test of the unset case removes it.
+os.environ.setdefault("AIRL_WEIGHTS", str(Path(__file__).resolve().parents[1] / "weights"))
 
 
 @pytest.fixture

@@ -93,6 +93,34 @@ def test_py_typed_ships():
     assert (Path(airl.__file__).parent / "py.typed").exists()
 
 
+def _wheel_rule():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("wheel_contents", Path(__file__).parents[1] / ".ci" / "wheel_contents.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.offending
+
+
+def test_the_wheel_holds_the_library_alone():
+    """What maturin packs (python/airl, the tracked files) passes .ci/wheel_contents.py's rule,
+    which CI runs on the built wheel too: no figure registry, experiment script or record."""
+    offending = _wheel_rule()
+    repo = Path(__file__).parents[1]
+    # Tracked or not, a file git does not ignore is packed (maturin reads .gitignore too).
+    listed = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "python/airl"],
+                            cwd=repo, capture_output=True, text=True)
+    if listed.returncode != 0:
+        pytest.skip("not a git checkout")
+    names = [n.removeprefix("python/") for n in listed.stdout.split() if (repo / n).is_file()]
+    assert "airl/__init__.py" in names and "airl/weights/pan-cpu-A.safetensors" in names
+    assert offending(names) == []
+    # The rule refuses the research, so the test above can fail.
+    research = ["airl/reproduce.py", "research/figures.toml", "airl/notes.md", "benches/planner_tuning.py", "airl/weights/x.pt"]
+    assert len(offending(research)) == len(research)
+    assert offending(["airl/_core.cpython-311-x86_64-linux-gnu.so", "airl-0.1.0.dist-info/RECORD"]) == []
+
+
 def _import_graph():
     """Every airl module's imports of other airl modules, lazy (function-level) ones included."""
     root = Path(__file__).parents[1] / "python" / "airl"
@@ -147,16 +175,19 @@ def test_the_rust_core_modules_point_down():
         assert "pyo3" not in code, f"{f} knows pyo3"
 
 
+@pytest.mark.research
 def test_every_frozen_setting_names_the_record_that_chose_it():
     import re
 
     from airl import settings
 
-    frozen = {n for n in vars(settings) if n.isupper() and n != "PROVENANCE" and not n.startswith("_")}  # _X: helpers
-    assert frozen == set(settings.PROVENANCE), "a frozen setting without its provenance, or the other way round"
     repo = Path(__file__).parents[1]
-    for name, record in settings.PROVENANCE.items():
-        for path in re.findall(r"(?:docs|benches)/[\w./]+\.(?:md|csv|py)", record):
+    table = (repo / "docs/results/README.md").read_text()
+    provenance = dict(re.findall(r"^\| `([A-Z_]+)` \| (.+) \|$", table, flags=re.M))
+    frozen = {n for n in vars(settings) if n.isupper() and not n.startswith("_")}  # _X: helpers
+    assert frozen == set(provenance), "a frozen setting without its row in docs/results/README.md, or the other way round"
+    for name, record in provenance.items():
+        for path in re.findall(r"(?:docs|benches|research)/[\w./]+\.(?:md|csv|py)", record):
             assert (repo / path).exists(), f"{name}: {path} is not committed"
 
 

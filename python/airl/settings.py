@@ -2,9 +2,9 @@
 
 Everything here was chosen on tuning starts (``airl eval`` base seed 1) on the training
 track A and the tuning tracks ``random:100`` and ``random:101``, then frozen for every test
-track. ``PROVENANCE`` names the record of each
-choice; ``tests/test_package.py`` checks that every setting has one and that the record is
-committed. Torch-free, imported by the controllers, the experiment and the CLI alike.
+track. The table in ``docs/results/README.md`` names the record of each choice; a test
+checks that every setting has one and that the record is committed. Torch-free, imported
+by the controllers, the experiment and the CLI alike.
 """
 
 from __future__ import annotations
@@ -50,54 +50,8 @@ IMAGE_PLANNER: dict[str, Any] = {
 #: Per method, where its settings differ from ``IMAGE_PLANNER`` (chosen on its own tuning
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
 #: the CG, as in the paper; and it lost two validation runs with the clearance term read at
-#: every 4th step, so it reads every step (docs/clearance.md).
+#: every 4th step, so it reads every step (docs/research/clearance.md).
 METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"footprint": False, "clearance.stride": 1}}
-
-#: Which record chose each setting (a committed file, and where in it).
-PROVENANCE: dict[str, str] = {
-    "AIRL_LAYER": "docs/results/heatmap_tuning_dagger_table.md and docs/results/heatmap_tuning_dagger_runs.csv (airl reproduce "
-                  "heatmap-tuning-dagger) against docs/results/heatmap_tuning_table.md: tuning seed 1 on A, random:100 and random:101 "
-                  "at shifts 0 and 2, 4 attempts each way, by the rule written down before those runs (README); the network since "
-                  "round 2 of docs/looks.md: docs/results/validation_networks2.md (airl reproduce validation-networks-2), the "
-                  "validation suite, the layer and rule kept; the layer since round 3 of docs/looks.md: "
-                  "docs/results/costmap_score_round3.md (airl reproduce costmap-score-round3) offline, then "
-                  "docs/results/validation_round3.md (airl reproduce validation-round3), the validation suite: pool3 0.475 "
-                  "against conv4+pool3 0.375",
-    "AIRL_BINARIZE": "the same records as AIRL_LAYER",
-    "AIRL_BORDER": "the paper's (none): 4, 6 and 16 lost on the tuning cells of heatmap-tuning-dagger, "
-                   "docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger)",
-    "AIRL_ISLANDS": "the paper's (none): islands of up to 300 pixels, and every island, lost on the tuning cells (55.9 and "
-                    "52.0 m against 59.9 m), docs/results/islands_tuning_table.md and docs/results/islands_tuning_runs.csv "
-                    "(airl reproduce islands-tuning)",
-    "EXPERT_MPPI": "the noise and arithmetic every dataset and network was made with (issue 34): the expert's commands are bit for bit "
-                   "those of before the sampler and the arithmetic became settings (tests/test_sim.py)",
-    "AIRL_REDUCE": "the paper's (the mean over kernels); the decision-weighted mean and VisualBackProp are scored in docs/looks.md",
-    "AIRL_BASELINE": "the paper's (none); the training frames' per-pixel mean subtracted, and the z-score, are round 4 of "
-                     "docs/looks.md",
-    "AIRL_INVERT": "the paper's premise (the heatmap marks the borders), checked on tuning frames by cost_sign; no other was tried then",
-    "OUTSIDE_IMAGE_COST": "docs/results/outside_image.md and docs/results/outside_image_runs.csv (airl reproduce outside-image): "
-                          "Track A, tuning seed 1, attempts 0-9 each way, AIRL and ACP, 0 against 1 and 3",
-    "IMAGE_TEMPERATURE": "docs/results/temperature.md and docs/results/temperature_runs.csv (airl reproduce temperature): Track A, "
-                         "tuning seed 1, attempts 0-3 each way, AIRL with target_ess 0; in force only where target_ess is 0",
-    "IMAGE_PLANNER": "docs/planner_tuning.md and docs/results/planner_tuning_runs.csv: tuning seed 1 on A, random:100, random:101; "
-                     "re-made on the validation suite with the clearance term, every setting kept: docs/results/planner_validation.md "
-                     "(the oracle, airl reproduce planner-validation) and docs/results/planner_validation_acp.md (airl reproduce "
-                     "planner-validation-learned); "
-                     "clearance: docs/clearance.md, the validation suite: the oracle's weight and reach in "
-                     "docs/results/clearance_tuning.md (airl reproduce clearance-tuning), AIRL's and ACP's in "
-                     "docs/results/clearance_learned.md (airl reproduce clearance-learned), its stride (ClearanceCost's default) in "
-                     "docs/results/clearance_stride.md and docs/results/clearance_stride8.md (airl reproduce clearance-stride); "
-                     "dynamic_integrator: the oracle at 8 m/s "
-                     "on the validation suite, docs/results/midpoint_validation.md (airl reproduce midpoint-validation)",
-    "METHOD_PLANNER": "docs/planner_tuning.md, the airl rows (point against body); re-made on the validation suite, every setting kept: "
-                      "docs/results/planner_validation_airl.md (airl reproduce planner-validation-learned); "
-                      "for today's costmap, AIRL's every planner setting "
-                      "varied alone in docs/results/planner_tuning_dagger_table.md (airl reproduce planner-tuning-dagger): none replaced; "
-                      "clearance.stride: docs/results/clearance_stride_learned.md (airl reproduce clearance-stride-learned), AIRL "
-                      "17 of 40 at stride 4 against its stride-1 record's 19 (docs/results/validation_round3.md)",
-    "EXPERIMENT_SEED": "fixed before any run: the experiment's starts",
-    "TUNING_SEED": "fixed before any run: disjoint from the experiment's starts",
-}
 
 #: The base seed of the experiment's starts, and the one kept for tuning.
 EXPERIMENT_SEED, TUNING_SEED = 0, 1

@@ -1,4 +1,4 @@
-//! The renderer's own tests (the images' looks are tested from Python, tests/test_render.py).
+//! The renderer's own tests (the images' looks are tested from Python, tests/sim/test_render.py).
 
 use airl::world::render::noise::noise_table;
 use airl::world::render::surface::SurfaceGrid;

@@ -1,16 +1,8 @@
 """Control: the controllers behind one interface, their costmap sources, the method registry,
 and the 50 Hz drive loop."""
 
-from airl.control.controllers import (
-    OBSERVATION_KEYS,
-    SAFE_STOP,
-    E2EController,
-    ExpertController,
-    ImageMppiController,
-    ObservationError,
-    body_state,
-    check_observation,
-)
+from airl.control.controllers import SAFE_STOP, E2EController, ExpertController, ImageMppiController
+from airl.control.observation import OBSERVATION_KEYS, ObservationError, body_state, check_observation
 from airl.control.loop import drive
 from airl.control.methods import METHODS, Method, make_controller, parse_method, register
 from airl.control.sources import AcpSource, CostmapSource, ExtractorSource, RingCorridorSource, TrueCostmapSource

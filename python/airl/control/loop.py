@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from airl import DT
-from airl.control.controllers import OBSERVATION_KEYS
+from airl.control.observation import OBSERVATION_KEYS
 
 
 class _TimedRenderer:
@@ -88,7 +88,7 @@ def drive(env: Any, controller: Any, laps: float = 1.0, max_seconds: float = 120
     ``video`` writes an MP4 or GIF, ``record`` a Rerun recording (``airl.control.record``).
     ``observers`` see every step as the recorders do: ``add(step, obs, info, controller,
     action=..., total_ms=...)`` after the controller's call and before the step, then
-    ``close()``; what they keep is theirs (``benches/crash_frames.py``)."""
+    ``close()``; what they keep is theirs (``research/crash_frames.py``)."""
     from tqdm import tqdm
 
     base = env.unwrapped

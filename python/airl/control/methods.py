@@ -92,7 +92,8 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     ``labels=`` or ``costmap=`` callable, for a world without a project ``Track``) or
     ``ImageMppiController``; any other is a TypeError that lists what the method takes.
     ``seed`` is every run's: E2E IL is deterministic, so it changes nothing there."""
-    from airl.control.controllers import DEFAULT_TERM_SETTINGS, ImageMppiController, refuse_cost_settings
+    from airl.control.controllers import ImageMppiController
+    from airl.control.planner import DEFAULT_TERM_SETTINGS, refuse_cost_settings
 
     import airl
 
@@ -176,7 +177,7 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
         invert = POLARITY[polarity]
     if invert == "auto" and ahead is None:
         import airl
-        from airl.learning.costmap import ground_patch
+        from airl.learning.binarize import ground_patch
 
         if (camera.width, camera.height) != (airl.IMAGE_WIDTH, airl.IMAGE_HEIGHT):
             # The free patch just ahead of the car, as the planner's own camera sees it.

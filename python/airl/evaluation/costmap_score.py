@@ -37,7 +37,7 @@ LANE, LANE_HALF_WIDTH = (1.0, 6.0), 0.5
 
 def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
     """Pixels (H, W) whose ground point lies ``near[0]`` to ``near[1]`` m ahead (at zero roll)."""
-    from airl.learning.costmap import ground_patch
+    from airl.learning.binarize import ground_patch
 
     return ground_patch(camera, near, half_width=None)
 
@@ -79,7 +79,7 @@ def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, s
 
 def lane(camera: Any) -> np.ndarray:
     """Pixels (H, W) of the car's own lane ahead (``LANE``, ``LANE_HALF_WIDTH``)."""
-    from airl.learning.costmap import ground_patch
+    from airl.learning.binarize import ground_patch
 
     return ground_patch(camera, LANE, LANE_HALF_WIDTH)
 

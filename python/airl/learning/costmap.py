@@ -19,12 +19,10 @@ import torch
 from torch import nn
 
 from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check, settings
+from airl.learning.binarize import BINARIZE, BINARIZE_RULES, clear_islands, ground_patch, unit
 from airl.learning.network import DEPTHS, LAYERS, PanNet
 from airl.learning.pretrained import load_model
 
-#: The binarisation rules (``binarize=``). The extractor's defaults are AIRL's frozen layer
-#: and rule (``airl.settings.AIRL_LAYER``, ``AIRL_BINARIZE``); the paper's text names conv6.
-BINARIZE = ("positive", "literal", "adaptive", "otsu", "triangle", "fixed")
 #: How a layer's kernels become one heatmap (``reduce=``): the paper's mean, the max, the mean
 #: weighted by each kernel's share in the network's decision (``kernel_weights``), and
 #: VisualBackProp (Bojarski et al., ICRA 2018).
@@ -34,23 +32,6 @@ REDUCE = ("mean", "max", "weighted", "vbp")
 #: difference divided by its standard deviation (a per-pixel z-score). What it takes off is
 #: what every frame has, the zero padding's frame first among it.
 BASELINE = ("none", "subtract", "standardise")
-#: The patch ``invert="auto"`` takes as free: ground metres ahead of the CG, and half its width
-#: (m). The car drives on it in every expert frame and nearly every frame of its own.
-AHEAD, AHEAD_HALF_WIDTH = (0.8, 2.0), 0.3
-
-
-def ground_patch(camera: Any, ahead: tuple[float, float] = AHEAD, half_width: float | None = AHEAD_HALF_WIDTH) -> np.ndarray:
-    """Pixels (H, W) of ``camera`` whose ground point (at zero roll) lies ``ahead[0]`` to
-    ``ahead[1]`` m ahead and, unless ``half_width`` is None, within ``half_width`` m of the
-    car's axis."""
-    rows, cols = np.mgrid[0 : camera.height, 0 : camera.width]
-    ground, ok = camera.ground_points(np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1))
-    inside = ok & (ground[:, 0] >= ahead[0]) & (ground[:, 0] <= ahead[1])
-    if half_width is not None:
-        inside &= np.abs(ground[:, 1]) <= half_width
-    return inside.reshape(camera.height, camera.width)
-
-
 class _Stop(Exception):
     """Raised by a hook to cut a generic module's forward pass at the chosen layer."""
 
@@ -66,7 +47,7 @@ class CostmapExtractor:
       ``normalize`` then; the default scales uint8 to [0, 1]).
     - ``layer``: a layer name (``conv1`` .. ``conv6``, ``pool1`` .. ``pool3``) or one of the
       paper's depths ``"80x64"``, ``"40x32"`` (= conv6, the paper's choice), ``"20x16"``
-      (= pool3); or two or more joined by ``+`` (``"conv4+pool3"``, the frozen layers before round 3 of docs/looks.md,
+      (= pool3); or two or more joined by ``+`` (``"conv4+pool3"``, the frozen layers before round 3 of docs/research/looks.md,
       a PanNet only): each layer's kernel-reduced heatmap is resized and divided by its own
       per-image standard deviation, and the average is the heatmap.
     - ``reduce``: ``"mean"`` over kernels (the paper) or ``"max"``; ``"weighted"``: the mean
@@ -380,46 +361,15 @@ class CostmapExtractor:
             return m
         return cv2.copyMakeBorder(np.ascontiguousarray(m[b:-b, b:-b]), b, b, b, b, cv2.BORDER_REPLICATE)
 
-    @staticmethod
-    def _unit(m: np.ndarray) -> np.ndarray:
-        lo, hi = float(m.min()), float(m.max())
-        return (m - lo) / (hi - lo) if hi > lo else np.zeros_like(m)
-
     def heatmap(self, image: Any) -> np.ndarray:
         """The continuous forward heatmap, min-max normalised to [0, 1] per image, at
         ``out_size``: float32 (height, width), or (N, height, width) for a batch."""
         raw, single = self._raw(image)
-        out = np.stack([self._unit(self._framed(m)) for m in raw]).astype(np.float32)
+        out = np.stack([unit(self._framed(m)) for m in raw]).astype(np.float32)
         return out[0] if single else out
 
     def _binary(self, m: np.ndarray) -> np.ndarray:
-        rule = self.binarize
-        if rule == "positive":
-            std = float(m.std())
-            return (m > m.mean()).astype(np.float32) if std > 0 else np.zeros_like(m, np.float32)
-        if rule == "literal":
-            return (m > 0).astype(np.float32)
-        unit = self._unit(m)
-        if rule == "fixed":
-            return (unit > self.threshold).astype(np.float32)
-        u8 = np.round(unit * 255.0).astype(np.uint8)
-        if rule == "otsu":
-            _, out = cv2.threshold(u8, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
-        elif rule == "triangle":
-            _, out = cv2.threshold(u8, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_TRIANGLE)
-        else:  # adaptive: 1 where above the local Gaussian-weighted mean by `offset` levels
-            out = cv2.adaptiveThreshold(u8, 1, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY, self.block_size, -self.offset)
-        return out.astype(np.float32)
-
-    def _clear_islands(self, out: np.ndarray) -> np.ndarray:
-        if not self.islands:
-            return out
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(out.astype(np.uint8), connectivity=8)
-        w = out.shape[1]
-        x, y, bw, area = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP], stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_AREA]
-        keep = (x == 0) | (x + bw == w) | (y == 0) | (area > self.islands)
-        keep[0] = False  # the background (0) stays 0
-        return keep[labels].astype(np.float32)
+        return BINARIZE_RULES[self.binarize](m, self)
 
     def __call__(self, image: Any) -> np.ndarray:
         """The costmap for ``Mppi.command``: float32 (height, width) of exactly 0 and 1 (or the
@@ -428,7 +378,7 @@ class CostmapExtractor:
         maps = []
         for m in raw:
             m = self._framed(m)
-            maps.append(self._unit(m) if self.binarize is None else self._binary(m))
+            maps.append(unit(m) if self.binarize is None else self._binary(m))
         out = np.stack(maps).astype(np.float32, copy=False)
         if self.invert is True:
             out = 1.0 - out
@@ -439,105 +389,10 @@ class CostmapExtractor:
             flip = patch > (0.5 if self.binarize is not None else out.mean(axis=(1, 2)))
             out[flip] = 1.0 - out[flip]
         if self.islands and self.binarize is not None:  # of the cost, so after the polarity
-            out = np.stack([self._clear_islands(m) for m in out])
+            out = np.stack([clear_islands(m, self.islands) for m in out])
         return out[0] if single else out
 
     def __repr__(self) -> str:
         return (f"CostmapExtractor(layer={self.layer!r}, reduce={self.reduce!r}, binarize={self.binarize!r}, out_size={self.out_size}"
                 f"{f', invert={self.invert!r}' if self.invert else ''}{f', border={self.border}' if self.border else ''}"
                 f"{f', islands={self.islands}' if self.islands else ''}{f', baseline={self.baseline!r}' if self._baseline else ''})")
-
-
-def cost_sign(extractor: CostmapExtractor, images: Any, ahead: Any) -> bool:
-    """Whether ``extractor``'s costmap must be inverted, read off demonstrations without
-    costmap labels: in the expert's own frames the pixels ``ahead`` (a bool (H, W) mask of the
-    car's next metre of road) are free. Returns True when the costmap marks most of them as
-    cost; give it to ``CostmapExtractor(invert=...)`` or ``make_controller("airl", invert=...)``."""
-    if extractor.invert:
-        raise ValueError("extractor: give one with invert=False; cost_sign says whether to invert it")
-    ahead = np.asarray(ahead)
-    if ahead.dtype != bool or ahead.shape != extractor.out_size[::-1] or not ahead.any():
-        raise ValueError(f"ahead: expected a bool mask of shape {extractor.out_size[::-1]} with at least one pixel, got {ahead.dtype} {ahead.shape}")
-    maps = extractor(np.asarray(images))
-    if maps.ndim == 2:
-        maps = maps[None]
-    return bool(maps[:, ahead].mean() > 0.5)
-
-
-def kernel_weights(model: PanNet, images: Any, wheel_speeds: Any, layers: tuple[str, ...], output: int = 1,
-                   batch: int = 64) -> dict[str, list[float]]:
-    """Each kernel's share in the network's decision, once, over training frames: the Taylor
-    criterion (Molchanov et al., ICLR 2017) ``mean over frames of |mean over pixels of
-    a_k * d output / d a_k|``, Grad-CAM's channel weighting (Selvaraju et al., ICCV 2017)
-    with the activation kept in, so ``reduce="weighted"`` needs no backward pass at run time.
-    ``output`` 1 is the steering (the decision the costmap's borders govern), 0 the throttle.
-    ``images`` uint8 (N, H, W, 3), ``wheel_speeds`` (N, k). The model is left as it was."""
-    if not isinstance(model, PanNet):
-        raise TypeError(f"model: expected a PanNet, got {type(model).__name__}")
-    unknown = [n for n in layers if n not in LAYERS]
-    if unknown or not layers:
-        raise ValueError(f"layers: expected names from {', '.join(LAYERS)}, got {list(layers)}")
-    output = _check.integer(output, "output", 0, 1)
-    images = np.asarray(images)
-    speeds = np.asarray(wheel_speeds, np.float32)
-    if images.dtype != np.uint8 or images.ndim != 4 or images.shape[-1] != 3 or len(images) == 0:
-        raise ValueError(f"images: expected uint8 (N, H, W, 3) with N >= 1, got {images.dtype} {images.shape}")
-    if speeds.ndim != 2 or len(speeds) != len(images):
-        raise ValueError(f"wheel_speeds: expected (N, k) for N = {len(images)} images, got {speeds.shape}")
-    batch = _check.integer(batch, "batch", 1, 4096)
-    was_training = model.training
-    model.eval()
-    sums = {n: None for n in layers}
-    try:
-        for i in range(0, len(images), batch):
-            # One pass to pool3, the head's input, tapping the layers on the way.
-            *acts, pool3 = model.taps(torch.from_numpy(np.require(images[i:i + batch], requirements="CW")), (*layers, "pool3"))
-            taps = dict(zip(layers, acts))
-            for a in taps.values():
-                a.retain_grad()
-            y = model.head(pool3, torch.from_numpy(speeds[i:i + batch]))
-            model.zero_grad(set_to_none=True)
-            y[:, output].sum().backward()
-            for name, a in taps.items():
-                score = (a * a.grad).mean(dim=(2, 3)).abs().sum(dim=0).detach().double()
-                sums[name] = score if sums[name] is None else sums[name] + score
-    finally:
-        model.zero_grad(set_to_none=True)
-        model.train(was_training)
-    return {n: (s / len(images)).tolist() for n, s in sums.items()}
-
-
-def heatmap_baseline(model: PanNet, images: Any, layers: tuple[str, ...], batch: int = 64) -> dict[str, dict[str, list]]:
-    """The per-pixel mean and standard deviation of each layer's kernel-mean heatmap over
-    ``images`` (uint8 (N, H, W, 3), training frames), at the layer's resolution: what
-    ``CostmapExtractor(baseline=...)`` takes off. No label is read. The model is left as it was."""
-    if not isinstance(model, PanNet):
-        raise TypeError(f"model: expected a PanNet, got {type(model).__name__}")
-    unknown = [n for n in layers if n not in LAYERS]
-    if unknown or not layers:
-        raise ValueError(f"layers: expected names from {', '.join(LAYERS)}, got {list(layers)}")
-    images = np.asarray(images)
-    if images.dtype != np.uint8 or images.ndim != 4 or images.shape[-1] != 3 or len(images) == 0:
-        raise ValueError(f"images: expected uint8 (N, H, W, 3) with N >= 1, got {images.dtype} {images.shape}")
-    batch = _check.integer(batch, "batch", 1, 4096)
-    was_training = model.training
-    model.eval()
-    sums: dict[str, list] = {n: [0.0, 0.0] for n in layers}
-    try:
-        with torch.inference_mode():
-            for i in range(0, len(images), batch):
-                x = torch.from_numpy(np.require(images[i:i + batch], requirements="CW")).permute(0, 3, 1, 2)
-                for name, act in zip(layers, model.taps(x, tuple(layers))):
-                    m = act.mean(dim=1).double()
-                    sums[name][0] = sums[name][0] + m.sum(dim=0)
-                    sums[name][1] = sums[name][1] + (m * m).sum(dim=0)
-    finally:
-        model.train(was_training)
-    out = {}
-    for name, (s1, s2) in sums.items():
-        mean = s1 / len(images)
-        std = (s2 / len(images) - mean * mean).clamp(min=0).sqrt()
-        # float32's precision is what the extractor reads: seven digits keep the JSON small.
-        short = lambda m: [[float(f"{v:.7g}") for v in row] for row in m.tolist()]  # noqa: E731
-        out[name] = {"mean": short(mean), "std": short(std)}
-    return out

@@ -1,7 +1,9 @@
-"""The bundled weights: the CPU preset trained on Track A data only (see docs/learning.md,
-"Bundled weights", for the commands, seeds and data that rebuild each). The package carries
-the networks a documented method loads by default; the networks of past experiments live in a
-checkout's ``weights/`` folder and are found by name from there."""
+"""The bundled weights (docs/learning.md, "Bundled weights", names the commands, seeds and
+data that rebuild each). The package carries the networks a documented method loads by
+default; any other network is named by its path (``CostmapExtractor("weights/pan-cpu-A-aug")``),
+or by name from a folder given explicitly in ``AIRL_WEIGHTS`` (a checkout's ``weights/``, the
+networks of past experiments, which ``airl reproduce`` sets for its steps). Nothing is looked
+for around the working directory."""
 
 from __future__ import annotations
 
@@ -22,18 +24,30 @@ NAME = "pan-cpu-looks60k-aug-e8"
 
 
 #: The ACP checkpoint the plain ``acp`` method loads: the one trained on the same data as
-#: ``NAME`` (docs/looks.md, "ACP on the across-looks data"); ``acp-A`` is the A-only one.
+#: ``NAME`` (docs/research/looks.md, "ACP on the across-looks data"); ``acp-A`` is the A-only one.
 ACP_NAME = "acp-looks60k"
 
-#: The folder of a checkout that keeps the networks of past experiments, outside the package
-#: (so the wheel carries only what a documented method loads by default).
-ARCHIVE = "weights"
+#: The environment variable naming a folder of further networks, found there by name (a
+#: checkout's ``weights/``). Explicit: where it is unset, only bundled networks have names.
+ARCHIVE_ENV = "AIRL_WEIGHTS"
+
+
+def _as_path(name: str) -> Path | None:
+    """The stem of the checkpoint ``name`` points to, where it is a path (it holds a folder
+    separator or ends in .safetensors) and the checkpoint exists; None for a plain name."""
+    if "/" not in name and os.sep not in name and not name.endswith(".safetensors"):
+        return None
+    stem = Path(name[: -len(".safetensors")] if name.endswith(".safetensors") else name)
+    return stem if stem.with_suffix(".safetensors").is_file() else None
 
 
 def weights_path(name: str = NAME) -> Path:
-    """The stem of a checkpoint (``.safetensors`` plus ``.json``) by name: one in the package,
-    else one in the archive of the checkout around the working directory; where neither has
-    it, the package's place for it."""
+    """The stem of a checkpoint (``.safetensors`` plus ``.json``): ``name`` itself where it is
+    a checkpoint's path, else one in the package by name, else one in ``AIRL_WEIGHTS``; where
+    none has it, the package's place for it."""
+    path = _as_path(name)
+    if path is not None:
+        return path
     packaged = Path(str(resources.files("airl") / "weights" / name))
     if packaged.with_suffix(".safetensors").is_file():
         return packaged
@@ -44,12 +58,14 @@ def weights_path(name: str = NAME) -> Path:
 
 
 def _archive() -> Path | None:
-    """``weights/`` of the airl checkout at or above the working directory, if any."""
-    here = Path.cwd().resolve()
-    for p in (here, *here.parents):
-        if (p / ARCHIVE).is_dir() and (p / "pyproject.toml").is_file() and (p / "python" / "airl").is_dir():
-            return p / ARCHIVE
-    return None
+    """The folder ``AIRL_WEIGHTS`` names, if set; a ValueError naming it where it is no folder."""
+    folder = os.environ.get(ARCHIVE_ENV)
+    if not folder:
+        return None
+    if not Path(folder).is_dir():
+        raise ValueError(f"{ARCHIVE_ENV}={folder!r}: not a folder (it names the folder of further networks, "
+                         "a checkout's weights/)")
+    return Path(folder)
 
 
 def _networks(folder: Path | None, acp: bool = False) -> list[str]:
@@ -59,7 +75,7 @@ def _networks(folder: Path | None, acp: bool = False) -> list[str]:
 
 
 def bundled_acp() -> list[str]:
-    """The names of the ACP checkpoints in the package and in the checkout's archive."""
+    """The names of the ACP checkpoints in the package and in ``AIRL_WEIGHTS``."""
     package = _networks(Path(str(resources.files("airl") / "weights")), acp=True)
     return package + [n for n in _networks(_archive(), acp=True) if n not in package]
 
@@ -79,25 +95,28 @@ def bundled() -> list[str]:
 
 
 def archived() -> list[str]:
-    """The names of the E2E networks in the archive of the checkout around the working
-    directory (``weights/``): the networks of past experiments, readable by name from a checkout."""
+    """The names of the E2E networks in the folder ``AIRL_WEIGHTS`` names (none where it is
+    unset): the networks of past experiments, readable by name."""
     return [n for n in _networks(_archive()) if n not in bundled()]
 
 
 def check_bundled(name: str) -> str:
-    """``name`` if it is a bundled or archived network's, else a ValueError listing them."""
+    """``name`` if it is a bundled or archived network's, or a checkpoint's path; else a
+    ValueError listing them."""
     if not isinstance(name, str):
-        raise TypeError(f"weights: expected a network's name (str), got {type(name).__name__}")
-    if name not in bundled() and name not in archived():
+        raise TypeError(f"weights: expected a network's name or a checkpoint's path (str), got {type(name).__name__}")
+    if _as_path(name) is None and name not in bundled() and name not in archived():
         known = ", ".join(bundled()) or "none"
-        more = f"; in this checkout's {ARCHIVE}/: {', '.join(archived())}" if archived() else (
-            f"; past experiments' networks are in a checkout's {ARCHIVE}/ folder (run from the checkout)")
+        more = (f"; in {ARCHIVE_ENV} ({os.environ[ARCHIVE_ENV]}): {', '.join(archived())}" if archived() else
+                f"; name another network by its checkpoint's path (weights/{name}), or set {ARCHIVE_ENV} to the "
+                "folder that holds it (a checkout's weights/)")
         raise ValueError(f"weights {name!r}: no such bundled network; the bundled ones are {known}{more}")
     return name
 
 
 def pretrained(name: str = NAME) -> PanNet:
-    """A bundled (or, from a checkout, archived) E2E network by name (default ``NAME``), in eval mode."""
+    """A bundled or archived E2E network by name (default ``NAME``), or one by its checkpoint's
+    path, in eval mode."""
     return load_checkpoint(weights_path(check_bundled(name)))
 
 
@@ -118,7 +137,8 @@ def load_model(model_or_checkpoint: Any) -> PanNet:
         return model_or_checkpoint
     if model_or_checkpoint == "pretrained":
         return pretrained()
-    if isinstance(model_or_checkpoint, str) and (model_or_checkpoint in bundled() or model_or_checkpoint in archived()):
+    if isinstance(model_or_checkpoint, str) and _as_path(model_or_checkpoint) is None and (
+            model_or_checkpoint in bundled() or model_or_checkpoint in archived()):
         return pretrained(model_or_checkpoint)
     if isinstance(model_or_checkpoint, (str, os.PathLike)):
         return load_checkpoint(model_or_checkpoint)

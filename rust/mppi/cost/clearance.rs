@@ -30,7 +30,7 @@ pub const MAX_STRIDE: usize = 16;
 /// distances are u16 (181^2 + 180^2 < 2^16).
 pub const MAX_REACH_CELLS: usize = 180;
 
-/// The defaults were chosen on the validation suite with the oracle (`docs/clearance.md`): the
+/// The defaults were chosen on the validation suite with the oracle (`docs/research/clearance.md`): the
 /// weight and reach, then the stride.
 #[derive(Clone, Debug)]
 pub struct ClearanceCost {
@@ -48,7 +48,7 @@ pub struct ClearanceCost {
     pub extent: f32,
     /// A rollout is read at steps k - 1, 2k - 1, ... (so its last step is read when k divides
     /// the horizon), each lookup counted k times; 1 reads every step. The default 4 was
-    /// chosen on the validation suite with the oracle (`docs/clearance.md`).
+    /// chosen on the validation suite with the oracle (`docs/research/clearance.md`).
     pub stride: usize,
     /// This control step's costs, built by `observe` (start from `ClearanceGrid::default()`).
     pub grid: ClearanceGrid,

@@ -1,0 +1,62 @@
+"""A markdown table of an ``airl costmap-score`` CSV, one row per method: precision, recall
+and IoU averaged over the cells (track x shift x offset), the worst cell's IoU, the lane's
+false cost averaged over the cells (where the file has it), and each cell's IoU.
+
+    python research/score_table.py results/score/costmap_score.csv --markdown table.md [--sort iou]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections import defaultdict
+
+import numpy as np
+
+from _records import emit
+
+
+def cell(r: dict) -> str:
+    """A cell's name: the track, its shift and its offset (files before the offset column
+    read as on the path)."""
+    offset = float(r.get("offset") or 0.0)
+    return r["track"] + (f" s{r['shift']}" if str(r["shift"]) != "0" else "") + (f" {offset:+g} m" if offset else "")
+
+
+def table(rows: list[dict], sort: str | None = None) -> str:
+    by: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        by[r["method"]].append(r)
+    cells = list(dict.fromkeys(cell(r) for r in rows))
+    mean = lambda rs, k: float(np.nanmean([float(r[k]) for r in rs]))  # noqa: E731
+    order = list(by)
+    if sort:
+        order.sort(key=lambda m: -mean(by[m], sort))
+    # Files before the lane's column have none, and their tables stay as they were.
+    lane = any(r.get("lane_false_cost") not in (None, "") for r in rows)
+    head = ["method", "precision", "recall", "IoU", "worst IoU"] + (["lane false cost"] if lane else []) + [f"IoU {c}" for c in cells]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for m in order:
+        rs = by[m]
+        per = {cell(r): float(r["iou"]) for r in rs}
+        vals = [mean(rs, "precision"), mean(rs, "recall"), mean(rs, "iou"), min(per.values())] + ([mean(rs, "lane_false_cost")] if lane else [])
+        lines.append("| " + " | ".join([f"`{m}`"] + [f"{v:.3f}" for v in vals] + [f"{per.get(c, float('nan')):.2f}" for c in cells]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("csv", nargs="+", help="costmap_score.csv files (rows are joined)")
+    p.add_argument("--markdown", help="write the table here (default: print it)")
+    p.add_argument("--sort", choices=["precision", "recall", "iou"], help="sort the methods by this mean (default: as they come)")
+    args = p.parse_args(argv)
+    rows = [r for path in args.csv for r in csv.DictReader(open(path))]
+    if not rows:
+        print("no rows", file=sys.stderr)
+        return 1
+    return emit(table(rows, args.sort), args.markdown)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
