@@ -149,9 +149,9 @@ def main() -> None:
     from airl.settings import planner_settings
 
     for method in ("airl", "oracle"):
-        planner = image_mppi(camera, planner=planner_settings(method))
+        planner = image_mppi(camera, settings=planner_settings(method))
         med, lo, hi = timed(lambda: planner.command(state, costmap), args.repeats)
-        rows.append((f"airl: the {method} planner ({'footprint' if planner_settings(method)['footprint'] else 'CG'}, target ESS), K={K}, T={T}", med, lo, hi, med / (K * T)))
+        rows.append((f"airl: the {method} planner ({'footprint' if planner_settings(method)['crash.footprint'] else 'CG'}, target ESS), K={K}, T={T}", med, lo, hi, med / (K * T)))
 
     try:
         import torch

@@ -30,8 +30,8 @@ from airl.control.planner import image_mppi
 from airl.settings import planner_settings
 camera = airl.Camera(); costmap = corridor_costmap(camera); state = np.array([0, 0, 0, 0, 5.0, 0, 0])
 makers = {"command": lambda: airl.Mppi(airl.MppiConfig(), camera=camera),
-          "airl": lambda: image_mppi(camera, planner=planner_settings("airl")),
-          "oracle": lambda: image_mppi(camera, planner=planner_settings("oracle"))}
+          "airl": lambda: image_mppi(camera, settings=planner_settings("airl")),
+          "oracle": lambda: image_mppi(camera, settings=planner_settings("oracle"))}
 out = {"cpu": cpu_name(), "simd": airl.build_info()["simd"]}
 for name, make in makers.items():
     m = make()

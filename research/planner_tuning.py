@@ -20,20 +20,20 @@ import numpy as np
 
 #: name -> overrides of IMAGE_PLANNER. "point" is the paper's cost (the CG alone).
 VARIANTS = {
-    "point": "footprint=0",
-    "body": "footprint=1",
-    "body+ess100": "footprint=1 target_ess=100",
-    "body+ess400": "footprint=1 target_ess=400",
-    "body+iter2": "footprint=1 iterations=2",
-    "body+delay1": "footprint=1 delay_steps=1",
-    "body+memory10": "footprint=1 memory=10",
-    "body+dynamic": "footprint=1 model=dynamic",
-    "point+ess100": "footprint=0 target_ess=100",
-    "point+ess400": "footprint=0 target_ess=400",
-    "point+iter2": "footprint=0 iterations=2",
-    "point+delay1": "footprint=0 delay_steps=1",
-    "point+memory10": "footprint=0 memory=10",
-    "point+dynamic": "footprint=0 model=dynamic",
+    "point": "crash.footprint=0",
+    "body": "crash.footprint=1",
+    "body+ess100": "crash.footprint=1 mppi.target_ess=100",
+    "body+ess400": "crash.footprint=1 mppi.target_ess=400",
+    "body+iter2": "crash.footprint=1 mppi.iterations=2",
+    "body+delay1": "crash.footprint=1 mppi.delay_steps=1",
+    "body+memory10": "crash.footprint=1 crash.memory=10",
+    "body+dynamic": "crash.footprint=1 model.name=dynamic",
+    "point+ess100": "crash.footprint=0 mppi.target_ess=100",
+    "point+ess400": "crash.footprint=0 mppi.target_ess=400",
+    "point+iter2": "crash.footprint=0 mppi.iterations=2",
+    "point+delay1": "crash.footprint=0 mppi.delay_steps=1",
+    "point+memory10": "crash.footprint=0 crash.memory=10",
+    "point+dynamic": "crash.footprint=0 model.name=dynamic",
 }
 
 

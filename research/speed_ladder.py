@@ -5,7 +5,7 @@ kept under ``--out/vV`` (a stopped sweep resumes); then one table per speed and 
     python research/speed_ladder.py --out results/ladder --rung 8:A,B:20 --rung 8:C,random:7:10 \\
         --rung 6.5:A,B,C,random:7:5 --csv docs/results/speed_ladder_runs.csv --markdown docs/results/speed_ladder_table.md
 
-A rung is SPEED:TRACK,TRACK...:ATTEMPTS (attempts per direction). ``--set model=dynamic
+A rung is SPEED:TRACK,TRACK...:ATTEMPTS (attempts per direction). ``--set model.name=dynamic
 --label dynamic`` plans with the dynamic model. ``--table-from RUNS.csv ...`` prints the
 table of committed runs (``desired_speed`` and ``planner`` columns).
 """

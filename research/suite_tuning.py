@@ -4,7 +4,7 @@ one table of the suite's score (laps finished per cell, cells weighed equally) a
 cross-track error per variant and method.
 
     python research/suite_tuning.py --out results/clearance --methods oracle --shift 0 --attempts 1 \\
-        --variants none=clearance=0 w1r1.5=clearance=1,clearance.reach=1.5 --markdown docs/results/clearance_tuning.md
+        --variants none=clearance.weight=0 w1r1.5=clearance.weight=1,clearance.reach=1.5 --markdown docs/results/clearance_tuning.md
 
 ``--table-from RUNS.csv`` prints the table of committed runs (a ``variant`` column, or the
 runs.csv of one ``airl eval`` whose methods are the candidates).

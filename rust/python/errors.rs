@@ -34,3 +34,13 @@ pub fn type_error(what: &str, expected: &str, got: impl std::fmt::Display) -> Py
 pub fn value_error(what: &str, expected: &str, got: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{what}: expected {expected}, got {got}"))
 }
+
+/// An argument that moved: its old name, and where it lives now.
+pub fn moved(old: &str, now: &str) -> PyErr {
+    PyTypeError::new_err(format!("{old}: {now}"))
+}
+
+/// Two arguments given together where one would be ignored.
+pub fn clash(what: &str, why: &str) -> PyErr {
+    PyValueError::new_err(format!("{what}: {why}"))
+}

@@ -10,7 +10,7 @@ use super::costmap::PyWorldMap;
 use super::convert::{image_f32, state_arg, to_numpy, Arg};
 use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;
-use super::errors::{type_error, value_error};
+use super::errors::{clash, moved, type_error, value_error};
 use airl::costmap::ImageCostmap;
 use airl::dynamics::{BicycleModel, State, VehicleParams};
 use airl::mppi::{Arithmetic, Mppi, MppiConfig, Sampler};
@@ -60,7 +60,20 @@ super::convert::py_config! {
 impl PyMppiConfig {
     /// `MppiConfig(desired_speed=...)`, from before the cost terms carried their parameters:
     /// kept for a `Mppi` built without `costs`, whose speed term then takes it.
+    /// The cost terms' other old fields point to the term that owns them now.
     fn legacy_field(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let new_home = match key {
+            "speed_coeff" => Some("SpeedCost(coeff=...)"),
+            "crash_coeff" => Some("ImageCrashCost(coeff=...)"),
+            "crash_sticky" => Some("ImageCrashCost(sticky=...)"),
+            _ => None,
+        };
+        if let Some(term) = new_home {
+            return Err(moved(
+                &format!("MppiConfig({key}=...)"),
+                &format!("the cost terms carry their parameters now; give {term} in Mppi(config, model, costs=[...])"),
+            ));
+        }
         if key != "desired_speed" {
             return Ok(false);
         }
@@ -120,6 +133,12 @@ impl PyMppi {
                 Mppi::with_costs(config, model, camera, world_map, terms).py()?
             }
             None => Mppi::new(config, model, camera, world_map).py()?,
+            Some(_) if legacy_speed.is_some() => {
+                return Err(clash(
+                    "costs",
+                    "the given terms are the whole cost, so the config's desired_speed (MppiConfig(desired_speed=...)) would be ignored; give it to the speed term: SpeedCost(desired_speed=...)",
+                ))
+            }
             Some(list) => Mppi::with_costs(config, model, camera, world_map, cost_terms(list)?).py()?,
         };
         Ok(Self { inner: Mutex::new(inner) })

@@ -168,24 +168,85 @@ def test_costs_given_with_the_default_terms_settings_are_refused():
 
     costs = [SpeedCost(desired_speed=3.0), ImageCrashCost()]
     with pytest.raises(ValueError, match="costs: .*crash.coeff"):
-        make_controller("acp", planner={"crash.coeff": 2.0}, costs=costs)
-    with pytest.raises(ValueError, match="costs: .*footprint"):
-        make_controller("acp", planner={"footprint": False}, costs=costs)
+        make_controller("acp", settings={"crash.coeff": 2.0}, costs=costs)
+    with pytest.raises(ValueError, match="costs: .*crash.footprint"):
+        make_controller("acp", settings={"crash.footprint": False}, costs=costs)
     with pytest.raises(ValueError, match="costs: .*desired_speed"):
         make_controller("acp", desired_speed=3.0, costs=costs)
-    with pytest.raises(ValueError, match="costs: .*speed.desired_speed"):
-        ImageMppiController(FlakyCostmap([]), planner={"speed.desired_speed": 2.0}, costs=costs)
+    for key in ("speed.desired_speed", "crash.footprint", "crash.outside_cost", "crash.memory", "clearance.weight"):
+        with pytest.raises(ValueError, match=f"ImageMppiController: costs: .*{key}"):
+            ImageMppiController(FlakyCostmap([]), settings={key: 2.0}, costs=costs)
     # With a track, its v_d is not a conflict: the given terms carry their own.
     c = make_controller("acp", track="B", costs=costs)
     assert c(observation()).shape == (2,)
     # A method's own setting of a default term (AIRL's clearance stride) is no conflict either:
     # the given terms replace the defaults; the caller's own setting of one still is.
     with pytest.raises(ValueError, match="costs: .*clearance.stride"):
-        make_controller("oracle", track="B", planner={"clearance.stride": 2}, costs=costs)
+        make_controller("oracle", track="B", settings={"clearance.stride": 2}, costs=costs)
     from airl.control.methods import settings_in_force
 
     record = settings_in_force("acp", None, costs=costs)
-    assert "crash.coeff" not in record and "footprint" not in record and len(record["costs"]) == 2
+    assert record["crash.coeff"] == 0.9 and record["crash.footprint"] is False and len(record["costs"]) == 2
+    assert not any(k.startswith("clearance.") for k in record)  # no clearance term is in force
+    assert record == make_controller("acp", track="B", costs=costs).settings_in_force
+
+
+def test_objects_given_beside_settings_refuse_the_settings_they_replace():
+    import airl
+    from airl.costs import SpeedCost
+
+    with pytest.raises(ValueError, match="model: .*model.name"):
+        ImageMppiController(FlakyCostmap([]), settings={"model.name": "dynamic"}, model=airl.BicycleModel())
+    with pytest.raises(ValueError, match="mppi_config: .*mppi.num_samples, num_threads"):
+        ImageMppiController(FlakyCostmap([]), settings={"mppi.num_samples": 64}, mppi_config=airl.MppiConfig(), num_threads=1)
+    with pytest.raises(ValueError, match="extractor.layer: they set the costmap source's extractor"):
+        ImageMppiController(FlakyCostmap([]), settings={"extractor.layer": "conv6"})
+    with pytest.raises(ValueError, match="planner: is the old name of settings="):
+        ImageMppiController(FlakyCostmap([]), settings={}, planner={})
+    with pytest.warns(DeprecationWarning, match=r"planner=\) is now settings="):
+        old = ImageMppiController(FlakyCostmap([]), planner={"memory": 2})
+    assert old.costs[1].memory == 2 and old.settings == {"crash.memory": 2}
+    # The model given takes effect; so does the config's desired speed refused beside costs= in Rust.
+    c = ImageMppiController(FlakyCostmap([]), model=airl.BicycleModel("dynamic"))
+    assert c.settings_in_force["model.name"] == "dynamic"
+    with pytest.warns(DeprecationWarning):
+        legacy = airl.MppiConfig(desired_speed=3.0)
+    with pytest.raises(ValueError, match="costs: .*SpeedCost"):
+        airl.Mppi(legacy, camera=airl.Camera(), costs=[SpeedCost()])
+    for old_field, term in (("speed_coeff", "SpeedCost"), ("crash_coeff", "ImageCrashCost"), ("crash_sticky", "ImageCrashCost")):
+        with pytest.raises(TypeError, match=f"{old_field}.*{term}"):
+            airl.MppiConfig(**{old_field: 1.0})
+    from airl.control.controllers import E2EController
+
+    with pytest.raises(TypeError, match="network="):
+        E2EController(model="pretrained")
+
+
+def test_the_ego_mask_is_a_setting_and_the_auto_patch_may_not_lie_on_it(tmp_path):
+    import airl
+    from airl.learning.network import NetConfig, PanNet
+    from airl.settings import parse_settings
+
+    top = airl.Camera.top_down((6.0, 6.0), (48.0, 80.0), (96, 96))
+    mask = np.zeros((96, 96), np.uint8)
+    mask[60:80, 40:56] = 1
+    np.save(tmp_path / "ego.npy", mask)
+    given = parse_settings([f"crash.ego_mask={tmp_path / 'ego.npy'}"])
+    c = ImageMppiController(FlakyCostmap([]), camera=top, settings=given)
+    assert c.costs[1].ego_mask.sum() == mask.sum() and "320 pixels" in c.settings_in_force["crash.ego_mask"]
+    with pytest.raises(ValueError, match="crash.ego_mask=.*npy"):
+        parse_settings([f"crash.ego_mask={tmp_path / 'none.npy'}"])
+    net = PanNet(NetConfig(width=0.25, height=96, image_width=96)).eval()
+    ahead = np.zeros((96, 96), np.uint8)
+    ahead[70:75, 44:52] = 1  # on the car's drawn body
+    with pytest.raises(ValueError, match="ahead: .*40 pixels of the ego mask"):
+        make_controller("airl", network=net, camera=top, invert="auto", ahead=ahead, settings={"crash.ego_mask": mask})
+    ahead[:] = 0
+    ahead[20:30, 40:56] = 1  # road beyond it: a 0/1 mask is taken as ahead= as it is as ego_mask=
+    ok = make_controller("airl", network=net, camera=top, invert="auto", ahead=ahead, settings={"crash.ego_mask": mask})
+    assert ok.source.extractor.ahead.sum() == 160
+    with pytest.raises(ValueError, match="extractor.border: the keyword border= is given too"):
+        make_controller("airl", network=net, camera=top, border=1, settings={"extractor.border": 2})
 
 
 def test_a_network_of_another_size_names_the_camera_and_takes_auto_polarity():
@@ -261,12 +322,12 @@ def test_drive_cli_set_changes_the_planner_and_writes_what_was_in_force(tmp_path
 
     out = tmp_path / "oracle.gif"
     done = subprocess.run([sys.executable, "-m", "airl.cli", "drive", "--track", "B", "--method", "oracle", "--seconds", "0.3",
-                           "--set", "mppi.num_samples=512", "footprint=0", "--video", str(out), "--quiet"], capture_output=True, text=True)
+                           "--set", "mppi.num_samples=512", "crash.footprint=0", "--video", str(out), "--quiet"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert "settings: mppi.num_samples=512, footprint=False" in done.stdout
+    assert "settings: mppi.num_samples=512, crash.footprint=False" in done.stdout
     record = json.loads(out.with_suffix(".settings.json").read_text())["methods"]["oracle"]
-    assert record["mppi.num_samples"] == 512 and record["footprint"] is False and record["crash.coeff"] == 0.9
-    for bad, match in ((["nope=1"], "KEY one of footprint"), (["mppi.num_samples=many"], "not an int")):
+    assert record["mppi.num_samples"] == 512 and record["crash.footprint"] is False and record["crash.coeff"] == 0.9
+    for bad, match in ((["nope=1"], "KEY one of crash.footprint"), (["mppi.num_samples=many"], "not an int")):
         r = subprocess.run([sys.executable, "-m", "airl.cli", "drive", "--method", "oracle", "--no-video", "--set", *bad],
                            capture_output=True, text=True)
         assert r.returncode == 2 and match in r.stderr, r.stderr
@@ -290,8 +351,6 @@ def test_acp_controller_plans_on_its_own_costmap():
 
 
 def test_acp_names_its_weights_and_the_plain_method_pairs_with_the_default_network():
-    import torch
-
     from airl.learning.acp import load_acp
     from airl.learning.pretrained import ACP_NAME, bundled_acp, weights_path
 

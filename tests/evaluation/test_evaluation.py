@@ -172,37 +172,59 @@ def test_planner_overrides_are_typed_and_checked():
     from airl.evaluation.experiment import plan
     from airl.settings import parse_planner
 
-    assert parse_planner(["footprint=0", "target_ess=200", "iterations=2", "model=dynamic"]) == {
-        "footprint": False, "target_ess": 200.0, "iterations": 2, "model": "dynamic"}
-    for bad, match in ((["speed=3"], "KEY one of footprint"), (["footprint=maybe"], "not a bool"), (["iterations=two"], "not an int"),
-                       (["target_ess"], "expected KEY=VALUE"), (["mppi.noise_std=0.3"], "2 comma-separated numbers"),
-                       (["mppi.seed=3"], "KEY one of"), (["speed.desired_speed=fast"], "not a number")):
+    assert parse_planner(["crash.footprint=0", "mppi.target_ess=200", "mppi.iterations=2", "model.name=dynamic"]) == {
+        "crash.footprint": False, "mppi.target_ess": 200.0, "mppi.iterations": 2, "model.name": "dynamic"}
+    for bad, match in ((["speed=3"], "KEY one of crash.footprint"), (["crash.footprint=maybe"], "not a bool"),
+                       (["mppi.iterations=two"], "not an int"), (["mppi.target_ess"], "expected KEY=VALUE"),
+                       (["mppi.noise_std=0.3"], "2 comma-separated numbers"), (["mppi.seed=3"], "KEY one of"),
+                       (["speed.desired_speed=fast"], "not a number"), (["crash.memory=1", "crash.memory=2"], "given twice")):
         with pytest.raises(ValueError, match=match):
             parse_planner(bad)
-    specs = plan(["oracle"], ["B"], ["ccw"], 1, 1.0, planner={"target_ess": 100.0, "mppi.noise_std": [0.3, 0.2]})
-    assert specs[0].planner == (("mppi.noise_std", (0.3, 0.2)), ("target_ess", 100.0))  # hashable: the cache's key
+    specs = plan(["oracle"], ["B"], ["ccw"], 1, 1.0, planner={"mppi.target_ess": 100.0, "mppi.noise_std": [0.3, 0.2]})
+    assert specs[0].planner == (("mppi.noise_std", (0.3, 0.2)), ("mppi.target_ess", 100.0))  # hashable: the cache's key
     hash(specs[0])
 
 
+def test_old_setting_names_still_work_with_a_warning_naming_the_new_key():
+    from airl.settings import RENAMED, canonical, parse_settings
+
+    with pytest.warns(DeprecationWarning, match="'footprint' is now 'crash.footprint'"):
+        assert parse_settings(["footprint=0", "target_ess=200"]) == {"crash.footprint": False, "mppi.target_ess": 200.0}
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="given twice"):
+        parse_settings(["clearance=1", "clearance.weight=2"])
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="one setting"):
+        canonical({"model": "dynamic", "model.name": "dynamic"})
+    assert set(RENAMED.values()) <= set(__import__("airl.settings", fromlist=["x"]).setting_names())
+
+
+def test_eval_cli_old_planner_option_warns_and_may_not_repeat_a_set_key(tmp_path, capsys):
+    from airl.cli import main
+
+    args = ["eval", "--out", str(tmp_path / "e"), "--methods", "oracle", "--tracks", "B", "--attempts", "0"]
+    with pytest.warns(DeprecationWarning, match="--planner is now --set"):
+        assert main([*args, "--planner", "crash.footprint=0", "--set", "crash.footprint=1"]) == 2
+    assert "given twice" in capsys.readouterr().err and not (tmp_path / "e").exists()
+
+
 def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
-    from airl.control.planner import image_costs
     from airl.control.methods import make_controller, settings_in_force
     from airl import settings
     from airl.settings import parse_settings, setting_names
 
     given = parse_settings(["mppi.num_samples=256", "mppi.noise_std=0.2,0.1", "crash.coeff=0.5", "speed.coeff=2.5",
-                            "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "target_ess=100",
+                            "speed.desired_speed=3", "extractor.layer=conv6", "extractor.binarize=otsu", "mppi.target_ess=100",
                             "mppi.actuator_lag=0.1", "extractor.border=4", "extractor.islands=200"])
-    c = make_controller("airl", planner=given, desired_speed=5.0)
+    c = make_controller("airl", settings=given, desired_speed=5.0)
     cfg = c.mppi.config
     assert cfg.num_samples == 256 and cfg.target_ess == 100.0 and np.allclose(cfg.noise_std, [0.2, 0.1])
     assert np.isclose(cfg.actuator_lag, 0.1)
     assert (c.source.extractor.layer, c.source.extractor.binarize, c.source.extractor.border) == ("conv6", "otsu", 4)
     assert c.source.extractor.islands == 200
-    speed, crash, clearance = image_costs(5.0, c.planner)
+    speed, crash, clearance = c.costs
     assert np.isclose(speed.coeff, 2.5) and np.isclose(speed.desired_speed, 3.0)  # given, it wins over the track's
-    assert clearance.weight == settings.IMAGE_PLANNER["clearance"] and len(image_costs(5.0, {"clearance": 0.0})) == 2
+    assert clearance.weight == settings.IMAGE_PLANNER["clearance.weight"]
     assert np.isclose(crash.coeff, 0.5) and crash.footprint is None  # AIRL's own: the CG
+    assert len(make_controller("airl", settings={"clearance.weight": 0.0}, desired_speed=5.0).costs) == 2
     # Nothing given: the frozen values, read from the Rust defaults.
     plain = make_controller("airl", desired_speed=5.0)
     assert plain.mppi.config.num_samples == setting_names()["mppi.num_samples"] == 2048
@@ -210,14 +232,14 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE, settings.AIRL_BORDER) == ("pool3", "otsu", 0)
     assert plain.source.extractor.islands == settings.AIRL_ISLANDS == 0
     force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
-    assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["footprint"] is False
+    assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["crash.footprint"] is False
     assert "extractor.layer" not in settings_in_force("acp") and settings_in_force("e2e") == {}
     for method, bad, match in (("acp", {"extractor.layer": "conv6"}, "no feature extractor"),
                                ("airl:conv4:otsu", {"extractor.layer": "conv6"}, "already names it"),
                                ("e2e", {"crash.coeff": 0.5}, "not an image-space method"),
                                ("airl", {"nope": 1}, "unknown")):
         with pytest.raises(ValueError, match=match):
-            make_controller(method, planner=bad, desired_speed=5.0)
+            make_controller(method, settings=bad, desired_speed=5.0)
 
 
 def test_the_planners_motion_model_and_arithmetic_are_settings():
@@ -226,18 +248,21 @@ def test_the_planners_motion_model_and_arithmetic_are_settings():
 
     plain = make_controller("oracle", desired_speed=5.0, track="A")
     assert plain.mppi.model.kind == "kinematic" and plain.mppi.config.arithmetic == "fast"
-    given = parse_settings(["model=dynamic", "dynamic_integrator=midpoint", "mppi.arithmetic=exact"])
-    c = make_controller("oracle", planner=given, desired_speed=5.0, track="A")
+    given = parse_settings(["model.name=dynamic", "model.integrator=midpoint", "mppi.arithmetic=exact"])
+    c = make_controller("oracle", settings=given, desired_speed=5.0, track="A")
     assert (c.mppi.model.kind, c.mppi.model.integrator, c.mppi.config.arithmetic) == ("dynamic", "midpoint", "exact")
     # The dynamic planner's own default: the midpoint rule (the simulator steps RK4).
-    dyn = make_controller("oracle", planner=parse_settings(["model=dynamic"]), desired_speed=5.0, track="A")
+    dyn = make_controller("oracle", settings=parse_settings(["model.name=dynamic"]), desired_speed=5.0, track="A")
     assert dyn.mppi.model.integrator == "midpoint"
-    # The kinematic model keeps its semi-implicit Euler whatever the dynamic one is given.
-    kin = make_controller("oracle", planner=parse_settings(["dynamic_integrator=midpoint"]), desired_speed=5.0, track="A")
-    assert kin.mppi.model.integrator == "semi_implicit_euler"
-    for bad, match in ((["model=dynamic", "dynamic_integrator=rk5"], "dynamic_integrator"), (["mppi.arithmetic=quick"], "arithmetic")):
+    # The kinematic model keeps its semi-implicit Euler unless model.integrator is given: then it
+    # takes effect there too (the old dynamic_integrator was ignored on the kinematic model).
+    assert make_controller("oracle", desired_speed=5.0, track="A").mppi.model.integrator == "semi_implicit_euler"
+    kin = make_controller("oracle", settings=parse_settings(["model.integrator=midpoint"]), desired_speed=5.0, track="A")
+    assert kin.mppi.model.integrator == "midpoint"
+    for bad, match in ((["model.name=dynamic", "model.integrator=rk5"], "model.integrator"), (["mppi.arithmetic=quick"], "arithmetic"),
+                       (["model.name=boat"], "model.name")):
         with pytest.raises(ValueError, match=match):
-            make_controller("oracle", planner=parse_settings(bad), desired_speed=5.0, track="A")
+            make_controller("oracle", settings=parse_settings(bad), desired_speed=5.0, track="A")
 
 
 @pytest.mark.slow
@@ -250,7 +275,7 @@ def test_eval_set_records_the_settings_and_refuses_other_ones(tmp_path):
     assert done.returncode == 0, done.stderr
     assert json.loads((tmp_path / "eval.json").read_text())["planner"] == {"mppi.num_samples": 512, "crash.coeff": 0.8}
     record = json.loads((tmp_path / "settings.json").read_text())["methods"]
-    assert record["oracle"]["mppi.num_samples"] == 512 and record["oracle"]["footprint"] is True and record["expert"] == {}
+    assert record["oracle"]["mppi.num_samples"] == 512 and record["oracle"]["crash.footprint"] is True and record["expert"] == {}
     other = subprocess.run([*base, "--set", "mppi.num_samples=256"], capture_output=True, text=True)
     assert other.returncode == 2 and "other settings" in other.stderr
     unknown = subprocess.run([*base[:5], str(tmp_path / "new"), *base[6:], "--set", "mppi.samples=5"], capture_output=True, text=True)

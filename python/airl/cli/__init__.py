@@ -8,6 +8,7 @@ import argparse
 import importlib
 import signal
 import sys
+import warnings
 
 from airl.cli._common import shown
 
@@ -41,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     # `kill` stops a long command as Ctrl-C does: workers are ended, what was written stays.
     signal.signal(signal.SIGTERM, _interrupt)
+    # An old setting's name warns once on the command line too (Python hides DeprecationWarning
+    # outside __main__ by default).
+    warnings.filterwarnings("default", category=DeprecationWarning, module=r"airl(\.|$)")
     try:
         return args.func(args)
     except KeyboardInterrupt:

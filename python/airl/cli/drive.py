@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     chosen = parse_settings(args.set)
     env = TrackEnv(args.track, direction=args.direction)
     controller = make_controller(args.method, track=env.track, desired_speed=args.speed, seed=args.seed,
-                                 **({"planner": chosen} if chosen else {}))
+                                 **({"settings": chosen} if chosen else {}))
     video = None if args.no_video else (args.video or f"drive_{args.method}_{args.track}.mp4")
     if chosen:
         print("settings: " + ", ".join(f"{k}={v}" for k, v in chosen.items()) + " (the rest frozen: airl.settings)")

@@ -29,7 +29,8 @@ def add(sub: argparse._SubParsersAction, set_help: str) -> None:
     p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE",
                    help=set_help + ". Recorded in eval.json (an evaluation refuses to be extended with other settings); "
                         "every setting in force goes to settings.json")
-    p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE", help="the same as --set (kept for older commands)")
+    p.add_argument("--planner", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="the old name of --set (kept for one release, with a warning); a key in both is an error")
     p.add_argument("--record-failures", metavar="DIR", default=None,
                    help="after the sweep, re-drive every crashed run with a Rerun recording into DIR (needs airl[rerun])")
     p.add_argument("--shift", nargs="+", type=int, default=None, metavar="K",
@@ -43,12 +44,16 @@ def add(sub: argparse._SubParsersAction, set_help: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from airl.control.methods import settings_in_force
     from airl.evaluation.experiment import evaluate, plan, write_config
-    from airl.settings import parse_planner, parse_settings
+    from airl.settings import parse_settings
 
     from airl.settings import EXPERIMENT_SEED
     from airl.splits import suite, suite_score
 
-    planner = {**parse_planner(args.planner), **parse_settings(args.set)}
+    if args.planner:
+        import warnings
+
+        warnings.warn("airl eval --planner is now --set; the old name goes in the next release", DeprecationWarning, stacklevel=1)
+    planner = parse_settings([*args.planner, *args.set])  # one key given in both is an error
     # A suite gives the cells; an option given beside it wins (and is recorded).
     named = suite(args.suite) if args.suite else None
     given = lambda value, field, default: value if value is not None else getattr(named, field) if named else default  # noqa: E731

@@ -20,9 +20,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from airl import _check, settings
+from airl import _check
+from airl import settings as _settings
 from airl.control.observation import body_state, check_observation, limits_once
-from airl.control.planner import image_mppi, refuse_cost_settings
+from airl.control.planner import PlannerSettings, record, refuse_beside
 
 #: Commanded when the costmap has been missing too long: brake, wheels straight.
 SAFE_STOP = np.array([-1.0, 0.0], np.float32)
@@ -44,20 +45,36 @@ class ImageMppiController:
     A vision controller checks the observation's ``wheel_speeds`` against the width its
     source's network was trained on (the source's ``speed_inputs``; None for any width).
 
-    ``seed`` seeds MPPI's noise; ``reset(seed=...)`` starts a run on another seed. The
-    planner's settings are ``planner`` (``airl.settings.planner_settings`` of the method).
+    ``seed`` seeds MPPI's noise; ``reset(seed=...)`` starts a run on another seed.
+
+    ``settings`` are the planner's (``airl.settings.setting_names``: ``mppi.*``, ``model.*``,
+    ``speed.*``, ``crash.*``, ``clearance.*``) over the frozen ``IMAGE_PLANNER``; the old
+    parameter name ``planner`` and the old keys work for one release, with a
+    DeprecationWarning. ``mppi_config``, ``costs`` and ``model`` replace what the settings
+    build: a setting beside the object that replaces it is a ValueError, never ignored.
+    ``settings_in_force`` reads back what the planner runs with.
     """
 
     def __init__(self, source: Any, name: str = "image-mppi", camera: Any = None, desired_speed: float | None = None,
-                 seed: int = 0, planner: Mapping | None = None, mppi_config: Any = None, costs: list | None = None,
+                 seed: int = 0, settings: Mapping | None = None, mppi_config: Any = None, costs: list | None = None,
                  model: Any = None, costmap_budget_ms: float | None = 20.0, hold_seconds: float = 0.2,
-                 num_threads: int | None = None, observation_limits: Mapping | None = None):
+                 num_threads: int | None = None, observation_limits: Mapping | None = None, planner: Mapping | None = None):
         import airl
 
         if not callable(source) or not hasattr(source, "reset"):
             raise TypeError(f"source: expected a costmap source (callable with reset()), got {type(source).__name__}")
-        if costs is not None:
-            refuse_cost_settings(planner, desired_speed)
+        if planner is not None:
+            if settings is not None:
+                raise ValueError("planner: is the old name of settings=; give settings= alone")
+            warnings.warn("ImageMppiController(planner=) is now settings=; the old name goes in the next release",
+                          DeprecationWarning, stacklevel=2)
+            settings = planner
+        given = _settings.checked(settings, "settings")
+        source_keys = sorted(k for k in given if k.startswith("extractor."))
+        if source_keys:
+            raise ValueError(f"settings {', '.join(source_keys)}: they set the costmap source's extractor, not the planner; "
+                             "give them to the source (ExtractorSource, CostmapExtractor) or to make_controller")
+        refuse_beside(given, desired_speed, costs, mppi_config, model, num_threads, owner="ImageMppiController")
         if costmap_budget_ms is not None:
             costmap_budget_ms = _check.real(costmap_budget_ms, "costmap_budget_ms", 0.0, 1e9, lo_open=True)
         hold_seconds = _check.real(hold_seconds, "hold_seconds", 0.0, 3600.0)
@@ -68,18 +85,35 @@ class ImageMppiController:
         self.costmap_budget_ms = None if costmap_budget_ms is None else float(costmap_budget_ms)
         self.hold_seconds = float(hold_seconds)
         self.camera = camera or airl.Camera()
-        self.desired_speed, self.planner = desired_speed, dict(planner or settings.IMAGE_PLANNER)
+        self.desired_speed, self.settings = desired_speed, given
+        self._built = PlannerSettings.of(given)
         self._fixed = {"config": mppi_config, "costs": costs, "model": model}
         self._threads = {} if num_threads is None else {"num_threads": num_threads}
         self.seed = seed
-        self.mppi = self._mppi(seed)
+        self.mppi, self.costs = self._mppi(seed)
+        _check_ahead(source, self.costs)
         self.dt = self.mppi.config.dt
         self.reset()
 
+    @property
+    def planner(self) -> dict[str, Any]:
+        """The old name of ``settings``."""
+        warnings.warn("ImageMppiController.planner is now .settings; the old name goes in the next release", DeprecationWarning, stacklevel=2)
+        return self.settings
+
     def _mppi(self, seed: int):
         f = self._fixed
-        return image_mppi(self.camera, self.desired_speed, seed, config=f["config"], costs=f["costs"], model=f["model"],
-                          planner=self.planner, **({} if f["config"] is not None else self._threads))
+        return self._built.build(self.camera, self.desired_speed, seed, config=f["config"], costs=f["costs"], model=f["model"],
+                                 **({} if f["config"] is not None else self._threads))
+
+    @property
+    def settings_in_force(self) -> dict[str, Any]:
+        """Every setting the planner runs with, read off the objects built (``mppi.*``,
+        ``model.*``, each cost term's own; with ``costs=`` given, their reprs under ``costs``),
+        and the costmap source's ``extractor.*`` where it has an extractor."""
+        out = record(self.mppi, self.costs, given_costs=self._fixed["costs"] is not None)
+        out.update({f"extractor.{k}": v for k, v in getattr(self.source, "settings", {}).items()})
+        return out
 
     def reset(self, seed: int | None = None) -> None:
         """Forgets the plan, the costmap and the counts; with ``seed``, MPPI's noise starts
@@ -88,7 +122,7 @@ class ImageMppiController:
             seed = _check.integer(seed, "seed", 0, 2**64 - 1)
             if self._fixed["config"] is not None:
                 raise ValueError("seed: this controller was given an mppi_config; set its seed there")
-            self.seed, self.mppi = seed, self._mppi(seed)
+            self.seed, (self.mppi, self.costs) = seed, self._mppi(seed)
         self.mppi.reset()
         self.source.reset()
         self.costmap: np.ndarray | None = None
@@ -146,6 +180,20 @@ class ImageMppiController:
         return self.mppi.nominal_pixels
 
 
+def _check_ahead(source: Any, costs: list) -> None:
+    """The patch ``invert='auto'`` reads as free road must not be the car's own drawn body
+    (``crash.ego_mask``): there it would read the car, not the road."""
+    ahead = getattr(getattr(source, "extractor", None), "ahead", None)
+    for term in costs:
+        mask = getattr(term, "ego_mask", None)
+        if ahead is None or mask is None or mask.shape != ahead.shape:
+            continue
+        both = int(np.logical_and(ahead, mask).sum())
+        if both:
+            raise ValueError(f"ahead: the patch invert='auto' reads as free road covers {both} pixels of the ego mask "
+                             "(crash.ego_mask, the car's own body): give ahead= a patch of road beyond the car")
+
+
 class E2EController:
     """The E2E IL baseline: the same trained network's own output (``network``: a PanNet, a
     checkpoint or ``"pretrained"``; ``model`` elsewhere is always the motion model), on one
@@ -155,7 +203,12 @@ class E2EController:
     privileged = False
     name = "e2e"
 
-    def __init__(self, network: Any = "pretrained", torch_threads: int | None = 1, observation_limits: Mapping | None = None):
+    def __init__(self, network: Any = "pretrained", torch_threads: int | None = 1, observation_limits: Mapping | None = None,
+                 **old: Any):
+        if old:
+            key = next(iter(old))
+            hint = " it is network= now (model elsewhere is the motion model)" if key == "model" else ""
+            raise TypeError(f"E2EController: no argument {key!r};{hint or ' it takes network, torch_threads and observation_limits'}")
         from airl.control.sources import set_torch_threads
         from airl.learning.network import NetworkDriver
         from airl.learning.pretrained import load_model

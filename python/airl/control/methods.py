@@ -19,10 +19,11 @@ an empty one keeps its default.
 from __future__ import annotations
 
 import inspect
+import warnings
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
-from airl import settings
+from airl import settings as _settings
 
 
 @dataclass(frozen=True)
@@ -83,65 +84,86 @@ def parse_method(spec: str) -> tuple[Method, dict[str, str]]:
 
 
 def make_controller(method: str, track: Any = None, desired_speed: float | None = None, seed: int = 0,
-                    planner: dict | None = None, **kwargs: Any):
+                    settings: dict | None = None, planner: dict | None = None, **kwargs: Any):
     """A controller by name (``METHODS``). ``desired_speed`` defaults to the track's (or the
-    speed term's own default without a track); ``planner`` overrides the frozen image-planner
-    settings (image-space methods only: ``airl.settings.setting_names``, as ``--set`` gives
-    them, ``extractor.*`` included). ``kwargs`` go to whichever takes them: the method's own
-    factory (E2E's ``network``, the expert's ``num_samples``), its costmap source (the oracle's
-    ``labels=`` or ``costmap=`` callable, for a world without a project ``Track``) or
-    ``ImageMppiController``; any other is a TypeError that lists what the method takes.
-    ``seed`` is every run's: E2E IL is deterministic, so it changes nothing there."""
+    speed term's own default without a track); ``settings`` set the image-space planner over
+    the frozen ones (``airl.settings.setting_names``, as ``--set`` gives them; ``extractor.*``
+    goes to AIRL's costmap source; ``planner=`` is their old name). ``kwargs`` go to whichever
+    takes them: the method's own factory (E2E's ``network``, the expert's ``num_samples``), its
+    costmap source (the oracle's ``labels=`` or ``costmap=`` callable, for a world without a
+    project ``Track``) or ``ImageMppiController``; any other is a TypeError that lists what
+    the method takes. ``seed`` is every run's: E2E IL is deterministic, so it changes nothing
+    there. A setting that something given beside it would replace is a ValueError."""
     from airl.control.controllers import ImageMppiController
-    from airl.control.planner import DEFAULT_TERM_SETTINGS, refuse_cost_settings
 
     import airl
 
     m, options = parse_method(method)
+    given = _settings.checked(_renamed_argument(settings, planner, "make_controller"), "settings")
     if isinstance(track, str):
         track = airl.Track.named(track)
     elif track is not None and not isinstance(track, airl.Track):
         raise TypeError(f"track: expected an airl.Track or a track name, got {type(track).__name__}")
     own = _arguments(m.source or m.controller) - {"track", "camera", "desired_speed", "seed", *m.options}
-    planner_takes = _arguments(ImageMppiController) - {"source", "name", "desired_speed", "seed", "planner"} | {"camera"}
+    planner_takes = _arguments(ImageMppiController) - {"source", "name", "desired_speed", "seed", "settings", "planner"} | {"camera"}
     takes = own | (planner_takes if m.image_space else set())
     unknown = sorted(set(kwargs) - takes)
     if unknown:
         raise TypeError(f"{unknown[0]}: the method {m.name!r} takes no such argument; it takes "
-                        f"{', '.join(sorted(takes | {'track', 'desired_speed', 'seed'} | ({'planner'} if m.image_space else set())))}")
+                        f"{', '.join(sorted(takes | {'track', 'desired_speed', 'seed'} | ({'settings'} if m.image_space else set())))}")
     source_kwargs = {k: kwargs.pop(k) for k in list(kwargs) if k in own}
     if m.needs_track and track is None and not source_kwargs:
         raise ValueError(f"track: the method {m.name!r} needs the track")
-    if m.image_space and kwargs.get("costs") is not None:
-        # Checked before the track's v_d is filled in: only what the caller gave can clash.
-        refuse_cost_settings(planner, desired_speed, also=COST_SETTINGS)
-    elif desired_speed is None and track is not None:
+    # With costs= the given terms are the whole cost: the track's v_d has no term to set, so
+    # only a desired_speed the caller gave can clash (ImageMppiController refuses it).
+    if desired_speed is None and track is not None and not (m.image_space and kwargs.get("costs") is not None):
         desired_speed = track.desired_speed
     if not m.image_space:
-        if planner:
-            raise ValueError(f"settings {sorted(planner)}: {m.name!r} is not an image-space method; they set its planner")
+        if given:
+            raise ValueError(f"settings {sorted(given)}: {m.name!r} is not an image-space method; they set its planner")
         return m.controller(track=track, desired_speed=desired_speed, seed=seed, **options, **source_kwargs)
     camera = kwargs.pop("camera", None) or airl.Camera()
-    chosen = settings.planner_settings(m.name, planner)
-    if kwargs.get("costs") is not None:
-        # The given terms are the whole cost: the method's own settings of the default terms
-        # (METHOD_PLANNER's) do not apply; the caller's were refused above.
-        chosen = {k: v for k, v in chosen.items() if not k.startswith(DEFAULT_TERM_SETTINGS)}
-    # extractor.layer and extractor.binarize go to the costmap source, as airl:LAYER:RULE does.
-    extractor = {k.split(".", 1)[1]: chosen.pop(k) for k in [k for k in chosen if k.startswith("extractor.")]}
-    if extractor:
-        if not set(extractor) <= _arguments(m.source):
-            raise ValueError(f"settings extractor.{', extractor.'.join(extractor)}: the method {m.name!r} has no feature extractor")
-        both = sorted(set(extractor) & {k for k, v in options.items() if v is not None})
-        if both:
-            raise ValueError(f"settings extractor.{both[0]}: {method!r} already names it; give it once")
+    extractor = _extractor_settings(m, options, source_kwargs, given)
     source = m.source(track=track, camera=camera, **options, **extractor, **source_kwargs)
-    return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed, planner=chosen, **kwargs)
+    return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed,
+                               settings={**_own_settings(m, kwargs), **given}, **kwargs)
 
 
-#: The planner settings that build the default cost terms (``image_costs``), beside ``crash.*``
-#: and ``speed.*``: with ``costs=`` given they would be ignored, so they are refused.
-COST_SETTINGS = ("footprint", "outside_cost", "memory")
+def _renamed_argument(settings: Any, planner: Any, owner: str) -> Any:
+    """``settings=``, or its old name ``planner=`` with a DeprecationWarning; not both."""
+    if planner is None:
+        return settings
+    if settings is not None:
+        raise ValueError(f"planner: is the old name of settings=; give settings= alone ({owner})")
+    warnings.warn(f"{owner}(planner=) is now settings=; the old name goes in the next release", DeprecationWarning, stacklevel=3)
+    return planner
+
+
+def _own_settings(m: Method, kwargs: Mapping) -> dict[str, Any]:
+    """The method's own planner settings (``METHOD_PLANNER``), less those of an object given
+    beside them: with ``costs=`` the default terms', with ``mppi_config=`` the config's, with
+    ``model=`` the model's (they are the method's choice, not the caller's, so they yield)."""
+    from airl.control.planner import DEFAULT_TERM_SETTINGS
+
+    given = {"costs": DEFAULT_TERM_SETTINGS, "mppi_config": ("mppi.",), "model": ("model.",)}
+    yields = tuple(p for arg, prefixes in given.items() if kwargs.get(arg) is not None for p in prefixes)
+    return {k: v for k, v in _settings.METHOD_PLANNER.get(m.name, {}).items() if not (yields and k.startswith(yields))}
+
+
+def _extractor_settings(m: Method, options: Mapping, source_kwargs: Mapping, given: dict) -> dict[str, Any]:
+    """``extractor.*`` taken out of ``given`` for the costmap source, as ``airl:LAYER:RULE``
+    gives them; one named twice (in the spec, as a keyword and as a setting) is a ValueError."""
+    extractor = {k.split(".", 1)[1]: given.pop(k) for k in [k for k in given if k.startswith("extractor.")]}
+    if not extractor:
+        return {}
+    if not set(extractor) <= _arguments(m.source):
+        raise ValueError(f"settings extractor.{', extractor.'.join(extractor)}: the method {m.name!r} has no feature extractor")
+    for key in sorted(extractor):
+        if options.get(key) is not None:
+            raise ValueError(f"settings extractor.{key}: the method spec already names it; give it once")
+        if source_kwargs.get(key) is not None:
+            raise ValueError(f"settings extractor.{key}: the keyword {key}= is given too; give it once")
+    return extractor
 
 
 def _arguments(fn: Callable) -> set[str]:
@@ -177,11 +199,15 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
         invert = POLARITY[polarity]
     if invert == "auto" and ahead is None:
         import airl
-        from airl.learning.binarize import ground_patch
+        from airl.learning.binarize import AHEAD, ground_patch
 
         if (camera.width, camera.height) != (airl.IMAGE_WIDTH, airl.IMAGE_HEIGHT):
             # The free patch just ahead of the car, as the planner's own camera sees it.
             ahead = ground_patch(camera)
+            if not ahead.any():
+                raise ValueError(f"invert='auto': camera= sees no ground {AHEAD[0]:g}-{AHEAD[1]:g} m ahead of the car, so the free "
+                                 "patch it reads has no pixels; give ahead= a mask of road pixels (a bool or 0/1 array of the "
+                                 "camera's height x width), or a fixed polarity")
     return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
                            invert=invert, border=border, islands=islands, ahead=ahead, reduce=reduce,
                            baseline=baseline)
@@ -227,20 +253,38 @@ register(Method("oracle", "privileged: image-space MPPI on the true costmap at t
                 needs_track=True, privileged=True))
 
 
-def settings_in_force(method: str, planner: dict | None = None, costs: list | None = None) -> dict[str, Any]:
-    """Every setting a method runs with (``airl.settings.setting_names``, with the method's own
-    and ``planner`` over them), for the record beside the results; ``{}`` for a method that
-    is not an image-space planner. With ``costs`` (the terms given to ``make_controller``)
-    the default terms' settings are replaced by the terms themselves."""
+def settings_in_force(method: str, settings: dict | None = None, costs: list | None = None, desired_speed: float | None = None,
+                      planner: dict | None = None) -> dict[str, Any]:
+    """Every setting a method runs with, for the record beside the results: the planner is
+    built (the frozen settings, the method's own and ``settings`` over them; ``costs``, the
+    terms given to ``make_controller``, in place of the default ones) and read back
+    (``airl.control.planner.record``), so no term that is not in force is reported. The
+    extractor's settings (``extractor.*``) are the frozen ones with the spec's and
+    ``settings``' over them, as the source is made. Without ``desired_speed`` (or
+    ``speed.desired_speed``) the speed term's is recorded as None: each track's own. ``{}`` for
+    a method that is not an image-space planner."""
+    import airl
+
+    from airl.control.planner import PlannerSettings, record, refuse_beside
+
     m, options = parse_method(method)
+    given = _settings.checked(_renamed_argument(settings, planner, "settings_in_force"), "settings")
     if not m.image_space:
+        if given or costs is not None:
+            what = f"settings {sorted(given)}" if given else "costs"
+            raise ValueError(f"{what}: {m.name!r} is not an image-space method; they set its planner")
         return {}
-    chosen = {**settings.setting_names(), **settings.planner_settings(m.name, planner)}
-    if costs is not None:
-        # Given terms replace the default ones: the default terms' settings are not in force.
-        chosen = {k: v for k, v in chosen.items() if not (k.startswith(("crash.", "speed.")) or k in COST_SETTINGS)}
-        chosen["costs"] = [repr(c) for c in costs]
-    chosen.update({f"extractor.{k}": v for k, v in options.items() if v is not None})
-    if "layer" not in _arguments(m.source):
-        chosen = {k: v for k, v in chosen.items() if not k.startswith("extractor.")}
+    extractor = _extractor_settings(m, options, {}, given)
+    refuse_beside(given, desired_speed, costs, owner="settings_in_force")
+    kwargs = {} if costs is None else {"costs": costs}
+    built = PlannerSettings.of({**_own_settings(m, kwargs), **given})
+    mppi, terms = built.build(airl.Camera(), desired_speed, costs=costs)
+    chosen = record(mppi, terms, given_costs=costs is not None)
+    if costs is None and desired_speed is None and given.get("speed.desired_speed") is None:
+        chosen["speed.desired_speed"] = None  # each track's own
+    if "layer" in _arguments(m.source):
+        polarity = {"invert": POLARITY[options["polarity"]]} if "polarity" in options else {}
+        spec = {k: v for k, v in options.items() if k in _settings.EXTRACTOR}
+        frozen = {**_settings.EXTRACTOR, "invert": _settings.AIRL_INVERT}
+        chosen.update({f"extractor.{k}": v for k, v in {**frozen, **spec, **polarity, **extractor}.items()})
     return chosen

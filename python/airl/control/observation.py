@@ -98,7 +98,8 @@ def check_observation(obs: Any, image_shape: tuple[int, int, int] | None = None,
             raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r}")
         v = v.astype(np.float64)
         if not (np.isfinite(v).all() and (np.abs(v) <= limit).all()):
-            raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r} (not finite, or beyond the limit)")
+            raise ObservationError(f"{what}: expected {_expected(sizes, limit, units)}, got {obs[k]!r} (not finite, or beyond the limit; "
+                                   f"another car's limits go in the controller's observation_limits={{{k!r}: ...}})")
 
 
 def limits_once(limits: Mapping | None) -> dict[str, float] | None:

@@ -96,6 +96,12 @@ class ExtractorSource:
         config = getattr(getattr(self.extractor, "model", None), "config", None)
         return getattr(config, "speed_inputs", None)
 
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The extractor's settings in force (``extractor.*``), read off it; {} for an
+        extractor of one's own that does not say."""
+        return dict(getattr(self.extractor, "settings", {}))
+
     def reset(self) -> None:
         pass
 
@@ -185,7 +191,8 @@ class TrueCostmapSource:
 def _checked_map(value: Any, shape: tuple[int, int], name: str) -> np.ndarray:
     out = np.asarray(value)
     if out.shape != shape or out.dtype.kind not in "biuf" or not np.isfinite(out).all():
-        raise ValueError(f"{name}: expected finite numbers (or booleans) of shape {shape}, got {out.dtype} {out.shape}")
+        fix = f" (the camera's height x width; pass camera= with the size {name} gives)" if out.shape != shape else ""
+        raise ValueError(f"{name}: expected finite numbers (or booleans) of shape {shape}{fix}, got {out.dtype} {out.shape}")
     return out
 
 

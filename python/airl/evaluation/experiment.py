@@ -66,7 +66,7 @@ def _controller(spec: RunSpec, track: Any, speed: float):
     method, _ = parse_method(spec.method)
     # Simulated time does not wait for the costmap: no budget, so results do not depend on
     # the machine's load. The latency is measured and reported apart.
-    kwargs = ({"planner": dict(spec.planner), "num_threads": spec.threads, "costmap_budget_ms": None}
+    kwargs = ({"settings": dict(spec.planner), "num_threads": spec.threads, "costmap_budget_ms": None}
               if method.image_space else {})
     if method.needs_track:
         return make_controller(spec.method, track=track, desired_speed=speed, seed=spec.seed, **kwargs)
@@ -285,6 +285,10 @@ def write_config(out: Path, config: dict) -> None:
         # keeps the union, so a figure's earlier, narrower step runs again on resuming after
         # a later step has extended the folder.
         was, now = {"shifts": [0], **old}, {"shifts": [0], **config}
+        if isinstance(was.get("planner"), dict):  # written before the settings were renamed: the same settings
+            from airl.settings import canonical
+
+            was["planner"] = canonical(was["planner"], warn=False)
         if isinstance(was.get("attempts", 0), bool) or not isinstance(was.get("attempts", 0), int) \
                 or any(not isinstance(was.get(k, []), list) for k in _CELL_LISTS):
             raise ValueError(f"{path}: damaged (attempts, methods, tracks or shifts of the wrong type); use a new --out folder or restore it")

@@ -25,6 +25,45 @@ def ground_patch(camera: Any, ahead: tuple[float, float] = AHEAD, half_width: fl
     return inside.reshape(camera.height, camera.width)
 
 
+def free_patch(ahead: Any, shape: tuple[int, int]) -> np.ndarray:
+    """``ahead``, the free patch ``invert='auto'`` reads: a bool or 0/1 mask of ``shape``
+    (height, width) with at least one pixel."""
+    mask = np.asarray(ahead)
+    if mask.dtype != bool and np.issubdtype(mask.dtype, np.integer) and mask.size and mask.min() >= 0 and mask.max() <= 1:
+        mask = mask.astype(bool)
+    if mask.dtype != bool or mask.shape != tuple(shape):
+        raise ValueError(f"ahead: expected a bool or 0/1 mask of shape {tuple(shape)}, got {mask.dtype} {mask.shape}")
+    if not mask.any():
+        raise ValueError(f"ahead: the free patch that invert='auto' reads has no pixels; give ahead= a mask of road pixels "
+                         f"just ahead of the car, or a fixed polarity (invert=True or False)")
+    return mask
+
+
+def polarity(invert: Any, ahead: Any, out_size: tuple[int, int]) -> tuple[bool | str, np.ndarray | None]:
+    """``CostmapExtractor(invert=, ahead=)`` checked: the polarity, and with ``"auto"`` the
+    free patch it reads (by default the default camera's ``ground_patch``)."""
+    if isinstance(invert, str):
+        if invert != "auto":
+            raise ValueError(f"invert: expected True, False or 'auto', got {invert!r}")
+    elif not isinstance(invert, (bool, np.bool_)):
+        raise TypeError(f"invert: expected True, False or 'auto', got {type(invert).__name__}")
+    else:
+        invert = bool(invert)
+    if invert != "auto":
+        if ahead is not None:
+            raise ValueError("ahead: is the patch invert='auto' reads; give invert='auto' with it")
+        return invert, None
+    if ahead is None:
+        from airl import Camera
+
+        camera = Camera()
+        if (camera.width, camera.height) != tuple(out_size):
+            raise ValueError(f"ahead: invert='auto' at out_size {tuple(out_size)} needs the mask of free pixels at that size "
+                             f"(the default camera's patch is {camera.width}x{camera.height})")
+        ahead = ground_patch(camera)
+    return invert, free_patch(ahead, tuple(out_size)[::-1])
+
+
 def unit(m: np.ndarray) -> np.ndarray:
     """``m`` min-max normalised to [0, 1]; all zeros where it is flat."""
     lo, hi = float(m.min()), float(m.max())

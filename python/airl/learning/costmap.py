@@ -19,7 +19,7 @@ import torch
 from torch import nn
 
 from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check, settings
-from airl.learning.binarize import BINARIZE, BINARIZE_RULES, clear_islands, ground_patch, unit
+from airl.learning.binarize import BINARIZE, BINARIZE_RULES, clear_islands, polarity, unit
 from airl.learning.network import DEPTHS, LAYERS, PanNet
 from airl.learning.pretrained import load_model
 
@@ -176,29 +176,7 @@ class CostmapExtractor:
         offset = _check.real(offset, "offset", -255.0, 255.0)
         self.border = _check.integer(border, "border", 0, (min(out_size) - 1) // 2)
         self.islands = _check.integer(islands, "islands", 0, out_size[0] * out_size[1])
-        if isinstance(invert, str):
-            if invert != "auto":
-                raise ValueError(f"invert: expected True, False or 'auto', got {invert!r}")
-        elif not isinstance(invert, (bool, np.bool_)):
-            raise TypeError(f"invert: expected True, False or 'auto', got {type(invert).__name__}")
-        else:
-            invert = bool(invert)
-        self._ahead = None
-        if invert == "auto":
-            if ahead is None:
-                from airl import Camera
-
-                camera = Camera()
-                if (camera.width, camera.height) != out_size:
-                    raise ValueError(f"ahead: invert='auto' at out_size {out_size} needs the mask of free pixels at that size "
-                                     f"(the default camera's patch is {camera.width}x{camera.height})")
-                ahead = ground_patch(camera)
-            ahead = np.asarray(ahead)
-            if ahead.dtype != bool or ahead.shape != out_size[::-1] or not ahead.any():
-                raise ValueError(f"ahead: expected a bool mask of shape {out_size[::-1]} with at least one pixel, got {ahead.dtype} {ahead.shape}")
-            self._ahead = ahead
-        elif ahead is not None:
-            raise ValueError("ahead: is the patch invert='auto' reads; give invert='auto' with it")
+        invert, self._ahead = polarity(invert, ahead, out_size)
         self.reduce, self.binarize, self.out_size, self.invert = reduce, binarize, out_size, invert
         self.threshold, self.block_size, self.offset = threshold, block_size, offset
         if threads is not None:
@@ -206,6 +184,16 @@ class CostmapExtractor:
         self.model.eval()
         if not self._generic:  # channels-last convs are faster on CPU; a foreign model is left as given
             self.model.to(memory_format=torch.channels_last)
+
+    @property
+    def ahead(self) -> np.ndarray | None:
+        """The patch ``invert='auto'`` reads as free road (None without ``invert='auto'``)."""
+        return self._ahead
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The settings in force, as ``--set extractor.KEY`` names them."""
+        return {k: getattr(self, k) for k in ("layer", "binarize", "border", "islands", "reduce", "baseline", "invert")}
 
     def _weights_for(self, given: Any) -> dict[str, torch.Tensor]:
         if given is None:
