@@ -259,12 +259,16 @@ def test_a_network_of_another_size_names_the_camera_and_takes_auto_polarity():
     top = airl.Camera.top_down((6.0, 6.0), (48.0, 80.0), (96, 96))
     c = make_controller("airl", network=net, camera=top, invert="auto")
     assert c.source.extractor.invert == "auto"
+    # A camera that sees nothing ahead of the car has no free patch to read the polarity on.
+    blind = airl.Camera.top_down((6.0, 6.0), (48.0, 2.0), (96, 96))
+    with pytest.raises(ValueError, match=r"invert='auto': camera= sees no ground .* give ahead="):
+        make_controller("airl", network=net, camera=blind, invert="auto")
 
 
 def test_observation_limits_are_a_setting():
     obs = {**observation(), "v_x": np.float32(80.0)}
     c = ImageMppiController(FlakyCostmap([]))
-    with pytest.raises(ObservationError, match=r"'v_x'.*60"):
+    with pytest.raises(ObservationError, match=r"'v_x'.*60.*observation_limits="):
         c(obs)
     fast = ImageMppiController(FlakyCostmap([]), observation_limits={"v_x": 120.0})
     assert fast(obs).shape == (2,)
@@ -377,6 +381,10 @@ def test_the_oracle_plans_on_the_true_costmap_and_is_marked_privileged():
     # The loop hands it info; how far it drives is the experiment's business (README).
     result = drive(env, c, max_seconds=0.5, seed=0)
     assert result["method"] == "oracle" and set(result["latency_ms"]) >= {"costmap", "mppi"}
+    # A foreign world's true costmap of another size than the camera's names camera=.
+    source = TrueCostmapSource(None, costmap=lambda info: np.zeros((96, 96), np.float32))
+    with pytest.raises(ValueError, match=r"costmap\(info\): .*\(128, 160\) \(the camera's height x width; pass camera="):
+        source(observation(), {})
 
 
 @pytest.mark.slow
