@@ -43,7 +43,7 @@ def test_eval_records_the_crashed_runs_and_only_those(tmp_path):
                     "--attempts", "1", "--laps", "1", "--workers", "1", "--quiet", "--record-failures", str(rec),
                     # without the clearance term, and with the noise and arithmetic this start
                     # was found with: with today's defaults AIRL laps C from here
-                    "--set", "clearance=0", "mppi.sampler=box_muller", "mppi.arithmetic=exact")
+                    "--set", "clearance.weight=0", "mppi.sampler=box_muller", "mppi.arithmetic=exact")
     assert done.returncode == 0, done.stderr
     files = sorted(p.name for p in rec.glob("*.rrd"))
     assert files == ["airl_C_s0_ccw_0.rrd"], files  # AIRL crashes on C; the expert does not

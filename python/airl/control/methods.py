@@ -262,17 +262,17 @@ def settings_in_force(method: str, settings: dict | None = None, costs: list | N
     extractor's settings (``extractor.*``) are the frozen ones with the spec's and
     ``settings``' over them, as the source is made. Without ``desired_speed`` (or
     ``speed.desired_speed``) the speed term's is recorded as None: each track's own. ``{}`` for
-    a method that is not an image-space planner."""
+    a method that is not an image-space planner (an evaluation's settings set its planners;
+    ``costs`` beside such a method is a ValueError)."""
     import airl
 
     from airl.control.planner import PlannerSettings, record, refuse_beside
 
     m, options = parse_method(method)
     given = _settings.checked(_renamed_argument(settings, planner, "settings_in_force"), "settings")
-    if not m.image_space:
-        if given or costs is not None:
-            what = f"settings {sorted(given)}" if given else "costs"
-            raise ValueError(f"{what}: {m.name!r} is not an image-space method; they set its planner")
+    if not m.image_space:  # an evaluation's settings are its planners'; this method has none
+        if costs is not None:
+            raise ValueError(f"costs: {m.name!r} is not an image-space method; they set its planner")
         return {}
     extractor = _extractor_settings(m, options, {}, given)
     refuse_beside(given, desired_speed, costs, owner="settings_in_force")
