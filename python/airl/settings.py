@@ -25,6 +25,9 @@ AIRL_ISLANDS = 0
 AIRL_REDUCE = "mean"
 #: A per-pixel baseline taken off the heatmap (``CostmapExtractor(baseline=)``): the paper's none.
 AIRL_BASELINE = "none"
+#: Where the extractor's network runs (``CostmapExtractor(runtime=)``): torch, a run-time
+#: dependency already; "onnxruntime" is an optional one.
+AIRL_RUNTIME = "torch"
 #: The per-step cost of a predicted point outside the image, for the image-space methods.
 OUTSIDE_IMAGE_COST = 1.0
 #: MPPI's fixed temperature lambda for the image-space methods (the paper gives none), used
@@ -81,7 +84,7 @@ _CRASH_KEYS = ("coeff", "threshold", "sticky")
 _CLEARANCE_KEYS = ("reach", "resolution", "stride")
 #: The extractor's settings: ``CostmapExtractor``'s keywords, with AIRL's frozen values.
 EXTRACTOR = {"layer": AIRL_LAYER, "binarize": AIRL_BINARIZE, "border": AIRL_BORDER, "islands": AIRL_ISLANDS,
-             "reduce": AIRL_REDUCE, "baseline": AIRL_BASELINE}
+             "reduce": AIRL_REDUCE, "baseline": AIRL_BASELINE, "runtime": AIRL_RUNTIME}
 
 
 def canonical(given: Mapping | None, what: str = "settings", warn: bool = True) -> dict[str, Any]:

@@ -1,6 +1,7 @@
 """`airl eval`: the grid, the outputs, resume, and bad input."""
 
 import csv
+import importlib.util
 import json
 import subprocess
 import sys
@@ -231,13 +232,18 @@ def test_set_changes_what_the_controller_uses_and_refuses_what_does_not_apply():
     frozen = (plain.source.extractor.layer, plain.source.extractor.binarize, plain.source.extractor.border)
     assert frozen == (settings.AIRL_LAYER, settings.AIRL_BINARIZE, settings.AIRL_BORDER) == ("pool3", "otsu", 0)
     assert plain.source.extractor.islands == settings.AIRL_ISLANDS == 0
+    assert plain.source.extractor.runtime == settings.AIRL_RUNTIME == "torch"
+    if importlib.util.find_spec("onnxruntime") and importlib.util.find_spec("onnx"):
+        ort = make_controller("airl", settings={"extractor.runtime": "onnxruntime"}, desired_speed=5.0)
+        assert ort.source.extractor._ort is not None and ort.settings_in_force["extractor.runtime"] == "onnxruntime"
     force = settings_in_force("airl:conv4:otsu", {"crash.coeff": 0.5})
     assert force["extractor.layer"] == "conv4" and force["crash.coeff"] == 0.5 and force["crash.footprint"] is False
     assert "extractor.layer" not in settings_in_force("acp") and settings_in_force("e2e") == {}
     for method, bad, match in (("acp", {"extractor.layer": "conv6"}, "no feature extractor"),
                                ("airl:conv4:otsu", {"extractor.layer": "conv6"}, "already names it"),
                                ("e2e", {"crash.coeff": 0.5}, "not an image-space method"),
-                               ("airl", {"nope": 1}, "unknown")):
+                               ("airl", {"nope": 1}, "unknown"),
+                               ("airl", {"extractor.runtime": "tvm"}, "runtime: expected one of torch, onnxruntime")):
         with pytest.raises(ValueError, match=match):
             make_controller(method, settings=bad, desired_speed=5.0)
 
@@ -490,6 +496,23 @@ def test_eval_suite_gives_its_cells_and_scores_them(tmp_path):
     assert "--suite" in subprocess.run([sys.executable, "-m", "airl.cli", "eval", "--help"], capture_output=True, text=True).stdout
     bad = subprocess.run([*cmd[:4], "--suite", "train", *cmd[6:]], capture_output=True, text=True)
     assert bad.returncode == 2 and "validation" in bad.stderr
+
+
+def test_the_pool_runs_attempt_by_attempt_and_the_longest_runs_first_within_one():
+    from airl import Track
+    from airl.evaluation.experiment import longest_first
+
+    specs = plan(["airl", "acp"], ["B", "A", "random:7"], ["ccw", "cw"], attempts=3, laps=1)
+    order = longest_first(specs)
+    assert sorted(order, key=lambda s: s.key) == sorted(specs, key=lambda s: s.key)
+    assert [s.attempt for s in order] == sorted(s.attempt for s in specs)
+    lengths = {n: Track.named(n).length / Track.named(n).desired_speed for n in ("A", "B", "random:7")}
+    for a in range(3):
+        within = [lengths[s.track] for s in order if s.attempt == a]
+        assert within == sorted(within, reverse=True) and within[0] > within[-1]
+    # Laps count: two laps of B outlast one of A.
+    mixed = plan(["airl"], ["A"], ["ccw"], 1, laps=1) + plan(["airl"], ["B"], ["ccw"], 1, laps=3)
+    assert [s.track for s in longest_first(mixed)] == ["B", "A"]
 
 
 def test_the_sweeps_workers_share_the_cores_among_their_rayon_pools(monkeypatch):

@@ -294,3 +294,51 @@ def test_the_bundled_weights_costmap_beats_the_papers_rule_on_a_random_look():
     frozen = iou(binarize=settings.AIRL_BINARIZE, invert=settings.AIRL_INVERT)
     papers = iou(binarize="positive", invert=settings.AIRL_INVERT)
     assert frozen > papers + 0.1, (frozen, papers)
+
+
+def _rendered_frames(per_track=6):
+    """Camera frames of two tracks in their own looks, a few steps apart."""
+    from airl import Track
+    from airl.sim import TrackEnv
+
+    out = []
+    for name in ("B", "random:7"):
+        env = TrackEnv(Track.named(name))
+        obs, _ = env.reset(seed=0)
+        for i in range(4 * per_track):
+            obs, *_ = env.step(np.array([0.5, 0.1 * np.sin(i / 5)]))
+            if i % 4 == 0:
+                out.append(obs["image"])
+    return np.stack(out)
+
+
+@pytest.mark.parametrize("options", [{}, {"layer": "conv4+pool3"}, {"layer": "conv6", "reduce": "vbp"}, {"binarize": None}])
+def test_onnxruntime_runs_the_same_network_and_gives_the_same_costmaps(options):
+    pytest.importorskip("onnxruntime")
+    pytest.importorskip("onnx")
+    frames = _rendered_frames()
+    ours, theirs = CostmapExtractor(runtime="onnxruntime", **options), CostmapExtractor(**options)
+    assert ours.settings["runtime"] == "onnxruntime" and theirs.settings["runtime"] == "torch"
+    got, want = ours(frames), theirs(frames)
+    if options.get("binarize", "otsu") is None:  # the continuous heatmap: the same up to float rounding
+        np.testing.assert_allclose(got, want, atol=1e-5)
+    else:
+        assert np.array_equal(got, want)
+    # One frame or a batch: the same.
+    assert np.array_equal(ours(frames[0]), got[0])
+
+
+def test_the_runtime_is_checked_and_a_foreign_model_stays_in_torch():
+    with pytest.raises(ValueError, match="runtime: expected one of torch, onnxruntime"):
+        CostmapExtractor(small_net(), runtime="tensorrt")
+    model = torch.nn.Sequential(torch.nn.Conv2d(3, 4, 3, padding=1), torch.nn.ReLU())
+    with pytest.raises(ValueError, match="runtime='onnxruntime'.*PanNet"):
+        CostmapExtractor(model, layer="1", runtime="onnxruntime")
+
+
+def test_a_missing_onnxruntime_is_a_clear_error(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "onnxruntime", None)
+    with pytest.raises(ValueError, match=r"runtime='onnxruntime'.*pip install 'airl\[onnx\]'"):
+        CostmapExtractor(small_net(), runtime="onnxruntime")

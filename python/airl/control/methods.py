@@ -156,8 +156,13 @@ def _extractor_settings(m: Method, options: Mapping, source_kwargs: Mapping, giv
     extractor = {k.split(".", 1)[1]: given.pop(k) for k in [k for k in given if k.startswith("extractor.")]}
     if not extractor:
         return {}
-    if not set(extractor) <= _arguments(m.source):
+    takes = _arguments(m.source) & set(_settings.EXTRACTOR)
+    if not takes:
         raise ValueError(f"settings extractor.{', extractor.'.join(extractor)}: the method {m.name!r} has no feature extractor")
+    unknown = sorted(set(extractor) - takes)
+    if unknown:
+        raise ValueError(f"settings extractor.{', extractor.'.join(unknown)}: the method {m.name!r}'s extractor takes "
+                         f"extractor.{', extractor.'.join(sorted(takes))}")
     for key in sorted(extractor):
         if options.get(key) is not None:
             raise ValueError(f"settings extractor.{key}: the method spec already names it; give it once")
@@ -188,7 +193,8 @@ def _weights(weights: str | None, network: Any) -> Any:
 
 def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | None = None, weights: str | None = None,
           polarity: str | None = None, network: Any = "pretrained", invert: bool | str | None = None, border: int | None = None,
-          islands: int | None = None, ahead: Any = None, reduce: str | None = None, baseline: str | None = None):
+          islands: int | None = None, ahead: Any = None, reduce: str | None = None, baseline: str | None = None,
+          runtime: str | None = None):
     from airl.control.sources import ExtractorSource
 
     if polarity is not None:
@@ -210,7 +216,7 @@ def _airl(track: Any, camera: Any, layer: str | None = None, binarize: str | Non
                                  "camera's height x width), or a fixed polarity")
     return ExtractorSource(layer=layer, binarize=binarize, image_shape=(camera.height, camera.width), network=_weights(weights, network),
                            invert=invert, border=border, islands=islands, ahead=ahead, reduce=reduce,
-                           baseline=baseline)
+                           baseline=baseline, runtime=runtime)
 
 
 def _acp(track: Any, camera: Any, weights: str | None = None):

@@ -68,12 +68,12 @@ class ExtractorSource:
     def __init__(self, extractor: Any = None, layer: str | None = None, binarize: str | None = None,
                  torch_threads: int | None = 1, image_shape: tuple[int, int] | None = None, network: Any = "pretrained",
                  invert: bool | str | None = None, border: int | None = None, islands: int | None = None, ahead: Any = None,
-                 reduce: str | None = None, baseline: str | None = None):
+                 reduce: str | None = None, baseline: str | None = None, runtime: str | None = None):
         set_torch_threads(torch_threads)
         # Only what is given goes on: the extractor's own defaults are the frozen layer, rule
         # border and islands; the polarity is AIRL's frozen one.
         given = {k: v for k, v in (("layer", layer), ("binarize", binarize), ("invert", invert), ("border", border), ("islands", islands),
-                                   ("ahead", ahead), ("reduce", reduce), ("baseline", baseline)) if v is not None}
+                                   ("ahead", ahead), ("reduce", reduce), ("baseline", baseline), ("runtime", runtime)) if v is not None}
         if extractor is None:
             from airl.learning.costmap import CostmapExtractor
 
@@ -87,7 +87,8 @@ class ExtractorSource:
             h, w = takes
             extractor(np.zeros((h, w, 3), np.uint8))
         elif given or not (isinstance(network, str) and network == "pretrained"):
-            raise ValueError("network, layer, binarize, invert, border, islands, ahead, reduce and baseline make the extractor; give them or an extractor, not both")
+            raise ValueError("network, layer, binarize, invert, border, islands, ahead, reduce, baseline and runtime make the extractor; "
+                             "give them or an extractor, not both")
         self.extractor = extractor
 
     @property

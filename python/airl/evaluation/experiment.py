@@ -196,7 +196,7 @@ def evaluate(specs: Sequence[RunSpec], out: str | os.PathLike, workers: int = 0,
     _drop_torn_row(path)
     _upgrade_header(path)
     done = {row_key(r) for r in read_rows(path)}
-    todo = [s for s in specs if s.key not in done]
+    todo = longest_first([s for s in specs if s.key not in done])
     new_file = not path.exists() or path.stat().st_size == 0
     with open(path, "a", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=FIELDS)
@@ -223,6 +223,21 @@ def evaluate(specs: Sequence[RunSpec], out: str | os.PathLike, workers: int = 0,
 
     write_report(rows, out)
     return rows
+
+
+def longest_first(specs: Sequence[RunSpec]) -> list[RunSpec]:
+    """The specs in the order the pool runs them: attempt by attempt as planned (a sweep stopped
+    early leaves every cell with about as many runs), and within an attempt the longest
+    possible run first (laps times the track's length over its speed), so no core waits
+    idle on a long run started last. A run's row does not depend on the order."""
+    from airl import Track
+
+    seconds: dict[str, float] = {}
+    for s in specs:
+        if s.track not in seconds:
+            t = Track.named(s.track)
+            seconds[s.track] = t.length / t.desired_speed
+    return sorted(specs, key=lambda s: (s.attempt, -s.laps * seconds[s.track]))
 
 
 def _execute(todo: Sequence[RunSpec], workers: int, ray_address: str | None) -> Iterable[dict]:

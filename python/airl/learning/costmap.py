@@ -22,6 +22,7 @@ from airl import IMAGE_HEIGHT, IMAGE_WIDTH, _check, settings
 from airl.learning.binarize import BINARIZE, BINARIZE_RULES, clear_islands, polarity, unit
 from airl.learning.network import DEPTHS, LAYERS, PanNet
 from airl.learning.pretrained import load_model
+from airl.learning.runtime import RUNTIMES, OrtTaps
 
 #: How a layer's kernels become one heatmap (``reduce=``): the paper's mean, the max, the mean
 #: weighted by each kernel's share in the network's decision (``kernel_weights``), and
@@ -113,6 +114,7 @@ class CostmapExtractor:
         kernel_weights: Any = None,
         baseline: str = settings.AIRL_BASELINE,
         heatmap_baseline: Any = None,
+        runtime: str = settings.AIRL_RUNTIME,
     ):
         model = load_model(model_or_checkpoint)
         # A copy: eval mode and channels-last are set on it, never on the caller's model.
@@ -184,6 +186,15 @@ class CostmapExtractor:
         self.model.eval()
         if not self._generic:  # channels-last convs are faster on CPU; a foreign model is left as given
             self.model.to(memory_format=torch.channels_last)
+        if runtime not in RUNTIMES:
+            raise ValueError(f"runtime: expected one of {', '.join(RUNTIMES)}, got {runtime!r}")
+        self.runtime, self._ort = runtime, None
+        if runtime == "onnxruntime":
+            if self._generic:
+                raise ValueError("runtime='onnxruntime': exports a PanNet's layers; a model of one's own runs in torch (runtime='torch')")
+            # Its threads: the extractor's, else torch's count now (one in the experiment's workers).
+            self._ort = OrtTaps(self.model, self._chain if reduce == "vbp" else self.layers, self.image_shape,
+                                torch.get_num_threads() if threads is None else threads)
 
     @property
     def ahead(self) -> np.ndarray | None:
@@ -193,7 +204,7 @@ class CostmapExtractor:
     @property
     def settings(self) -> dict[str, Any]:
         """The settings in force, as ``--set extractor.KEY`` names them."""
-        return {k: getattr(self, k) for k in ("layer", "binarize", "border", "islands", "reduce", "baseline", "invert")}
+        return {k: getattr(self, k) for k in ("layer", "binarize", "border", "islands", "reduce", "baseline", "invert", "runtime")}
 
     def _weights_for(self, given: Any) -> dict[str, torch.Tensor]:
         if given is None:
@@ -269,6 +280,9 @@ class CostmapExtractor:
         ``+``; the layers after the deepest never run."""
         x = self._normalize(images.permute(0, 3, 1, 2)).contiguous(memory_format=torch.channels_last)
         with torch.inference_mode():
+            if self._ort is not None:
+                out = self._ort(x)
+                return out if self.reduce == "vbp" or len(self.layers) > 1 else out[0]
             if not self._generic:
                 if self.reduce == "vbp":
                     return self.model.taps(x, self._chain)
