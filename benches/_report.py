@@ -77,3 +77,19 @@ def commands_in_turns(a, b, state, costmap, pairs: int, warmup: int = 20) -> tup
             m.command(state, costmap)
             out.append((time.perf_counter_ns() - t0) / 1e6)
     return ta, tb
+
+
+def add_builds(ap) -> None:
+    """The two positional builds of a bench that runs them in turns: what goes on PYTHONPATH
+    for each (a folder holding airl with its compiled _core)."""
+    ap.add_argument("before", help="PYTHONPATH of the starting commit's build (a folder holding airl with its _core)")
+    ap.add_argument("after", help="PYTHONPATH of the change's build")
+
+
+def builds(ap, args) -> tuple[Path, Path]:
+    """``add_builds``'s folders, resolved, each checked to hold a built airl."""
+    out = Path(args.before).resolve(), Path(args.after).resolve()
+    for name, d in zip(("before", "after"), out):
+        if not list((d / "airl").glob("_core*.so")):
+            ap.error(f"{name}: {d}/airl holds no airl package with a built _core extension")
+    return out

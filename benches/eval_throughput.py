@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _report import command_table, cpu
+from _report import add_builds, builds, command_table, cpu
 
 HERE = Path(__file__).resolve().parents[1]
 SET = ["--tracks", "B", "random:7", "--directions", "ccw", "cw"]
@@ -129,8 +129,7 @@ def schedule(rows_csv: Path, per_step: dict[str, float], args: argparse.Namespac
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("before", help="PYTHONPATH of the starting commit's build (a folder holding airl with its _core)")
-    ap.add_argument("after", help="PYTHONPATH of the change's build")
+    add_builds(ap)
     ap.add_argument("--repeats", type=int, default=2, help="alternating before/after pairs (default 2)")
     ap.add_argument("--laps", default="1", help="lap cap per run (default 1, the experiment's)")
     ap.add_argument("--attempts", type=int, default=5, help="attempts per cell (default 5, the set's; fewer for a quick look)")
@@ -141,10 +140,7 @@ def main() -> int:
     ap.add_argument("--work", default=None, help="folder for the runs (default: a temporary one)")
     ap.add_argument("--markdown", help="also write the table here")
     args = ap.parse_args()
-    before, after = Path(args.before).resolve(), Path(args.after).resolve()
-    for name, d in (("before", before), ("after", after)):
-        if not list((d / "airl").glob("_core*.so")):
-            ap.error(f"{name}: {d}/airl holds no airl package with a built _core extension")
+    before, after = builds(ap, args)
     if args.repeats < 1 or args.attempts < 1:
         ap.error("--repeats, --attempts: at least 1")
     work = Path(args.work or tempfile.mkdtemp(prefix="eval_throughput_"))
