@@ -143,7 +143,7 @@ def main() -> int:
     before, after = builds(ap, args)
     if args.repeats < 1 or args.attempts < 1:
         ap.error("--repeats, --attempts: at least 1")
-    work = Path(args.work or tempfile.mkdtemp(prefix="eval_throughput_"))
+    work = Path(args.work or tempfile.mkdtemp(prefix="eval_throughput_")).resolve()  # the evals run from another folder
     times: dict[str, list[float]] = {"before": [], "after": []}
     shares: dict[str, list[float]] = {"before": [], "after": []}
     for r in range(args.repeats):

@@ -84,7 +84,7 @@ def main() -> int:
     ap.add_argument("--markdown", help="also write the table here")
     args = ap.parse_args()
     before, after = builds(ap, args)
-    work = Path(args.work or tempfile.mkdtemp(prefix="speed_side_by_side_"))
+    work = Path(args.work or tempfile.mkdtemp(prefix="speed_side_by_side_")).resolve()  # the benches run from another folder
     py = sys.executable
     rounds, calls = (2, 30) if args.quick else (6, 200)
 
