@@ -93,3 +93,22 @@ def builds(ap, args) -> tuple[Path, Path]:
         if not list((d / "airl").glob("_core*.so")):
             ap.error(f"{name}: {d}/airl holds no airl package with a built _core extension")
     return out
+
+
+def weave_frames(tracks, per_track: int, every: int = 4):
+    """Camera frames (N, H, W, 3) of each track in its own look, ``per_track`` each, one every
+    ``every`` steps of a gentle weave at half throttle (the k-th track reset with seed k)."""
+    import numpy as np
+
+    from airl import Track
+    from airl.sim import TrackEnv
+
+    out = []
+    for k, name in enumerate(tracks):
+        env = TrackEnv(Track.named(name))
+        obs, _ = env.reset(seed=k)
+        for i in range(every * per_track):
+            obs, *_ = env.step(np.array([0.5, 0.1 * np.sin(i / 5)]))
+            if i % every == 0:
+                out.append(obs["image"])
+    return np.stack(out)

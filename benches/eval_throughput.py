@@ -33,7 +33,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _report import add_builds, builds, command_table, cpu
 
 HERE = Path(__file__).resolve().parents[1]
-SET = ["--tracks", "B", "random:7", "--directions", "ccw", "cw"]
+TRACKS, DIRECTIONS = ["B", "random:7"], ["ccw", "cw"]
+SET = ["--tracks", *TRACKS, "--directions", *DIRECTIONS]
 
 
 #: One run of each method in this process, each stage timed: (method, ms per step of the
@@ -41,15 +42,10 @@ SET = ["--tracks", "B", "random:7", "--directions", "ccw", "cw"]
 BREAKDOWN = r"""
 import json, sys, time
 from airl.control import drive
+from airl.control.loop import _TimedRenderer
 from airl.evaluation.experiment import _controller, plan
 from airl import Track
 from airl.sim import TrackEnv
-
-class Timed:
-    def __init__(self, inner): self.inner, self.ms = inner, 0.0
-    def render(self, *a, **k):
-        t = time.perf_counter(); out = self.inner.render(*a, **k); self.ms += (time.perf_counter() - t) * 1e3; return out
-    def __getattr__(self, name): return getattr(self.inner, name)
 
 class Stages:
     def __init__(self): self.ms = {}
@@ -66,7 +62,7 @@ for method in sys.argv[1].split(","):
     env = TrackEnv(track, direction="ccw")
     controller = _controller(spec, track, track.desired_speed)
     drive(env, controller, laps=0.2, seed=spec.seed)  # torch's first passes and the caches
-    env.renderer = render = Timed(env.renderer)
+    env.renderer = render = _TimedRenderer(env.renderer)
     stages = Stages()
     t = time.perf_counter()
     r = drive(env, controller, laps=1.0, max_seconds=track.length / track.desired_speed * 1.6 + 10, seed=spec.seed, observers=[stages])
@@ -74,7 +70,7 @@ for method in sys.argv[1].split(","):
     n = round(r["seconds"] / 0.02)
     ms = {k: v / n for k, v in stages.ms.items()}
     out.append({"method": method, "steps": n, "costmap": ms.get("costmap", 0.0), "mppi": ms.get("mppi", 0.0),
-                "controller": ms["total"], "render": render.ms / n, "step": wall / n})
+                "controller": ms["total"], "render": sum(render.ms) / n, "step": wall / n})
 print(json.dumps(out))
 """
 
@@ -111,7 +107,7 @@ def schedule(rows_csv: Path, per_step: dict[str, float], args: argparse.Namespac
     from airl.evaluation.experiment import longest_first, plan, read_rows, row_key
 
     rows = {row_key(r): r for r in read_rows(rows_csv)}
-    specs = plan(args.methods, ["B", "random:7"], ["ccw", "cw"], args.attempts, float(args.laps))
+    specs = plan(args.methods, TRACKS, DIRECTIONS, args.attempts, float(args.laps))
     cost = {s.key: float(rows[s.key]["seconds"]) / 0.02 * per_step[s.method] / 1e3 for s in specs}
     cores = os.cpu_count() or 1
 

@@ -18,27 +18,9 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _report import command_table, cpu
+from _report import command_table, cpu, weave_frames
 
 BATCHES = (1, 2, 4, 8, 16)
-
-
-def frames(count: int) -> np.ndarray:
-    """``count`` camera frames spread over the validation tracks, driving a gentle weave."""
-    from airl import Track
-    from airl.sim import TrackEnv
-    from airl.splits import VALIDATION
-
-    out: list[np.ndarray] = []
-    tracks = list(VALIDATION.tracks)
-    for k, name in enumerate(tracks):
-        env = TrackEnv(Track.named(name))
-        obs, _ = env.reset(seed=k)
-        for i in range(4 * (count // len(tracks) + 1)):
-            obs, *_ = env.step(np.array([0.5, 0.1 * np.sin(i / 5)]))
-            if i % 4 == 0:
-                out.append(obs["image"])
-    return np.stack(out[:count])
 
 
 def timed(fns: dict, calls: int) -> dict:
@@ -64,8 +46,10 @@ def main() -> int:
         ap.error("--calls: at least 1")
     torch.set_num_threads(1)
     from airl.control.methods import make_controller
+    from airl.splits import VALIDATION
 
-    images = frames(max(BATCHES))
+    tracks = VALIDATION.tracks
+    images = weave_frames(tracks, max(BATCHES) // len(tracks) + 1)[: max(BATCHES)]
     airl = make_controller("airl", desired_speed=5.0).source.extractor
     acp = make_controller("acp", desired_speed=5.0).source.net
     x = torch.from_numpy(images)

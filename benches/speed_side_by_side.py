@@ -34,15 +34,12 @@ HERE = Path(__file__).resolve().parent
 
 STAGE = r"""
 import statistics, sys, time
-import numpy as np, torch
+import torch
 torch.set_num_threads(1)
-from airl import Track
+sys.path.insert(0, sys.argv[2])
+from _report import weave_frames
 from airl.learning.costmap import CostmapExtractor
-from airl.sim import TrackEnv
-env = TrackEnv(Track.named("B")); obs, _ = env.reset(seed=0); frames = []
-for i in range(40):
-    obs, *_ = env.step(np.array([0.5, 0.1 * np.sin(i / 5)]))
-    frames.append(obs["image"])
+frames = weave_frames(["B"], 40, every=1)
 ex = CostmapExtractor("pretrained")
 for f in frames[:10]:
     ex(f)
@@ -91,7 +88,7 @@ def main() -> int:
     stage: dict[str, list[float]] = {"before": [], "after": []}
     for _ in range(rounds):
         for side, tree in (("before", before), ("after", after)):
-            stage[side].append(float(run([py, "-c", STAGE, str(calls)], tree).strip().splitlines()[-1]))
+            stage[side].append(float(run([py, "-c", STAGE, str(calls), str(HERE)], tree).strip().splitlines()[-1]))
     s_b, s_a = statistics.median(stage["before"]), statistics.median(stage["after"])
 
     eval_args = ["--repeats", "1", "--attempts", "1", "--laps", "0.2"] if args.quick else ["--repeats", "2"]

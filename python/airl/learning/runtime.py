@@ -1,7 +1,7 @@
 """Where the extractor's network runs (``CostmapExtractor(runtime=)``): torch, or the same
 network exported to ONNX and run by ONNX Runtime, which does the small convolutions of a
 width-0.25 network in about two thirds of torch's time on one thread
-(``docs/results/costmap_runtime.md``). ONNX Runtime is an optional dependency
+(``docs/results/costmap_stage_ort.md``; the closed loop's runs: ``docs/results/costmap_runtime.md``). ONNX Runtime is an optional dependency
 (``pip install 'airl[onnx]'``: onnx, for torch's exporter, and onnxruntime)."""
 
 from __future__ import annotations
@@ -50,9 +50,8 @@ class OrtTaps:
                               dynamic_axes={"x": {0: "n"}, **{n: {0: "n"} for n in layers}})
         options = ort.SessionOptions()
         options.intra_op_num_threads, options.inter_op_num_threads = threads, 1
-        self.threads = threads
         self._session = ort.InferenceSession(buf.getvalue(), options, providers=["CPUExecutionProvider"])
 
     def __call__(self, x: torch.Tensor) -> list[torch.Tensor]:
-        outs = self._session.run(None, {"x": x.detach().float().contiguous().numpy()})
+        outs = self._session.run(None, {"x": x.contiguous().numpy()})
         return [torch.from_numpy(o) for o in outs]
