@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use airl::dynamics::{Lanes, LANES, VX, X, Y};
-use airl::mppi::cost::{ClearanceCost, CostContext, CostTerm, Footprint, ImageCrashCost, Observation, SpeedCost};
+use airl::mppi::cost::{ClearanceCost, CostContext, CostTerm, Footprint, ImageCost, ImageCrashCost, Observation, SpeedCost};
 use airl::mppi::{Arithmetic, Sampler};
 use airl::{BicycleModel, Camera, ImageCostmap, Mppi, MppiConfig, VehicleParams, WorldMap};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -150,9 +150,38 @@ fn bench_clearance(c: &mut Criterion) {
     group.finish();
 }
 
+/// The visitation (MaxEnt IRL's planner term) beside the command it follows, in the same
+/// run: the default command with the speed and image cost terms, its rollouts kept, then
+/// `visitation` of the reference point and of the footprint's outline (default min_weight).
+fn bench_visitation(c: &mut Criterion) {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let costmap = corridor_costmap(&cam);
+    let state = [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0];
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let body = Footprint::new(1.0, 0.6, 0.055).unwrap();
+    let mut group = c.benchmark_group("visitation");
+    for (name, footprint) in [("point", None), ("footprint", Some(body))] {
+        let costs: Vec<Box<dyn CostTerm>> = vec![Box::new(SpeedCost::default()), Box::new(ImageCost { footprint, ..Default::default() })];
+        let mut plain = Mppi::with_costs(MppiConfig::default(), model.clone(), Some(cam.clone()), None, costs).unwrap();
+        group.bench_function(BenchmarkId::new("command_K2048_T60", name), |b| {
+            b.iter(|| plain.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+        });
+        let costs: Vec<Box<dyn CostTerm>> = vec![Box::new(SpeedCost::default()), Box::new(ImageCost { footprint, ..Default::default() })];
+        let mut kept = Mppi::with_costs(MppiConfig::default(), model.clone(), Some(cam.clone()), None, costs).unwrap();
+        kept.keep_rollouts(true);
+        group.bench_function(BenchmarkId::new("command_kept_K2048_T60", name), |b| {
+            b.iter(|| kept.command(&state, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap())
+        });
+        group.bench_function(BenchmarkId::new("visitation_K2048_T60", name), |b| {
+            b.iter(|| kept.visitation(footprint.as_ref(), airl::mppi::visitation::MIN_WEIGHT).unwrap())
+        });
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(50).measurement_time(std::time::Duration::from_secs(4));
-    targets = bench_command, bench_clearance
+    targets = bench_command, bench_clearance, bench_visitation
 }
 criterion_main!(benches);

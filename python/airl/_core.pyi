@@ -147,6 +147,14 @@ class Camera:
         ignored, as on the ground. `Camera.top_down((10, 10), (48, 80), (96, 96))` sees 8 m
         ahead and 4.8 m to each side of a car near the bottom of a 96 x 96 image.
         """
+    def visitation(self, /, paths: Any, weights: Any | None = None, *, roll: "float | None" = None, footprint: "tuple[float, float] | None" = None, footprint_offset: "float | None" = None, min_weight: "float | None" = None) -> tuple[Incomplete, float, float]:
+        """
+        Where trajectories put the car in this camera's image: `paths` (N, T, 3) or (T, 3) of
+        (x, y, yaw) in the vehicle frame at the image's pose (the frame `Mppi`'s image-mode
+        rollouts use), trajectory k weighing `weights[k]` (default 1 each). Counts the points
+        `Mppi.visitation()` and `ImageCost` use: returns the same `(visits (H, W) float32,
+        outside, skipped)`.
+        """
     @property
     def width(self, /) -> int: ...
 
@@ -177,6 +185,26 @@ class ClearanceCost:
         """
     @property
     def weight(self, /) -> float: ...
+
+@final
+class ImageCost:
+    """
+    Image mode: `coeff` times the costmap's value under the car at every step, the mean over
+    the checked points (the reference point, or the outline with `footprint=(length, width)`);
+    a point out of view reads `outside_cost`. Linear in the costmap: the cost a learned
+    costmap is fitted to, whose gradient per pixel is `Mppi.visitation()`.
+    """
+    def __eq__(self, other: object, /) -> bool: ...
+    def __new__(cls, /, *, coeff: "float | None" = None, outside_cost: "float | None" = None, footprint: "tuple[float, float] | None" = None, footprint_offset: "float | None" = None) -> ImageCost: ...
+    def __repr__(self, /) -> str: ...
+    @property
+    def coeff(self, /) -> float: ...
+    @property
+    def footprint(self, /) -> tuple[float, float] | None: ...
+    @property
+    def footprint_offset(self, /) -> float: ...
+    @property
+    def outside_cost(self, /) -> float: ...
 
 @final
 class ImageCrashCost:
@@ -219,7 +247,7 @@ class Mppi:
     One `Mppi` may be shared by threads: calls are serialised by a lock (waited for without
     the GIL), so they run one at a time and property reads wait for a running command.
     """
-    def __new__(cls, /, config: MppiConfig | None = None, model: BicycleModel | None = None, camera: Camera | None = None, world_map: WorldMap | None = None, costs: Any | None = None) -> Mppi: ...
+    def __new__(cls, /, config: MppiConfig | None = None, model: BicycleModel | None = None, camera: Camera | None = None, world_map: WorldMap | None = None, costs: Any | None = None, *, keep_rollouts: "bool | None" = None) -> Mppi: ...
     def __repr__(self, /) -> str: ...
     def command(self, /, state: Any, costmap: Any | None = None) -> Incomplete:
         """
@@ -243,6 +271,11 @@ class Mppi:
     def effective_sample_size(self, /) -> float:
         """
         1 / sum(w_k^2) of the last iteration: from 1 (one rollout dominates) to K.
+        """
+    @property
+    def keep_rollouts(self, /) -> bool:
+        """
+        Whether the controller keeps its rollouts for `visitation()`.
         """
     @property
     def mode(self, /) -> str:
@@ -273,10 +306,7 @@ class Mppi:
         Forgets the plan and the executed controls.
         """
     @property
-    def sample_costs(self, /) -> Incomplete:
-        """
-        Rollout costs S_k of the last iteration (K,).
-        """
+    def sample_costs(self, /) -> Incomplete: ...
     def sampled_rollouts(self, /, indices: "Sequence[int]") -> Incomplete:
         """
         The sampled rollouts `indices` (ints < K, at most K of them) of the last iteration,
@@ -294,6 +324,17 @@ class Mppi:
         """
         The temperature lambda of the last iteration: the config's, or the one chosen for
         `target_ess`.
+        """
+    def visitation(self, /, *, footprint: "tuple[float, float] | None" = None, footprint_offset: "float | None" = None, min_weight: "float | None" = None) -> tuple[Incomplete, float, float]:
+        """
+        Rollout costs S_k of the last iteration (K,).
+        Image mode, with `keep_rollouts=True`: where the last command's last iteration put the
+        car in the costmap, each rollout weighted as MPPI weighed it (the weights sum to 1),
+        counting the reference point or the `footprint`'s outline at every step, each point
+        1 / points. Returns `(visits (H, W) float32, outside, skipped)`: the weight out of view,
+        and that of the rollouts lighter than `min_weight`, left out. The visits and `outside`
+        sum to horizon * (1 - skipped). With `ImageCost(footprint=...)` of the same footprint,
+        the visits are the gradient of the weighted mean cost per pixel, over `coeff`.
         """
 
 @final

@@ -14,19 +14,20 @@ mod rollout;
 pub mod sampler;
 mod smoothing;
 mod temperature;
+pub mod visitation;
 
 use std::sync::Arc;
 
 use rayon::prelude::*;
 use crate::simd::{f32x8, Simd};
 
-use crate::camera::Camera;
+use crate::camera::{Camera, Projection};
 use crate::costmap::{ImageCostmap, WorldMap};
 use crate::dynamics::{BicycleModel, Control, Lanes, State, LANES, ROLL, VX, VY, YAW_RATE};
 use std::collections::VecDeque;
 use crate::error::{check_finite, Error, Result};
 pub use config::{Arithmetic, MppiConfig};
-pub use cost::{ClearanceCost, CostContext, CostTerm, EgoMask, Footprint, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
+pub use cost::{ClearanceCost, CostContext, CostTerm, EgoMask, Footprint, ImageCost, ImageCrashCost, Mode, Observation, SpeedCost, WorldMapCost};
 pub use sampler::{NoiseSampler, Sampler};
 pub use smoothing::smooth;
 #[cfg(target_arch = "x86_64")]
@@ -59,6 +60,8 @@ pub struct Mppi {
     nominal_pixels: Vec<Option<(f32, f32)>>,
     /// The SIMD path of this controller's rollouts; None follows `simd::active()`.
     simd: Option<Simd>,
+    /// Image mode: the projection the last call priced its rollouts with.
+    sampled_projection: Option<Projection>,
 }
 
 /// What one optimisation iteration reads and writes, reused across calls.
@@ -77,6 +80,13 @@ struct Work {
     temperature: f32,
     /// The plan the last iteration sampled around: with `noise`, every rollout's controls.
     sampled_plan: Vec<Control>,
+    /// Per sample, the last iteration's weight exp(-(S - min S) / lambda) before
+    /// normalisation (padding lanes 0), and 1 / their sum.
+    weights: Vec<f32>,
+    inv_norm: f32,
+    /// With [`Mppi::keep_rollouts`]: per group, T steps of the last iteration's (x, y, yaw)
+    /// lanes; empty otherwise.
+    trace: Vec<[Lanes; 3]>,
 }
 
 impl Mppi {
@@ -128,7 +138,11 @@ impl Mppi {
                 ess: 0.0,
                 temperature: config.temperature,
                 sampled_plan: Vec::new(),
+                weights: Vec::new(),
+                inv_norm: 0.0,
+                trace: Vec::new(),
             },
+            sampled_projection: None,
             sampled_start: [0.0; 7],
             sampled_from: [0.0; 2],
             nominal: Vec::new(),
@@ -198,6 +212,7 @@ impl Mppi {
         self.step = 0;
         self.nominal.clear();
         self.nominal_pixels.clear();
+        self.sampled_projection = None;
     }
 
     /// The current plan (T controls), after the warm-start shift.
@@ -239,6 +254,40 @@ impl Mppi {
             out.push(states);
         }
         Ok(out)
+    }
+
+    /// Keeps (or stops keeping) every rollout's positions of each call's last iteration, which
+    /// [`Mppi::visitation`] reads: off by default, since writing them costs time per command.
+    pub fn keep_rollouts(&mut self, keep: bool) {
+        let groups = self.config.num_samples.div_ceil(LANES);
+        self.work.trace = if keep { vec![[[0.0; LANES]; 3]; groups * self.config.horizon] } else { Vec::new() };
+        self.sampled_projection = None;
+    }
+
+    /// Whether [`Mppi::keep_rollouts`] is on.
+    pub fn keeps_rollouts(&self) -> bool {
+        !self.work.trace.is_empty()
+    }
+
+    /// Image mode: where the last call's last iteration put the car in the costmap, each
+    /// rollout weighted as MPPI weighed it (normalised: the weights sum to 1), counting the
+    /// reference point or the `footprint`'s outline at every step ([`visitation::visitation`]).
+    /// Rollouts whose weight is below `min_weight` are left out (`skipped`). Needs
+    /// [`Mppi::keep_rollouts`] before the call.
+    pub fn visitation(&self, footprint: Option<&Footprint>, min_weight: f32) -> Result<visitation::Visitation> {
+        let Some(projection) = self.sampled_projection else {
+            return Err(Error::Usage(if self.camera.is_none() {
+                "visitation: image mode only (a controller with camera=...)".into()
+            } else {
+                "visitation: no command since keep_rollouts(true)".into()
+            }));
+        };
+        if !self.keeps_rollouts() {
+            return Err(Error::Usage("visitation: call keep_rollouts(true) before the command whose rollouts it counts".into()));
+        }
+        let w = &self.work;
+        let weights: Vec<f32> = w.weights.iter().map(|x| x * w.inv_norm).collect();
+        visitation::visitation(self.simd(), &projection, footprint, &w.trace, self.config.horizon, &weights, min_weight)
     }
 
     /// Rollout costs S_k of the last iteration of the last call.
@@ -312,6 +361,7 @@ impl Mppi {
         }
 
         self.sampled_start = start;
+        self.sampled_projection = context.projection;
         self.sampled_from = self.last_two()[1];
         let plan = &mut self.work.plan;
         let u0 = plan[0];
@@ -359,7 +409,7 @@ impl Context<'_> {
         let (k, t) = (self.config.num_samples, self.config.horizon);
         let (lo, hi) = (self.config.control_min, self.config.control_max);
         let pure_from = k - ((k as f32 * self.config.pure_noise_fraction) as usize).min(k - 1);
-        let Work { plan, noise, costs, group_costs, ess, temperature, sampled_plan } = work;
+        let Work { plan, noise, costs, group_costs, ess, temperature, sampled_plan, weights, inv_norm: kept_inv_norm, trace } = work;
         sampled_plan.clone_from(plan);
         let plan_now: &[Control] = plan;
         let (model, sampler, terms, start, context) = (self.model, self.sampler, self.terms, self.start, self.context);
@@ -372,14 +422,30 @@ impl Context<'_> {
         let arithmetic = self.config.arithmetic;
         let rollouts = Rollouts { model, sampler, terms, start, context, plan_now, lo, hi, pure_from, alpha, from, dt, step, iteration, simd, arithmetic };
         // Two groups per task, side by side in the lanes (`Rollouts::pair`).
-        noise
-            .par_chunks_mut(PAIR * t)
-            .zip(group_costs.par_chunks_mut(PAIR))
-            .enumerate()
-            .for_each_init(
-                || Scratch::new(t),
-                |scratch, (pair, (noise, cost))| rollouts.pair_kernel(pair, noise, cost, scratch),
-            );
+        if trace.is_empty() {
+            noise
+                .par_chunks_mut(PAIR * t)
+                .zip(group_costs.par_chunks_mut(PAIR))
+                .enumerate()
+                .for_each_init(
+                    || Scratch::new(t),
+                    |scratch, (pair, (noise, cost))| rollouts.pair_kernel(pair, noise, cost, scratch),
+                );
+        } else {
+            // The same, keeping the positions for the visitation.
+            noise
+                .par_chunks_mut(PAIR * t)
+                .zip(group_costs.par_chunks_mut(PAIR))
+                .zip(trace.par_chunks_mut(PAIR * t))
+                .enumerate()
+                .for_each_init(
+                    || Scratch::new(t),
+                    |scratch, (pair, ((noise, cost), trace))| {
+                        rollouts.pair_kernel(pair, noise, cost, scratch);
+                        scratch.positions_into(trace);
+                    },
+                );
+        }
         for (dst, src) in costs.iter_mut().zip(group_costs.iter().flatten()) {
             *dst = *src;
         }
@@ -388,12 +454,14 @@ impl Context<'_> {
         let min = costs.iter().copied().fold(f32::INFINITY, f32::min);
         *temperature = if self.config.target_ess > 0.0 { temperature_for_ess(costs, min, self.config.target_ess, self.simd) } else { self.config.temperature };
         let inv_lambda = 1.0 / *temperature;
-        let mut weights = vec![0.0f32; group_costs.len() * LANES];
+        weights.clear();
+        weights.resize(group_costs.len() * LANES, 0.0);
         for (w, c) in weights.iter_mut().zip(costs.iter()) {
             *w = (-(c - min) * inv_lambda).exp();
         }
         let norm: f64 = weights.iter().map(|w| *w as f64).sum();
         let inv_norm = (1.0 / norm) as f32;
+        *kept_inv_norm = inv_norm;
         *ess = (norm * norm / weights.iter().map(|w| (*w as f64).powi(2)).sum::<f64>()) as f32;
 
         // The weighted noise sum over fixed blocks of groups, lanes kept apart until the end:

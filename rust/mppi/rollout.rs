@@ -5,7 +5,7 @@
 use std::marker::PhantomData;
 
 use crate::dynamics::arith::{self, Arith};
-use crate::dynamics::{BicycleModel, Control, DynamicBicycle, Dynamics, GenericModel, Integrator, KinematicBicycle, Lanes, State, LANES};
+use crate::dynamics::{BicycleModel, Control, DynamicBicycle, Dynamics, GenericModel, Integrator, KinematicBicycle, Lanes, State, LANES, X, Y, YAW};
 use crate::simd::{f32x16, f32x8, multiversion_module, Simd, WideLanes, WIDE};
 
 use super::config::{Arithmetic, MppiConfig};
@@ -50,6 +50,18 @@ impl Scratch {
             states: std::array::from_fn(|_| vec![[[0.0; LANES]; 7]; t]),
             controls: std::array::from_fn(|_| vec![[[0.0; LANES]; 2]; t]),
             spare: vec![[[0.0; LANES]; 2]; t],
+        }
+    }
+}
+
+impl Scratch {
+    /// The positions (x, y, yaw lanes per step) of the last `groups` groups rolled out, into
+    /// `out`: `groups` runs of T steps.
+    pub(super) fn positions_into(&self, out: &mut [[Lanes; 3]]) {
+        for (states, out) in self.states.iter().zip(out.chunks_mut(self.states[0].len())) {
+            for (o, s) in out.iter_mut().zip(states) {
+                *o = [s[X], s[Y], s[YAW]];
+            }
         }
     }
 }

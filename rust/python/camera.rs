@@ -176,6 +176,56 @@ impl PyCamera {
         Ok((to_numpy_f64(py, &[n, 3], pts), to_numpy_bool(py, out.iter().map(|o| o.1).collect())))
     }
 
+    /// Where trajectories put the car in this camera's image: `paths` (N, T, 3) or (T, 3) of
+    /// (x, y, yaw) in the vehicle frame at the image's pose (the frame `Mppi`'s image-mode
+    /// rollouts use), trajectory k weighing `weights[k]` (default 1 each). Counts the points
+    /// `Mppi.visitation()` and `ImageCost` use: returns the same `(visits (H, W) float32,
+    /// outside, skipped)`.
+    #[pyo3(signature = (paths, weights = None, *, roll: "float | None" = None, footprint: "tuple[float, float] | None" = None,
+                        footprint_offset: "float | None" = None, min_weight: "float | None" = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn visitation<'py>(&self, py: Python<'py>, paths: &Bound<'py, PyAny>, weights: Option<&Bound<'py, PyAny>>, roll: Option<&Bound<'py, PyAny>>,
+                       footprint: Option<&Bound<'py, PyAny>>, footprint_offset: Option<&Bound<'py, PyAny>>, min_weight: Option<&Bound<'py, PyAny>>)
+                       -> PyResult<(Bound<'py, PyArrayDyn<f32>>, f32, f32)> {
+        let (v, shape) = floats(paths, "paths")?;
+        let (n, t) = match shape.as_slice() {
+            [t, 3] => (1, *t),
+            [n, t, 3] => (*n, *t),
+            _ => return Err(value_error("paths", "shape (N, T, 3) or (T, 3) of (x, y, yaw)", format!("shape {shape:?}"))),
+        };
+        if t == 0 {
+            return Err(value_error("paths", "at least one step", "T = 0"));
+        }
+        if let Some(x) = v.iter().find(|x| !(x.is_finite() && x.abs() <= 1e6)) {
+            return Err(value_error("paths", "finite coordinates within 1e6 m", x));
+        }
+        let weights: Vec<f32> = match weights {
+            None => vec![1.0; n],
+            Some(w) => {
+                let (w, shape) = floats(w, "weights")?;
+                if shape != [n] {
+                    return Err(value_error("weights", &format!("shape ({n},), one per path"), format!("shape {shape:?}")));
+                }
+                if let Some(x) = w.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+                    return Err(value_error("weights", "finite numbers >= 0", x));
+                }
+                w.iter().map(|x| *x as f32).collect()
+            }
+        };
+        let footprint = super::costs::footprint(footprint, footprint_offset)?;
+        let min_weight = opt(min_weight, "min_weight", 0.0)?;
+        let roll = opt(roll, "roll", 0.0)?;
+        let steps: Vec<[f32; 3]> = v.chunks_exact(3).map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]).collect();
+        let projection = self.inner.projection(roll);
+        let out = py.detach(|| {
+            let groups = airl::mppi::visitation::groups_of(&steps, t);
+            let mut padded = weights;
+            padded.resize(n.div_ceil(airl::dynamics::LANES) * airl::dynamics::LANES, 0.0);
+            airl::mppi::visitation::visitation(airl::simd::active(), &projection, footprint.as_ref(), &groups, t, &padded, min_weight)
+        }).py()?;
+        Ok((super::convert::to_numpy(py, numpy::ndarray::Ix2(out.height, out.width), out.map), out.outside, out.skipped))
+    }
+
     fn __repr__(&self) -> String {
         match self.inner.pinhole_params() {
             Some(p) => format!(

@@ -10,9 +10,9 @@ use numpy::{IntoPyArray, PyArrayDyn, PyUntypedArrayMethods};
 
 use super::convert::{floats, opt, Arg};
 use super::errors::{type_error, value_error};
-use airl::mppi::cost::{ClearanceCost, CostmapMemory, CostTerm, EgoMask, Footprint, ImageCrashCost, SpeedCost, WorldMapCost};
+use airl::mppi::cost::{ClearanceCost, CostmapMemory, CostTerm, EgoMask, Footprint, ImageCost, ImageCrashCost, SpeedCost, WorldMapCost};
 
-fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
+pub(crate) fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
     match size {
         None => Ok(None),
         Some(obj) => {
@@ -145,6 +145,55 @@ impl PyImageCrashCost {
             i.memory.capacity(),
             i.ego_mask.as_ref().map_or(String::new(), |m| format!(", ego_mask=({}, {})", m.height, m.width))
         )
+    }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
+/// Image mode: `coeff` times the costmap's value under the car at every step, the mean over
+/// the checked points (the reference point, or the outline with `footprint=(length, width)`);
+/// a point out of view reads `outside_cost`. Linear in the costmap: the cost a learned
+/// costmap is fitted to, whose gradient per pixel is `Mppi.visitation()`.
+#[pyclass(name = "ImageCost", module = "airl._core", frozen)]
+pub struct PyImageCost {
+    pub inner: ImageCost,
+}
+
+#[pymethods]
+impl PyImageCost {
+    #[new]
+    #[pyo3(signature = (*, coeff: "float | None" = None, outside_cost: "float | None" = None, footprint: "tuple[float, float] | None" = None,
+                        footprint_offset: "float | None" = None))]
+    fn new(coeff: Option<&Bound<'_, PyAny>>, outside_cost: Option<&Bound<'_, PyAny>>, footprint: Option<&Bound<'_, PyAny>>, footprint_offset: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let d = ImageCost::default();
+        let inner = ImageCost {
+            coeff: opt(coeff, "coeff", d.coeff)?,
+            outside_cost: opt(outside_cost, "outside_cost", d.outside_cost)?,
+            footprint: self::footprint(footprint, footprint_offset)?,
+        };
+        inner.validate().py()?;
+        Ok(Self { inner })
+    }
+    #[getter]
+    fn coeff(&self) -> f32 {
+        self.inner.coeff
+    }
+    #[getter]
+    fn outside_cost(&self) -> f32 {
+        self.inner.outside_cost
+    }
+    #[getter]
+    fn footprint(&self) -> Option<(f32, f32)> {
+        self.inner.footprint.map(|f| (f.length, f.width))
+    }
+    #[getter]
+    fn footprint_offset(&self) -> f32 {
+        self.inner.footprint.map_or(0.0, |f| f.offset)
+    }
+    fn __repr__(&self) -> String {
+        let i = &self.inner;
+        format!("ImageCost(coeff={}, outside_cost={}, footprint={})", i.coeff, i.outside_cost, footprint_repr(&i.footprint))
     }
     fn __eq__(&self, other: &Self) -> bool {
         self.inner == other.inner
@@ -316,12 +365,14 @@ pub fn cost_terms(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Box<dyn CostTerm>>> {
             out.push(Box::new(t.get().inner.clone()));
         } else if let Ok(t) = item.cast::<PyImageCrashCost>() {
             out.push(Box::new(t.get().inner.clone()));
+        } else if let Ok(t) = item.cast::<PyImageCost>() {
+            out.push(Box::new(t.get().inner.clone()));
         } else if let Ok(t) = item.cast::<PyWorldMapCost>() {
             out.push(Box::new(t.get().inner.clone()));
         } else if let Ok(t) = item.cast::<PyClearanceCost>() {
             out.push(Box::new(t.get().inner.clone()));
         } else {
-            return Err(type_error(&format!("costs[{i}]"), "SpeedCost, ImageCrashCost, WorldMapCost or ClearanceCost", item.get_type().name()?));
+            return Err(type_error(&format!("costs[{i}]"), "SpeedCost, ImageCrashCost, ImageCost, WorldMapCost or ClearanceCost", item.get_type().name()?));
         }
     }
     Ok(out)

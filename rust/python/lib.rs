@@ -71,6 +71,8 @@ mod _core {
     #[pymodule_export]
     use super::costs::PyImageCrashCost;
     #[pymodule_export]
+    use super::costs::PyImageCost;
+    #[pymodule_export]
     use super::costs::PyWorldMapCost;
     #[pymodule_export]
     use super::costs::PyClearanceCost;

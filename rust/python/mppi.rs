@@ -7,7 +7,7 @@ use crate::errors::Py as _;
 
 use super::camera::PyCamera;
 use super::costmap::PyWorldMap;
-use super::convert::{image_f32, state_arg, to_numpy, Arg};
+use super::convert::{image_f32, opt, state_arg, to_numpy, Arg};
 use super::costs::cost_terms;
 use super::dynamics::PyBicycleModel;
 use super::errors::{clash, moved, type_error, value_error};
@@ -109,14 +109,16 @@ impl PyMppi {
 #[pymethods]
 impl PyMppi {
     #[new]
-    #[pyo3(signature = (config = None, model = None, camera = None, world_map = None, costs = None))]
+    #[pyo3(signature = (config = None, model = None, camera = None, world_map = None, costs = None, *, keep_rollouts: "bool | None" = None))]
     fn new(
         config: Option<PyRef<'_, PyMppiConfig>>,
         model: Option<PyRef<'_, PyBicycleModel>>,
         camera: Option<PyRef<'_, PyCamera>>,
         world_map: Option<PyRef<'_, PyWorldMap>>,
         costs: Option<&Bound<'_, PyAny>>,
+        keep_rollouts: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let keep = opt(keep_rollouts, "keep_rollouts", false)?;
         let model = match model {
             Some(m) => m.inner.clone(),
             None => BicycleModel::kinematic(VehicleParams::default()).py()?,
@@ -141,6 +143,10 @@ impl PyMppi {
             }
             Some(list) => Mppi::with_costs(config, model, camera, world_map, cost_terms(list)?).py()?,
         };
+        let mut inner = inner;
+        if keep {
+            inner.keep_rollouts(true);
+        }
         Ok(Self { inner: Mutex::new(inner) })
     }
 
@@ -244,6 +250,28 @@ impl PyMppi {
     }
 
     /// Rollout costs S_k of the last iteration (K,).
+    /// Image mode, with `keep_rollouts=True`: where the last command's last iteration put the
+    /// car in the costmap, each rollout weighted as MPPI weighed it (the weights sum to 1),
+    /// counting the reference point or the `footprint`'s outline at every step, each point
+    /// 1 / points. Returns `(visits (H, W) float32, outside, skipped)`: the weight out of view,
+    /// and that of the rollouts lighter than `min_weight`, left out. The visits and `outside`
+    /// sum to horizon * (1 - skipped). With `ImageCost(footprint=...)` of the same footprint,
+    /// the visits are the gradient of the weighted mean cost per pixel, over `coeff`.
+    #[pyo3(signature = (*, footprint: "tuple[float, float] | None" = None, footprint_offset: "float | None" = None, min_weight: "float | None" = None))]
+    fn visitation<'py>(&self, py: Python<'py>, footprint: Option<&Bound<'py, PyAny>>, footprint_offset: Option<&Bound<'py, PyAny>>,
+                       min_weight: Option<&Bound<'py, PyAny>>) -> PyResult<(Bound<'py, PyArrayDyn<f32>>, f32, f32)> {
+        let footprint = super::costs::footprint(footprint, footprint_offset)?;
+        let min_weight = opt(min_weight, "min_weight", airl::mppi::visitation::MIN_WEIGHT)?;
+        let v = self.with(py, |m| m.visitation(footprint.as_ref(), min_weight))?.py()?;
+        Ok((to_numpy(py, Ix2(v.height, v.width), v.map), v.outside, v.skipped))
+    }
+
+    /// Whether the controller keeps its rollouts for `visitation()`.
+    #[getter]
+    fn keep_rollouts(&self, py: Python<'_>) -> PyResult<bool> {
+        self.with(py, |m| m.keeps_rollouts())
+    }
+
     #[getter]
     fn sample_costs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let c = self.with(py, |m| m.sample_costs().to_vec())?;

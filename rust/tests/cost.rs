@@ -73,6 +73,8 @@ fn lane_costs_equal_scalar_costs() {
         Box::new(clear_world),
         Box::new(clear_4),
         Box::new(clear_7),
+        Box::new(ImageCost { coeff: 0.7, outside_cost: 0.4, footprint: None }),
+        Box::new(ImageCost { coeff: 1.3, outside_cost: 2.0, footprint: Some(body()) }),
     ];
     let ctx = CostContext {
         costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()),
@@ -362,4 +364,25 @@ fn world_clearance_falls_from_the_border_to_the_middle() {
     // A reach of more than 256 of the map's cells is refused when the map is seen.
     let mut wide = ClearanceCost { reach: 20.0, ..Default::default() };
     assert!(wide.observe(&Observation { context, state: &[0.0; 7], dt: 0.02 }).is_err());
+}
+
+#[test]
+fn image_cost_reads_the_value_under_the_car_and_outside_cost_out_of_view() {
+    let cam = Camera::autorally(160, 128).unwrap();
+    let data: Vec<f32> = (0..128 * 160).map(|i| if i % 160 < 80 { 0.8 } else { 0.2 }).collect();
+    let ctx = CostContext { costmap: Some(ImageCostmap::new(&data, 160, 128).unwrap()), projection: Some(cam.projection(0.0)), world_map: None };
+    let term = ImageCost { coeff: 2.0, outside_cost: 5.0, footprint: None };
+    // Left (0.8), right (0.2), behind the camera (5.0): summed, times coeff.
+    let states = [at(2.0, 0.5, 5.0), at(3.0, -0.5, 5.0), at(-2.0, 0.0, 5.0)];
+    let cost = term.rollout_cost(&ctx, &states, &[[0.0; 2]; 3]);
+    assert!((cost - 2.0 * (0.8 + 0.2 + 5.0)).abs() < 1e-5, "{cost}");
+    // The outline's mean: well right of the boundary every point reads 0.2.
+    let body_term = ImageCost { footprint: Some(body()), ..term.clone() };
+    let cost = body_term.rollout_cost(&ctx, &[at(3.0, -0.8, 5.0)], &[[0.0; 2]]);
+    assert!((cost - 2.0 * 0.2).abs() < 1e-5, "{cost}");
+    // Straddling the boundary it is between the two values.
+    let cost = body_term.rollout_cost(&ctx, &[at(3.0, -0.1, 5.0)], &[[0.0; 2]]);
+    assert!(cost > 2.0 * 0.2 + 1e-3 && cost < 2.0 * 0.8 - 1e-3, "{cost}");
+    assert!(ImageCost { coeff: -1.0, ..term.clone() }.validate().is_err());
+    assert!(ImageCost { outside_cost: f32::NAN, ..term }.validate().is_err());
 }

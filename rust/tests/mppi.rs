@@ -480,3 +480,87 @@ fn the_target_ess_temperature_has_the_exact_bisections_bits() {
     }
     assert!(cases > 2000);
 }
+
+/// A controller whose only term is the image cost, on a costmap of values in [0, 1], with its
+/// rollouts kept; one command from the ring's start.
+fn image_cost_mppi(threads: usize, footprint: Option<cost::Footprint>) -> (Mppi, Vec<f32>, ImageCost) {
+    let config = MppiConfig { num_samples: 300, num_threads: threads, seed: 3, temperature: 2.0, ..Default::default() };
+    let cam = Camera::autorally(160, 128).unwrap();
+    let term = ImageCost { coeff: 1.5, outside_cost: 0.7, footprint };
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let mut mppi = Mppi::with_costs(config, model, Some(cam.clone()), None, vec![Box::new(term.clone())]).unwrap();
+    let costmap: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 97) as f32 / 96.0).collect();
+    mppi.keep_rollouts(true);
+    let s = [0.0, 0.0, 0.0, 0.02, 4.0, 0.1, 0.3];
+    mppi.command(&s, Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap();
+    (mppi, costmap, term)
+}
+
+/// The image cost is linear in the costmap, and the visitation is its gradient: the weighted
+/// mean rollout cost is coeff * (sum over pixels of value * visits + outside_cost * outside).
+#[test]
+fn the_visitation_is_the_gradient_of_the_image_cost() {
+    for footprint in [None, Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap())] {
+        let (mppi, costmap, term) = image_cost_mppi(1, footprint);
+        let v = mppi.visitation(footprint.as_ref(), 0.0).unwrap();
+        let costs = mppi.sample_costs();
+        let min = costs.iter().copied().fold(f32::INFINITY, f32::min);
+        let w: Vec<f64> = costs.iter().map(|c| (-(c - min) as f64 / mppi.temperature() as f64).exp()).collect();
+        let norm: f64 = w.iter().sum();
+        let expected: f64 = w.iter().zip(costs).map(|(w, c)| w * *c as f64).sum::<f64>() / norm;
+        let linear = term.coeff as f64
+            * (v.map.iter().zip(&costmap).map(|(m, c)| *m as f64 * *c as f64).sum::<f64>() + term.outside_cost as f64 * v.outside as f64);
+        assert!((expected - linear).abs() < 1e-4 * expected.abs(), "{expected} vs {linear}");
+        // Every step of every rollout lands somewhere: the visits sum to the horizon.
+        let total: f64 = v.map.iter().map(|m| *m as f64).sum::<f64>() + v.outside as f64;
+        assert!((total - 60.0).abs() < 1e-3, "{total}");
+        assert_eq!(v.skipped, 0.0);
+        assert!(v.map.iter().all(|m| *m >= 0.0));
+    }
+}
+
+#[test]
+fn the_visitation_has_the_same_bits_for_any_thread_count_and_skips_light_rollouts() {
+    let bits = |v: &visitation::Visitation| v.map.iter().map(|m| m.to_bits()).chain([v.outside.to_bits(), v.skipped.to_bits()]).collect::<Vec<_>>();
+    let body = Some(cost::Footprint::new(1.0, 0.6, 0.055).unwrap());
+    let (one, _, _) = image_cost_mppi(1, body);
+    let (two, _, _) = image_cost_mppi(2, body);
+    // The mean weight: some rollouts weigh less.
+    let (a, b) = (one.visitation(body.as_ref(), 1.0 / 300.0).unwrap(), two.visitation(body.as_ref(), 1.0 / 300.0).unwrap());
+    assert_eq!(bits(&a), bits(&b));
+    // The light rollouts' weight is reported, and the rest still sums to the horizon.
+    assert!(a.skipped > 0.0 && a.skipped < 1.0, "{}", a.skipped);
+    let total: f32 = a.map.iter().sum::<f32>() + a.outside;
+    assert!((total - 60.0 * (1.0 - a.skipped)).abs() < 1e-2, "{total}");
+    assert!(one.visitation(None, -1.0).is_err());
+}
+
+#[test]
+fn the_visitation_needs_kept_rollouts_and_an_image_mode_command() {
+    let (mut mppi, costmap, _) = image_cost_mppi(1, None);
+    mppi.keep_rollouts(false);
+    assert!(matches!(mppi.visitation(None, 0.0), Err(Error::Usage(_))));
+    mppi.keep_rollouts(true);
+    assert!(matches!(mppi.visitation(None, 0.0), Err(Error::Usage(_))));
+    mppi.command(&[0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0], Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap();
+    assert!(mppi.visitation(None, 0.0).is_ok());
+    let mut world = Mppi::new(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, Some(Arc::new(ring_map()))).unwrap();
+    world.keep_rollouts(true);
+    world.command(&start_on_ring(), None).unwrap();
+    assert!(matches!(world.visitation(None, 0.0), Err(Error::Usage(_))));
+}
+
+/// Keeping the rollouts changes no command.
+#[test]
+fn keeping_the_rollouts_changes_no_bits() {
+    let (kept, _, _) = image_cost_mppi(1, None);
+    let config = MppiConfig { num_samples: 300, num_threads: 1, seed: 3, temperature: 2.0, ..Default::default() };
+    let cam = Camera::autorally(160, 128).unwrap();
+    let model = BicycleModel::kinematic(VehicleParams::default()).unwrap();
+    let mut plain = Mppi::with_costs(config, model, Some(cam), None, vec![Box::new(ImageCost { coeff: 1.5, outside_cost: 0.7, footprint: None })]).unwrap();
+    let costmap: Vec<f32> = (0..128 * 160).map(|i| ((i * 7919) % 97) as f32 / 96.0).collect();
+    plain.command(&[0.0, 0.0, 0.0, 0.02, 4.0, 0.1, 0.3], Some(ImageCostmap::new(&costmap, 160, 128).unwrap())).unwrap();
+    let bits = |m: &Mppi| m.plan().iter().flat_map(|u| [u[0].to_bits(), u[1].to_bits()]).collect::<Vec<_>>();
+    assert_eq!(bits(&kept), bits(&plain));
+}
+

@@ -5,12 +5,11 @@ use crate::simd::{f32x8, gather, Simd};
 
 use super::memory::MAX_MEMORY;
 use super::footprint;
+use super::pixels::{self, axes, homogeneous, homogeneous_pixel};
 use super::{crash_sum, crash_sum_lanes, lanes_on_every_path, CostContext, CostTerm, CostmapMemory, Footprint, Mode, Observation};
-use crate::camera::Projection;
 use crate::dynamics::{Control, Lanes, State, LANES, X, Y, YAW};
 use crate::error::{check_non_negative, Error, Result};
 use crate::math;
-use crate::simd::Real;
 
 /// C_crash at every step where a checked point lands on a pixel at or above `threshold`. The
 /// checked points are the reference point alone (the paper), or the car's outline with a
@@ -107,21 +106,9 @@ impl ImageCrashCost {
     /// ground position (read only with a memory): the (hit, extra cost) masks.
     #[inline(always)]
     fn price_lanes(&self, k: &Lookup<'_>, hp: [f32x8; 3], x: f32x8, y: f32x8) -> (f32x8, f32x8) {
-        let (one, zero) = (f32x8::ONE, f32x8::ZERO);
-        // `ground_pixel` for eight points: lanes out of view are masked, not branched on.
-        let front = hp[2].simd_gt(f32x8::splat(1e-6));
-        let inv = one / front.select(hp[2], one);
-        let (u, v) = (hp[0] * inv, hp[1] * inv);
-        let inside = front & u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(k.size[0]) & v.simd_lt(k.size[1]);
-        // The gather reads pixel (0, 0) for lanes out of view (one vgatherdps on AVX2). The flat
-        // index is made in the vector unit, floored by truncation (u, v >= 0): exact in f32
-        // below 2^24 pixels, which `rollout_cost_lanes` checks.
-        // SAFETY: lanes out of view are 0; in view, 0 <= u < width and 0 <= v < height (so
-        // neither is NaN), and row * stride + col < 2^24.
-        let (col, row) = unsafe { (inside.select(u, zero).trunc_in_range(), inside.select(v, zero).trunc_in_range()) };
-        // black_box keeps the index arithmetic in the vector unit: left alone, the compiler
-        // would redo it lane by lane for the loads below.
-        let index = std::hint::black_box(unsafe { (row * k.stride + col).to_i32_in_range() });
+        let zero = f32x8::ZERO;
+        // The gather reads pixel (0, 0) for lanes out of view (one vgatherdps on AVX2).
+        let (inside, index) = pixels::view_lanes(hp, k.size, k.stride);
         let mut values = gather(k.simd, k.data, index);
         if let Some(ego) = k.ego {
             for l in 0..LANES {
@@ -146,24 +133,6 @@ impl ImageCrashCost {
     }
 }
 
-
-/// The images (homogeneous pixel offsets) of the body's forward and left unit vectors for a
-/// yaw of (sin, cos): the projection is linear in the ground point.
-#[inline(always)]
-fn axes<T: Real>(rows: &[[T; 4]; 3], sn: T, cs: T) -> ([T; 3], [T; 3]) {
-    (std::array::from_fn(|i| rows[i][0] * cs + rows[i][1] * sn), std::array::from_fn(|i| rows[i][1] * cs - rows[i][0] * sn))
-}
-
-/// The pixel of a homogeneous image point, as [`Projection::ground_pixel`] decides it.
-#[inline(always)]
-fn homogeneous_pixel(p: &Projection, h: [f32; 3]) -> Option<(f32, f32)> {
-    if h[2] <= 1e-6 {
-        return None;
-    }
-    let inv = 1.0 / h[2];
-    let (u, v) = (h[0] * inv, h[1] * inv);
-    (u >= 0.0 && v >= 0.0 && u < p.width && v < p.height).then_some((u, v))
-}
 
 impl CostTerm for ImageCrashCost {
     fn name(&self) -> &'static str {
@@ -194,7 +163,6 @@ impl CostTerm for ImageCrashCost {
     #[inline]
     fn rollout_cost(&self, ctx: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
         let Some(projection) = ctx.projection else { return 0.0 };
-        let [a, b, c] = projection.rows;
         let share = self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32);
         crash_sum(states.len(), self.coeff, self.sticky, true, |t| {
             let s = &states[t];
@@ -211,7 +179,7 @@ impl CostTerm for ImageCrashCost {
                     None => extra += share,
                 }
             };
-            let base = [a[0] * s[X] + a[1] * s[Y] + a[3], b[0] * s[X] + b[1] * s[Y] + b[3], c[0] * s[X] + c[1] * s[Y] + c[3]];
+            let base = homogeneous(&projection.rows, s[X], s[Y]);
             match &self.footprint {
                 Some(f) => {
                     let (sn, cs) = math::sin_cos(s[YAW]);
@@ -239,7 +207,6 @@ impl ImageCrashCost {
     fn lanes(&self, simd: Simd, ctx: &CostContext<'_>, states: &[[Lanes; 7]], controls: &[[Lanes; 2]]) -> Lanes {
         let (Some(projection), Some(costmap)) = (ctx.projection, ctx.costmap) else { return [0.0; LANES] };
         let rows = projection.rows.map(|r| r.map(f32x8::splat));
-        let [a, b, c] = rows;
         let zero = f32x8::ZERO;
         let remember = !self.memory.is_empty();
         if costmap.data().len() > 1 << 24 {
@@ -259,7 +226,7 @@ impl ImageCrashCost {
         crash_sum_lanes(states.len(), self.coeff, self.sticky, true, #[inline(always)] |t, _| {
             let s = &states[t];
             let (x0, y0) = (f32x8::from(s[X]), f32x8::from(s[Y]));
-            let base = [a[0] * x0 + a[1] * y0 + a[3], b[0] * x0 + b[1] * y0 + b[3], c[0] * x0 + c[1] * y0 + c[3]];
+            let base = homogeneous(&rows, x0, y0);
             match &self.footprint {
                 Some(f) => {
                     let (sn, cs) = math::sin_cos(f32x8::from(s[YAW]));

@@ -8,14 +8,17 @@
 //! temperature scaled by T, so the project sums and says lambda in summed units).
 
 mod clearance;
-mod footprint;
+pub(crate) mod footprint;
 mod image_crash;
+mod image_cost;
+pub(crate) mod pixels;
 mod memory;
 mod speed;
 mod world_map;
 
 pub use clearance::{squared_distance_within, ClearanceCost, ClearanceGrid, MAX_REACH_CELLS, MAX_STRIDE};
 pub use footprint::Footprint;
+pub use image_cost::ImageCost;
 pub use image_crash::{EgoMask, ImageCrashCost};
 pub use memory::CostmapMemory;
 pub use speed::SpeedCost;

@@ -1,0 +1,114 @@
+"""The expert's visitation: where a demonstration's next steps put the car in each frame's
+image, the demonstrations' half of MaxEnt IRL's gradient (the planner's half is
+``Mppi.visitation()``).
+
+For each frame, the same episode's next ``horizon`` states (``state``, ``episode``,
+``step``: a bag's odometry as well as the simulator's pose) go into the vehicle frame at the
+frame's pose, then through the camera at the frame's roll, counting the points that
+``ImageCost`` charges and ``Mppi.visitation`` counts (``Camera.visitation``): the reference
+point, or the footprint's outline. A frame whose future leaves its episode (or whose state is
+unknown) is dropped, or with ``truncate=True`` kept with the steps it has; the result says
+which.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+X, Y, YAW, ROLL = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class ExpertVisitation:
+    """Per kept frame, its visits (H, W) and the visits out of view."""
+
+    maps: np.ndarray  # (N, H, W) float32
+    outside: np.ndarray  # (N,) float32
+    frames: np.ndarray  # (N,) the dataset rows kept
+    steps: np.ndarray  # (N,) future steps counted per kept frame (horizon unless truncated)
+    dropped: np.ndarray  # rows whose future leaves the episode, or whose state is unknown
+    truncated: np.ndarray  # rows kept with fewer than horizon steps (truncate=True)
+
+
+def expert_paths(state: Any, episode: Any, step: Any, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every row's next ``horizon`` states of its episode as (x, y, yaw) in the vehicle frame at
+    the row's pose: ``(paths (N, horizon, 3) float32, NaN past the episode's end; lengths (N,),
+    the future steps each row has)``. Rows need not be sorted; an episode's steps must be
+    consecutive where they continue."""
+    state, episode, step = np.asarray(state, np.float64), np.asarray(episode), np.asarray(step)
+    if state.ndim != 2 or state.shape[1] < 3:
+        raise ValueError(f"state: expected shape (N, 7), got {state.shape}")
+    if episode.shape != (len(state),) or step.shape != (len(state),):
+        raise ValueError(f"episode, step: expected shape ({len(state)},) each, got {episode.shape} and {step.shape}")
+    if not (isinstance(horizon, (int, np.integer)) and not isinstance(horizon, bool) and 1 <= horizon <= 10_000):
+        raise ValueError(f"horizon: expected an int in 1..=10000, got {horizon!r}")
+    n = len(state)
+    order = np.lexsort((step, episode))
+    paths = np.full((n, horizon, 3), np.nan, np.float32)
+    lengths = np.zeros(n, np.int64)
+    known = np.isfinite(state[:, :3]).all(axis=1)
+    for pos, row in enumerate(order):
+        if not known[row]:
+            continue
+        pose = state[row, :3]
+        c, s = np.cos(pose[YAW]), np.sin(pose[YAW])
+        future = []
+        for k in range(1, horizon + 1):
+            if pos + k >= n:
+                break
+            nxt = order[pos + k]
+            if episode[nxt] != episode[row] or step[nxt] != step[row] + k or not known[nxt]:
+                break
+            future.append(nxt)
+        if not future:
+            continue
+        d = state[future, :3] - pose
+        local = np.stack([c * d[:, X] + s * d[:, Y], -s * d[:, X] + c * d[:, Y], np.angle(np.exp(1j * d[:, YAW]))], axis=1)
+        paths[row, : len(future)] = local
+        lengths[row] = len(future)
+    return paths, lengths
+
+
+def expert_visitation(data: Any, camera: Any, horizon: int, *, footprint: tuple[float, float] | None = None,
+                      footprint_offset: float | None = None, truncate: bool = False) -> ExpertVisitation:
+    """The expert's visitation of every frame of ``data`` (a ``DatasetReader``, or a mapping
+    with ``state``, ``episode`` and ``step`` arrays) through ``camera``, ``horizon`` steps
+    ahead (the planner's horizon). See the module's notes."""
+    if not isinstance(truncate, bool):
+        raise TypeError(f"truncate: expected a bool, got {type(truncate).__name__}")
+    fields = _fields(data)
+    paths, lengths = expert_paths(fields["state"], fields["episode"], fields["step"], horizon)
+    keep = lengths > 0 if truncate else lengths == horizon
+    frames = np.flatnonzero(keep)
+    roll = np.asarray(fields["state"], np.float64)[:, ROLL]
+    maps, outside = [], []
+    kwargs = {k: v for k, v in (("footprint", footprint), ("footprint_offset", footprint_offset)) if v is not None}
+    for row in frames:
+        r = float(roll[row]) if np.isfinite(roll[row]) else 0.0
+        m, out, _ = camera.visitation(paths[row, : lengths[row]], roll=r, **kwargs)
+        maps.append(m)
+        outside.append(out)
+    h, w = camera.height, camera.width
+    return ExpertVisitation(
+        maps=np.stack(maps) if maps else np.zeros((0, h, w), np.float32),
+        outside=np.asarray(outside, np.float32),
+        frames=frames,
+        steps=lengths[frames],
+        dropped=np.flatnonzero(~keep),
+        truncated=np.flatnonzero(keep & (lengths < horizon)),
+    )
+
+
+def _fields(data: Any) -> Mapping[str, np.ndarray]:
+    if hasattr(data, "field"):
+        return {k: data.field(k) for k in ("state", "episode", "step")}
+    if isinstance(data, Mapping):
+        missing = [k for k in ("state", "episode", "step") if k not in data]
+        if missing:
+            raise ValueError(f"data: missing {missing}; expected a DatasetReader or a mapping with state, episode and step")
+        return data
+    raise TypeError(f"data: expected a DatasetReader or a mapping of arrays, got {type(data).__name__}")
