@@ -11,28 +11,17 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _report import emit  # noqa: E402
+from _report import cpu, emit  # noqa: E402
 from criterion_ab import TIME, UNITS, binary  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 TARGET = 0.1  # ms, the issue's budget beside a 0.7 ms command
-
-
-def machine() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def main() -> None:
@@ -60,7 +49,7 @@ def main() -> None:
     lines = [
         "# The visitation beside the command it follows (issue 51, item 2)", "",
         f"`python benches/visitation.py {' '.join(sys.argv[1:])}`".replace(" `", "`"), "",
-        f"criterion's point estimates, {machine()}, {os.cpu_count()} cores. K = 2048, T = 60, the kinematic model, the speed "
+        f"criterion's point estimates, {cpu()}, {os.cpu_count()} cores. K = 2048, T = 60, the kinematic model, the speed "
         "term and `ImageCost` on the 2 m corridor costmap of `benches/mppi.rs`, default `min_weight` (1e-6).", "",
         "| checked points | command (ms) | command, rollouts kept (ms) | visitation (ms) | visitation / command |",
         "| --- | --- | --- | --- | --- |", *rows, "",
