@@ -73,7 +73,7 @@ pub fn visitation(simd: Simd, projection: &Projection, footprint: Option<&Footpr
     if width * height > 1 << 24 {
         return Err(Error::config("camera", format!("the visitation counts at most 2^24 pixels, got {width} x {height}")));
     }
-    let points = footprint.map_or(1, |_| footprint::OUTLINE);
+    let points = footprint::points(footprint);
     let group_count = groups.len() / horizon;
     // A fixed number of contiguous chunks, each counted into a map of its own, the maps then
     // added in chunk order: the same sums whatever the threads.

@@ -180,7 +180,8 @@ impl PyCamera {
     /// (x, y, yaw) in the vehicle frame at the image's pose (the frame `Mppi`'s image-mode
     /// rollouts use), trajectory k weighing `weights[k]` (default 1 each). Counts the points
     /// `Mppi.visitation()` and `ImageCost` use: returns the same `(visits (H, W) float32,
-    /// outside, skipped)`.
+    /// outside, skipped)`. `min_weight` is 0 unless given: every path counts (an expert's
+    /// weighs 1, not a planner's share of 1).
     #[pyo3(signature = (paths, weights = None, *, roll: "float | None" = None, footprint: "tuple[float, float] | None" = None,
                         footprint_offset: "float | None" = None, min_weight: "float | None" = None))]
     #[allow(clippy::too_many_arguments)]

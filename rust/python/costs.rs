@@ -14,6 +14,8 @@ use airl::mppi::cost::{ClearanceCost, CostmapMemory, CostTerm, EgoMask, Footprin
 
 pub(crate) fn footprint(size: Option<&Bound<'_, PyAny>>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Footprint>> {
     match size {
+        // An offset places the outline: without one it would be ignored.
+        None if offset.is_some() => Err(value_error("footprint_offset", "footprint=(length, width) beside it", "no footprint")),
         None => Ok(None),
         Some(obj) => {
             let [length, width] = <[f32; 2]>::arg(obj, "footprint")?;

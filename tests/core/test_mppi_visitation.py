@@ -98,3 +98,15 @@ def test_image_cost_repr_and_equality():
     a = ImageCost(coeff=2.0, footprint=BODY)
     assert a == ImageCost(coeff=2.0, footprint=BODY) and a != ImageCost()
     assert "ImageCost(coeff=2" in repr(a) and a.footprint == pytest.approx(BODY)
+
+
+def test_a_footprint_offset_without_a_footprint_is_refused_not_ignored():
+    from airl.costs import ImageCrashCost, WorldMapCost
+    cam = Camera()
+    for make in (lambda: ImageCost(footprint_offset=0.1), lambda: ImageCrashCost(footprint_offset=0.1),
+                 lambda: WorldMapCost(footprint_offset=0.1), lambda: cam.visitation(np.zeros((1, 3, 3)), footprint_offset=0.1)):
+        with pytest.raises(ValueError, match="footprint_offset"):
+            make()
+    mppi, *_ = _planner()
+    with pytest.raises(ValueError, match="footprint_offset"):
+        mppi.visitation(footprint_offset=0.1)

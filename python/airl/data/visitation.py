@@ -48,28 +48,27 @@ def expert_paths(state: Any, episode: Any, step: Any, horizon: int) -> tuple[np.
         raise ValueError(f"horizon: expected an int in 1..=10000, got {horizon!r}")
     n = len(state)
     order = np.lexsort((step, episode))
-    paths = np.full((n, horizon, 3), np.nan, np.float32)
-    lengths = np.zeros(n, np.int64)
-    known = np.isfinite(state[:, :3]).all(axis=1)
-    for pos, row in enumerate(order):
-        if not known[row]:
-            continue
-        pose = state[row, :3]
-        c, s = np.cos(pose[YAW]), np.sin(pose[YAW])
-        future = []
-        for k in range(1, horizon + 1):
-            if pos + k >= n:
-                break
-            nxt = order[pos + k]
-            if episode[nxt] != episode[row] or step[nxt] != step[row] + k or not known[nxt]:
-                break
-            future.append(nxt)
-        if not future:
-            continue
-        d = state[future, :3] - pose
-        local = np.stack([c * d[:, X] + s * d[:, Y], -s * d[:, X] + c * d[:, Y], np.angle(np.exp(1j * d[:, YAW]))], axis=1)
-        paths[row, : len(future)] = local
-        lengths[row] = len(future)
+    ep, st, xy = episode[order], step[order], state[order, :3]
+    known = np.isfinite(xy).all(axis=1)
+    # Row pos's future goes on while the k-th next sorted row is the same episode's next step,
+    # known: a running AND over k, vectorised over the rows.
+    going = known.copy()
+    lengths_sorted = np.zeros(n, np.int64)
+    paths_sorted = np.full((n, horizon, 3), np.nan, np.float32)
+    c, s = np.cos(xy[:, YAW]), np.sin(xy[:, YAW])
+    for k in range(1, min(horizon, n - 1) + 1):
+        going[: n - k] &= (ep[k:] == ep[: n - k]) & (st[k:] == st[: n - k] + k) & known[k:]
+        going[n - k:] = False
+        rows = np.flatnonzero(going)
+        if not len(rows):
+            break
+        d = xy[rows + k] - xy[rows]
+        paths_sorted[rows, k - 1] = np.stack([c[rows] * d[:, X] + s[rows] * d[:, Y], -s[rows] * d[:, X] + c[rows] * d[:, Y],
+                                              np.angle(np.exp(1j * d[:, YAW]))], axis=1)
+        lengths_sorted[rows] = k
+    paths = np.empty_like(paths_sorted)
+    lengths = np.empty_like(lengths_sorted)
+    paths[order], lengths[order] = paths_sorted, lengths_sorted
     return paths, lengths
 
 

@@ -17,6 +17,11 @@ pub struct Footprint {
     pub offset: f32,
 }
 
+/// The points checked per step: the footprint's outline, or the reference point alone.
+pub fn points(footprint: Option<&Footprint>) -> usize {
+    footprint.map_or(1, |_| OUTLINE)
+}
+
 impl Footprint {
     pub fn new(length: f32, width: f32, offset: f32) -> Result<Self> {
         for (name, v) in [("footprint length", length), ("footprint width", width)] {

@@ -41,7 +41,7 @@ impl ImageCost {
 
     /// The number of checked points per step.
     pub fn points(&self) -> usize {
-        self.footprint.map_or(1, |_| footprint::OUTLINE)
+        footprint::points(self.footprint.as_ref())
     }
 }
 

@@ -163,7 +163,7 @@ impl CostTerm for ImageCrashCost {
     #[inline]
     fn rollout_cost(&self, ctx: &CostContext<'_>, states: &[State], _: &[Control]) -> f32 {
         let Some(projection) = ctx.projection else { return 0.0 };
-        let share = self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32);
+        let share = self.outside_cost / footprint::points(self.footprint.as_ref()) as f32;
         crash_sum(states.len(), self.coeff, self.sticky, true, |t| {
             let s = &states[t];
             let (mut hit, mut extra) = (false, 0.0);
@@ -218,7 +218,7 @@ impl ImageCrashCost {
             stride: f32x8::splat(costmap.width() as f32),
             size: [f32x8::splat(projection.width), f32x8::splat(projection.height)],
             threshold: f32x8::splat(self.threshold),
-            share: f32x8::splat(self.outside_cost / self.footprint.map_or(1.0, |_| footprint::OUTLINE as f32)),
+            share: f32x8::splat(self.outside_cost / footprint::points(self.footprint.as_ref()) as f32),
             remember,
             ego: self.ego_mask.as_ref(),
             simd,
