@@ -315,6 +315,12 @@ class Mppi:
         `sample_costs`; in the frame of the image pose in image mode, as
         `nominal_trajectory` (to within float rounding). For drawing a subsample coloured by cost.
         """
+    def set_costs(self, /, costs: Any) -> None:
+        """
+        Replaces every cost term (a list, as `costs=` takes), keeping the plan: the next command
+        is warm-started as before. For terms whose parameters change between steps (a desired
+        speed, a learned out-of-view cost); a term of the other mode is a ValueError.
+        """
     @property
     def simd(self, /) -> str:
         """

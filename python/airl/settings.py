@@ -61,7 +61,12 @@ MODEL_INTEGRATOR: dict[str, str] = {"dynamic": "midpoint"}
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
 #: the CG, as in the paper; and it lost two validation runs with the clearance term read at
 #: every 4th step, so it reads every step (docs/research/clearance.md).
-METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"crash.footprint": False, "clearance.stride": 1}}
+#: IRL's planner (the one in the training loop, ``airl.learning.irl``) keeps one temperature:
+#: MaxEnt's distribution is exp(-S / lambda) at a fixed lambda, and a temperature that adapts to
+#: a target sample size fixes the rollouts' spread whatever the costs, so the planner's
+#: visitation could not narrow onto the expert's (tests/learning/test_irl.py measures it).
+METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"crash.footprint": False, "clearance.stride": 1},
+                                             "irl": {"mppi.target_ess": 0.0}}
 #: The settings' old names, from before every key was named after its object: each still
 #: works for one release, with a DeprecationWarning naming its new key.
 RENAMED: dict[str, str] = {

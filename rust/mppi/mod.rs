@@ -102,17 +102,7 @@ impl Mppi {
         if camera.is_some() && world_map.is_some() {
             return Err(Error::Usage("give either a camera (image mode) or a world map (world mode), not both".into()));
         }
-        for term in &costs {
-            match term.mode() {
-                Mode::Image if camera.is_none() => {
-                    return Err(Error::config("costs", format!("{} reads the image costmap and needs camera=...", term.name())))
-                }
-                Mode::World if world_map.is_none() => {
-                    return Err(Error::config("costs", format!("{} reads the world map and needs world_map=...", term.name())))
-                }
-                _ => {}
-            }
-        }
+        check_modes(&costs, camera.is_some(), world_map.is_some())?;
         let pool = match config.num_threads {
             0 => None,
             n => Some(
@@ -186,15 +176,17 @@ impl Mppi {
 
     /// Adds a cost term to every rollout, beside the others.
     pub fn add_cost(&mut self, term: Box<dyn CostTerm>) -> Result<()> {
-        let needs = match term.mode() {
-            Mode::Image => self.camera.is_some(),
-            Mode::World => self.world_map.is_some(),
-            Mode::Any => true,
-        };
-        if !needs {
-            return Err(Error::config("costs", format!("{} does not fit this controller's mode", term.name())));
-        }
+        check_modes(std::slice::from_ref(&term), self.camera.is_some(), self.world_map.is_some())?;
         self.costs.push(term);
+        Ok(())
+    }
+
+    /// Replaces every cost term, keeping the plan (the warm start) and the executed controls:
+    /// for a cost whose parameters change from step to step, as MaxEnt IRL's learned costmap
+    /// and observed speed do. The new terms start with no memory of their own.
+    pub fn set_costs(&mut self, costs: Vec<Box<dyn CostTerm>>) -> Result<()> {
+        check_modes(&costs, self.camera.is_some(), self.world_map.is_some())?;
+        self.costs = costs;
         Ok(())
     }
 
@@ -384,4 +376,17 @@ impl Mppi {
         let n = self.executed.len();
         [self.executed[n - 2], self.executed[n - 1]]
     }
+}
+
+/// A term of the other mode (an image term without a camera, a world-map term without a
+/// map) is an error naming it.
+fn check_modes(terms: &[Box<dyn CostTerm>], camera: bool, world_map: bool) -> Result<()> {
+    for term in terms {
+        match term.mode() {
+            Mode::Image if !camera => return Err(Error::config("costs", format!("{} reads the image costmap and needs camera=...", term.name()))),
+            Mode::World if !world_map => return Err(Error::config("costs", format!("{} reads the world map and needs world_map=...", term.name()))),
+            _ => {}
+        }
+    }
+    Ok(())
 }

@@ -181,6 +181,14 @@ impl PyMppi {
         self.with(py, |m| m.reset())
     }
 
+    /// Replaces every cost term (a list, as `costs=` takes), keeping the plan: the next command
+    /// is warm-started as before. For terms whose parameters change between steps (a desired
+    /// speed, a learned out-of-view cost); a term of the other mode is a ValueError.
+    fn set_costs(&self, py: Python<'_>, costs: &Bound<'_, PyAny>) -> PyResult<()> {
+        let terms = cost_terms(costs)?;
+        self.with(py, move |m| m.set_costs(terms))?.py()
+    }
+
     /// 'image', 'world' or 'speed'.
     #[getter]
     fn mode(&self, py: Python<'_>) -> PyResult<&'static str> {

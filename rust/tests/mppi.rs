@@ -564,3 +564,32 @@ fn keeping_the_rollouts_changes_no_bits() {
     assert_eq!(bits(&kept), bits(&plain));
 }
 
+
+#[test]
+fn set_costs_keeps_the_plan_and_the_new_terms_take_effect() {
+    let s = start_on_ring();
+    let speed_at = |v: f32| -> Vec<Box<dyn CostTerm>> { vec![Box::new(SpeedCost { desired: v, ..Default::default() })] };
+    let run = |swap: Option<f32>| {
+        let mut mppi = Mppi::with_costs(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, None, speed_at(4.0)).unwrap();
+        let mut out = Vec::new();
+        for i in 0..6 {
+            if i == 3 {
+                if let Some(v) = swap {
+                    mppi.set_costs(speed_at(v)).unwrap();
+                }
+            }
+            out.push(mppi.command(&s, None).unwrap());
+        }
+        out
+    };
+    let plain = run(None);
+    // The same terms again: the warm start is kept, so not a bit changes.
+    assert_eq!(plain, run(Some(4.0)));
+    // A desired speed below the car's: less throttle from the swap on, the same before it.
+    let slower = run(Some(0.5));
+    assert_eq!(plain[..3], slower[..3]);
+    assert!(slower[3][0] < plain[3][0] - 0.1, "throttle {} after the swap against {}", slower[3][0], plain[3][0]);
+    let mut speed_only = Mppi::new(small_config(), BicycleModel::kinematic(VehicleParams::default()).unwrap(), None, None).unwrap();
+    let err = speed_only.set_costs(vec![Box::new(ImageCost::default())]).err().unwrap();
+    assert!(err.to_string().contains("ImageCost") && err.to_string().contains("camera"), "{err}");
+}

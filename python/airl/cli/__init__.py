@@ -15,7 +15,7 @@ from airl.cli._common import shown
 #: The commands in the order ``airl --help`` lists them: module names under ``airl.cli``.
 COMMANDS = (
     "drive", "eval", "costmap_score", "collect", "import_bag", "show_track", "expert_lap",
-    "train", "train_acp", "heatmaps", "reproduce", "export", "kernel_weights", "heatmap_baseline",
+    "train", "train_acp", "train_irl", "heatmaps", "reproduce", "export", "kernel_weights", "heatmap_baseline",
 )
 
 

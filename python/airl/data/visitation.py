@@ -83,23 +83,32 @@ def expert_visitation(data: Any, camera: Any, horizon: int, *, footprint: tuple[
     paths, lengths = expert_paths(fields["state"], fields["episode"], fields["step"], horizon)
     keep = lengths > 0 if truncate else lengths == horizon
     frames = np.flatnonzero(keep)
-    roll = np.asarray(fields["state"], np.float64)[:, ROLL]
-    maps, outside = [], []
-    kwargs = {k: v for k, v in (("footprint", footprint), ("footprint_offset", footprint_offset)) if v is not None}
-    for row in frames:
-        r = float(roll[row]) if np.isfinite(roll[row]) else 0.0
-        m, out, _ = camera.visitation(paths[row, : lengths[row]], roll=r, **kwargs)
-        maps.append(m)
-        outside.append(out)
-    h, w = camera.height, camera.width
+    maps, outside = visits_of(camera, paths, lengths, np.asarray(fields["state"], np.float64)[:, ROLL], frames,
+                              footprint=footprint, footprint_offset=footprint_offset)
     return ExpertVisitation(
-        maps=np.stack(maps) if maps else np.zeros((0, h, w), np.float32),
-        outside=np.asarray(outside, np.float32),
+        maps=maps,
+        outside=outside,
         frames=frames,
         steps=lengths[frames],
         dropped=np.flatnonzero(~keep),
         truncated=np.flatnonzero(keep & (lengths < horizon)),
     )
+
+
+def visits_of(camera: Any, paths: np.ndarray, lengths: np.ndarray, roll: np.ndarray, rows: Any, *,
+              footprint: tuple[float, float] | None = None, footprint_offset: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The visits of ``rows`` of ``expert_paths``' output: ``(maps (n, H, W) float32, outside
+    (n,) float32)``, each row's path (its ``lengths[row]`` steps) through ``camera`` at its
+    ``roll`` (0 where unknown)."""
+    kwargs = {k: v for k, v in (("footprint", footprint), ("footprint_offset", footprint_offset)) if v is not None}
+    maps, outside = [], []
+    for row in np.asarray(rows, np.int64):
+        r = float(roll[row]) if np.isfinite(roll[row]) else 0.0
+        m, out, _ = camera.visitation(paths[row, : lengths[row]], roll=r, **kwargs)
+        maps.append(m)
+        outside.append(out)
+    h, w = camera.height, camera.width
+    return (np.stack(maps) if maps else np.zeros((0, h, w), np.float32)), np.asarray(outside, np.float32)
 
 
 def _fields(data: Any) -> Mapping[str, np.ndarray]:
