@@ -8,6 +8,11 @@
   (``settings.TUNING_SEED``). A cell is a (track, shift, direction); a track where the oracle
   did not finish every run was dropped before any method was scored on it (``VALIDATION_DROPPED``,
   with its record).
+- **Designed validation** (``DESIGNED``): validation-only preset tracks drawn the way the test
+  tracks are (an oval with tube borders, a rutted dirt course, a narrow tarmac lane, another
+  simulator's palette), since the random suite ranked two networks the wrong way round on
+  the test's designed looks (docs/research/looks.md). None shares a geometry or a look with
+  a test track, and the oracle finishes every run of them (``docs/results/designed_oracle.md``).
 - **Test**: what is reported, never tuned on: the presets A-E, ``random:7`` and the tracks the
   report already uses (``random:8``, ``random:9``), at shift seed 0 (the ladder's), from the
   experiment's starts (``settings.EXPERIMENT_SEED``).
@@ -103,6 +108,13 @@ VALIDATION = Suite(
     "validation",
     "unseen random tracks with their own looks, shifts 0 and 2 on shift seed 1, tuning starts: what settings and networks are chosen on",
     tuple(t for t in VALIDATION_CANDIDATES if t not in VALIDATION_DROPPED), (0, 2), 1, TUNING_SEED)
+#: The validation's designed tracks (``rust/world/presets.rs``), fixed before any run.
+DESIGNED_TRACKS = ("val-oval", "val-ruts", "val-lane", "val-sim")
+DESIGNED = Suite(
+    "designed",
+    "validation's designed tracks (an oval with tube borders, rutted dirt, a narrow tarmac lane, another simulator's palette), "
+    "shift 0, tuning starts: what settings and networks are chosen on, beside the random validation suite",
+    DESIGNED_TRACKS, (0,), 1, TUNING_SEED, attempts=5)
 TEST = Suite(
     "test",
     "the presets A-E and random:7, shift 0 (the ladder's shift seed 0), the experiment's starts: what is reported",
@@ -110,7 +122,7 @@ TEST = Suite(
 #: Test tracks beyond the suite that the report uses (the oracle on more random tracks).
 TEST_EXTRA = ("random:8", "random:9")
 
-SUITES = {s.name: s for s in (VALIDATION, TEST)}
+SUITES = {s.name: s for s in (VALIDATION, DESIGNED, TEST)}
 
 
 def suite(name: str) -> Suite:

@@ -219,6 +219,7 @@ impl PyAppearance {
         d.set_item("flat", a.flat)?;
         d.set_item("camera_noise", a.camera_noise)?;
         d.set_item("border_size", a.border_size)?;
+        d.set_item("rut_depth", a.rut_depth)?;
         d.set_item("texture_seed", a.texture_seed)?;
         d.set_item("sky_top", a.sky_top.to_vec())?;
         d.set_item("sky_low", a.sky_low.to_vec())?;
@@ -248,6 +249,7 @@ impl PyAppearance {
                     "flat" => a.flat = bool::arg(&v, "flat")?,
                     "camera_noise" => a.camera_noise = f32::arg(&v, "camera_noise")?,
                     "border_size" => a.border_size = f32::arg(&v, "border_size")?,
+                    "rut_depth" => a.rut_depth = f32::arg(&v, "rut_depth")?,
                     "texture_seed" => a.texture_seed = u64::arg(&v, "texture_seed")?,
                     "sky_top" => a.sky_top = <[f32; 3]>::arg(&v, "sky_top")?,
                     "sky_low" => a.sky_low = <[f32; 3]>::arg(&v, "sky_low")?,

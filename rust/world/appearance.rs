@@ -43,6 +43,8 @@ pub struct Appearance {
     pub camera_noise: f32,
     /// Radius of the border tubes (m) or width of the lines (m).
     pub border_size: f32,
+    /// How much the two ruts along a dirt track's driving line darken it (0: none).
+    pub rut_depth: f32,
     /// Seed of the texture pattern.
     pub texture_seed: u64,
     /// The sky's colour at the top of the image and at the horizon.
@@ -81,6 +83,7 @@ impl Default for Appearance {
             flat: false,
             camera_noise: 3.0,
             border_size: 0.075,
+            rut_depth: 0.18,
             texture_seed: 11,
             sky_top: SKY_TOP,
             sky_low: SKY_LOW,
@@ -125,6 +128,7 @@ impl Appearance {
             flat: false,
             camera_noise: 1.0 + 3.0 * u(),
             border_size: if border == Border::Lines { 0.04 + 0.06 * u() } else { 0.06 + 0.04 * u() },
+            rut_depth: 0.18,
             texture_seed: seed,
             sky_top: SKY_TOP,
             sky_low: SKY_LOW,
@@ -183,13 +187,14 @@ impl Appearance {
             ("camera_noise", self.camera_noise),
             ("tree_shadows", self.tree_shadows),
             ("border_size", self.border_size),
+            ("rut_depth", self.rut_depth),
             ("sun_elevation", self.sun_elevation),
             ("blur", self.blur),
         ] {
             check_non_negative(what, v)?;
         }
-        if self.tree_shadows > 1.0 || self.sun_elevation > std::f32::consts::FRAC_PI_2 || self.border_size > 1.0 || self.blur > 1.0 {
-            return Err(Error::config("appearance", "tree_shadows <= 1, sun_elevation <= pi/2, border_size <= 1 m and blur <= 1"));
+        if self.tree_shadows > 1.0 || self.sun_elevation > std::f32::consts::FRAC_PI_2 || self.border_size > 1.0 || self.blur > 1.0 || self.rut_depth > 1.0 {
+            return Err(Error::config("appearance", "tree_shadows <= 1, sun_elevation <= pi/2, border_size <= 1 m, blur <= 1 and rut_depth <= 1"));
         }
         let colours = self.track_colour.iter().chain(&self.ground_colour).chain(&self.tint).chain(&self.sky_top).chain(&self.sky_low).chain(&self.tube_colour).chain(&self.line_colour);
         if colours.clone().any(|c| !(0.0..=2.0).contains(c)) || !self.sun_azimuth.is_finite() {

@@ -9,6 +9,17 @@
 //! | C | zigzag lane, open course | about 32 m | 1.6 m | the narrow tarmac lane |
 //! | D | B's shape | 70 m | 3.0 m | Gazebo copy of B: another simulator's look |
 //! | E | A's shape | 170 m | 3.0 m | Gazebo copy of A: another simulator's look |
+//!
+//! Four more are validation's alone (`airl.splits.DESIGNED`), drawn the way the test tracks
+//! are, so that a choice can be made on looks of the test's kinds without meeting a test
+//! track; none shares a geometry or a look with A-E or `random:7-9` (`tests/test_splits.py`):
+//!
+//! | preset | shape | length | width | the test look it is drawn like |
+//! | --- | --- | --- | --- | --- |
+//! | val-oval | oval (stadium), other radius | 90 m | 3.0 m | B: dirt, tube borders |
+//! | val-ruts | closed loop (seed 3030) | 140 m | 2.8 m, varying | A: dirt with deep ruts, no border but the grass |
+//! | val-lane | zigzag lane, open course | about 45 m | 1.7 m | C: tarmac, painted lines |
+//! | val-sim | closed loop (seed 4040) | 150 m | 3.0 m | D, E: another simulator's flat palette |
 
 use super::appearance::{Appearance, Border, Surface};
 use super::track::Track;
@@ -68,6 +79,10 @@ pub const RECORDS: &[Record] = &[
     Record { name: "C", summary: "the narrow tarmac lane, an open course", geometry: zigzag, appearance: look_c, desired_speed: ON_ROAD_SPEED, copy_of: None },
     Record { name: "D", summary: "B in another simulator's look", geometry: shape_b, appearance: look_d, desired_speed: OFF_ROAD_SPEED, copy_of: Some("B") },
     Record { name: "E", summary: "A in another simulator's look", geometry: shape_a, appearance: look_e, desired_speed: OFF_ROAD_SPEED, copy_of: Some("A") },
+    Record { name: "val-oval", summary: "validation: an oval with tube borders", geometry: shape_val_oval, appearance: look_val_oval, desired_speed: OFF_ROAD_SPEED, copy_of: None },
+    Record { name: "val-ruts", summary: "validation: a rutted dirt course", geometry: shape_val_ruts, appearance: look_val_ruts, desired_speed: OFF_ROAD_SPEED, copy_of: None },
+    Record { name: "val-lane", summary: "validation: a narrow tarmac lane, an open course", geometry: zigzag_val, appearance: look_val_lane, desired_speed: ON_ROAD_SPEED, copy_of: None },
+    Record { name: "val-sim", summary: "validation: another simulator's palette", geometry: shape_val_sim, appearance: look_val_sim, desired_speed: OFF_ROAD_SPEED, copy_of: None },
 ];
 
 /// The presets' names, in order.
@@ -174,6 +189,88 @@ fn look_d() -> Appearance {
 
 fn look_e() -> Appearance {
     other_simulator(look_a(), [0.72, 0.43, 0.24], [0.16, 0.50, 0.42], [0.86, 0.86, 0.80], [0.58, 0.10, 0.08], 1.15)
+}
+
+fn shape_val_oval(name: &str) -> Result<Track> {
+    oval(90.0, 9.0, 1.5, name)
+}
+
+fn shape_val_ruts(name: &str) -> Result<Track> {
+    random_shape(3030, 140.0, 1.4, 0.15, name)
+}
+
+fn shape_val_sim(name: &str) -> Result<Track> {
+    random_shape(4040, 150.0, 1.5, 0.0, name)
+}
+
+/// Drier dirt and darker grass than B's, a low sun from the side, grey tubes.
+fn look_val_oval() -> Appearance {
+    Appearance {
+        track_colour: [0.60, 0.50, 0.38],
+        ground_colour: [0.22, 0.35, 0.14],
+        sun_azimuth: 1.3,
+        sun_elevation: 0.5,
+        brightness: 0.95,
+        tree_shadows: 0.25,
+        tube_colour: [0.22, 0.22, 0.24],
+        texture_seed: 51,
+        ..look_a()
+    }
+}
+
+/// Pale dirt with ruts twice A's depth, bordered by the grass alone, under patchy shade.
+fn look_val_ruts() -> Appearance {
+    Appearance {
+        border: Border::None,
+        track_colour: [0.64, 0.54, 0.42],
+        ground_colour: [0.36, 0.42, 0.22],
+        sun_azimuth: -1.1,
+        sun_elevation: 0.8,
+        brightness: 1.05,
+        tree_shadows: 0.4,
+        rut_depth: 0.4,
+        texture_seed: 67,
+        ..look_a()
+    }
+}
+
+/// Dark tarmac with yellow paint at dusk.
+fn look_val_lane() -> Appearance {
+    Appearance {
+        surface: Surface::Tarmac,
+        border: Border::Lines,
+        track_colour: [0.24, 0.24, 0.26],
+        ground_colour: [0.30, 0.36, 0.24],
+        sun_azimuth: 2.1,
+        sun_elevation: 0.3,
+        brightness: 0.9,
+        tint: [1.0, 0.9, 0.8],
+        tree_shadows: 0.15,
+        border_size: 0.06,
+        line_colour: [0.90, 0.80, 0.25],
+        texture_seed: 71,
+        ..look_a()
+    }
+}
+
+/// Another simulator's flat shading in a palette of its own: sand, bright grass, green tubes.
+fn look_val_sim() -> Appearance {
+    other_simulator(look_a(), [0.66, 0.58, 0.44], [0.44, 0.60, 0.18], [0.70, 0.78, 0.92], [0.10, 0.45, 0.20], 1.1)
+}
+
+/// The validation's narrow lane: alternating turns every 7 m, wider swings than C's.
+fn zigzag_val(name: &str) -> Result<Track> {
+    let pts: Vec<[f64; 2]> = (0..=6)
+        .map(|i| {
+            let y = match i {
+                0 | 6 => 0.0,
+                i if i % 2 == 1 => -1.5,
+                _ => 1.5,
+            };
+            [7.0 * i as f64, y]
+        })
+        .collect();
+    Track::from_control_points(name, &pts, false, |_| 0.85)
 }
 
 /// A random closed track of about `length` m and `width` m, from `seed`. Deterministic; it

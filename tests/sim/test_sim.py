@@ -169,7 +169,7 @@ def test_tracks_by_name_carry_their_records():
     assert airl.Track.named("D").appearance.to_dict()["flat"] is True
     with pytest.raises(ValueError, match="random:SEED"):
         airl.Track.named("random:x")
-    with pytest.raises(ValueError, match="unknown track 'F'; expected one of A, B, C, D, E or random:SEED"):
+    with pytest.raises(ValueError, match="unknown track 'F'; expected one of A, B, C, D, E, val-oval, val-ruts, val-lane, val-sim or random:SEED"):
         airl.Track.named("F")
 
 

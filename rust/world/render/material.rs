@@ -133,7 +133,7 @@ impl Renderer {
                         // Two ruts along the driving line, with a little wander.
                         let wander = 0.1 * (value_noise(s.s * 0.15, 0.0, seed ^ 7) - 0.5);
                         let rut = |c: f32| 1.0 - smoothstep(0.06, 0.06 + fp, (s.lateral - c - wander).abs());
-                        track = scale(track, 1.0 - 0.18 * rut(0.32).max(rut(-0.32)));
+                        track = scale(track, 1.0 - a.rut_depth * rut(0.32).max(rut(-0.32)));
                     }
                     // Fallen leaves: a few per square metre; sub-pixel ones fade into the mean.
                     let (cx, cy) = (floor_i(x / 0.25) as f32, floor_i(y / 0.25) as f32);
