@@ -52,6 +52,9 @@ IMAGE_PLANNER: dict[str, Any] = {
     "mppi.delay_steps": 0,
     "model.name": "kinematic",
     "model.integrator": None,    # None: the model's own in MODEL_INTEGRATOR, else the core's
+    "image.coeff": 0.0,          # the image cost term (ImageCost, a learned costmap's value); 0 leaves it out
+    "image.footprint": True,     # it counts the simulator's body outline, not the CG alone
+    "image.outside_cost": OUTSIDE_IMAGE_COST,  # its value of a point the camera cannot see
 }
 #: How the planner steps a model where ``model.integrator`` is not given: the dynamic model by
 #: the midpoint rule (the simulator steps RK4); a model not named keeps the core's default
@@ -61,12 +64,17 @@ MODEL_INTEGRATOR: dict[str, str] = {"dynamic": "midpoint"}
 #: starts). AIRL's coarse costmap leaves no free path for the 0.6 m wide body, so AIRL checks
 #: the CG, as in the paper; and it lost two validation runs with the clearance term read at
 #: every 4th step, so it reads every step (docs/research/clearance.md).
-#: IRL's planner (the one in the training loop, ``airl.learning.irl``) keeps one temperature:
-#: MaxEnt's distribution is exp(-S / lambda) at a fixed lambda, and a temperature that adapts to
-#: a target sample size fixes the rollouts' spread whatever the costs, so the planner's
-#: visitation could not narrow onto the expert's (tests/learning/test_irl.py measures it).
-METHOD_PLANNER: dict[str, dict[str, Any]] = {"airl": {"crash.footprint": False, "clearance.stride": 1},
-                                             "irl": {"mppi.target_ess": 0.0}}
+#: IRL's planner, in the training loop (``airl.learning.irl``) and driving, is the one its
+#: costmap was fitted to: the speed term and the image cost term alone (``crash.coeff`` 0 and
+#: ``clearance.weight`` 0 leave theirs out), at one temperature. MaxEnt's distribution is
+#: exp(-S / lambda) at a fixed lambda, and a temperature that adapts to a target sample size
+#: fixes the rollouts' spread whatever the costs, so the planner's visitation could not narrow
+#: onto the expert's (tests/learning/test_irl.py measures it). Its out-of-view cost and
+#: footprint are its checkpoint's (``airl.control.methods``).
+METHOD_PLANNER: dict[str, dict[str, Any]] = {
+    "airl": {"crash.footprint": False, "clearance.stride": 1},
+    "irl": {"mppi.target_ess": 0.0, "crash.coeff": 0.0, "clearance.weight": 0.0, "image.coeff": 1.0},
+}
 #: The settings' old names, from before every key was named after its object: each still
 #: works for one release, with a DeprecationWarning naming its new key.
 RENAMED: dict[str, str] = {

@@ -431,7 +431,7 @@ def test_a_new_costmap_source_and_method_through_the_registry_alone():
 
 def test_unknown_methods_and_bad_registrations_are_clear_errors():
     with pytest.raises(ValueError, match="unknown method 'nope'; choose from airl .or airl:LAYER:BINARIZE:WEIGHTS:POLARITY:REDUCE:BASELINE, trailing ones optional., acp .or acp:WEIGHTS., "
-                       "e2e .or e2e:WEIGHTS., expert, oracle"):
+                       "irl .or irl:WEIGHTS., e2e .or e2e:WEIGHTS., expert, oracle"):
         make_controller("nope")
     with pytest.raises(ValueError, match="unknown method 'acp:acp-A:x'"):
         make_controller("acp:acp-A:x")

@@ -32,8 +32,9 @@ def run(args: argparse.Namespace) -> int:
 
     rows = costmap_score(args.methods, args.tracks, args.out, frames=args.frames, seed=args.seed, progress=not args.quiet, shifts=args.shift,
                          offsets=args.offset, settings=parse_settings(args.set))
-    print("method               track      shift  offset  precision  recall   IoU    cost share  border mass")
+    print("method               track      shift  offset  precision  recall   IoU    cost share  border mass  lane false  plan (m)")
     for r in rows:
-        print(f"{r['method']:20s} {r['track']:10s} {r['shift']:5d}  {r['offset']:+6.2f}  {r['precision']:9.3f}  {r['recall']:6.3f}  {r['iou']:5.3f}  {r['cost_share']:10.3f}  {r['border_mass']:11.3f}")
+        print(f"{r['method']:20s} {r['track']:10s} {r['shift']:5d}  {r['offset']:+6.2f}  {r['precision']:9.3f}  {r['recall']:6.3f}  {r['iou']:5.3f}  "
+              f"{r['cost_share']:10.3f}  {r['border_mass']:11.3f}  {r['lane_false_cost']:10.3f}  {r['plan_distance']:8.3f}")
     print(f"wrote {args.out}/costmap_score.csv and costmap_score.png")
     return 0

@@ -32,7 +32,9 @@ class Method:
     ``controller(track, desired_speed, seed, **options)`` gives a controller of its own. One of
     the two. ``needs_track``: it reads the track (the map, the true costmap), so it is built
     per track; ``privileged``: it is handed the simulator's ``info`` (a reference, not a vision
-    method)."""
+    method). ``planner(**options)``, for an image-space method, gives the planner settings
+    its weights imply (IRL's learned out-of-view cost), over the method's own and under the
+    caller's."""
 
     name: str
     summary: str
@@ -41,6 +43,7 @@ class Method:
     options: tuple[str, ...] = ()
     needs_track: bool = False
     privileged: bool = False
+    planner: Callable[..., dict] | None = None
 
     def __post_init__(self) -> None:
         if (self.source is None) == (self.controller is None):
@@ -126,7 +129,7 @@ def make_controller(method: str, track: Any = None, desired_speed: float | None 
     extractor = _extractor_settings(m, options, source_kwargs, given)
     source = m.source(track=track, camera=camera, **options, **extractor, **source_kwargs)
     return ImageMppiController(source, name=method, camera=camera, desired_speed=desired_speed, seed=seed,
-                               settings={**_own_settings(m, kwargs), **given}, **kwargs)
+                               settings={**_own_settings(m, kwargs), **_implied(m, options, kwargs), **given}, **kwargs)
 
 
 def _renamed_argument(settings: Any, planner: Any, owner: str) -> Any:
@@ -148,6 +151,14 @@ def _own_settings(m: Method, kwargs: Mapping) -> dict[str, Any]:
     given = {"costs": DEFAULT_TERM_SETTINGS, "mppi_config": ("mppi.",), "model": ("model.",)}
     yields = tuple(p for arg, prefixes in given.items() if kwargs.get(arg) is not None for p in prefixes)
     return {k: v for k, v in _settings.METHOD_PLANNER.get(m.name, {}).items() if not (yields and k.startswith(yields))}
+
+
+def _implied(m: Method, options: Mapping, kwargs: Mapping) -> dict[str, Any]:
+    """The planner settings a method's weights imply (``Method.planner``), less the cost terms'
+    where ``costs=`` replaces them."""
+    if m.planner is None or kwargs.get("costs") is not None:
+        return {}
+    return dict(m.planner(**{k: v for k, v in options.items() if k in _arguments(m.planner)}))
 
 
 def _extractor_settings(m: Method, options: Mapping, source_kwargs: Mapping, given: dict) -> dict[str, Any]:
@@ -229,6 +240,27 @@ def _acp(track: Any, camera: Any, weights: str | None = None):
     return AcpSource(weights_path(check_acp(weights)))
 
 
+def _irl_weights(weights: str | None) -> Any:
+    from airl.learning.pretrained import IRL_NAME, check_irl, weights_path
+
+    return weights_path(check_irl(IRL_NAME if weights is None else weights))
+
+
+def _irl(track: Any, camera: Any, weights: str | None = None):
+    from airl.control.sources import IrlSource
+
+    return IrlSource(_irl_weights(weights))
+
+
+def _irl_planner(weights: str | None = None) -> dict[str, Any]:
+    """What an IRL checkpoint fixes of the planner it drives: the out-of-view cost it learned
+    and the footprint its visitations counted."""
+    from airl.learning.irl import outside_cost, read_irl_meta
+
+    path = _irl_weights(weights)
+    return {"image.outside_cost": outside_cost(path), "image.footprint": read_irl_meta(path)["footprint"] == "body"}
+
+
 def _oracle(track: Any, camera: Any, labels: Callable | None = None, costmap: Callable | None = None):
     from airl.control.sources import TrueCostmapSource
 
@@ -252,6 +284,8 @@ register(Method("airl", "the paper's method: image-space MPPI on the forward-hea
                 source=_airl, options=("layer", "binarize", "weights", "polarity", "reduce", "baseline")))
 register(Method("acp", "baseline: image-space MPPI on a directly predicted costmap (bundled ACP; acp:acp-A the A-only one)",
                 source=_acp, options=("weights",)))
+register(Method("irl", "image-space MPPI on a costmap learned from the demonstrations by MaxEnt IRL (airl train-irl; "
+                "irl:RUN/last names a run's)", source=_irl, options=("weights",), planner=_irl_planner))
 register(Method("e2e", "baseline: the imitation network's own output (E2E IL)", controller=_e2e, options=("weights",)))
 register(Method("expert", "privileged: world-mode MPPI on the track map with the true state", controller=_expert,
                 needs_track=True, privileged=True))
@@ -283,7 +317,7 @@ def settings_in_force(method: str, settings: dict | None = None, costs: list | N
     extractor = _extractor_settings(m, options, {}, given)
     refuse_beside(given, desired_speed, costs, owner="settings_in_force")
     kwargs = {} if costs is None else {"costs": costs}
-    built = PlannerSettings.of({**_own_settings(m, kwargs), **given})
+    built = PlannerSettings.of({**_own_settings(m, kwargs), **_implied(m, options, kwargs), **given})
     mppi, terms = built.build(airl.Camera(), desired_speed, costs=costs)
     chosen = record(mppi, terms, given_costs=costs is not None)
     if costs is None and desired_speed is None and given.get("speed.desired_speed") is None:

@@ -2,7 +2,7 @@
 
 Every key is named after the object it sets (``airl.settings.setting_names``): ``mppi.*`` the
 ``MppiConfig``, ``model.*`` the ``BicycleModel``, ``speed.*``, ``crash.*`` and
-``clearance.*`` the cost terms, ``extractor.*`` AIRL's ``CostmapExtractor`` (its source's,
+``clearance.*`` and ``image.*`` the cost terms, ``extractor.*`` AIRL's ``CostmapExtractor`` (its source's,
 not the planner's). ``PlannerSettings.of`` reads the frozen ``IMAGE_PLANNER`` with a run's
 settings over it into one frozen object per group, and ``build`` makes the planner; what is in
 force is read back from the objects built (``record``), so the record cannot name a term that
@@ -18,7 +18,7 @@ from typing import Any, Mapping
 from airl import settings
 
 #: The cost terms' namespaces, by the term's class name.
-TERM_GROUPS = {"SpeedCost": "speed", "ImageCrashCost": "crash", "ClearanceCost": "clearance"}
+TERM_GROUPS = {"SpeedCost": "speed", "ImageCrashCost": "crash", "ClearanceCost": "clearance", "ImageCost": "image"}
 #: The prefixes of the default terms' settings: with ``costs=`` given they have no term to set.
 DEFAULT_TERM_SETTINGS = tuple(f"{g}." for g in TERM_GROUPS.values())
 
@@ -78,8 +78,9 @@ class SpeedSettings:
 
 @dataclass(frozen=True)
 class CrashSettings:
-    """``crash.*``: the image crash term; ``footprint`` puts the simulator's body outline on
-    it (else the CG alone), ``ego_mask`` the pixels of the car's own body."""
+    """``crash.*``: the image crash term, in force unless ``coeff`` is 0; ``footprint`` puts
+    the simulator's body outline on it (else the CG alone), ``ego_mask`` the pixels of the
+    car's own body."""
 
     footprint: bool
     outside_cost: float
@@ -91,6 +92,8 @@ class CrashSettings:
         from airl.costs import ImageCrashCost
         from airl.sim.env import body_footprint
 
+        if dict(self.params).get("coeff") == 0:  # a term that adds nothing is left out
+            return None
         body = body_footprint() if self.footprint else {}
         mask = self.ego_mask
         if isinstance(mask, (str, os.PathLike)):
@@ -118,6 +121,24 @@ class ClearanceSettings:
 
 
 @dataclass(frozen=True)
+class ImageSettings:
+    """``image.*``: the image cost term (a learned costmap's value under the car), in force
+    where ``coeff`` is above 0; ``footprint`` as the crash term's."""
+
+    coeff: float
+    footprint: bool
+    outside_cost: float
+
+    def build(self):
+        from airl.costs import ImageCost
+        from airl.sim.env import body_footprint
+
+        if not self.coeff > 0:
+            return None
+        return ImageCost(coeff=self.coeff, outside_cost=self.outside_cost, **(body_footprint() if self.footprint else {}))
+
+
+@dataclass(frozen=True)
 class PlannerSettings:
     """The image-space planner's settings, one frozen group per object it builds."""
 
@@ -126,6 +147,7 @@ class PlannerSettings:
     speed: SpeedSettings
     crash: CrashSettings
     clearance: ClearanceSettings
+    image: ImageSettings
 
     @classmethod
     def of(cls, planner: Mapping | None = None) -> PlannerSettings:
@@ -145,11 +167,13 @@ class PlannerSettings:
             crash=CrashSettings(bool(p["crash.footprint"]), p["crash.outside_cost"], p["crash.memory"], p.get("crash.ego_mask"),
                                 _params(p, "crash", skip=("footprint", "outside_cost", "memory", "ego_mask"))),
             clearance=ClearanceSettings(p["clearance.weight"], _params(p, "clearance", skip=("weight",))),
+            image=ImageSettings(float(p["image.coeff"]), bool(p["image.footprint"]), float(p["image.outside_cost"])),
         )
 
     def costs(self, desired_speed: float | None = None) -> list:
-        """The default cost terms: speed, image crash, and clearance where its weight is above 0."""
-        terms = [self.speed.build(desired_speed), self.crash.build(), self.clearance.build()]
+        """The default cost terms: speed, image crash (unless its coeff is 0), clearance where
+        its weight is above 0 and the image cost where its coeff is."""
+        terms = [self.speed.build(desired_speed), self.crash.build(), self.clearance.build(), self.image.build()]
         return [t for t in terms if t is not None]
 
     def build(self, camera: Any, desired_speed: float | None = None, seed: int = 0, config: Any = None, costs: list | None = None,

@@ -110,35 +110,48 @@ class ExtractorSource:
         return self.extractor(obs["image"])
 
 
-class AcpSource:
-    """The ACP baseline's costmap: predicted directly from the image by a network trained on
-    the true costmaps (ConvLSTM state carried from frame to frame), thresholded at 0.5.
-    ``acp`` is an ACP checkpoint or ``"pretrained"`` (the bundled one trained on the default
-    network's data, ``airl.learning.pretrained.ACP_NAME``)."""
+class _NetworkSource:
+    """A costmap network stepped frame by frame, its recurrent state carried from one frame to
+    the next (ACP's ConvLSTM) and dropped by ``reset``."""
 
     privileged = False
-    #: ACP reads no speed, but was trained on this project's car: four wheel speeds.
-    speed_inputs = 4
 
-    def __init__(self, acp: Any = "pretrained", torch_threads: int | None = 1):
+    def __init__(self, torch_threads: int | None):
         import torch
 
-        from airl.learning.acp import load_acp
-
         set_torch_threads(torch_threads)
-        if isinstance(acp, str) and acp == "pretrained":
-            from airl.learning.pretrained import ACP_NAME, weights_path
-
-            acp = weights_path(ACP_NAME)
-        self.net = load_acp(acp)
         self._torch = torch
-        self.reset()
+        self._state = None
+
+    def _warm_up(self) -> None:
         # As for AIRL's extractor: torch's first pass is slow, and would overrun the budget.
+        self.reset()
         self({"image": np.zeros((IMAGE_HEIGHT, IMAGE_WIDTH, 3), np.uint8)})
         self.reset()
 
     def reset(self) -> None:
         self._state = None
+
+
+class AcpSource(_NetworkSource):
+    """The ACP baseline's costmap: predicted directly from the image by a network trained on
+    the true costmaps (ConvLSTM state carried from frame to frame), thresholded at 0.5.
+    ``acp`` is an ACP checkpoint or ``"pretrained"`` (the bundled one trained on the default
+    network's data, ``airl.learning.pretrained.ACP_NAME``)."""
+
+    #: ACP reads no speed, but was trained on this project's car: four wheel speeds.
+    speed_inputs = 4
+
+    def __init__(self, acp: Any = "pretrained", torch_threads: int | None = 1):
+        from airl.learning.acp import load_acp
+
+        super().__init__(torch_threads)
+        if isinstance(acp, str) and acp == "pretrained":
+            from airl.learning.pretrained import ACP_NAME, weights_path
+
+            acp = weights_path(ACP_NAME)
+        self.net = load_acp(acp)
+        self._warm_up()
 
     def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
         """The next frame's binary costmap (sigmoid > 0.5); the recurrent state moves on."""
@@ -146,6 +159,29 @@ class AcpSource:
         with torch.inference_mode():
             logits, self._state = self.net.step(torch.from_numpy(np.ascontiguousarray(obs["image"]))[None], self._state)
         return (logits[0] > 0).float().numpy()
+
+
+class IrlSource(_NetworkSource):
+    """A costmap learned by MaxEnt IRL from the demonstrations (``airl train-irl``): the
+    model's cost per pixel, continuous (the planner's ``ImageCost`` reads the value, no
+    threshold), the recurrent state carried for ACP's architecture. ``weights`` is an IRL
+    checkpoint (``RUN/last``) or a bundled one's name."""
+
+    #: It reads the image alone.
+    speed_inputs = None
+
+    def __init__(self, weights: Any, torch_threads: int | None = 1):
+        from airl.learning.irl import load_irl
+
+        super().__init__(torch_threads)
+        self.model = load_irl(weights)
+        self._warm_up()
+
+    def __call__(self, obs: Mapping, info: Mapping | None = None) -> np.ndarray:
+        torch = self._torch
+        with torch.inference_mode():
+            cost, self._state = self.model(torch.from_numpy(np.ascontiguousarray(obs["image"]))[None], self._state)
+        return np.ascontiguousarray(cost[0].numpy(), np.float32)
 
 
 class TrueCostmapSource:

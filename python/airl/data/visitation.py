@@ -120,3 +120,13 @@ def _fields(data: Any) -> Mapping[str, np.ndarray]:
             raise ValueError(f"data: missing {missing}; expected a DatasetReader or a mapping with state, episode and step")
         return data
     raise TypeError(f"data: expected a DatasetReader or a mapping of arrays, got {type(data).__name__}")
+
+
+def modified_hausdorff(a: np.ndarray, b: np.ndarray) -> float:
+    """The modified Hausdorff distance (Dubuisson and Jain 1994; Triest et al.'s plan-to-expert
+    metric) between two paths of points (n, 2) and (m, 2), in their units."""
+    a, b = np.asarray(a, np.float64)[:, :2], np.asarray(b, np.float64)[:, :2]
+    if not (len(a) and len(b)):
+        raise ValueError("modified_hausdorff: both paths need a point")
+    d = np.linalg.norm(a[:, None] - b[None], axis=-1)
+    return float(max(d.min(1).mean(), d.min(0).mean()))

@@ -11,6 +11,12 @@ precision, recall and IoU (summed over the frames), the share of the
 near field marked as cost, and the border mass (the share of the costmap's cost on border
 pixels; for AIRL also of its continuous heatmap). Minutes, not hours: a change to learning
 is judged here first, and the closed loop stays the verdict.
+
+Beside them, Triest et al.'s metric: ``plan_distance``, the modified Hausdorff distance (m)
+between the method's planner's nominal plan on the frame's costmap (its own planner, as it
+drives, from the frame's state: three commands from a fresh start, to settle the plan) and
+the expert's next ``horizon`` poses. It reads no threshold. A continuous costmap (IRL's)
+is read as binary for the other columns by Otsu's threshold per frame over the near field.
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ import numpy as np
 from airl import _check
 
 FIELDS = ["method", "track", "shift", "offset", "frames", "precision", "recall", "iou", "cost_share", "true_share", "border_mass",
-          "heatmap_border_mass", "lane_false_cost"]
+          "heatmap_border_mass", "lane_false_cost", "plan_distance"]
 #: The near field, metres ahead of the CG along the ground.
 NEAR = (0.5, 6.0)
 #: The largest sideways offset from the expert's path (m): the widest preset half-width.
@@ -43,14 +49,18 @@ def near_field(camera: Any, near: tuple[float, float] = NEAR) -> np.ndarray:
 
 
 def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, shift: int = 0, offset: float = 0.0,
-                  direction: str = "ccw") -> list[dict]:
+                  direction: str = "ccw", horizon: int = 60) -> list[dict]:
     """``frames`` observations along the expert's path on a track (every ``every``-th step of
     50 Hz, from the start line, in ``direction``), each with the true labels and state. The
     expert reads the map, so every ``shift`` of the look meets the same poses.
 
     ``offset`` (m, + to the left) renders each frame, image and labels, from the expert's pose
     moved sideways by that much with its heading kept; the state in ``info`` is that pose's.
-    The camera noise then follows the frame's step instead of the episode's seed."""
+    The camera noise then follows the frame's step instead of the episode's seed.
+
+    Each frame's ``future`` is the expert's next ``horizon`` true states (fewer where an open
+    course ends first), the path its plan is compared with; the expert drives on past the
+    last frame to give it."""
     offset = _check.real(offset, "offset", -MAX_OFFSET, MAX_OFFSET)
     if direction not in ("ccw", "cw"):
         raise ValueError(f"direction: expected 'ccw' or 'cw', got {direction!r}")
@@ -60,9 +70,12 @@ def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, s
     expert = MapExpert(env.track, expert_config(num_samples=512, seed=seed))
     obs, info = env.reset(seed=seed)
     out: list[dict] = []
-    step = 0
-    while len(out) < frames:
-        if step % every == 0:
+    taken: list[tuple[int, int]] = []  # (step, episode) of each frame
+    poses: list[tuple[int, np.ndarray]] = []  # (episode, true state) of every step
+    step = episode = 0
+    while not out or len(out) < frames or step <= taken[-1][0] + horizon:
+        poses.append((episode, info["state"].copy()))
+        if len(out) < frames and step % every == 0:
             state = info["state"].copy()
             seen = {k: obs[k] for k in ("image", "wheel_speeds", "v_x", "v_y", "yaw_rate", "roll")}
             if offset:
@@ -70,10 +83,15 @@ def expert_frames(track_name: str, frames: int, seed: int = 0, every: int = 5, s
                 seen["image"] = env.renderer.render(state[:3], roll=float(state[3]), frame=step)[0]
             labels = env.renderer.render(state[:3], roll=float(state[3]))[1]
             out.append({"obs": seen, "labels": labels, "info": {"state": state}})
+            taken.append((step, episode))
         obs, _, terminated, _, info = env.step(expert(info))
         step += 1
         if terminated:  # an open course's end: start again
             obs, info = env.reset(seed=seed + step)
+            episode += 1
+    for f, (at, ep) in zip(out, taken):
+        later = [p for e, p in poses[at + 1 : at + 1 + horizon] if e == ep]
+        f["future"] = np.stack(later) if later else np.zeros((0, 7), np.float32)
     return out
 
 
@@ -121,6 +139,58 @@ def score(costmaps: Sequence[np.ndarray], labels: Sequence[np.ndarray], mask: np
         border = sum(float((h * mask * (lab == BORDER)).sum()) for h, lab in zip(heatmaps, labels))
         out["heatmap_border_mass"] = border / mass if mass > 0 else float("nan")
     return out
+
+
+def binary(costmap: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """A costmap as the score reads it: a binary one as it is; a continuous one (IRL's) 1 above
+    Otsu's threshold over its ``mask`` pixels."""
+    import cv2
+
+    c = np.asarray(costmap, np.float32)
+    if np.isin(c, (0.0, 1.0)).all():
+        return c
+    v = c[mask]
+    lo, hi = float(v.min()), float(v.max())
+    if not hi > lo:
+        return np.zeros_like(c)
+    level = lambda x: np.round((x - lo) / (hi - lo) * 255.0)  # noqa: E731
+    t, _ = cv2.threshold(level(v).clip(0, 255).astype(np.uint8).reshape(-1, 1), 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    return (level(c) > t).astype(np.float32)
+
+
+def expert_path(frame: dict) -> np.ndarray:
+    """A frame's ``future`` (world states) as (x, y) in the vehicle frame at its state."""
+    state, future = frame["info"]["state"], np.asarray(frame["future"], np.float64)
+    d = future[:, :2] - state[:2]
+    c, s = np.cos(state[2]), np.sin(state[2])
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], 1)
+
+
+def planner(spec: str, camera: Any, desired_speed: float | None, seed: int = 0) -> Any:
+    """The image-space planner ``spec`` drives with (its own settings and those its weights
+    imply), without its costmap source."""
+    from airl.control.methods import _implied, _own_settings, parse_method
+    from airl.control.planner import PlannerSettings
+
+    method, options = parse_method(spec)
+    return PlannerSettings.of({**_own_settings(method, {}), **_implied(method, options, {})}).build(camera, desired_speed, seed)[0]
+
+
+def plan_distance(mppi: Any, frame: dict, costmap: np.ndarray, settle: int = 3) -> float:
+    """Triest et al.'s metric: the modified Hausdorff distance (m) between ``mppi``'s nominal
+    plan on ``costmap`` from the frame's state (``settle`` commands from a fresh start) and the
+    expert's next poses; NaN where the frame has no future."""
+    from airl.data.visitation import modified_hausdorff
+
+    path = expert_path(frame)
+    if not len(path):
+        return float("nan")
+    mppi.reset()
+    state = np.asarray(frame["info"]["state"], np.float32)
+    costmap = np.ascontiguousarray(costmap, np.float32)
+    for _ in range(settle):
+        mppi.command(state, costmap)
+    return modified_hausdorff(mppi.nominal_trajectory[:, :2], path)
 
 
 def _source(spec: str, track: Any, camera: Any, extractor: dict | None = None) -> tuple[Callable, Any]:
@@ -190,7 +260,11 @@ def costmap_score(methods: Sequence[str], tracks: Sequence[str], out: str | os.P
                 maps.append(source(f["obs"], f["info"] if method.privileged else None))
                 if extractor is not None and hasattr(extractor, "heatmap"):
                     heats.append(extractor.heatmap(f["obs"]["image"]))
-            rows.append({"method": m, "track": t, "shift": k, "offset": o, "frames": len(data), **score(maps, labels, mask, heats or None, ahead)})
+            mppi = planner(m, camera, track.desired_speed, seed)
+            dist = [plan_distance(mppi, f, c) for f, c in zip(data, maps)]
+            rows.append({"method": m, "track": t, "shift": k, "offset": o, "frames": len(data),
+                         **score([binary(c, mask) for c in maps], labels, mask, heats or None, ahead),
+                         "plan_distance": float(np.nanmean(dist)) if np.isfinite(dist).any() else float("nan")})
             bar.update(1)
     bar.close()
     out = Path(out)

@@ -56,6 +56,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from airl.data.visitation import modified_hausdorff
 from airl.learning.checkpoint import CheckpointError, _write_atomic, load_optimizer, load_tensors, optimizer_tensors, save_tensors
 
 FORMAT = "airl-irl"
@@ -233,6 +234,8 @@ def _meta(config: IrlConfig) -> dict[str, Any]:
 
 
 def save_irl(path: str | os.PathLike, model: IrlModel, config: IrlConfig, info: dict | None = None) -> Path:
+    """``path.safetensors`` (the trainable tensors) and ``path.json`` (the model, its feature
+    network's digest, the footprint the planner drives with)."""
     stem = Path(path)
     stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
     stem.parent.mkdir(parents=True, exist_ok=True)
@@ -241,9 +244,8 @@ def save_irl(path: str | os.PathLike, model: IrlModel, config: IrlConfig, info: 
     return stem
 
 
-def load_irl(path: str | os.PathLike) -> IrlModel:
-    """An IRL costmap checkpoint, in eval mode; a head's feature network must be the one it was
-    trained on (by its weights' digest)."""
+def read_irl_meta(path: str | os.PathLike) -> dict[str, Any]:
+    """An IRL checkpoint's JSON (torch is not needed to read it)."""
     stem = Path(path)
     stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
     try:
@@ -252,6 +254,29 @@ def load_irl(path: str | os.PathLike) -> IrlModel:
         raise CheckpointError(f"{stem}.json: missing or unreadable ({e})") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT or meta.get("model") not in MODELS:
         raise CheckpointError(f"{stem}.json: not an airl IRL costmap checkpoint")
+    return meta
+
+
+def outside_cost(path: str | os.PathLike) -> float:
+    """The out-of-view cost an IRL checkpoint learned, read from its tensors without torch."""
+    from safetensors.numpy import load_file
+
+    stem = Path(path)
+    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    meta = read_irl_meta(stem)
+    try:
+        z = float(load_file(str(stem.with_suffix(".safetensors")))["outside_logit"])
+    except (OSError, KeyError, ValueError) as e:
+        raise CheckpointError(f"{stem}.safetensors: no readable out-of-view cost ({e})") from None
+    return float(np.logaddexp(0.0, z)) if meta["activation"] == "softplus" else float(1.0 / (1.0 + np.exp(-z)))
+
+
+def load_irl(path: str | os.PathLike) -> IrlModel:
+    """An IRL costmap checkpoint, in eval mode; a head's feature network must be the one it was
+    trained on (by its weights' digest)."""
+    stem = Path(path)
+    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    meta = read_irl_meta(stem)
     if meta["model"] == "head":
         if _file_digest(meta["features"]) != meta.get("features_sha256"):
             raise CheckpointError(f"{stem}.json: trained on the features of another {meta['features']!r} (its weights differ)")
@@ -325,24 +350,26 @@ def _follows(rows: np.ndarray, i: int, j: int) -> bool:
 
 
 class LoopPlanner:
-    """The image planner that IRL puts in the loop: the image-space planner's ``mppi.*`` and
-    ``model.*`` settings as method ``"irl"`` has them (``settings.planner_settings``: a fixed
-    temperature), with ``planner`` over them; the speed term (``speed.*``) at the frame's v_x;
-    and ``ImageCost`` on the learned costmap. Built from ``airl.settings`` as
-    ``airl.control.planner`` builds it, since learning sits below control."""
+    """The image planner that IRL puts in the loop, the one method ``"irl"`` drives with
+    (``settings.planner_settings("irl")``: a fixed temperature, the speed and image cost
+    terms alone), with ``planner`` over it: the speed term (``speed.*``) at the frame's v_x and
+    ``ImageCost`` (``image.coeff``) on the learned costmap with the learned out-of-view cost.
+    Built from ``airl.settings`` as ``airl.control.planner`` builds it, since learning sits
+    below control."""
 
     def __init__(self, camera: Any, footprint: str, seed: int, threads: int, planner: dict, num_samples: int | None):
         import airl
         from airl import settings
 
-        p = settings.planner_settings("irl", planner)
+        p = settings.planner_settings("irl", {**planner, "image.footprint": footprint == "body"})
         run = {"num_threads": threads} | ({} if num_samples is None else {"num_samples": num_samples})
         self.config = airl.MppiConfig(seed=seed, **{k[5:]: v for k, v in p.items() if k.startswith("mppi.")}, **run)
         integrator = p["model.integrator"] or settings.MODEL_INTEGRATOR.get(p["model.name"])
         model = airl.BicycleModel(p["model.name"], **({} if integrator is None else {"integrator": integrator}))
         self.speed = {k[6:]: v for k, v in p.items() if k.startswith("speed.")}
         self.camera = camera
-        self.footprint = _footprint(footprint)
+        self.image_coeff = float(p["image.coeff"])
+        self.footprint = _footprint("body" if p["image.footprint"] else "point")
         self.mppi = airl.Mppi(self.config, model, camera=camera, costs=self.costs(1.0, 0.0), keep_rollouts=True)
 
     @property
@@ -352,7 +379,7 @@ class LoopPlanner:
     def costs(self, speed: float, outside: float) -> list:
         from airl.costs import ImageCost, SpeedCost
 
-        return [SpeedCost(desired_speed=max(float(speed), 0.0), **self.speed), ImageCost(outside_cost=float(outside), **self.footprint)]
+        return [SpeedCost(desired_speed=max(float(speed), 0.0), **self.speed), ImageCost(coeff=self.image_coeff, outside_cost=float(outside), **self.footprint)]
 
     def plan(self, state: np.ndarray, costmap: np.ndarray, outside: float) -> tuple[np.ndarray, float]:
         """One command from ``state`` on ``costmap``: the planner's visitation and out-of-view weight."""
@@ -366,16 +393,6 @@ def _footprint(name: str) -> dict:
     from airl.sim.env import body_footprint
 
     return body_footprint() if name == "body" else {}
-
-
-def modified_hausdorff(a: np.ndarray, b: np.ndarray) -> float:
-    """The modified Hausdorff distance (Dubuisson and Jain 1994; Triest et al.'s plan-to-expert
-    metric) between two paths of points (n, 2) and (m, 2), in their units."""
-    a, b = np.asarray(a, np.float64)[:, :2], np.asarray(b, np.float64)[:, :2]
-    if not (len(a) and len(b)):
-        raise ValueError("modified_hausdorff: both paths need a point")
-    d = np.linalg.norm(a[:, None] - b[None], axis=-1)
-    return float(max(d.min(1).mean(), d.min(0).mean()))
 
 
 # --- training -------------------------------------------------------------------------------

@@ -27,6 +27,9 @@ NAME = "pan-cpu-looks60k-aug-e8"
 #: ``NAME`` (docs/research/looks.md, "ACP on the across-looks data"); ``acp-A`` is the A-only one.
 ACP_NAME = "acp-looks60k"
 
+#: The IRL costmap the plain ``irl`` method loads (``airl train-irl``; docs/learning.md).
+IRL_NAME = "irl-head-A"
+
 #: The environment variable naming a folder of further networks, found there by name (a
 #: checkout's ``weights/``). Explicit: where it is unset, only bundled networks have names.
 ARCHIVE_ENV = "AIRL_WEIGHTS"
@@ -68,10 +71,34 @@ def _archive() -> Path | None:
     return Path(folder)
 
 
-def _networks(folder: Path | None, acp: bool = False) -> list[str]:
+#: The name prefixes of the checkpoints that are not E2E networks.
+KIND_PREFIX = {"acp": "acp-", "irl": "irl-"}
+
+
+def _networks(folder: Path | None, acp: bool = False, kind: str | None = None) -> list[str]:
+    """The checkpoints in ``folder`` of one kind: E2E networks (no kind's prefix), ACP's or IRL's."""
     if folder is None or not folder.is_dir():
         return []
-    return sorted(p.stem for p in folder.glob("*.safetensors") if p.stem.startswith("acp-") == acp)
+    kind = kind or ("acp" if acp else "e2e")
+    of = lambda stem: next((k for k, p in KIND_PREFIX.items() if stem.startswith(p)), "e2e")  # noqa: E731
+    return sorted(p.stem for p in folder.glob("*.safetensors") if of(p.stem) == kind)
+
+
+def bundled_irl() -> list[str]:
+    """The names of the IRL costmap checkpoints (``airl train-irl``) in the package and in ``AIRL_WEIGHTS``."""
+    package = _networks(Path(str(resources.files("airl") / "weights")), kind="irl")
+    return package + [n for n in _networks(_archive(), kind="irl") if n not in package]
+
+
+def check_irl(name: str) -> str:
+    """``name`` if it is a bundled or archived IRL checkpoint's, or a checkpoint's path; else a
+    ValueError listing them."""
+    if not isinstance(name, str):
+        raise TypeError(f"weights: expected an IRL checkpoint's name or path (str), got {type(name).__name__}")
+    if _as_path(name) is None and name not in bundled_irl():
+        raise ValueError(f"weights {name!r}: no such IRL costmap; the bundled ones are {', '.join(bundled_irl()) or 'none'}; "
+                         "name a run's by its path (irl:RUN/last, from airl train-irl)")
+    return name
 
 
 def bundled_acp() -> list[str]:

@@ -1,0 +1,79 @@
+"""The ``irl`` method: image-space MPPI on a costmap learned by MaxEnt IRL, with the planner it
+was fitted with (the speed and image cost terms alone, a fixed temperature, its checkpoint's
+out-of-view cost and footprint); the ``image.*`` and ``crash.coeff`` settings behind it."""
+
+import numpy as np
+import pytest
+
+from airl.control import OBSERVATION_KEYS, ObservationError, make_controller
+from airl.control.methods import settings_in_force
+from airl.sim import TrackEnv
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """An untrained head over the bundled A-only network, saved as train-irl saves it, with
+    its out-of-view cost moved off the start so that the method must read it."""
+    import torch
+
+    from airl.learning.irl import IrlConfig, build_model, save_irl
+
+    config = IrlConfig(data=["unused"], features="pan-cpu-A")
+    torch.manual_seed(0)
+    model = build_model(config)
+    with torch.no_grad():
+        model.outside_logit.fill_(2.0)
+    return str(save_irl(tmp_path_factory.mktemp("irl") / "ck", model, config))
+
+
+def _obs(env):
+    obs, info = env.reset(seed=0)
+    return {k: obs[k] for k in OBSERVATION_KEYS}
+
+
+def test_irl_plans_on_the_continuous_learned_costmap_with_the_terms_it_was_fitted_with(checkpoint):
+    from airl.control.sources import IrlSource
+    from airl.learning.irl import outside_cost
+
+    c = make_controller(f"irl:{checkpoint}", track="B")
+    assert isinstance(c.source, IrlSource) and c.privileged is False
+    assert c.mppi.cost_names == ["SpeedCost", "ImageCost"]
+    assert c.mppi.config.target_ess == 0.0
+    u = c(_obs(TrackEnv("B")))
+    assert u.shape == (2,) and np.all(np.abs(u) <= 1.0)
+    assert c.costmap.dtype == np.float32 and c.costmap.shape == (128, 160)
+    assert len(np.unique(c.costmap)) > 100 and c.costmap.min() >= 0.0  # a value per pixel, no threshold
+    learned = outside_cost(checkpoint)
+    assert learned == pytest.approx(np.log1p(np.exp(2.0)), rel=1e-6)
+    record = settings_in_force(f"irl:{checkpoint}")
+    assert record["image.outside_cost"] == pytest.approx(learned, rel=1e-6) and record["image.footprint"] is True
+    assert not any(k.startswith(("crash.", "clearance.")) for k in record)
+    assert c.settings_in_force["image.outside_cost"] == record["image.outside_cost"]
+    with pytest.raises(ObservationError, match="never the pose"):
+        c({**_obs(TrackEnv("B")), "pose": np.zeros(3)})
+
+
+def test_the_callers_settings_win_over_the_checkpoints(checkpoint):
+    c = make_controller(f"irl:{checkpoint}", track="B", settings={"image.outside_cost": 3.0, "image.footprint": False})
+    assert settings_in_force(f"irl:{checkpoint}", {"image.outside_cost": 3.0})["image.outside_cost"] == 3.0
+    assert c.settings_in_force["image.outside_cost"] == 3.0 and c.settings_in_force["image.footprint"] is False
+
+
+def test_an_unknown_irl_checkpoint_is_a_value_error_naming_it(tmp_path):
+    with pytest.raises(ValueError, match="no such IRL costmap"):
+        make_controller("irl:nope", track="B")
+    (tmp_path / "other.json").write_text('{"format": "airl-checkpoint"}')
+    (tmp_path / "other.safetensors").write_bytes(b"")
+    with pytest.raises(ValueError, match="not an airl IRL"):
+        make_controller(f"irl:{tmp_path / 'other'}", track="B")
+
+
+def test_crash_coeff_0_leaves_the_crash_term_out_and_image_coeff_adds_the_image_term():
+    env = TrackEnv("B")
+    plain = make_controller("oracle", track=env.track)
+    assert "ImageCrashCost" in plain.mppi.cost_names and "ImageCost" not in plain.mppi.cost_names
+    swapped = make_controller("oracle", track=env.track, settings={"crash.coeff": 0.0, "image.coeff": 0.5})
+    assert "ImageCrashCost" not in swapped.mppi.cost_names and "ImageCost" in swapped.mppi.cost_names
+    assert swapped.settings_in_force["image.coeff"] == 0.5
+    with pytest.raises(ValueError, match="image"):
+        make_controller("oracle", track=env.track, costs=[], settings={"image.coeff": 1.0})
