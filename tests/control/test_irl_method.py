@@ -77,3 +77,16 @@ def test_crash_coeff_0_leaves_the_crash_term_out_and_image_coeff_adds_the_image_
     assert swapped.settings_in_force["image.coeff"] == 0.5
     with pytest.raises(ValueError, match="image"):
         make_controller("oracle", track=env.track, costs=[], settings={"image.coeff": 1.0})
+
+
+def test_the_plain_method_loads_the_bundled_irl_costmap():
+    import torch
+
+    from airl.learning.irl import load_irl, outside_cost
+    from airl.learning.pretrained import IRL_NAME, bundled_irl, bundled, weights_path
+
+    assert IRL_NAME in bundled_irl() and IRL_NAME not in bundled()  # not an E2E network
+    want = load_irl(weights_path(IRL_NAME)).state_dict()
+    got = make_controller("irl", track="B").source.model.state_dict()
+    assert all(torch.equal(got[k], v) for k, v in want.items())
+    assert settings_in_force("irl")["image.outside_cost"] == pytest.approx(outside_cost(weights_path(IRL_NAME)), rel=1e-6)
