@@ -613,3 +613,29 @@ def test_the_old_desired_speed_of_mppi_config_still_reaches_the_speed_term(camer
     state = np.array([0, 0, 0, 0, 2.0, 0, 0])
     new = Mppi(MppiConfig(num_samples=256), camera=camera, costs=[SpeedCost(desired_speed=3.0), ImageCrashCost()])
     np.testing.assert_array_equal(Mppi(old, camera=camera).command(state, costmap), new.command(state, costmap))
+
+
+def test_set_costs_keeps_the_warm_start_and_refuses_bad_terms():
+    from airl.costs import ImageCost
+
+    state = np.array([0, 0, 0, 0, 3.0, 0, 0], np.float32)
+
+    def run(swap):
+        m = Mppi(MppiConfig(seed=2), costs=[SpeedCost(desired_speed=3.0)])
+        out = []
+        for i in range(5):
+            if i == 2 and swap is not None:
+                m.set_costs(swap)
+            out.append(m.command(state))
+        return np.array(out), m
+
+    plain, _ = run(None)
+    same, m = run([SpeedCost(desired_speed=3.0)])
+    assert np.array_equal(plain, same)  # the same terms again: not a bit changes
+    slower, m = run([SpeedCost(desired_speed=0.5)])
+    # Two commands after the swap the car brakes for the new speed; before it, nothing differs.
+    assert np.array_equal(plain[:2], slower[:2]) and slower[4, 0] < plain[4, 0] - 0.3
+    with pytest.raises(ValueError, match="ImageCost"):
+        m.set_costs([ImageCost()])  # an image term without a camera
+    with pytest.raises(TypeError, match="costs"):
+        m.set_costs(42)
