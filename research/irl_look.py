@@ -51,7 +51,8 @@ def look(run: str, tracks: list[str], frames: int, every: int = 5) -> tuple[list
     from airl import Camera
     from airl.data.visitation import expert_paths, visits_of
     from airl.evaluation.costmap_score import lane, near_field
-    from airl.learning.irl import IrlConfig, LoopPlanner, load_irl, modified_hausdorff
+    from airl.learning.irl import IrlConfig, LoopPlanner, modified_hausdorff
+    from airl.learning.irl_model import load_irl
     from airl.sim.labels import DRIVABLE, true_costmap
 
     model = load_irl(Path(run) / "last")

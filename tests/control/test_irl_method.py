@@ -16,7 +16,8 @@ def checkpoint(tmp_path_factory):
     its out-of-view cost moved off the start so that the method must read it."""
     import torch
 
-    from airl.learning.irl import IrlConfig, build_model, save_irl
+    from airl.learning.irl import IrlConfig
+    from airl.learning.irl_model import build_model, save_irl
 
     config = IrlConfig(data=["unused"], features="pan-cpu-A")
     torch.manual_seed(0)
@@ -33,7 +34,7 @@ def _obs(env):
 
 def test_irl_plans_on_the_continuous_learned_costmap_with_the_terms_it_was_fitted_with(checkpoint):
     from airl.control.sources import IrlSource
-    from airl.learning.irl import outside_cost
+    from airl.learning.irl_model import outside_cost
 
     c = make_controller(f"irl:{checkpoint}", track="B")
     assert isinstance(c.source, IrlSource) and c.privileged is False
@@ -82,7 +83,7 @@ def test_crash_coeff_0_leaves_the_crash_term_out_and_image_coeff_adds_the_image_
 def test_the_plain_method_loads_the_bundled_irl_costmap():
     import torch
 
-    from airl.learning.irl import load_irl, outside_cost
+    from airl.learning.irl_model import load_irl, outside_cost
     from airl.learning.pretrained import IRL_NAME, bundled_irl, bundled, weights_path
 
     assert IRL_NAME in bundled_irl() and IRL_NAME not in bundled()  # not an E2E network

@@ -114,7 +114,8 @@ def test_training_resumes_bit_for_bit(irl_dataset, tmp_path):
 def test_a_checkpoint_loads_into_the_costmap_it_trained_and_refuses_other_features(irl_dataset, tmp_path):
     from airl.data.format import DatasetReader
     from airl.learning.checkpoint import CheckpointError
-    from airl.learning.irl import build_model, load_irl, train_irl
+    from airl.learning.irl import train_irl
+    from airl.learning.irl_model import build_model, load_irl
 
     train_irl(_config(irl_dataset, epochs=1), tmp_path / "run", progress=False, threads=1)
     model = load_irl(tmp_path / "run" / "last")
@@ -135,7 +136,8 @@ def test_a_checkpoint_loads_into_the_costmap_it_trained_and_refuses_other_featur
 
 @pytest.mark.parametrize("kw", [{"model": "acp", "acp_width": 4}, {"loss": "pu"}])
 def test_acp_from_scratch_and_the_pu_baseline_train(irl_dataset, tmp_path, kw):
-    from airl.learning.irl import load_irl, train_irl
+    from airl.learning.irl import train_irl
+    from airl.learning.irl_model import load_irl
 
     result = train_irl(_config(irl_dataset, epochs=1, **kw), tmp_path / "run", progress=False, threads=1)
     rec = result["history"][-1]

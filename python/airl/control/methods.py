@@ -255,7 +255,7 @@ def _irl(track: Any, camera: Any, weights: str | None = None):
 def _irl_planner(weights: str | None = None) -> dict[str, Any]:
     """What an IRL checkpoint fixes of the planner it drives: the out-of-view cost it learned
     and the footprint its visitations counted."""
-    from airl.learning.irl import outside_cost, read_irl_meta
+    from airl.learning.irl_model import outside_cost, read_irl_meta
 
     path = _irl_weights(weights)
     return {"image.outside_cost": outside_cost(path), "image.footprint": read_irl_meta(path)["footprint"] == "body"}

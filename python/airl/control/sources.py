@@ -171,7 +171,7 @@ class IrlSource(_NetworkSource):
     speed_inputs = None
 
     def __init__(self, weights: Any, torch_threads: int | None = 1):
-        from airl.learning.irl import load_irl
+        from airl.learning.irl_model import load_irl
 
         super().__init__(torch_threads)
         self.model = load_irl(weights)
