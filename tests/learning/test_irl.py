@@ -111,6 +111,26 @@ def test_training_resumes_bit_for_bit(irl_dataset, tmp_path):
         train_irl(_config(irl_dataset, lr=0.5), tmp_path / "whole", progress=False, threads=1)
 
 
+def test_the_costmap_regulariser_lowers_the_cost_and_old_runs_resume(irl_dataset, tmp_path):
+    from airl.data.format import DatasetReader
+    from airl.learning.irl import train_irl
+    from airl.learning.irl_model import load_irl
+
+    image = torch.from_numpy(DatasetReader(irl_dataset)[0]["image"][None].copy())
+    means = {}
+    for reg in (0.0, 1.0):
+        train_irl(_config(irl_dataset, epochs=1, costmap_reg=reg, lr=1e-2), tmp_path / f"r{reg}", progress=False, threads=1)
+        with torch.no_grad():
+            means[reg] = float(load_irl(tmp_path / f"r{reg}" / "last")(image)[0].mean())
+    assert means[1.0] < means[0.0] - 0.05, means
+    # A run made before the setting existed holds no costmap_reg: it reads as the default.
+    state_json = tmp_path / "r0.0" / "irl_state.json"
+    state = json.loads(state_json.read_text())
+    del state["config"]["costmap_reg"]
+    state_json.write_text(json.dumps(state))
+    assert train_irl(_config(irl_dataset, epochs=2, lr=1e-2), tmp_path / "r0.0", progress=False, threads=1)["history"][-1]["epoch"] == 2
+
+
 def test_a_checkpoint_loads_into_the_costmap_it_trained_and_refuses_other_features(irl_dataset, tmp_path):
     from airl.data.format import DatasetReader
     from airl.learning.checkpoint import CheckpointError
@@ -160,7 +180,7 @@ def test_the_pu_risk_prefers_free_on_the_footprint():
     ({"model": "unet"}, "model"), ({"loss": "bce"}, "loss"), ({"footprint": "wheel"}, "footprint"),
     ({"streams": 0}, "streams"), ({"lr": 0}, "lr"), ({"pu_prior": 1.0}, "pu_prior"), ({"max_steps": 0}, "max_steps"),
     ({"planner": {"crash.coeff": 2.0}}, "crash.coeff"), ({"planner": {"speed.desired_speed": 3.0}}, "speed.desired_speed"),
-    ({"data": []}, "data"),
+    ({"data": []}, "data"), ({"costmap_reg": -1e-3}, "costmap_reg"), ({"costmap_reg": 1e-2, "loss": "pu"}, "costmap_reg"),
 ])
 def test_bad_settings_are_value_errors_naming_them(kw, match):
     from airl.learning.irl import IrlConfig

@@ -27,6 +27,8 @@ def add(sub: argparse._SubParsersAction, set_help: str) -> None:
     p.add_argument("--streams", type=int, help="frames per step, one from each stream walking its episode")
     p.add_argument("--lr", type=float)
     p.add_argument("--weight-decay", type=float)
+    p.add_argument("--costmap-reg", type=float, help="Triest's costmap regulariser: this times the cost, per pixel, added "
+                   "to the MaxEnt gradient (default 0: none)")
     p.add_argument("--max-steps", type=int, help="steps per epoch at most (default a whole pass)")
     p.add_argument("--val-frames", type=int, help="held-out frames planned on after each epoch")
     p.add_argument("--seed", type=int)
@@ -38,7 +40,7 @@ def add(sub: argparse._SubParsersAction, set_help: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from airl.learning.irl import IrlConfig, train_irl
 
-    names = ("model", "features", "loss", "footprint", "epochs", "streams", "lr", "weight_decay", "max_steps", "val_frames", "seed")
+    names = ("model", "features", "loss", "footprint", "epochs", "streams", "lr", "weight_decay", "costmap_reg", "max_steps", "val_frames", "seed")
     config = IrlConfig(data=[str(d) for d in args.data], **options_given(args, **{n: n for n in names}))
     result = train_irl(config, args.out, progress=not args.quiet, threads=args.threads)
     if result["history"]:

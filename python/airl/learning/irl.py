@@ -69,6 +69,11 @@ class IrlConfig:
     weight_decay: float = 1e-4
     #: The gradient's norm is clipped to this (Triest's 1.0).
     grad_clip: float = 1.0
+    #: Triest's costmap regulariser (``reg_coeff``): ``costmap_reg * c`` per pixel added to the
+    #: MaxEnt gradient ``(mu_E - mu_L) / T``, i.e. ``costmap_reg / 2`` times the sum of ``c**2``
+    #: over a frame's pixels added to the loss. It pulls the cost of pixels neither the expert nor the planner visits
+    #: down, so the planner goes there and the MaxEnt gradient prices them; 0 leaves it out.
+    costmap_reg: float = 0.0
     footprint: str = "body"
     #: The free share of the image for ``loss="pu"`` (the class prior of the free pixels).
     pu_prior: float = 0.3
@@ -106,8 +111,11 @@ class IrlConfig:
         for name in ("lr", "grad_clip"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"{name}: expected > 0, got {getattr(self, name)}")
-        if not float(self.weight_decay) >= 0:
-            raise ValueError(f"weight_decay: expected >= 0, got {self.weight_decay}")
+        for name in ("weight_decay", "costmap_reg"):
+            if not float(getattr(self, name)) >= 0:
+                raise ValueError(f"{name}: expected >= 0, got {getattr(self, name)}")
+        if self.costmap_reg and self.loss != "maxent":
+            raise ValueError(f"costmap_reg: applies to loss='maxent' only, got loss={self.loss!r}")
         if not 0.0 < float(self.pu_prior) < 1.0:
             raise ValueError(f"pu_prior: expected in (0, 1), got {self.pu_prior}")
         if isinstance(self.val_episodes, bool) or not isinstance(self.val_episodes, int) or self.val_episodes < 0:
@@ -261,7 +269,9 @@ def train_irl(config: IrlConfig, out: str | os.PathLike, progress: bool = True, 
     now = json.loads(json.dumps(asdict(config)))
     if state_json.exists():
         state = json.loads(state_json.read_text())
-        diff = {k: (state["config"].get(k), v) for k, v in now.items() if state["config"].get(k) != v and k != "epochs"}
+        # A setting added since the run was made reads as its default there.
+        was = {**json.loads(json.dumps(asdict(IrlConfig(data=config.data)))), **state["config"]}
+        diff = {k: (was.get(k), v) for k, v in now.items() if was.get(k) != v and k != "epochs"}
         if diff:
             raise ValueError(f"{out}: holds an IRL run with other settings {diff} (was, now); use a new folder")
         if state["epoch"] > 0:
@@ -316,13 +326,15 @@ def train_irl(config: IrlConfig, out: str | os.PathLike, progress: bool = True, 
                 # The surrogate whose gradient is the MaxEnt one: the expert's cost minus the
                 # planner's expected cost, per step of the horizon, mean over the frames.
                 loss = ((costs * g).sum((1, 2)) + outside * g_out).mean()
+                reg = (0.5 * config.costmap_reg * (costs * costs).sum((1, 2))).mean() if config.costmap_reg else None
                 with torch.no_grad():
                     sums["expert_cost"] += float(((costs * torch.from_numpy(e_maps)).sum((1, 2)) + outside * torch.from_numpy(e_out)).mean()) / horizon
                     sums["learner_cost"] += float(((costs * torch.from_numpy(np.stack(l_maps))).sum((1, 2)) + outside * torch.from_numpy(np.asarray(l_out, np.float32))).mean()) / horizon
             else:
                 loss = _pu_risk(costs, torch.from_numpy(e_maps > 0), config.pu_prior)
+                reg = None
             opt.zero_grad(set_to_none=True)
-            loss.backward()
+            (loss if reg is None else loss + reg).backward()
             torch.nn.utils.clip_grad_norm_(params, config.grad_clip)
             opt.step()
             sums["loss"] += float(loss.detach())
