@@ -45,7 +45,8 @@ def track_frames(track: str, frames: int, every: int, horizon: int) -> list[dict
     return expert_frames(track, frames * every + horizon + 1, every=1)
 
 
-def look(run: str, tracks: list[str], frames: int, every: int = 5) -> tuple[list[dict], dict, dict]:
+def look(run: str, tracks: list[str], frames: int, every: int = 5, checkpoint: str = "last") -> tuple[list[dict], dict, dict]:
+    """``checkpoint``: the run's ``last`` or one of its epochs (``epoch-001``)."""
     import torch
 
     from airl import Camera
@@ -55,7 +56,7 @@ def look(run: str, tracks: list[str], frames: int, every: int = 5) -> tuple[list
     from airl.learning.irl_model import load_irl
     from airl.sim.labels import DRIVABLE, true_costmap
 
-    model = load_irl(Path(run) / "last")
+    model = load_irl(Path(run) / checkpoint)
     config = IrlConfig(**json.loads((Path(run) / "irl_state.json").read_text())["config"])
     camera = Camera()
     near, lane_px = near_field(camera), lane(camera)

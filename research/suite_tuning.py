@@ -7,7 +7,9 @@ cross-track error per variant and method.
         --variants none=clearance.weight=0 w1r1.5=clearance.weight=1,clearance.reach=1.5 --markdown docs/results/clearance_tuning.md
 
 ``--table-from RUNS.csv`` prints the table of committed runs (a ``variant`` column, or the
-runs.csv of one ``airl eval`` whose methods are the candidates).
+runs.csv of one ``airl eval`` whose methods are the candidates). Given several (one per
+suite), each file's rows are a variant named by its folder, and the variant ``all`` scores
+them together, every cell weighed equally.
 """
 
 from __future__ import annotations
@@ -60,10 +62,13 @@ def main() -> int:
     p.add_argument("--workers", default="0")
     p.add_argument("--markdown", help="also write the table here")
     p.add_argument("--csv", help="also write every run, with its variant, here")
-    p.add_argument("--table-from", help="the table of committed runs instead")
+    p.add_argument("--table-from", nargs="+", help="the table of committed runs instead (several: each, then all together)")
     args = p.parse_args()
-    if args.table_from:
-        rows = list(csv.DictReader(open(args.table_from)))
+    if args.table_from and len(args.table_from) == 1:
+        rows = list(csv.DictReader(open(args.table_from[0])))
+    elif args.table_from:
+        rows = [{**r, "variant": Path(f).parent.name} for f in args.table_from for r in csv.DictReader(open(f))]
+        rows += [{**r, "variant": "all"} for r in rows]
     else:
         if not args.out or not args.variants:
             p.error("--out and --variants are needed (or --table-from)")
@@ -80,7 +85,8 @@ def main() -> int:
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             rows += [{"variant": name, **r} for r in csv.DictReader(open(out / "runs.csv"))]
     lines = table(rows)
-    write_runs(rows, None if args.table_from else args.csv)
+    write_runs([r for r in rows if r.get("variant") != "all"] if args.table_from and len(args.table_from) > 1 else rows,
+               args.csv if not args.table_from or len(args.table_from) > 1 else None)
     return command_table("suite_tuning.py", sys.argv[1:], lines, args.markdown)
 
 

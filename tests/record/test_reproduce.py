@@ -240,3 +240,33 @@ def test_the_experiments_steps_and_the_clearance_record_are_its_runs_line_for_li
         rows = (results / part).read_text().splitlines()
         assert rows[0] == whole[0] and len(rows) > 1, part
         assert set(rows[1:]) <= lines, part
+
+
+def test_the_default_irl_costmap_is_the_one_the_validation_rule_chose(tmp_path):
+    """docs/research/irl.md's rule: of irl-head-A and the across-looks candidate, the higher
+    suite score over both validation suites together (every cell weighed equally) is the
+    default; re-read from the committed runs, split back into their suites' files."""
+    import csv
+
+    from airl.learning.pretrained import IRL_NAME
+    from airl.splits import suite_score
+
+    rows = list(csv.DictReader(open(REPO / "docs/results/irl_choice_runs.csv")))
+    files = []
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        f = tmp_path / variant / "runs.csv"
+        f.parent.mkdir()
+        with open(f, "w", newline="") as out:
+            w = csv.DictWriter(out, fieldnames=[k for k in rows[0] if k != "variant"])
+            w.writeheader()
+            w.writerows({k: v for k, v in r.items() if k != "variant"} for r in rows if r["variant"] == variant)
+        files.append(str(f))
+    done = subprocess.run([sys.executable, str(REPO / "research/suite_tuning.py"), "--table-from", *files],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    together = {line.split(" | ")[1]: float(line.split(" | ")[4]) for line in done.stdout.splitlines() if line.startswith("| all |")}
+    assert together == {m: pytest.approx(suite_score(rows, m)["score"], abs=1e-3) for m in dict.fromkeys(r["method"] for r in rows)}
+    cells = {(r["track"], r["shift"], r["direction"]) for r in rows}
+    assert len(cells) == 48  # 40 cells of the random suite, 8 of the designed one
+    best = max(together, key=together.get)
+    assert best == "irl" and IRL_NAME == "irl-head-A" and together["irl"] > max(v for k, v in together.items() if k != "irl")
