@@ -208,3 +208,10 @@ def test_the_cli_trains_and_refuses_bad_input(irl_dataset, tmp_path, capsys):
     assert "plan-to-expert distance" in capsys.readouterr().out
     assert main(["train-irl", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
+    # The loop planner's settings: a drive-time-only one is refused by name, a planner one is kept.
+    assert main(["train-irl", "--data", irl_dataset, "--out", str(tmp_path / "y"), "--set", "crash.coeff=1"]) == 2
+    assert "crash.coeff" in capsys.readouterr().err and not (tmp_path / "y").exists()
+    assert main(["train-irl", "--data", irl_dataset, "--out", str(tmp_path / "z"), "--features", "pan-cpu-A", "--epochs", "1",
+                 "--max-steps", "1", "--streams", "2", "--val-frames", "2", "--set", "mppi.noise_std=0.7,0.6", "--threads", "1",
+                 "--quiet"]) == 0
+    assert json.loads((tmp_path / "z" / "irl_state.json").read_text())["config"]["planner"] == {"mppi.noise_std": [0.7, 0.6]}

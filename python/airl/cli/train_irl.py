@@ -29,6 +29,9 @@ def add(sub: argparse._SubParsersAction, set_help: str) -> None:
     p.add_argument("--weight-decay", type=float)
     p.add_argument("--costmap-reg", type=float, help="Triest's costmap regulariser: this times the cost, per pixel, added "
                    "to the MaxEnt gradient (default 0: none)")
+    p.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", dest="planner",
+                   help="a setting of the planner in the loop (mppi.*, model.*, speed.*; e.g. mppi.noise_std=0.7,0.6); it shapes "
+                        "the training, and the irl method drives with its own planner")
     p.add_argument("--max-steps", type=int, help="steps per epoch at most (default a whole pass)")
     p.add_argument("--val-frames", type=int, help="held-out frames planned on after each epoch")
     p.add_argument("--seed", type=int)
@@ -41,7 +44,10 @@ def run(args: argparse.Namespace) -> int:
     from airl.learning.irl import IrlConfig, train_irl
 
     names = ("model", "features", "loss", "footprint", "epochs", "streams", "lr", "weight_decay", "costmap_reg", "max_steps", "val_frames", "seed")
-    config = IrlConfig(data=[str(d) for d in args.data], **options_given(args, **{n: n for n in names}))
+    from airl.settings import parse_settings
+
+    planner = {k: list(v) if isinstance(v, tuple) else v for k, v in parse_settings(args.planner).items()}
+    config = IrlConfig(data=[str(d) for d in args.data], **options_given(args, **{n: n for n in names}), **({"planner": planner} if planner else {}))
     result = train_irl(config, args.out, progress=not args.quiet, threads=args.threads)
     if result["history"]:
         last = result["history"][-1]
