@@ -1,6 +1,8 @@
 """A markdown table of an ``airl costmap-score`` CSV, one row per method: precision, recall
 and IoU averaged over the cells (track x shift x offset), the worst cell's IoU, the lane's
-false cost averaged over the cells (where the file has it), and each cell's IoU.
+false cost averaged over the cells (where the file has it), and each cell's IoU; where the
+file has the plan-to-expert distance, a second table of it per cell, with the cells where
+the first method's is below every other's counted.
 
     python research/score_table.py results/score/costmap_score.csv --markdown table.md [--sort iou]
 """
@@ -42,6 +44,17 @@ def table(rows: list[dict], sort: str | None = None) -> str:
         per = {cell(r): float(r["iou"]) for r in rs}
         vals = [mean(rs, "precision"), mean(rs, "recall"), mean(rs, "iou"), min(per.values())] + ([mean(rs, "lane_false_cost")] if lane else [])
         lines.append("| " + " | ".join([f"`{m}`"] + [f"{v:.3f}" for v in vals] + [f"{per.get(c, float('nan')):.2f}" for c in cells]) + " |")
+    if all(r.get("plan_distance") not in (None, "") for r in rows):
+        lines += ["", "Plan-to-expert distance (m; modified Hausdorff, the method's planner on the frame's costmap against the "
+                  "expert's next poses), mean over the frames:", ""]
+        lines += ["| method | mean | " + " | ".join(cells) + " |", "|" + " --- |" * (len(cells) + 2)]
+        dist = {m: {cell(r): float(r["plan_distance"]) for r in by[m]} for m in order}
+        for m in order:
+            lines.append("| " + " | ".join([f"`{m}`", f"{np.mean(list(dist[m].values())):.3f}"] + [f"{dist[m].get(c, float('nan')):.2f}" for c in cells]) + " |")
+        if len(order) > 1:
+            first, rest = order[0], order[1:]
+            below = [c for c in cells if all(dist[first].get(c, np.inf) < dist[o].get(c, -np.inf) for o in rest)]
+            lines += ["", f"`{first}`'s is below every other method's in {len(below)} of {len(cells)} cells."]
     return "\n".join(lines) + "\n"
 
 
