@@ -49,7 +49,7 @@ def compare(candidates: list[str], tracks: list[str], frames: int, work: str | N
     return sorted(out, key=lambda r: -r["mean"])
 
 
-def markdown(results: list[dict], tracks: list[str], frames: int) -> list[str]:
+def markdown(results: list[dict], tracks: list[str], frames: int, max_plan: float | None = None) -> list[str]:
     lines = [f"Near-field AUROC of each costmap ({frames} frames a track along the expert's path; 1: every cost pixel "
              "above every free one, 0.5: chance), highest mean first; the mean plan-to-expert distance and the blank "
              "image's correlation with the expert's mean visitation beside it.", "",
@@ -59,6 +59,10 @@ def markdown(results: list[dict], tracks: list[str], frames: int) -> list[str]:
         lines.append(f"| `{r['candidate']}` | {r['costmap_reg']:g} | {r['epoch']} | " + " | ".join(f"{r['auroc'][t]:.3f}" for t in tracks)
                      + f" | **{r['mean']:.3f}** | {r['plan_distance']:.3f} | {r['blank_corr']:.3f} |")
     lines += ["", f"Highest mean AUROC: `{results[0]['candidate']}`."]
+    if max_plan is not None:
+        kept = [r for r in results if r["plan_distance"] <= max_plan]
+        lines.append(f"Highest mean AUROC with a mean plan-to-expert distance of at most {max_plan:g} m: "
+                     + (f"`{kept[0]['candidate']}`." if kept else "none."))
     return lines
 
 
@@ -68,10 +72,11 @@ def main() -> None:
     ap.add_argument("--tracks", nargs="+", required=True)
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--markdown")
+    ap.add_argument("--max-plan-distance", type=float, help="also name the best of those whose mean plan-to-expert distance is at most this (m)")
     ap.add_argument("--work", help="a folder keeping each candidate's result, so a stopped comparison resumes")
     args = ap.parse_args()
     results = compare(args.candidates, args.tracks, args.frames, args.work)
-    command_table("irl_compare.py", sys.argv[1:], markdown(results, args.tracks, args.frames), args.markdown)
+    command_table("irl_compare.py", sys.argv[1:], markdown(results, args.tracks, args.frames, args.max_plan_distance), args.markdown)
 
 
 if __name__ == "__main__":
