@@ -60,6 +60,58 @@ def test_the_callers_settings_win_over_the_checkpoints(checkpoint):
     assert c.settings_in_force["image.outside_cost"] == 3.0 and c.settings_in_force["image.footprint"] is False
 
 
+def test_a_checkpoints_drive_settings_are_driven_with_and_yield_to_the_callers(checkpoint, tmp_path):
+    from pathlib import Path
+
+    from airl.learning.irl_model import drive_settings, with_drive_settings
+
+    assert drive_settings(checkpoint) == {} and settings_in_force(f"irl:{checkpoint}")["image.coeff"] == 1.0
+    scaled = str(with_drive_settings(checkpoint, tmp_path / "scaled", {"image.coeff": 3}))
+    assert Path(scaled + ".safetensors").read_bytes() == Path(checkpoint + ".safetensors").read_bytes()
+    assert drive_settings(scaled) == {"image.coeff": 3.0}
+    assert settings_in_force(f"irl:{scaled}")["image.coeff"] == 3.0
+    assert settings_in_force(f"irl:{scaled}", {"image.coeff": 5.0})["image.coeff"] == 5.0
+    c = make_controller(f"irl:{scaled}", track="B")
+    assert c.settings_in_force["image.coeff"] == 3.0
+    assert c.settings_in_force["image.outside_cost"] == settings_in_force(f"irl:{checkpoint}")["image.outside_cost"]
+
+
+@pytest.mark.parametrize("drive, match", [({"image.outside_cost": 1.0}, "learned with the costmap"),
+                                          ({"image.footprint": 0}, "learned with the costmap"),
+                                          ({"extractor.layer": 1}, "heatmap"),
+                                          ({"image.coeff": "ten"}, "finite number"),
+                                          ({"image.coeff": True}, "finite number"),
+                                          ({"image.coeff": float("nan")}, "finite number"),
+                                          ([1.0], "must map")])
+def test_a_drive_setting_the_checkpoint_may_not_carry_is_refused_naming_it(checkpoint, tmp_path, drive, match):
+    import json
+
+    from airl.learning.irl_model import with_drive_settings
+
+    with pytest.raises(ValueError, match=match):
+        with_drive_settings(checkpoint, tmp_path / "copy", drive)
+    assert not (tmp_path / "copy.json").exists()
+    written = with_drive_settings(checkpoint, tmp_path / "hand", {"image.coeff": 2.0})
+    meta = json.loads(written.with_suffix(".json").read_text())
+    meta["drive"] = drive
+    written.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=match):
+        make_controller(f"irl:{written}", track="B")
+
+
+def test_a_drive_setting_the_planner_does_not_know_is_refused_by_name(checkpoint, tmp_path):
+    import json
+
+    from airl.learning.irl_model import with_drive_settings
+
+    written = with_drive_settings(checkpoint, tmp_path / "hand", {"image.coeff": 2.0})
+    meta = json.loads(written.with_suffix(".json").read_text())
+    meta["drive"] = {"image.cof": 2.0}
+    written.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="image.cof"):
+        make_controller(f"irl:{written}", track="B")
+
+
 def test_an_unknown_irl_checkpoint_is_a_value_error_naming_it(tmp_path):
     with pytest.raises(ValueError, match="no such IRL costmap"):
         make_controller("irl:nope", track="B")
@@ -83,7 +135,7 @@ def test_crash_coeff_0_leaves_the_crash_term_out_and_image_coeff_adds_the_image_
 def test_the_plain_method_loads_the_bundled_irl_costmap():
     import torch
 
-    from airl.learning.irl_model import load_irl, outside_cost
+    from airl.learning.irl_model import drive_settings, load_irl, outside_cost
     from airl.learning.pretrained import IRL_NAME, bundled_irl, bundled, weights_path
 
     assert IRL_NAME in bundled_irl() and IRL_NAME not in bundled()  # not an E2E network
@@ -91,3 +143,7 @@ def test_the_plain_method_loads_the_bundled_irl_costmap():
     got = make_controller("irl", track="B").source.model.state_dict()
     assert all(torch.equal(got[k], v) for k, v in want.items())
     assert settings_in_force("irl")["image.outside_cost"] == pytest.approx(outside_cost(weights_path(IRL_NAME)), rel=1e-6)
+    # The default drives at the scale chosen for it on validation (figure irl-scale); the
+    # paper's protocol's costmap stays loadable by name, at the method's own scale.
+    assert settings_in_force("irl")["image.coeff"] == drive_settings(weights_path(IRL_NAME))["image.coeff"] > 1.0
+    assert "irl-head-A" in bundled_irl() and settings_in_force("irl:irl-head-A")["image.coeff"] == 1.0

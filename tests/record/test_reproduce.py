@@ -243,9 +243,10 @@ def test_the_experiments_steps_and_the_clearance_record_are_its_runs_line_for_li
 
 
 def test_the_default_irl_costmap_is_the_one_the_validation_rule_chose(tmp_path):
-    """docs/research/irl.md's rule: of irl-head-A and the across-looks candidate, the higher
-    suite score over both validation suites together (every cell weighed equally) is the
-    default; re-read from the committed runs, split back into their suites' files."""
+    """docs/research/irl.md's rules: of irl-head-A, the across-looks candidates and the scales
+    the second was driven at, the higher suite score over both validation suites together
+    (every cell weighed equally) is the default; re-read from the committed runs, split back
+    into their suites' files."""
     import csv
 
     from airl.learning.pretrained import IRL_NAME
@@ -268,5 +269,18 @@ def test_the_default_irl_costmap_is_the_one_the_validation_rule_chose(tmp_path):
     assert together == {m: pytest.approx(suite_score(rows, m)["score"], abs=1e-3) for m in dict.fromkeys(r["method"] for r in rows)}
     cells = {(r["track"], r["shift"], r["direction"]) for r in rows}
     assert len(cells) == 48  # 40 cells of the random suite, 8 of the designed one
+    # The second rule (figure irl-scale): the across-looks candidate driven at image.coeff 3
+    # and 10 on the same 48 cells; the highest of every candidate and scale is the default.
+    for k in (3, 10):
+        scaled = list(csv.DictReader(open(REPO / f"docs/results/irl_scale_k{k}_runs.csv")))
+        assert {(r["track"], r["shift"], r["direction"]) for r in scaled} == cells
+        together[f"k{k}"] = suite_score(scaled, "irl:weights/irl-head-looks60k-reg1e-4")["score"]
     best = max(together, key=together.get)
-    assert best == "irl" and IRL_NAME == "irl-head-A" and together["irl"] > max(v for k, v in together.items() if k != "irl")
+    assert best == "k10" and together["k10"] > max(v for k, v in together.items() if k != "k10")
+    # The bundled default is that candidate's tensors, byte for byte, with the scale it won at.
+    from airl.learning.irl_model import drive_settings
+    from airl.learning.pretrained import weights_path
+
+    default = weights_path(IRL_NAME)
+    assert default.with_suffix(".safetensors").read_bytes() == (REPO / "weights/irl-head-looks60k-reg1e-4.safetensors").read_bytes()
+    assert drive_settings(default) == {"image.coeff": 10.0}

@@ -253,12 +253,14 @@ def _irl(track: Any, camera: Any, weights: str | None = None):
 
 
 def _irl_planner(weights: str | None = None) -> dict[str, Any]:
-    """What an IRL checkpoint fixes of the planner it drives: the out-of-view cost it learned
-    and the footprint its visitations counted."""
-    from airl.learning.irl_model import outside_cost, read_irl_meta
+    """What an IRL checkpoint fixes of the planner it drives: the out-of-view cost it learned,
+    the footprint its visitations counted, and the settings it was chosen on validation to
+    drive with (its ``"drive"``, such as ``image.coeff``)."""
+    from airl.learning.irl_model import drive_settings, outside_cost, read_irl_meta
 
     path = _irl_weights(weights)
-    return {"image.outside_cost": outside_cost(path), "image.footprint": read_irl_meta(path)["footprint"] == "body"}
+    return {**drive_settings(path), "image.outside_cost": outside_cost(path),
+            "image.footprint": read_irl_meta(path)["footprint"] == "body"}
 
 
 def _oracle(track: Any, camera: Any, labels: Callable | None = None, costmap: Callable | None = None):

@@ -13,7 +13,10 @@ The cost is ``softplus`` of the model's logits for the MaxEnt loss (a cost in [0
 planner's term is linear in it) and ``sigmoid`` for the PU baseline (the probability of not
 free). A checkpoint is ``.safetensors`` (the trainable tensors) plus ``.json`` (the model, the
 feature network's digest, the footprint); the out-of-view cost is read from its tensors
-without torch (``outside_cost``), for the planner settings the method records.
+without torch (``outside_cost``), for the planner settings the method records. A checkpoint
+chosen for driving may also carry, under ``"drive"``, planner settings chosen for it on the
+validation suite (``image.coeff``, the costmap's scale against the planner's temperature),
+which ``irl`` drives with (``drive_settings``; ``with_drive_settings`` writes them).
 """
 
 from __future__ import annotations
@@ -156,6 +159,47 @@ def read_irl_meta(path: str | os.PathLike) -> dict[str, Any]:
     if not isinstance(meta, dict) or meta.get("format") != FORMAT or meta.get("model") not in MODELS:
         raise CheckpointError(f"{stem}.json: not an airl IRL costmap checkpoint")
     return meta
+
+
+#: What a checkpoint's ``"drive"`` may not set: the out-of-view cost and the footprint are
+#: learned with the costmap (its tensors, ``"footprint"``), so they are read from there alone.
+LEARNED = ("image.outside_cost", "image.footprint")
+
+
+def _check_drive(drive: Any, where: str) -> dict[str, float]:
+    if not isinstance(drive, dict) or not all(isinstance(k, str) for k in drive):
+        raise CheckpointError(f"{where}: \"drive\" must map planner settings to numbers, got {drive!r}")
+    for k, v in drive.items():
+        if k in LEARNED:
+            raise CheckpointError(f"{where}: \"drive\" may not set {k} (it is learned with the costmap)")
+        if k.startswith("extractor."):
+            raise CheckpointError(f"{where}: \"drive\" may not set {k} (an AIRL heatmap's setting, not the planner's)")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise CheckpointError(f"{where}: \"drive\" setting {k} must be a finite number, got {v!r}")
+    return {k: float(v) for k, v in drive.items()}
+
+
+def drive_settings(path: str | os.PathLike) -> dict[str, float]:
+    """The planner settings an IRL checkpoint was chosen to drive with (its JSON's ``"drive"``,
+    empty where it has none); the planner refuses a key it does not know."""
+    stem = Path(path)
+    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    return _check_drive(read_irl_meta(stem).get("drive", {}), f"{stem}.json")
+
+
+def with_drive_settings(source: str | os.PathLike, out: str | os.PathLike, drive: dict[str, float]) -> Path:
+    """A copy of the IRL checkpoint ``source`` at ``out`` whose JSON carries ``drive`` (the
+    tensors unchanged, byte for byte), as a default is bundled after its validation runs."""
+    src = Path(source)
+    src = src.with_suffix("") if src.suffix in (".safetensors", ".json") else src
+    stem = Path(out)
+    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    meta = read_irl_meta(src)
+    meta["drive"] = _check_drive(drive, "drive")
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    _write_atomic(stem.with_suffix(".safetensors"), src.with_suffix(".safetensors").read_bytes())
+    _write_atomic(stem.with_suffix(".json"), json.dumps(meta, indent=1).encode())
+    return stem
 
 
 def outside_cost(path: str | os.PathLike) -> float:

@@ -28,7 +28,7 @@ NAME = "pan-cpu-looks60k-aug-e8"
 ACP_NAME = "acp-looks60k"
 
 #: The IRL costmap the plain ``irl`` method loads (``airl train-irl``; docs/learning.md).
-IRL_NAME = "irl-head-A"
+IRL_NAME = "irl-head-looks60k-reg1e-4-k10"
 
 #: The environment variable naming a folder of further networks, found there by name (a
 #: checkout's ``weights/``). Explicit: where it is unset, only bundled networks have names.
