@@ -284,3 +284,21 @@ def test_the_default_irl_costmap_is_the_one_the_validation_rule_chose(tmp_path):
     default = weights_path(IRL_NAME)
     assert default.with_suffix(".safetensors").read_bytes() == (REPO / "weights/irl-head-looks60k-reg1e-4.safetensors").read_bytes()
     assert drive_settings(default) == {"image.coeff": 10.0}
+
+
+def test_the_irl_bundle_script_copies_the_tensors_and_refuses_a_bad_setting_without_writing(tmp_path):
+    """research/irl_bundle.py, as experiment-irl's first step runs it: the default's bytes from
+    its source and a scale; an unknown or a learned setting exits 2 and writes nothing."""
+    script = str(REPO / "research/irl_bundle.py")
+    source = REPO / "weights/irl-head-looks60k-reg1e-4"
+    run = lambda *a: subprocess.run([sys.executable, script, str(source), str(tmp_path / "out"), *a],  # noqa: E731
+                                    capture_output=True, text=True, cwd=REPO)
+    for bad in ("image.cof=10", "image.outside_cost=1", "image.coeff=ten"):
+        done = run("--set", bad)
+        assert done.returncode == 2 and bad.split("=")[0] in done.stderr, done.stderr
+        assert not list(tmp_path.iterdir())
+    done = run("--set", "image.coeff=10")
+    assert done.returncode == 0, done.stderr
+    bundled = REPO / "python/airl/weights/irl-head-looks60k-reg1e-4-k10"
+    for suffix in (".safetensors", ".json"):
+        assert (tmp_path / "out").with_suffix(suffix).read_bytes() == bundled.with_suffix(suffix).read_bytes()
