@@ -51,6 +51,7 @@ class CostmapWitness:
         self.steps: list[tuple[int, int, int, int]] = []
 
     def add(self, step: int, obs: dict, info: dict, controller: Any, **_: Any) -> None:
+        from airl.evaluation.costmap_score import binary
         from airl.sim.labels import DRIVABLE, true_costmap
 
         costmap = getattr(controller, "costmap", None)
@@ -58,7 +59,8 @@ class CostmapWitness:
             return
         state = info["state"]
         labels = self.renderer.render(state[:3], roll=float(state[3]))[1]
-        pred = np.asarray(costmap) > 0.5
+        # A continuous costmap (IRL's) read as the offline score reads it: Otsu's over the near field.
+        pred = binary(costmap, self.near) > 0.5
         truth = true_costmap(labels) & self.near
         free = self.lane & (labels == DRIVABLE)
         self.steps.append((int((pred & truth).sum()), int(truth.sum()), int((pred & free).sum()), int(free.sum())))
