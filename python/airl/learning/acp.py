@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from airl.learning.checkpoint import CheckpointError, _write_atomic, load_optimizer, load_tensors, optimizer_tensors, save_tensors
+from airl.learning.checkpoint import CheckpointError, _stem, _write_atomic, load_optimizer, load_tensors, optimizer_tensors, save_tensors
 from airl.learning.train import fit_epoch
 
 FORMAT = "airl-acp"
@@ -167,8 +167,7 @@ def _acp_copies(out: Path, state: dict, width: int, config: dict) -> None:
 
 def load_acp(path: str | Path) -> AcpNet:
     """An ACP checkpoint (``acp.safetensors`` plus ``acp.json``), in eval mode."""
-    stem = Path(path)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    stem = _stem(path)
     try:
         meta = json.loads(stem.with_suffix(".json").read_text())
     except (FileNotFoundError, json.JSONDecodeError) as e:

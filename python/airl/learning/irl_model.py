@@ -31,7 +31,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from airl.learning.checkpoint import CheckpointError, _write_atomic, load_tensors, save_tensors
+from airl.learning.checkpoint import CheckpointError, _stem, _write_atomic, load_tensors, save_tensors
 
 FORMAT = "airl-irl"
 MODELS = ("head", "acp")
@@ -140,8 +140,7 @@ def _meta(config: Any) -> dict[str, Any]:
 def save_irl(path: str | os.PathLike, model: IrlModel, config: Any, info: dict | None = None) -> Path:
     """``path.safetensors`` (the trainable tensors) and ``path.json`` (the model, its feature
     network's digest, the footprint the planner drives with)."""
-    stem = Path(path)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    stem = _stem(path)
     stem.parent.mkdir(parents=True, exist_ok=True)
     save_tensors(stem.with_suffix(".safetensors"), model.trainable(), {"format": FORMAT})
     _write_atomic(stem.with_suffix(".json"), json.dumps({**_meta(config), "info": info or {}}, indent=1).encode())
@@ -150,8 +149,7 @@ def save_irl(path: str | os.PathLike, model: IrlModel, config: Any, info: dict |
 
 def read_irl_meta(path: str | os.PathLike) -> dict[str, Any]:
     """An IRL checkpoint's JSON (torch is not needed to read it)."""
-    stem = Path(path)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    stem = _stem(path)
     try:
         meta = json.loads(stem.with_suffix(".json").read_text())
     except (OSError, json.JSONDecodeError, UnicodeDecodeError) as e:
@@ -182,18 +180,15 @@ def _check_drive(drive: Any, where: str) -> dict[str, float]:
 def drive_settings(path: str | os.PathLike) -> dict[str, float]:
     """The planner settings an IRL checkpoint was chosen to drive with (its JSON's ``"drive"``,
     empty where it has none); the planner refuses a key it does not know."""
-    stem = Path(path)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    stem = _stem(path)
     return _check_drive(read_irl_meta(stem).get("drive", {}), f"{stem}.json")
 
 
 def with_drive_settings(source: str | os.PathLike, out: str | os.PathLike, drive: dict[str, float]) -> Path:
     """A copy of the IRL checkpoint ``source`` at ``out`` whose JSON carries ``drive`` (the
     tensors unchanged, byte for byte), as a default is bundled after its validation runs."""
-    src = Path(source)
-    src = src.with_suffix("") if src.suffix in (".safetensors", ".json") else src
-    stem = Path(out)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    src = _stem(source)
+    stem = _stem(out)
     meta = read_irl_meta(src)
     meta["drive"] = _check_drive(drive, "drive")
     stem.parent.mkdir(parents=True, exist_ok=True)
@@ -206,8 +201,7 @@ def outside_cost(path: str | os.PathLike) -> float:
     """The out-of-view cost an IRL checkpoint learned, read from its tensors without torch."""
     from safetensors.numpy import load_file
 
-    stem = Path(path)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    stem = _stem(path)
     meta = read_irl_meta(stem)
     try:
         z = float(load_file(str(stem.with_suffix(".safetensors")))["outside_logit"])
@@ -219,8 +213,7 @@ def outside_cost(path: str | os.PathLike) -> float:
 def load_irl(path: str | os.PathLike) -> IrlModel:
     """An IRL costmap checkpoint, in eval mode; a head's feature network must be the one it was
     trained on (by its weights' digest)."""
-    stem = Path(path)
-    stem = stem.with_suffix("") if stem.suffix in (".safetensors", ".json") else stem
+    stem = _stem(path)
     meta = read_irl_meta(stem)
     if meta["model"] == "head":
         if _file_digest(meta["features"]) != meta.get("features_sha256"):
